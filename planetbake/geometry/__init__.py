@@ -1,0 +1,1 @@
+"""Pure array geometry: icospheres, flat shading, normals."""

@@ -1,0 +1,146 @@
+"""The one place that touches the file system: files of a Scene, atomically.
+
+A bake's files are first written into a hidden temporary folder beside the
+target, then swapped in with renames; a failure or an interrupt removes the
+temporary folder and leaves the previous good output as it was.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__
+from .errors import BakeError, ResourceError
+from .preset.model import Preset
+from .scene import Scene
+from .writers import write
+
+MANIFEST = "manifest.json"
+
+
+@dataclass(frozen=True)
+class WriteResult:
+    """Where a bake went: the folder and every file written, manifest last."""
+
+    folder: Path
+    files: tuple[str, ...]
+    manifest: dict
+
+
+def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
+    """Every output file of ``scene`` as bytes, by relative path, sorted.
+
+    The main ``planet`` file holds the whole scene with MSFT_lod; with
+    ``output.lod_files`` each LOD is also its own ``planet_LOD<i>`` file.
+    """
+    files: dict[str, bytes] = {}
+    planet = scene.node("planet")
+    for fmt in preset.output.formats:
+        files.update(write(fmt, scene, "planet"))
+        if preset.output.lod_files:
+            for i in range(len(planet.chain)):
+                files.update(write(fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
+    return dict(sorted(files.items()))
+
+
+def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -> dict:
+    """The manifest: files with sha256 and size, counts per LOD, seed, stage timings."""
+    planet = scene.node("planet")
+    lods = [
+        {"lod": i, "level": level, "vertices": m.vertex_count, "faces": m.face_count}
+        for i, (level, m) in enumerate(zip(planet.levels, planet.chain))
+    ]
+    meshes = [
+        {"node": n.name, "vertices": n.mesh.vertex_count, "faces": n.mesh.face_count}
+        for n in scene.nodes
+    ]
+    return {
+        "generator": f"planetbake {__version__}",
+        "preset": scene.name,
+        "seed": scene.metadata.get("seed"),
+        "files": [
+            {"path": name, "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+            for name, data in files.items()
+        ],
+        "lods": lods,
+        "meshes": meshes,
+        "timings": {k: round(v, 4) for k, v in timings.items()},
+    }
+
+
+def check_output_root(out_root: str | Path) -> Path:
+    """The output root as a Path, or ResourceError if it cannot be written.
+
+    Called before baking so that an unwritable ``-o`` costs no work.
+    """
+    root = Path(out_root)
+    probe = root
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise ResourceError(f"{out_root}: output path is not a folder ({probe} is a file)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ResourceError(f"{out_root}: output folder cannot be written ({probe} is read-only)")
+    return root
+
+
+def commit_folder(files: dict[str, bytes], target: Path) -> None:
+    """Write ``files`` into ``target`` atomically (temporary folder, then renames)."""
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ResourceError(f"{parent}: cannot create output folder: {exc.strerror}") from None
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
+    except OSError as exc:
+        raise ResourceError(f"{parent}: cannot write output: {exc.strerror}") from None
+    old: Path | None = None
+    try:
+        for name, data in files.items():
+            path = tmp / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with open(path, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+        if target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
+            os.rename(target, old / "previous")
+        os.rename(tmp, target)
+    except BaseException as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if old is not None and (old / "previous").exists() and not target.exists():
+            os.rename(old / "previous", target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        if isinstance(exc, OSError):
+            raise BakeError(f"{target}: writing failed: {exc.strerror or exc}") from exc
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_outputs(
+    scene: Scene, preset: Preset, out_root: str | Path, timings: dict[str, float] | None = None
+) -> WriteResult:
+    """Write every file of ``scene`` and its manifest to ``out_root/<preset name>/``."""
+    import time
+
+    t0 = time.perf_counter()
+    files = render_files(scene, preset)
+    timings = dict(timings or {})
+    timings["write"] = time.perf_counter() - t0
+    man = manifest(scene, files, timings)
+    files[MANIFEST] = json.dumps(man, indent=2).encode() + b"\n"
+    target = check_output_root(out_root) / scene.name
+    commit_folder(files, target)
+    return WriteResult(target, tuple(files), man)

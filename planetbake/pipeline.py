@@ -1,0 +1,171 @@
+"""The bake pipeline: a list of named stages from a Preset to a Scene.
+
+Each stage is a pure function of the preset and the state the earlier stages
+left; the runner times every stage and reports it to an optional callback
+(the CLI's progress display). Generators never write files.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import __version__
+from .geometry.icosphere import Icosphere, icosphere_levels
+from .geometry.mesh import TriMesh, face_normals, flat_shade, make_mesh, normalize
+from .materials import from_preset
+from .preset.model import Preset
+from .resources import check_memory
+from .scene import MeshNode, Scene
+from .terrain.height import altitude_range, altitudes, heights, sea_altitude
+from .terrain.palette import color_by_altitude
+
+StageCallback = Callable[[str, float], None]
+
+
+@dataclass
+class BakeState:
+    """What the stages hand on to each other (internal to one bake)."""
+
+    spheres: dict[int, Icosphere] = field(default_factory=dict)
+    altitude: np.ndarray | None = None  # (V_max,) float64, finest level's vertices
+    planet_lods: list[TriMesh] = field(default_factory=list)
+    ocean: TriMesh | None = None
+    scene: Scene | None = None
+
+
+def _stage_icospheres(preset: Preset, st: BakeState) -> None:
+    levels = list(preset.planet.lods)
+    if preset.ocean.enabled:
+        levels.append(preset.ocean.level)
+    st.spheres = icosphere_levels(levels)
+
+
+def _stage_terrain(preset: Preset, st: BakeState) -> None:
+    # Coarser levels' vertices are a prefix of the finest level's, so one
+    # evaluation at the finest level serves every LOD, bit for bit.
+    finest = st.spheres[preset.planet.lods[0]]
+    h = heights(finest.vertices, preset.terrain, preset.seed)
+    st.altitude = altitudes(h, preset.planet.radius, preset.terrain)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals (n, 3) float64 of an indexed mesh."""
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    weighted = np.cross(b - a, c - a)  # length = 2 * area
+    out = np.zeros_like(vertices)
+    for k in range(3):  # three corners, not a loop over vertices
+        for axis in range(3):
+            out[:, axis] += np.bincount(faces[:, k], weighted[:, axis], minlength=len(vertices))
+    return normalize(out)
+
+
+def planet_mesh(sphere: Icosphere, altitude: np.ndarray, preset: Preset) -> TriMesh:
+    """The displaced, coloured, shaded planet mesh of one LOD.
+
+    altitude: (V,) float64 distances from the centre for ``sphere``'s vertices.
+    """
+    positions = sphere.vertices * altitude[:, None]
+    low, high = altitude_range(preset.planet.radius, preset.terrain)
+    faces = sphere.faces
+    if preset.planet.shading == "smooth":
+        colors = color_by_altitude(altitude, low, high, preset.palette)
+        return make_mesh(positions, vertex_normals(positions, faces), colors, faces)
+    if preset.palette.per_face:
+        face_alt = altitude[faces].mean(axis=1)
+        pos, nrm, _ = flat_shade(positions, faces)
+        colors = np.repeat(color_by_altitude(face_alt, low, high, preset.palette), 3, axis=0)
+        return make_mesh(pos, nrm, colors)
+    colors = color_by_altitude(altitude, low, high, preset.palette)
+    pos, nrm, col = flat_shade(positions, faces, colors)
+    return make_mesh(pos, nrm, col)
+
+
+def _stage_shade(preset: Preset, st: BakeState) -> None:
+    assert st.altitude is not None
+    st.planet_lods = [
+        planet_mesh(st.spheres[n], st.altitude[: st.spheres[n].vertices.shape[0]], preset)
+        for n in preset.planet.lods
+    ]
+
+
+def ocean_mesh(sphere: Icosphere, radius: float, shading: str) -> TriMesh:
+    """A sphere of ``radius`` with outward normals, no vertex colours."""
+    positions = sphere.vertices * radius
+    if shading == "smooth":
+        return make_mesh(positions, sphere.vertices, None, sphere.faces)
+    pos, nrm, _ = flat_shade(positions, sphere.faces)
+    return make_mesh(pos, nrm)
+
+
+def _stage_ocean(preset: Preset, st: BakeState) -> None:
+    if preset.ocean.enabled:
+        radius = sea_altitude(preset.planet.radius, preset.terrain)
+        st.ocean = ocean_mesh(st.spheres[preset.ocean.level], radius, preset.ocean.shading)
+
+
+def screen_coverage(levels: tuple[int, ...]) -> tuple[float, ...]:
+    """MSFT_screencoverage hints: LOD i shown while the planet covers more than c_i.
+
+    Each level down has a quarter of the faces, so the threshold halves per
+    level (the triangle's on-screen size stays about constant); the last is 0.
+    """
+    top = levels[0]
+    cov = [round(0.5 ** (top - n + 1), 6) for n in levels]
+    cov[-1] = 0.0
+    return tuple(cov)
+
+
+def _stage_assemble(preset: Preset, st: BakeState) -> None:
+    materials = {"terrain": from_preset("terrain", preset.materials.terrain, vertex_colors=True)}
+    planet = MeshNode(
+        name="planet",
+        mesh=st.planet_lods[0],
+        material="terrain",
+        lods=tuple(st.planet_lods[1:]),
+        coverage=screen_coverage(preset.planet.lods) if len(st.planet_lods) > 1 else (),
+        levels=tuple(preset.planet.lods),
+    )
+    nodes = [planet]
+    if st.ocean is not None:
+        materials["ocean"] = from_preset("ocean", preset.materials.ocean)
+        nodes.append(MeshNode("ocean", st.ocean, "ocean", levels=(preset.ocean.level,)))
+    metadata = {
+        "generator": f"planetbake {__version__}",
+        "seed": preset.seed,
+        "preset": preset.canonical(),
+    }
+    st.scene = Scene(preset.name, tuple(nodes), materials, metadata)
+
+
+STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
+    ("icosphere", _stage_icospheres),
+    ("terrain", _stage_terrain),
+    ("shade", _stage_shade),
+    ("ocean", _stage_ocean),
+    ("assemble", _stage_assemble),
+]
+
+
+def bake(preset: Preset, on_stage: StageCallback | None = None) -> Scene:
+    """Run every stage for ``preset`` and return the in-memory Scene.
+
+    Refuses (ResourceError) a preset whose estimated peak memory exceeds what
+    the machine has, before allocating anything. ``on_stage(name, seconds)``
+    is called after each stage.
+    """
+    check_memory(preset)
+    st = BakeState()
+    for name, fn in STAGES:
+        t0 = time.perf_counter()
+        fn(preset, st)
+        if on_stage is not None:
+            on_stage(name, time.perf_counter() - t0)
+    assert st.scene is not None
+    return st.scene
+
+
+__all__ = ["STAGES", "bake", "face_normals", "planet_mesh", "screen_coverage"]

@@ -1,0 +1,51 @@
+"""Memory estimates that guard ``--lod`` before anything is allocated."""
+
+from __future__ import annotations
+
+import os
+
+from .errors import ResourceError
+from .preset.model import Preset
+
+# Peak bytes per face of the finest LOD, measured (tracemalloc + RSS) on
+# flat-shaded bakes at levels 6 to 9 written to glb; see benchmarks/.
+BYTES_PER_FACE = 420
+BASE_BYTES = 150 * 2**20
+
+
+def estimate_peak_bytes(preset: Preset) -> int:
+    """Estimated peak resident memory of baking and writing ``preset``."""
+    faces = sum(20 * 4**n for n in preset.planet.lods)
+    finest = 20 * 4 ** preset.planet.lods[0]
+    return int(BASE_BYTES + BYTES_PER_FACE * finest + 150 * (faces - finest))
+
+
+def available_bytes() -> int:
+    """Memory the machine can give a new process (MemAvailable), in bytes."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def format_bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if n < 1024 or unit == "TiB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1024
+    return f"{n:.1f} TiB"
+
+
+def check_memory(preset: Preset) -> None:
+    """ResourceError if the estimated peak exceeds the available memory."""
+    need = estimate_peak_bytes(preset)
+    have = available_bytes()
+    if need > have:
+        raise ResourceError(
+            f"LOD level {preset.planet.lods[0]} needs about {format_bytes(need)} of memory, "
+            f"this machine has {format_bytes(have)} available; choose a lower --lod"
+        )

@@ -1,0 +1,1 @@
+"""Terrain: the height function over the unit sphere and the altitude colour table."""

@@ -1,0 +1,65 @@
+"""The weighted colour look-up table indexed by altitude (the paper's section 4).
+
+Band i of n covers a share weight_i / sum(weights) of the altitude range,
+lowest band first. With ``blend`` 0 the edges are hard; with ``blend`` b each
+edge fades linearly over b times the narrower neighbour's half-width on each
+side, so b = 1 blends continuously from band centre to band centre.
+Colours are interpolated in linear RGB.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..preset.colors import srgb_to_linear
+from ..preset.model import Palette
+
+
+def band_edges(weights: np.ndarray) -> np.ndarray:
+    """Band boundaries in [0, 1], (n + 1,) float64, from weights (n,)."""
+    w = np.asarray(weights, dtype=np.float64)
+    edges = np.concatenate([[0.0], np.cumsum(w)]) / w.sum()
+    edges[-1] = 1.0
+    return edges
+
+
+def lookup(t: np.ndarray, colors: np.ndarray, weights: np.ndarray, blend: float) -> np.ndarray:
+    """Colour of table position ``t``.
+
+    t: (m,) float64, clipped to [0, 1]; colors: (n, 3) linear RGB; weights: (n,).
+    Returns (m, 3) float64 linear RGB.
+    """
+    t = np.clip(np.asarray(t, dtype=np.float64), 0.0, 1.0)
+    colors = np.asarray(colors, dtype=np.float64)
+    edges = band_edges(weights)
+    n = colors.shape[0]
+    if n == 1:
+        return np.repeat(colors, t.shape[0], axis=0)
+    if blend == 0.0:
+        band = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n - 1)
+        return colors[band]
+    widths = np.diff(edges)
+    inner = edges[1:-1]
+    half = blend * 0.5 * np.minimum(widths[:-1], widths[1:])
+    # Control points: each band is flat between its faded edges.
+    xs = np.concatenate([[0.0], np.column_stack([inner - half, inner + half]).reshape(-1), [1.0]])
+    ys = np.empty((2 * n, 3))
+    ys[0::2] = colors
+    ys[1::2] = colors
+    return np.column_stack([np.interp(t, xs, ys[:, k]) for k in range(3)])
+
+
+def palette_colors(palette: Palette) -> tuple[np.ndarray, np.ndarray]:
+    """(colors (n, 3) linear RGB float64, weights (n,) float64) of a preset palette."""
+    colors = srgb_to_linear(np.array([b.color for b in palette.bands], dtype=np.float64))
+    weights = np.array([b.weight for b in palette.bands], dtype=np.float64)
+    return colors, weights
+
+
+def color_by_altitude(
+    altitude: np.ndarray, low: float, high: float, palette: Palette
+) -> np.ndarray:
+    """Linear RGB (m, 3) float64 for altitudes (m,), the table spanning [low, high]."""
+    colors, weights = palette_colors(palette)
+    t = (np.asarray(altitude, dtype=np.float64) - low) / (high - low) if high > low else np.zeros_like(altitude)
+    return lookup(t, colors, weights, palette.blend)

@@ -1,0 +1,222 @@
+"""glTF 2.0 writer: .glb, or .gltf + .bin.
+
+What the Khronos validator and engines expect (../shared/INTEROP.md): exact
+POSITION min/max from the float32 data written, unit NORMAL always, linear
+COLOR_0 as float VEC3, uint16 indices below 65,536 vertices, 4-byte aligned
+views with targets, LODs through MSFT_lod with the most detailed mesh as the
+node's own mesh, coarser LOD nodes kept out of ``scene.nodes``. No extension
+is required. Output is deterministic: keys in a fixed order, no timestamps.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import numpy as np
+
+from .. import __version__
+from ..geometry.mesh import TriMesh
+from ..materials import Material, emissive_split, roughness, specular_color_factor
+from ..scene import Scene
+from . import register
+
+ARRAY_BUFFER = 34962
+ELEMENT_ARRAY_BUFFER = 34963
+FLOAT = 5126
+UNSIGNED_SHORT = 5123
+UNSIGNED_INT = 5125
+TRIANGLES = 4
+
+
+class _Buffer:
+    """Accumulates 4-byte aligned buffer views and their accessors."""
+
+    def __init__(self) -> None:
+        self.chunks: list[bytes] = []
+        self.length = 0
+        self.views: list[dict] = []
+        self.accessors: list[dict] = []
+
+    def add(self, data: np.ndarray, *, target: int, accessor: dict) -> int:
+        raw = np.ascontiguousarray(data).tobytes()
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(raw), "target": target}
+        self.views.append(view)
+        pad = (-len(raw)) % 4
+        self.chunks.append(raw + b"\0" * pad)
+        self.length += len(raw) + pad
+        self.accessors.append({"bufferView": len(self.views) - 1, **accessor})
+        return len(self.accessors) - 1
+
+    def data(self) -> bytes:
+        return b"".join(self.chunks)
+
+
+def _vec3(buf: _Buffer, a: np.ndarray, *, bounds: bool = False) -> int:
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    acc: dict = {"componentType": FLOAT, "count": int(a.shape[0]), "type": "VEC3"}
+    if bounds:
+        acc["min"] = [float(x) for x in a.min(axis=0)]
+        acc["max"] = [float(x) for x in a.max(axis=0)]
+    return buf.add(a, target=ARRAY_BUFFER, accessor=acc)
+
+
+def _primitive(buf: _Buffer, mesh: TriMesh, material: int) -> dict:
+    attributes = {
+        "POSITION": _vec3(buf, mesh.positions, bounds=True),
+        "NORMAL": _vec3(buf, mesh.normals),
+    }
+    if mesh.colors is not None:
+        attributes["COLOR_0"] = _vec3(buf, mesh.colors)
+    prim: dict = {"attributes": attributes}
+    if mesh.indices is not None:
+        small = mesh.vertex_count < 65536
+        idx = mesh.indices.reshape(-1).astype(np.uint16 if small else np.uint32)
+        prim["indices"] = buf.add(
+            idx,
+            target=ELEMENT_ARRAY_BUFFER,
+            accessor={
+                "componentType": UNSIGNED_SHORT if small else UNSIGNED_INT,
+                "count": int(idx.shape[0]),
+                "type": "SCALAR",
+            },
+        )
+    prim["material"] = material
+    prim["mode"] = TRIANGLES
+    return prim
+
+
+def material_json(m: Material) -> tuple[dict, list[str]]:
+    """The glTF material for a Phong Material, and the extensions it uses."""
+    base = [*m.diffuse, m.opacity]
+    out: dict = {
+        "name": m.name,
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [float(c) for c in base],
+            "metallicFactor": 0.0,
+            "roughnessFactor": roughness(m.shininess),
+        },
+    }
+    used: list[str] = []
+    extensions: dict = {}
+    spec = specular_color_factor(m.specular)
+    if spec != [1.0, 1.0, 1.0]:
+        extensions["KHR_materials_specular"] = {"specularColorFactor": spec}
+        used.append("KHR_materials_specular")
+    factor, strength = emissive_split(m.emissive)
+    if any(factor):
+        out["emissiveFactor"] = factor
+    if strength > 1.0:
+        extensions["KHR_materials_emissive_strength"] = {"emissiveStrength": strength}
+        used.append("KHR_materials_emissive_strength")
+    if extensions:
+        out["extensions"] = extensions
+    if m.blended:
+        out["alphaMode"] = "BLEND"
+    out["extras"] = {
+        "phong": {
+            "ambient": list(m.ambient),
+            "diffuse": list(m.diffuse),
+            "specular": list(m.specular),
+            "shininess": m.shininess,
+            "emissive": list(m.emissive),
+            "opacity": m.opacity,
+            "vertexColors": m.vertex_colors,
+        }
+    }
+    return out, used
+
+
+def document(scene: Scene) -> tuple[dict, bytes]:
+    """The glTF JSON (without ``buffers``) and the binary buffer of ``scene``."""
+    buf = _Buffer()
+    used: set[str] = set()
+    materials, material_index = [], {}
+    for name, m in scene.materials.items():
+        mj, ext = material_json(m)
+        used.update(ext)
+        material_index[name] = len(materials)
+        materials.append(mj)
+
+    meshes: list[dict] = []
+    nodes: list[dict] = []
+    roots: list[int] = []
+    for node in scene.nodes:
+        chain = node.chain
+        mesh_ids = []
+        for i, mesh in enumerate(chain):
+            suffix = f"_LOD{i}" if len(chain) > 1 else ""
+            meshes.append(
+                {"name": node.name + suffix,
+                 "primitives": [_primitive(buf, mesh, material_index[node.material])]}
+            )  # fmt: skip
+            mesh_ids.append(len(meshes) - 1)
+        top: dict = {"name": node.name, "mesh": mesh_ids[0]}
+        roots.append(len(nodes))
+        nodes.append(top)
+        if len(chain) > 1:
+            lod_ids = []
+            for i, mid in enumerate(mesh_ids[1:], start=1):
+                lod_ids.append(len(nodes))
+                nodes.append({"name": f"{node.name}_LOD{i}", "mesh": mid})
+            top["extensions"] = {"MSFT_lod": {"ids": lod_ids}}
+            top["extras"] = {"MSFT_screencoverage": [float(c) for c in node.coverage]}
+            used.add("MSFT_lod")
+
+    doc: dict = {
+        "asset": {
+            "version": "2.0",
+            "generator": f"planetbake {__version__}",
+            "extras": scene.metadata,
+        },
+    }
+    if used:
+        doc["extensionsUsed"] = sorted(used)
+    doc.update(
+        {
+            "scene": 0,
+            "scenes": [{"name": scene.name, "nodes": roots}],
+            "nodes": nodes,
+            "meshes": meshes,
+            "materials": materials,
+            "accessors": buf.accessors,
+            "bufferViews": buf.views,
+        }
+    )
+    return doc, buf.data()
+
+
+def _json_bytes(doc: dict) -> bytes:
+    return json.dumps(doc, separators=(",", ":"), allow_nan=False, ensure_ascii=True).encode()
+
+
+def to_glb(scene: Scene, stem: str) -> dict[str, bytes]:
+    """``{stem}.glb``: header, JSON chunk padded with spaces, BIN chunk padded with zeros."""
+    doc, binary = document(scene)
+    doc["buffers"] = [{"byteLength": len(binary)}]
+    js = _json_bytes(doc)
+    js += b" " * ((-len(js)) % 4)
+    binary += b"\0" * ((-len(binary)) % 4)
+    total = 12 + 8 + len(js) + 8 + len(binary)
+    out = b"".join(
+        [
+            struct.pack("<4sII", b"glTF", 2, total),
+            struct.pack("<I4s", len(js), b"JSON"),
+            js,
+            struct.pack("<I4s", len(binary), b"BIN\0"),
+            binary,
+        ]
+    )
+    return {f"{stem}.glb": out}
+
+
+def to_gltf(scene: Scene, stem: str) -> dict[str, bytes]:
+    """``{stem}.gltf`` (indented JSON) and ``{stem}.bin``, referenced by a relative URI."""
+    doc, binary = document(scene)
+    doc["buffers"] = [{"uri": f"{stem}.bin", "byteLength": len(binary)}]
+    js = json.dumps(doc, indent=1, allow_nan=False, ensure_ascii=True).encode() + b"\n"
+    return {f"{stem}.gltf": js, f"{stem}.bin": binary}
+
+
+register("glb", to_glb)
+register("gltf", to_gltf)
