@@ -1,0 +1,55 @@
+# planetbake: `make help` lists the targets.
+# Everything installs into .venv (Python, from requirements/*.lock) and
+# node_modules (Node, from package-lock.json); nothing is installed by hand.
+
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PIP    := $(PY) -m pip --disable-pip-version-check -q
+OUT    ?= out
+
+.DEFAULT_GOAL := help
+.PHONY: help demo test lint format bench presets clean
+
+help: ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
+
+$(VENV)/.runtime: pyproject.toml requirements/runtime.lock
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install -r requirements/runtime.lock
+	$(PIP) install --no-deps -e .
+	@touch $@
+
+$(VENV)/.dev: $(VENV)/.runtime requirements/dev.lock
+	$(PIP) install -r requirements/dev.lock
+	@touch $@
+
+node_modules/.installed: package.json package-lock.json
+	npm ci --no-audit --no-fund --silent
+	@touch $@
+
+demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into ./out
+	$(VENV)/bin/planetbake build -o $(OUT)
+
+test: $(VENV)/.dev node_modules/.installed ## install test tools from the lock files, run lint and the whole suite
+	$(VENV)/bin/ruff check planetbake tests benchmarks
+	$(VENV)/bin/ruff format --check planetbake tests benchmarks
+	$(PY) -m pytest
+
+lint: $(VENV)/.dev ## ruff check and format check
+	$(VENV)/bin/ruff check planetbake tests benchmarks
+	$(VENV)/bin/ruff format --check planetbake tests benchmarks
+
+format: $(VENV)/.dev ## reformat the code with ruff
+	$(VENV)/bin/ruff format planetbake tests benchmarks
+	$(VENV)/bin/ruff check --fix planetbake tests benchmarks
+
+bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
+	$(PY) benchmarks/run.py
+
+presets: $(VENV)/.runtime ## bake every built-in preset into ./out
+	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
+		$(VENV)/bin/planetbake build --preset $$p -o $(OUT) --quiet || exit 1; echo "baked $(OUT)/$$p"; done
+
+clean: ## remove the virtualenv, node_modules and ./out
+	rm -rf $(VENV) node_modules $(OUT) .pytest_cache .ruff_cache
