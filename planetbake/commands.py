@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 from .errors import PresetError
 from .output import check_output_root, write_outputs
 from .pipeline import StageCallback, bake

@@ -20,7 +20,7 @@ from .materials import from_preset
 from .preset.model import Preset
 from .resources import check_memory
 from .scene import MeshNode, Scene
-from .terrain.height import altitude_range, altitudes, heights, sea_altitude
+from .terrain.height import altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
 
 StageCallback = Callable[[str, float], None]
@@ -63,13 +63,20 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return normalize(out)
 
 
+def palette_span(preset: Preset) -> tuple[float, float]:
+    """Altitudes at the bottom and top of the colour table (palette.range)."""
+    lo, hi = preset.palette.range
+    r, d = preset.planet.radius, preset.terrain.max_deformation
+    return r * (1.0 + lo * d), r * (1.0 + hi * d)
+
+
 def planet_mesh(sphere: Icosphere, altitude: np.ndarray, preset: Preset) -> TriMesh:
     """The displaced, coloured, shaded planet mesh of one LOD.
 
     altitude: (V,) float64 distances from the centre for ``sphere``'s vertices.
     """
     positions = sphere.vertices * altitude[:, None]
-    low, high = altitude_range(preset.planet.radius, preset.terrain)
+    low, high = palette_span(preset)
     faces = sphere.faces
     if preset.planet.shading == "smooth":
         colors = color_by_altitude(altitude, low, high, preset.palette)

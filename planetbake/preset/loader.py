@@ -63,7 +63,9 @@ def _model_at(path: Path_) -> type[BaseModel] | None:
         ann = field.annotation
         args = getattr(ann, "__args__", ())
         candidates = [ann, *args]
-        model = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None)
+        model = next(
+            (c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)), None
+        )
         if model is None:
             return None
     return model
@@ -106,10 +108,14 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
         message = f"takes at most {err['ctx']['max_length']} entries"
     elif "input" in err and kind not in ("model_type", "dict_type", "value_error"):
         message += f" (got {err['input']!r})"
-    return PresetError(message, file=file, line=_line_for(path, lines, value=True), key=_dotted(path))
+    return PresetError(
+        message, file=file, line=_line_for(path, lines, value=True), key=_dotted(path)
+    )
 
 
-def load_preset_text(text: str, file: str = "<preset>", *, default_name: str | None = None) -> Preset:
+def load_preset_text(
+    text: str, file: str = "<preset>", *, default_name: str | None = None
+) -> Preset:
     """Parse and validate preset YAML ``text``; ``file`` names it in errors."""
     try:
         loader = yaml.SafeLoader(text)
@@ -124,7 +130,9 @@ def load_preset_text(text: str, file: str = "<preset>", *, default_name: str | N
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
-        raise PresetError(f"YAML syntax error: {exc.problem or exc.context}", file=file, line=line) from None
+        raise PresetError(
+            f"YAML syntax error: {exc.problem or exc.context}", file=file, line=line
+        ) from None
     except yaml.YAMLError as exc:
         raise PresetError(f"YAML error: {exc}", file=file) from None
     if data is None:
@@ -173,7 +181,9 @@ def builtin_path(name: str) -> Path:
     names = builtin_names()
     if name not in names:
         close = difflib.get_close_matches(name, names, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else f"; built-in presets: {', '.join(names)}"
+        hint = (
+            f" (did you mean {close[0]!r}?)" if close else f"; built-in presets: {', '.join(names)}"
+        )
         raise PresetError(f"no built-in preset {name!r}{hint}", file="--preset")
     return _builtin_dir() / f"{name}.yaml"
 

@@ -86,8 +86,8 @@ class Terrain(_Frozen):
     max_deformation: Float = Field(
         0.12, ge=0, le=1, description="Largest displacement, in planet radii"
     )
-    scale: Float = Field(1.0, ge=-16, le=16, description="Multiplies the summed noise")
-    offset: Float = Field(0.0, ge=-1, le=1, description="Added after scaling")
+    scale: Float = Field(2.0, ge=-16, le=16, description="Multiplies the summed noise")
+    offset: Float = Field(-0.1, ge=-1, le=1, description="Added after scaling")
     sea_level: Float = Field(
         0.0, ge=-1, le=1, description="Sea level in height units (-1 deepest, 1 highest)"
     )
@@ -104,14 +104,16 @@ class Band(_Frozen):
 
 
 def _default_bands() -> tuple[Band, ...]:
+    # Below sea level (height 0, the table's middle) the weights add up to 5,
+    # above it to 5 too, so the beach starts at the shore.
     spec = [
-        ("#0f2a5a", 3.0),
-        ("#1f5fa0", 2.0),
-        ("#e8d9a0", 0.6),
-        ("#5fa040", 2.0),
-        ("#3a7a30", 2.0),
-        ("#7a6a58", 1.5),
-        ("#f4f4f4", 1.0),
+        ("#0f2a5a", 2.5),
+        ("#1f5fa0", 2.5),
+        ("#e8d9a0", 0.4),
+        ("#5fa040", 1.6),
+        ("#3a7a30", 1.3),
+        ("#7a6a58", 1.0),
+        ("#f4f4f4", 0.7),
     ]
     return tuple(Band(color=c, weight=w) for c, w in spec)
 
@@ -126,6 +128,17 @@ class Palette(_Frozen):
     per_face: Bool = Field(
         True, description="One colour per triangle (low-poly look) instead of per corner"
     )
+    range: tuple[Float, Float] = Field(
+        (-0.8, 0.8),
+        description="Heights (-1 deepest, 1 highest) at the bottom and top of the table",
+    )
+
+    @field_validator("range")
+    @classmethod
+    def _ordered(cls, r: tuple[float, float]) -> tuple[float, float]:
+        if not -1.0 <= r[0] < r[1] <= 1.0:
+            raise ValueError(f"range must satisfy -1 <= low < high <= 1, got {list(r)}")
+        return r
 
 
 class Planet(_Frozen):

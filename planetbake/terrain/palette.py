@@ -61,5 +61,9 @@ def color_by_altitude(
 ) -> np.ndarray:
     """Linear RGB (m, 3) float64 for altitudes (m,), the table spanning [low, high]."""
     colors, weights = palette_colors(palette)
-    t = (np.asarray(altitude, dtype=np.float64) - low) / (high - low) if high > low else np.zeros_like(altitude)
+    t = (
+        (np.asarray(altitude, dtype=np.float64) - low) / (high - low)
+        if high > low
+        else np.zeros_like(altitude)
+    )
     return lookup(t, colors, weights, palette.blend)

@@ -1,0 +1,26 @@
+# A dry world: dunes, mesas and salt flats, no ocean.
+description: Dry dunes, red mesas and salt flats, no ocean
+seed: 42
+planet:
+  lods: [6, 5, 4, 3]
+terrain:
+  max_deformation: 0.07
+  scale: 1.3
+  offset: 0.1
+  layers:
+    - {kind: fbm, weight: 0.6, frequency: 2.5, octaves: 5, persistence: 0.45}
+    - {kind: ridged, weight: 0.4, frequency: 1.2, octaves: 4, gain: 2.5}
+palette:
+  range: [-1, 1]
+  blend: 0.0
+  per_face: true
+  bands:
+    - {color: "#d8cfc0", weight: 1}
+    - {color: "#e3b778", weight: 3}
+    - {color: "#d39a55", weight: 2}
+    - {color: "#b5653a", weight: 1.5}
+    - {color: "#7f3b24", weight: 1}
+ocean:
+  enabled: false
+materials:
+  terrain: {specular: "#0a0a0a", shininess: 4}

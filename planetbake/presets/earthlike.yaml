@@ -1,0 +1,29 @@
+# An Earth-like world: deep oceans, beaches, green lowlands, rocky highlands, snow caps.
+description: Earth-like oceans, green continents and snowy peaks
+seed: 7
+planet:
+  radius: 1.0
+  lods: [6, 5, 4, 3]
+terrain:
+  max_deformation: 0.10
+  scale: 2.0
+  offset: -0.15
+  sea_level: 0.0
+  layers:
+    - {kind: hetero, weight: 0.7, frequency: 1.1, octaves: 7}
+    - {kind: ridged, weight: 0.3, frequency: 2.2, octaves: 5}
+palette:
+  blend: 0.2
+  range: [-0.8, 0.8]    # sea level (height 0) sits in the middle of the table
+  bands:                # below the sea: weights 2.5 + 2.5 = 5; above it: 5
+    - {color: "#0b2350", weight: 2.5}
+    - {color: "#1c5a9c", weight: 2.5}
+    - {color: "#e6d59b", weight: 0.4}
+    - {color: "#5a9e3c", weight: 1.6}
+    - {color: "#2f6e2a", weight: 1.3}
+    - {color: "#7b6b59", weight: 1.0}
+    - {color: "#f5f5f5", weight: 0.7}
+ocean:
+  level: 5
+materials:
+  ocean: {diffuse: "#2a6fb5", specular: "#b0b0b0", shininess: 140, opacity: 0.65}

@@ -1,0 +1,33 @@
+# A young volcanic world: black basalt, glowing lava lowlands, ash-grey peaks.
+description: Black basalt ridges over glowing lava seas
+seed: 666
+planet:
+  lods: [6, 5, 4, 3]
+terrain:
+  max_deformation: 0.14
+  scale: 1.4
+  offset: -0.2
+  sea_level: -0.25
+  layers:
+    - {kind: ridged, weight: 0.6, frequency: 1.8, octaves: 6, gain: 3.0}
+    - {kind: hetero, weight: 0.4, frequency: 1.0, octaves: 6, offset: 1.2}
+palette:
+  blend: 0.15
+  range: [-1, 1]
+  bands:                # lava below the sea level -0.25 (the lowest 3 of 8 weights)
+    - {color: "#ff6a00", weight: 1.5}
+    - {color: "#b02800", weight: 1.5}
+    - {color: "#1a1414", weight: 2}
+    - {color: "#3a3030", weight: 2}
+    - {color: "#8a8580", weight: 1}
+ocean:
+  level: 5
+materials:
+  terrain: {specular: "#202020", shininess: 30}
+  ocean:
+    diffuse: "#ff4500"
+    emissive: "#ff5a10"
+    emissive_strength: 4.0
+    specular: "#ffaa60"
+    shininess: 20
+    opacity: 0.9
