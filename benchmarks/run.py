@@ -254,11 +254,13 @@ def versions() -> dict:
 
 def text_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     """A plain table, columns right-aligned except the first."""
-    widths = [max(len(str(c)) for c in col) for col in zip(headers, *rows)]
+    widths = [max(len(str(c)) for c in col) for col in zip(headers, *rows, strict=True)]
 
     def line(cells: Sequence[str]) -> str:
         first, *rest = (str(c) for c in cells)
-        parts = [first.ljust(widths[0])] + [c.rjust(w) for c, w in zip(rest, widths[1:])]
+        parts = [first.ljust(widths[0])] + [
+            c.rjust(w) for c, w in zip(rest, widths[1:], strict=True)
+        ]
         return "  ".join(parts).rstrip()
 
     return "\n".join([line(headers), "  ".join("-" * w for w in widths)] + [line(r) for r in rows])
@@ -278,7 +280,16 @@ def _si(x: float) -> str:
 
 
 def lod_rows(lods: list[dict]) -> tuple[list[str], list[list[str]]]:
-    headers = ["level", "vertices", "faces", "subdivide s", "noise s", "shade s", "write s", "glb MiB"]
+    headers = [
+        "level",
+        "vertices",
+        "faces",
+        "subdivide s",
+        "noise s",
+        "shade s",
+        "write s",
+        "glb MiB",
+    ]
     rows = [
         [
             str(r["level"]),

@@ -54,7 +54,7 @@ def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -
     planet = scene.node("planet")
     lods = [
         {"lod": i, "level": level, "vertices": m.vertex_count, "faces": m.face_count}
-        for i, (level, m) in enumerate(zip(planet.levels, planet.chain))
+        for i, (level, m) in enumerate(zip(planet.levels, planet.chain, strict=True))
     ]
     meshes = [
         {"node": n.name, "vertices": n.mesh.vertex_count, "faces": n.mesh.face_count}

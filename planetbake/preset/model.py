@@ -159,7 +159,7 @@ class Planet(_Frozen):
         for n in lods:
             if not 0 <= n <= MAX_SUBDIVISION:
                 raise ValueError(f"subdivision level {n} is outside 0..{MAX_SUBDIVISION}")
-        if any(a <= b for a, b in zip(lods, lods[1:])):
+        if any(a <= b for a, b in zip(lods, lods[1:], strict=False)):
             raise ValueError(f"levels must be strictly decreasing, got {list(lods)}")
         return lods
 
