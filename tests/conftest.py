@@ -1,0 +1,62 @@
+"""Shared fixtures: the CLI runner, the Khronos validator, baked built-in presets."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from planetbake.cli import main
+from planetbake.preset import builtin_names
+
+ROOT = Path(__file__).resolve().parents[1]
+VALIDATOR = ROOT / "tools" / "gltf_validate.mjs"
+
+
+def run_cli(*args: str):
+    """Invoke the CLI in-process; returns click's Result (exit_code, stdout, stderr)."""
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def tree(folder: Path) -> dict[str, bytes]:
+    """Every file below ``folder`` by relative path (hidden ones included)."""
+    return {
+        str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
+@pytest.fixture(scope="session")
+def validate_gltf():
+    """Run the Khronos glTF-Validator (npm gltf-validator) on files; one report per file."""
+
+    def run(paths: list[Path]) -> list[dict]:
+        proc = subprocess.run(
+            ["node", str(VALIDATOR), *map(str, paths)],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            check=False,
+        )
+        reports = [json.loads(line) for line in proc.stdout.splitlines() if line.strip()]
+        assert len(reports) == len(paths), f"validator failed: {proc.stderr[-2000:]}"
+        return reports
+
+    return run
+
+
+@pytest.fixture(scope="session")
+def baked(tmp_path_factory) -> dict[str, Path]:
+    """Every built-in preset and the embedded default, baked once through the CLI."""
+    root = tmp_path_factory.mktemp("baked")
+    out: dict[str, Path] = {}
+    result = run_cli("build", "-o", str(root), "--quiet")
+    assert result.exit_code == 0, result.output
+    out["default"] = root / "default"
+    for name in builtin_names():
+        result = run_cli("build", "--preset", name, "-o", str(root), "--quiet")
+        assert result.exit_code == 0, result.output
+        out[name] = root / name
+    return out

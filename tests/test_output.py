@@ -1,0 +1,139 @@
+"""Output folders: byte-identical bakes, manifest hashes, atomic replacement."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+import planetbake.output as output
+from tests.conftest import run_cli, tree
+
+
+def _bake(out: Path, *extra: str) -> Path:
+    result = run_cli("build", "--preset", "earthlike", "--lod", "4", "-o", str(out), "-q", *extra)
+    assert result.exit_code == 0, result.output
+    return out / "earthlike"
+
+
+def _without_timings(manifest: bytes) -> dict:
+    data = json.loads(manifest)
+    data.pop("timings")
+    return data
+
+
+def test_two_bakes_are_byte_identical(tmp_path: Path) -> None:
+    a = tree(_bake(tmp_path / "a"))
+    b = tree(_bake(tmp_path / "b"))
+    assert a.keys() == b.keys()
+    for name in a:
+        if name == "manifest.json":
+            # Stage timings are the one part that differs; everything else matches.
+            assert _without_timings(a[name]) == _without_timings(b[name])
+        else:
+            assert a[name] == b[name], name
+
+
+def test_different_seed_gives_a_different_planet(tmp_path: Path) -> None:
+    a = tree(_bake(tmp_path / "a"))
+    b = tree(_bake(tmp_path / "b", "--seed", "8"))
+    assert a["planet.glb"] != b["planet.glb"]
+    assert json.loads(b["manifest.json"])["seed"] == 8
+
+
+def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
+    folder = _bake(tmp_path)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    listed = {f["path"]: f for f in manifest["files"]}
+    on_disk = {p.name for p in folder.iterdir()} - {"manifest.json"}
+    assert set(listed) == on_disk
+    for name, entry in listed.items():
+        data = (folder / name).read_bytes()
+        assert entry["sha256"] == hashlib.sha256(data).hexdigest()
+        assert entry["bytes"] == len(data)
+    assert [lod["level"] for lod in manifest["lods"]] == [4, 3, 2, 1]
+    for lod in manifest["lods"]:
+        assert lod["faces"] == 20 * 4 ** lod["level"]
+        assert lod["vertices"] == 3 * lod["faces"]  # flat shaded: 3 corners per face
+    assert set(manifest["timings"]) >= {"icosphere", "terrain", "shade", "write"}
+    assert manifest["seed"] == 7
+
+
+def test_no_absolute_paths_or_timestamps_in_assets(tmp_path: Path) -> None:
+    folder = _bake(tmp_path)
+    for name, data in tree(folder).items():
+        if name.endswith(".glb"):
+            assert str(tmp_path).encode() not in data
+            assert b"2026-" not in data and b"time" not in data.lower()
+
+
+class _Boom(Exception):
+    pass
+
+
+@pytest.mark.parametrize(("error", "status"), [(_Boom, 1), (KeyboardInterrupt, 130)])
+def test_failed_write_keeps_previous_output(tmp_path: Path, monkeypatch, error, status) -> None:
+    folder = _bake(tmp_path)
+    before = tree(folder)
+    real_fsync = output.os.fsync
+    calls = {"n": 0}
+
+    def failing_fsync(fd):
+        calls["n"] += 1
+        if calls["n"] == 3:  # part-way through writing the new files
+            raise error()
+        real_fsync(fd)
+
+    monkeypatch.setattr(output.os, "fsync", failing_fsync)
+    result = run_cli("build", "--preset", "earthlike", "--lod", "3", "-o", str(tmp_path), "-q")
+    assert result.exit_code == status
+    assert tree(folder) == before  # the previous good output, untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["earthlike"]  # no temp folders left
+
+
+def test_interrupt_through_cli_exits_130_and_writes_nothing(tmp_path: Path, monkeypatch) -> None:
+    def interrupted(fd):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(output.os, "fsync", interrupted)
+    result = run_cli("build", "--lod", "2", "-o", str(tmp_path / "o"))
+    assert result.exit_code == 130
+    assert "interrupted" in result.stderr
+    assert list((tmp_path / "o").iterdir()) == []
+
+
+def test_rebake_replaces_previous_output(tmp_path: Path) -> None:
+    _bake(tmp_path)
+    result = run_cli("build", "--preset", "earthlike", "--lod", "2", "-o", str(tmp_path), "-q")
+    assert result.exit_code == 0
+    manifest = json.loads((tmp_path / "earthlike" / "manifest.json").read_text())
+    assert manifest["lods"][0]["level"] == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["earthlike"]
+
+
+def test_json_summary(tmp_path: Path) -> None:
+    result = run_cli("build", "--lod", "3", "-o", str(tmp_path), "--json")
+    assert result.exit_code == 0
+    summary = json.loads(result.stdout)
+    assert summary["preset"] == "default"
+    assert summary["folder"] == str(tmp_path / "default")
+    assert {f["path"] for f in summary["files"]} >= {"planet.glb", "planet_LOD0.glb"}
+    assert result.stderr == ""  # no progress lines mixed into machine output
+
+
+def test_progress_and_quiet(tmp_path: Path) -> None:
+    loud = run_cli("build", "--lod", "3", "-o", str(tmp_path))
+    assert "terrain" in loud.stderr and "wrote" in loud.stdout
+    quiet = run_cli("build", "--lod", "3", "-o", str(tmp_path), "--quiet")
+    assert quiet.stdout == "" and quiet.stderr == ""
+
+
+def test_gltf_format_writes_json_and_bin(tmp_path: Path) -> None:
+    result = run_cli("build", "--lod", "3", "-o", str(tmp_path), "-q", "--format", "gltf")
+    assert result.exit_code == 0
+    names = {p.name for p in (tmp_path / "default").iterdir()}
+    assert {"planet.gltf", "planet.bin", "planet_LOD0.gltf", "planet_LOD0.bin"} <= names
+    doc = json.loads((tmp_path / "default" / "planet.gltf").read_text())
+    assert doc["buffers"][0]["uri"] == "planet.bin"
