@@ -6,6 +6,7 @@ import json
 from importlib import resources
 
 import pytest
+from pydantic import ValidationError
 
 from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
 from planetbake.preset.loader import load_preset_text, with_overrides
@@ -39,7 +40,7 @@ def test_name_defaults_to_file_stem(tmp_path) -> None:
 
 def test_frozen() -> None:
     p = Preset()
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         p.seed = 3  # type: ignore[misc]
 
 
