@@ -32,17 +32,17 @@ demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into
 	$(VENV)/bin/planetbake build -o $(OUT)
 
 test: $(VENV)/.dev node_modules/.installed ## install test tools from the lock files, run lint and the whole suite
-	$(VENV)/bin/ruff check planetbake tests benchmarks
-	$(VENV)/bin/ruff format --check planetbake tests benchmarks
+	$(VENV)/bin/ruff check planetbake tests benchmarks examples
+	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest
 
 lint: $(VENV)/.dev ## ruff check and format check
-	$(VENV)/bin/ruff check planetbake tests benchmarks
-	$(VENV)/bin/ruff format --check planetbake tests benchmarks
+	$(VENV)/bin/ruff check planetbake tests benchmarks examples
+	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 
 format: $(VENV)/.dev ## reformat the code with ruff
-	$(VENV)/bin/ruff format planetbake tests benchmarks
-	$(VENV)/bin/ruff check --fix planetbake tests benchmarks
+	$(VENV)/bin/ruff format planetbake tests benchmarks examples
+	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples
 
 bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py

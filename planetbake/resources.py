@@ -7,17 +7,17 @@ import os
 from .errors import ResourceError
 from .preset.model import Preset
 
-# Peak bytes per face of the finest LOD, measured (tracemalloc + RSS) on
-# flat-shaded bakes at levels 6 to 9 written to glb; see benchmarks/.
-BYTES_PER_FACE = 420
-BASE_BYTES = 150 * 2**20
+# Peak resident memory per face of the finest LOD, fitted to `/usr/bin/time -v`
+# of `planetbake build --lod N` for N = 6, 7, 8 (97, 253, 784 MiB; December 2026).
+# The coarser LODs and the ocean are inside the constant term's reach.
+BYTES_PER_FACE = 566
+BASE_BYTES = 80 * 2**20
 
 
 def estimate_peak_bytes(preset: Preset) -> int:
-    """Estimated peak resident memory of baking and writing ``preset``."""
-    faces = sum(20 * 4**n for n in preset.planet.lods)
+    """Estimated peak resident memory of baking and writing ``preset``, in bytes."""
     finest = 20 * 4 ** preset.planet.lods[0]
-    return int(BASE_BYTES + BYTES_PER_FACE * finest + 150 * (faces - finest))
+    return int(BASE_BYTES + BYTES_PER_FACE * finest)
 
 
 def available_bytes() -> int:
