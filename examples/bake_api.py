@@ -1,6 +1,6 @@
 """Bake a preset through the library API instead of the CLI.
 
-    .venv/bin/python examples/bake_api.py examples/custom.yaml out
+.venv/bin/python examples/bake_api.py examples/custom.yaml out
 """
 
 from __future__ import annotations

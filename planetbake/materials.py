@@ -24,6 +24,9 @@ class Material:
     """A flattened Phong material, colours linear RGB.
 
     vertex_colors: the mesh's COLOR_0 multiplies the diffuse colour.
+    base: the name of the material this one is an instance of (None for a base
+    material); overrides: the Phong fields the instance sets itself, the rest
+    coming from its base. The values here are always the flattened, effective ones.
     """
 
     name: str
@@ -34,6 +37,8 @@ class Material:
     emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
     opacity: float = 1.0
     vertex_colors: bool = False
+    base: str | None = None
+    overrides: tuple[str, ...] = ()
 
     @property
     def blended(self) -> bool:
