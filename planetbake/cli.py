@@ -66,7 +66,7 @@ def main() -> None:
 @click.option("--preset", "preset_name", metavar="NAME", help="Bake a built-in preset.")
 @click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Override the preset's seed.")
-@click.option("--lod", type=click.IntRange(0, 16), help="Most detailed subdivision level.")
+@click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
 @click.option(
     "--format", "formats", multiple=True, type=click.Choice(["glb", "gltf"]),
     help="Output format (repeatable); default from the preset.",

@@ -36,7 +36,9 @@ _ICO_FACES = np.array(
     dtype=np.int64,
 )  # fmt: skip
 
-MAX_LEVEL = 16
+# Level 14 has 2.7e9 vertices: edge keys (V^2) still fit int64 and indices
+# uint32; level 15 would overflow both (and needs terabytes anyway).
+MAX_LEVEL = 14
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,6 +1,6 @@
 """Improved Perlin noise and Musgrave's fractal sums, vectorised over points."""
 
-from .fractal import FRACTALS, fractal
+from .fractal import FRACTALS
 from .perlin import perlin3
 
-__all__ = ["FRACTALS", "fractal", "perlin3"]
+__all__ = ["FRACTALS", "perlin3"]

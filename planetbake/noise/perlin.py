@@ -4,8 +4,9 @@ Quintic fade 6t^5 - 15t^4 + 10t^3, the 12 cube-edge gradients (16 slots, four
 repeated), and a doubled 256-entry permutation that comes from the seed
 (``planetbake.rng.permutation``) instead of Perlin's fixed table.
 
-Output range: [-1, 1] in theory; measured maximum |n| about 0.97 on 10^7 random
-points. Only IEEE basic operations (+, -, *, floor) are used, so results are
+Output range: about [-1.036, 1.036] (the true extreme of improved noise, reached
+near cell centres); |n| < 0.97 on 10^6 random points. The fractal sums clip to
+[-1, 1]. Only IEEE basic operations (+, -, *, floor) are used, so results are
 bit-identical on every machine, whatever the array size or chunking.
 """
 

@@ -11,13 +11,13 @@ import re
 
 import numpy as np
 
-_HEX = re.compile(r"^#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})$")
+_HEX = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
 
 
 def parse_color(value: object) -> tuple[float, float, float]:
     """An sRGB colour as three floats in [0, 1]; raises ValueError with the reason."""
     if isinstance(value, str):
-        if not _HEX.match(value):
+        if not _HEX.fullmatch(value):
             raise ValueError(f"colour {value!r} is not '#rrggbb', '#rgb' or [r, g, b]")
         digits = value[1:]
         if len(digits) == 3:

@@ -44,7 +44,7 @@ Color = Annotated[
 ]
 Shading = Literal["flat", "smooth"]
 
-MAX_SUBDIVISION = 16
+MAX_SUBDIVISION = 14  # = geometry.icosphere.MAX_LEVEL
 
 
 class _Frozen(BaseModel):

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..noise import fractal
-from ..noise.fractal import FractalParams
+from ..noise.fractal import FractalParams, fractal
 from ..preset.model import Terrain
 from ..rng import permutation
 

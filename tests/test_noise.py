@@ -1,0 +1,448 @@
+"""Improved Perlin noise, the seeded permutation, the fractal sums and the terrain height."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import typing
+
+import numpy as np
+import pytest
+
+from planetbake import rng
+from planetbake.geometry.icosphere import icosphere_levels
+from planetbake.noise import FRACTALS, perlin3
+from planetbake.noise.fractal import FractalParams, fbm, fractal, hetero, ridged
+from planetbake.noise.perlin import doubled
+from planetbake.preset.model import NoiseLayer, Preset
+from planetbake.terrain.height import heights
+
+# Ken Perlin's own permutation from his Java reference (mrl.nyu.edu/~perlin/noise/).
+PERLIN_P = [
+    151, 160, 137, 91, 90, 15, 131, 13, 201, 95, 96, 53, 194, 233, 7, 225,
+    140, 36, 103, 30, 69, 142, 8, 99, 37, 240, 21, 10, 23, 190, 6, 148,
+    247, 120, 234, 75, 0, 26, 197, 62, 94, 252, 219, 203, 117, 35, 11, 32,
+    57, 177, 33, 88, 237, 149, 56, 87, 174, 20, 125, 136, 171, 168, 68, 175,
+    74, 165, 71, 134, 139, 48, 27, 166, 77, 146, 158, 231, 83, 111, 229, 122,
+    60, 211, 133, 230, 220, 105, 92, 41, 55, 46, 245, 40, 244, 102, 143, 54,
+    65, 25, 63, 161, 1, 216, 80, 73, 209, 76, 132, 187, 208, 89, 18, 169,
+    200, 196, 135, 130, 116, 188, 159, 86, 164, 100, 109, 198, 173, 186, 3, 64,
+    52, 217, 226, 250, 124, 123, 5, 202, 38, 147, 118, 126, 255, 82, 85, 212,
+    207, 206, 59, 227, 47, 16, 58, 17, 182, 189, 28, 42, 223, 183, 170, 213,
+    119, 248, 152, 2, 44, 154, 163, 70, 221, 153, 101, 155, 167, 43, 172, 9,
+    129, 22, 39, 253, 19, 98, 108, 110, 79, 113, 224, 232, 178, 185, 112, 104,
+    218, 246, 97, 228, 251, 34, 242, 193, 238, 210, 144, 12, 191, 179, 162, 241,
+    81, 51, 145, 235, 249, 14, 239, 107, 49, 192, 214, 31, 181, 199, 106, 157,
+    184, 84, 204, 176, 115, 121, 50, 45, 127, 4, 150, 254, 138, 236, 205, 93,
+    222, 114, 67, 29, 24, 72, 243, 141, 128, 195, 78, 66, 215, 61, 156, 180,
+]  # fmt: skip
+
+# Golden values, computed once (numpy 2.4, x86-64) and pinned: they must not change
+# across machines, Python or numpy versions (rng.py and perlin.py promise that).
+GOLDEN_DERIVE_SEED = 6203650452494842096  # rng.derive_seed(1, "terrain", 0)
+GOLDEN_PERM_SHA256 = "3da6cc100cb6564592b47d3c24fca122589e152021fd347bd0b157364821c39e"
+GOLDEN_PERM_HEAD = [136, 162, 62, 52, 141, 188, 131, 82]
+GOLDEN_GRID_SHA256 = "729eb501ea7b24ac1ce3043f2c81b9416401315f033d2ddd44fe9f2e133945de"
+
+# Lipschitz constant of improved noise, for any permutation. The noise is
+# sum_c W_c(p) g_c . (p - c) over the 8 cell corners c (W_c products of fades), so
+# |d/de n| <= sum_c max_g [ (grad W_c . e)(g . (p - c)) + W_c (g . e) ], choosing the
+# best of the 12 gradients independently per corner. A dense search over p and e puts
+# the maximum of that bound at the cell centre along an axis: there W_c = 1/8,
+# |dW_c/dz| = (1/4) fade'(1/2) = 15/32, and each corner contributes at most 15/32, so
+# 8 * 15/32 = 3.75. Measured on 10^6 random points the largest slope is about 2.8.
+# (K = 3 would pass here but is not a guarantee, so the test uses the bound.)
+LIPSCHITZ = 3.75
+
+
+# --- a scalar transcription of Perlin's 2002 Java reference ------------------------
+
+
+def _ref_fade(t: float) -> float:
+    return t * t * t * (t * (t * 6 - 15) + 10)
+
+
+def _ref_lerp(t: float, a: float, b: float) -> float:
+    return a + t * (b - a)
+
+
+def _ref_grad(hash_: int, x: float, y: float, z: float) -> float:
+    h = hash_ & 15
+    u = x if h < 8 else y
+    v = y if h < 4 else (x if h == 12 or h == 14 else z)
+    return (u if (h & 1) == 0 else -u) + (v if (h & 2) == 0 else -v)
+
+
+def ref_noise(x: float, y: float, z: float, perm: list[int]) -> float:
+    p = list(perm) + list(perm)
+    fx, fy, fz = math.floor(x), math.floor(y), math.floor(z)
+    X, Y, Z = fx & 255, fy & 255, fz & 255  # Perlin's names
+    x, y, z = x - fx, y - fy, z - fz
+    u, v, w = _ref_fade(x), _ref_fade(y), _ref_fade(z)
+    A = p[X] + Y
+    AA, AB = p[A] + Z, p[A + 1] + Z
+    B = p[X + 1] + Y
+    BA, BB = p[B] + Z, p[B + 1] + Z
+    g = _ref_grad
+    return _ref_lerp(
+        w,
+        _ref_lerp(
+            v,
+            _ref_lerp(u, g(p[AA], x, y, z), g(p[BA], x - 1, y, z)),
+            _ref_lerp(u, g(p[AB], x, y - 1, z), g(p[BB], x - 1, y - 1, z)),
+        ),
+        _ref_lerp(
+            v,
+            _ref_lerp(u, g(p[AA + 1], x, y, z - 1), g(p[BA + 1], x - 1, y, z - 1)),
+            _ref_lerp(u, g(p[AB + 1], x, y - 1, z - 1), g(p[BB + 1], x - 1, y - 1, z - 1)),
+        ),
+    )
+
+
+def _reference_points() -> np.ndarray:
+    """~500 points: wide (negative, beyond the 256 period), small, on and near the lattice."""
+    g = np.random.default_rng(20020101)
+    wide = g.uniform(-700.0, 700.0, (250, 3))
+    small = g.uniform(-2.0, 2.0, (100, 3))
+    lattice = g.integers(-300, 300, (50, 3)).astype(np.float64)
+    partly = g.uniform(-50.0, 50.0, (50, 3))
+    partly[:25, 0] = np.round(partly[:25, 0])
+    partly[25:, 1:] = np.round(partly[25:, 1:])
+    near = lattice[:50] + g.choice([-1e-12, 1e-12, -1e-9, 0.5], size=(50, 3))
+    return np.concatenate([wide, small, lattice, partly, near])
+
+
+def _golden_grid() -> np.ndarray:
+    """4096 points from integer arithmetic and correctly rounded IEEE ops only."""
+    k = np.arange(4096)
+    ijk = np.stack([k % 16 - 8, (k // 16) % 16 - 8, k // 256 - 8], axis=1)
+    return ijk / 7.0 * np.array([1.0, 1.5, 2.5])
+
+
+@pytest.fixture(scope="module")
+def perm() -> np.ndarray:
+    return rng.permutation(1, "terrain", 0)
+
+
+@pytest.fixture(scope="module")
+def sphere6() -> tuple[np.ndarray, np.ndarray]:
+    """Level-6 icosphere vertices and its undirected edges (each once)."""
+    s = icosphere_levels([6])[6]
+    f = s.faces
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    return s.vertices, np.unique(np.sort(e, axis=1), axis=0)
+
+
+# --- Perlin noise ------------------------------------------------------------------
+
+
+def test_reference_transcription_matches_perlins_published_value():
+    # Perlin's Java reference prints noise(3.14, 42, 7) = 0.13691995878400012.
+    assert sorted(PERLIN_P) == list(range(256))
+    assert ref_noise(3.14, 42.0, 7.0, PERLIN_P) == 0.13691995878400012
+    assert perlin3(np.array([[3.14, 42.0, 7.0]]), np.array(PERLIN_P))[0] == 0.13691995878400012
+
+
+@pytest.mark.parametrize("which", ["perlin", "seeded"])
+def test_matches_scalar_reference_exactly(perm, which):
+    table = PERLIN_P if which == "perlin" else perm.tolist()
+    pts = _reference_points()
+    expected = np.array([ref_noise(x, y, z, table) for x, y, z in pts.tolist()])
+    got = perlin3(pts, np.asarray(table))
+    # Only +, -, *, floor on both sides, in the same order: bit-identical, not just close.
+    # (-0.0 vs 0.0 can differ; it compares equal, which is all that matters.)
+    assert np.array_equal(got, expected), np.abs(got - expected).max()
+
+
+def test_zero_on_integer_lattice(perm):
+    g = np.random.default_rng(5)
+    pts = g.integers(-1000, 1000, (2000, 3)).astype(np.float64)
+    pts[:6] = [[0, 0, 0], [1, 1, 1], [-1, -1, -1], [255, 256, 257], [-256, 0, 512], [7, -3, 2]]
+    assert np.all(perlin3(pts, perm) == 0.0)
+
+
+def test_period_256(perm):
+    # Dyadic points so that adding 256 is exact and the fractional parts are unchanged.
+    k = np.arange(3000)
+    pts = np.stack([k % 17, (k * 7) % 23, (k * 13) % 29], axis=1) / 8.0 - 1.5
+    base = perlin3(pts, perm)
+    for shift in ([256.0, 0, 0], [0, -256.0, 0], [512.0, 256.0, -768.0]):
+        assert np.array_equal(perlin3(pts + np.array(shift), perm), base)
+
+
+def test_golden_permutation_and_seed():
+    assert rng.derive_seed(1, "terrain", 0) == GOLDEN_DERIVE_SEED
+    p = rng.permutation(1, "terrain", 0)
+    assert p.dtype == np.int32 and p.shape == (256,)
+    assert sorted(p.tolist()) == list(range(256))
+    assert p[:8].tolist() == GOLDEN_PERM_HEAD
+    assert hashlib.sha256(p.astype("<i4").tobytes()).hexdigest() == GOLDEN_PERM_SHA256
+
+
+def test_golden_noise_grid(perm):
+    n = perlin3(_golden_grid(), perm)
+    assert hashlib.sha256(n.astype("<f8").tobytes()).hexdigest() == GOLDEN_GRID_SHA256
+
+
+def test_deterministic_and_perm_dtype_independent(perm):
+    pts = np.random.default_rng(9).uniform(-20, 20, (5000, 3))
+    a = perlin3(pts, rng.permutation(1, "terrain", 0))
+    b = perlin3(pts, rng.permutation(1, "terrain", 0))
+    assert a.tobytes() == b.tobytes()
+    assert perlin3(pts, perm.astype(np.int64)).tobytes() == a.tobytes()
+    assert perlin3(pts, perm.tolist()).tobytes() == a.tobytes()
+
+
+@pytest.mark.parametrize(
+    "other", [(2, "terrain", 0), (1, "terrain", 1), (1, "ocean", 0), (1_000_003, "terrain", 0)]
+)
+def test_different_streams_differ(perm, other):
+    q = rng.permutation(*other)
+    assert not np.array_equal(q, perm)
+    pts = np.random.default_rng(11).uniform(-10, 10, (5000, 3))
+    a, b = perlin3(pts, perm), perlin3(pts, q)
+    assert np.mean(a != b) > 0.95
+    assert np.corrcoef(a, b)[0, 1] < 0.3
+
+
+@pytest.mark.parametrize("bad", [np.arange(255), np.arange(257), np.r_[0, np.arange(255)]])
+def test_rejects_non_permutation(bad):
+    with pytest.raises(ValueError):
+        doubled(bad)
+    with pytest.raises(ValueError):
+        perlin3(np.zeros((1, 3)), bad)
+
+
+def test_range(perm):
+    pts = np.random.default_rng(13).uniform(-1000, 1000, (1_000_000, 3))
+    n = perlin3(pts, perm)
+    assert np.all(np.abs(n) <= 1.0)
+    # Not accidentally scaled down either: random points reach close to the bound.
+    assert np.abs(n).max() > 0.9
+    assert abs(n.mean()) < 0.01
+    # Random sampling misses the extreme corners: the true supremum of improved noise
+    # is about 1.0363 (all 8 corner gradients aimed at a point near the cell centre).
+    # With this permutation it exceeds 1 here, which is why every fractal clips.
+    worst = perlin3(np.array([[124.48, 215.355, 73.5]]), perm)[0]
+    assert 1.0 < worst <= 1.0364
+
+
+def test_lipschitz_continuity(perm):
+    g = np.random.default_rng(17)
+    pts = g.uniform(-100, 100, (200_000, 3))
+    base = perlin3(pts, perm)
+    for h in (1e-2, 1e-4, 1e-6):
+        d = g.normal(size=pts.shape)
+        d *= h / np.linalg.norm(d, axis=1, keepdims=True)
+        q = pts + d
+        dist = np.linalg.norm(q - pts, axis=1)
+        diff = np.abs(perlin3(q, perm) - base)
+        assert np.all(diff <= LIPSCHITZ * dist + 1e-13)
+
+
+def test_independent_of_chunking(perm):
+    pts = np.random.default_rng(19).uniform(-300, 300, (200_000, 3))
+    whole = perlin3(pts, perm)
+    for cut in (100_000, 65_537, 1):
+        parts = np.concatenate([perlin3(pts[:cut], perm), perlin3(pts[cut:], perm)])
+        assert parts.tobytes() == whole.tobytes()
+    # Each point on its own gives the same bits too (checked on a sample).
+    for i in range(0, 200_000, 20_011):
+        assert perlin3(pts[i : i + 1], perm)[0] == whole[i]
+
+
+# --- fractal sums ------------------------------------------------------------------
+
+PARAM_SETS = [
+    FractalParams(),
+    FractalParams(octaves=1),
+    FractalParams(octaves=8, lacunarity=1.0, persistence=1.0),
+    FractalParams(octaves=6, offset=0.0, gain=8.0),
+    FractalParams(octaves=6, offset=2.0, gain=0.0, lacunarity=4.0),
+    FractalParams(octaves=10, frequency=3.0, persistence=0.9, offset=0.5),
+]
+
+
+def test_registry_matches_preset_kinds():
+    kinds = typing.get_args(NoiseLayer.model_fields["kind"].annotation)
+    assert set(FRACTALS) == set(kinds)
+    assert FRACTALS["fbm"] is fbm and FRACTALS["hetero"] is hetero
+    assert FRACTALS["ridged"] is ridged
+
+
+@pytest.mark.parametrize("kind", sorted(FRACTALS))
+@pytest.mark.parametrize("params", PARAM_SETS, ids=range(len(PARAM_SETS)))
+def test_fractal_range_and_determinism(perm, kind, params):
+    pts = np.random.default_rng(23).uniform(-4, 4, (20_000, 3))
+    out = fractal(kind, pts, perm, params)
+    assert out.shape == (20_000,) and out.dtype == np.float64
+    assert np.all(np.isfinite(out))
+    assert np.all((out >= -1.0) & (out <= 1.0))
+    # The normalisation is a true bound, so the clip is a safety net, not the rule.
+    assert np.mean(np.abs(out) == 1.0) < 0.01
+    assert out.std() > 0.02
+    again = FRACTALS[kind](pts.copy(), rng.permutation(1, "terrain", 0), params)
+    assert again.tobytes() == out.tobytes()
+    # fractal() accepts any array-like.
+    assert fractal(kind, pts.tolist(), perm, params).tobytes() == out.tobytes()
+
+
+@pytest.mark.parametrize("kind", sorted(FRACTALS))
+def test_fractal_seed_changes_output(perm, kind):
+    pts = np.random.default_rng(29).uniform(-4, 4, (5000, 3))
+    a = fractal(kind, pts, perm, FractalParams())
+    b = fractal(kind, pts, rng.permutation(2, "terrain", 0), FractalParams())
+    assert np.mean(a != b) > 0.95
+
+
+@pytest.mark.parametrize("frequency", [1.0, 1.7, 4.0])
+def test_fbm_one_octave_is_plain_noise(perm, frequency):
+    pts = np.random.default_rng(31).uniform(-5, 5, (10_000, 3))
+    params = FractalParams(octaves=1, frequency=frequency)
+    assert np.array_equal(fbm(pts, perm, params), perlin3(pts * frequency, perm))
+    assert np.array_equal(hetero(pts, perm, params), perlin3(pts * frequency, perm))
+
+
+def test_fbm_is_normalised_weighted_sum(perm):
+    pts = np.random.default_rng(37).uniform(-5, 5, (10_000, 3))
+    params = FractalParams(octaves=3, frequency=1.3, lacunarity=2.5, persistence=0.4)
+    want = (
+        perlin3(pts * 1.3, perm)
+        + 0.4 * perlin3(pts * (1.3 * 2.5), perm)
+        + 0.16 * perlin3(pts * (1.3 * 2.5 * 2.5), perm)
+    ) / 1.56
+    np.testing.assert_allclose(fbm(pts, perm, params), want, rtol=0, atol=1e-14)
+
+
+def _ref_octaves(params: FractalParams) -> list[tuple[float, float]]:
+    return [
+        (params.frequency * params.lacunarity**i, params.persistence**i)
+        for i in range(params.octaves)
+    ]
+
+
+def _ref_hetero(pts: np.ndarray, p: np.ndarray, params: FractalParams) -> np.ndarray:
+    """The docstring's recurrence: h_i = h_{i-1} + a_i clamp(h_{i-1} + offset - 1, 0, 1) n_i."""
+    octs = _ref_octaves(params)
+    h = perlin3(pts * octs[0][0], p)
+    for f, a in octs[1:]:
+        h = h + a * np.clip(h + params.offset - 1.0, 0.0, 1.0) * perlin3(pts * f, p)
+    return np.clip(h / sum(a for _, a in octs), -1.0, 1.0)
+
+
+def _ref_ridged(pts: np.ndarray, p: np.ndarray, params: FractalParams) -> np.ndarray:
+    """Musgrave's ridged multifractal as the docstring states it, mapped to [-1, 1]."""
+    octs = _ref_octaves(params)
+    total, prev = np.zeros(pts.shape[0]), None
+    for f, a in octs:
+        s = (params.offset - np.abs(perlin3(pts * f, p))) ** 2
+        if prev is not None:
+            s = s * np.clip(params.gain * prev, 0.0, 1.0)
+        total += a * s
+        prev = s
+    bound = max(params.offset, abs(params.offset - 1.0)) ** 2
+    return np.clip(2.0 * total / (bound * sum(a for _, a in octs)) - 1.0, -1.0, 1.0)
+
+
+@pytest.mark.parametrize("params", PARAM_SETS, ids=range(len(PARAM_SETS)))
+def test_multifractals_match_their_formulas(perm, params):
+    pts = np.random.default_rng(53).uniform(-3, 3, (5000, 3))
+    # pow vs repeated multiplication of the scale factors: equal to rounding only.
+    np.testing.assert_allclose(hetero(pts, perm, params), _ref_hetero(pts, perm, params), atol=1e-9)
+    np.testing.assert_allclose(ridged(pts, perm, params), _ref_ridged(pts, perm, params), atol=1e-9)
+
+
+def _umbrella_roughness(h: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """|h_v - mean of its neighbours| per vertex: a discrete Laplacian, blind to slope."""
+    s = np.zeros_like(h)
+    c = np.zeros_like(h)
+    np.add.at(s, edges[:, 0], h[edges[:, 1]])
+    np.add.at(s, edges[:, 1], h[edges[:, 0]])
+    np.add.at(c, edges[:, 0], 1.0)
+    np.add.at(c, edges[:, 1], 1.0)
+    return np.abs(h - s / c)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("frequency", [1.0, 2.0])
+def test_hetero_lowlands_smoother_than_highlands(sphere6, seed, frequency):
+    v, edges = sphere6
+    p = rng.permutation(seed, "terrain", 0)
+    params = FractalParams(frequency=frequency)
+
+    def low_high_ratios(h):
+        a, b = h[edges[:, 0]], h[edges[:, 1]]
+        step = np.abs(a - b)
+        low, high = (a < -0.1) & (b < -0.1), (a > 0.1) & (b > 0.1)
+        assert low.sum() > 1000 and high.sum() > 1000
+        rough = _umbrella_roughness(h, edges)
+        return step[high].mean() / step[low].mean(), rough[h > 0.1].mean() / rough[h < -0.1].mean()
+
+    step_ratio, rough_ratio = low_high_ratios(hetero(v, p, params))
+    # Per-edge height steps mix in the large-scale slope, so the contrast is modest...
+    assert step_ratio > 1.05
+    # ... the Laplacian isolates the small-scale detail: measured 3.5 to 6.5.
+    assert rough_ratio > 2.0
+    # Control: plain fBm has no such asymmetry (measured 0.97 to 1.03), so the
+    # contrast comes from the multifractal, not from the measure.
+    _, fbm_ratio = low_high_ratios(fbm(v, p, params))
+    assert 0.8 < fbm_ratio < 1.25
+
+
+def test_hetero_adds_no_detail_below_sea_level(perm):
+    """With offset 1 an octave's weight is clamp(h, 0, 1): where the first octave is
+    negative nothing is ever added, so the lowlands are the bare first octave."""
+    pts = np.random.default_rng(41).uniform(-3, 3, (20_000, 3))
+    params = FractalParams(frequency=1.5)
+    n0 = perlin3(pts * 1.5, perm)
+    h = hetero(pts, perm, params)
+    norm = sum(0.5**i for i in range(params.octaves))
+    low = n0 < 0
+    assert low.mean() > 0.3
+    np.testing.assert_allclose(h[low], n0[low] / norm, rtol=0, atol=1e-15)
+    assert np.mean(np.abs(h[~low] - n0[~low] / norm) > 1e-6) > 0.9
+
+
+def test_ridged_single_octave_closed_form(perm):
+    pts = np.random.default_rng(43).uniform(-3, 3, (20_000, 3))
+    n = perlin3(pts, perm)
+    out = ridged(pts, perm, FractalParams(octaves=1))
+    np.testing.assert_allclose(out, 2.0 * (1.0 - np.abs(n)) ** 2 - 1.0, rtol=0, atol=1e-15)
+    # Ridge crests are where the noise crosses zero: the maximum 1 on the lattice.
+    lattice = np.random.default_rng(44).integers(-50, 50, (100, 3)).astype(np.float64)
+    assert np.all(ridged(lattice, perm, FractalParams(octaves=1)) == 1.0)
+
+
+@pytest.mark.parametrize("frequency", [1.0, 2.0])
+def test_ridged_high_values_follow_zero_crossings(perm, frequency):
+    pts = np.random.default_rng(47).uniform(-4, 4, (100_000, 3))
+    n0 = np.abs(perlin3(pts * frequency, perm))
+    r = ridged(pts, perm, FractalParams(frequency=frequency))
+    top = r >= np.quantile(r, 0.95)
+    bottom = r <= np.quantile(r, 0.05)
+    # Measured: mean |n0| about 0.03 on the top 5 %, 0.22 overall.
+    assert n0[top].mean() < 0.25 * n0.mean()
+    assert n0[bottom].mean() > n0.mean()
+    assert np.corrcoef(r, -n0)[0, 1] > 0.7
+
+
+# --- terrain height ------------------------------------------------------------------
+
+
+def test_heights_default_terrain():
+    lv = icosphere_levels([4, 5])
+    terrain = Preset().terrain
+    h5 = heights(lv[5].vertices, terrain, 1)
+    assert h5.shape == (lv[5].vertices.shape[0],)
+    assert np.all((h5 >= -1.0) & (h5 <= 1.0))
+    assert h5.std() > 0.1
+    assert np.mean(np.abs(h5) == 1.0) < 0.05
+    # Deterministic, and shared LOD vertices get bit-identical heights.
+    assert heights(lv[5].vertices, terrain, 1).tobytes() == h5.tobytes()
+    h4 = heights(lv[4].vertices, terrain, 1)
+    assert h4.tobytes() == h5[: h4.shape[0]].tobytes()
+    # The seed changes the terrain.
+    for seed in (2, 12345):
+        other = heights(lv[5].vertices, terrain, seed)
+        assert np.all((other >= -1.0) & (other <= 1.0))
+        assert np.mean(other != h5) > 0.95
