@@ -10,13 +10,23 @@ emissive above 1 split into emissiveFactor and KHR_materials_emissive_strength.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from .preset.colors import srgb_to_linear
-from .preset.model import PhongMaterial
+from .preset.model import BUILTIN_MATERIALS, PhongMaterial, Preset
 
 F0_DIELECTRIC = 0.04
+
+
+@dataclass(frozen=True)
+class Texture:
+    """An image a material uses: the file's bytes as given (PNG or JPEG)."""
+
+    name: str
+    data: bytes
+    mime: str
 
 
 @dataclass(frozen=True)
@@ -39,13 +49,22 @@ class Material:
     vertex_colors: bool = False
     base: str | None = None
     overrides: tuple[str, ...] = ()
+    texture: Texture | None = None
 
     @property
     def blended(self) -> bool:
         return self.opacity < 1.0
 
 
-def from_preset(name: str, m: PhongMaterial, *, vertex_colors: bool = False) -> Material:
+def from_preset(
+    name: str,
+    m: PhongMaterial,
+    *,
+    vertex_colors: bool = False,
+    base: str | None = None,
+    overrides: tuple[str, ...] = (),
+    texture: Texture | None = None,
+) -> Material:
     """A Material from a preset's sRGB-authored PhongMaterial."""
 
     def lin(c: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -61,7 +80,68 @@ def from_preset(name: str, m: PhongMaterial, *, vertex_colors: bool = False) -> 
         emissive=emissive,  # type: ignore[arg-type]
         opacity=float(m.opacity),
         vertex_colors=vertex_colors,
+        base=base,
+        overrides=overrides,
+        texture=texture,
     )
+
+
+# Preset keys to Material fields: emissive_strength folds into emissive.
+_FIELD_OF_KEY = {"emissive_strength": "emissive"}
+
+
+def effective_phong(preset: Preset, name: str) -> PhongMaterial:
+    """Every Phong parameter of material ``name``: its base's, then its own keys.
+
+    A declaration without ``base`` starts from the built-in of the same name
+    (or the PhongMaterial defaults). References were checked at load time.
+    """
+    decl = preset.materials.get(name)
+    if decl is not None and decl.base is not None:
+        start = effective_phong(preset, decl.base)
+    else:
+        start = BUILTIN_MATERIALS.get(name, PhongMaterial())
+    return start.model_copy(update=decl.overrides() if decl is not None else {})
+
+
+def read_texture(source_dir: Path | None, rel: str) -> Texture:
+    """The texture file ``rel`` (checked when the preset was loaded) as a Texture."""
+    path = Path(source_dir or ".") / rel
+    data = path.read_bytes()
+    mime = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else "image/jpeg"
+    return Texture(Path(rel).name, data, mime)
+
+
+def resolve_materials(
+    preset: Preset, used: dict[str, bool], source_dir: Path | None = None
+) -> dict[str, Material]:
+    """The flattened Materials that meshes use, with the bases they specialise.
+
+    used: material name -> whether a mesh with vertex colours uses it.
+    Returned in dependency order (every base before its instances), then by name.
+    """
+    names: dict[str, int] = {}
+
+    def visit(name: str, depth: int) -> None:
+        decl = preset.materials.get(name)
+        names[name] = max(names.get(name, 0), depth)
+        if decl is not None and decl.base is not None:
+            visit(decl.base, depth - 1)
+
+    for name in used:
+        visit(name, 0)
+    out: dict[str, Material] = {}
+    for name in sorted(names, key=lambda n: (names[n], n)):
+        decl = preset.materials.get(name)
+        phong = effective_phong(preset, name)
+        base = decl.base if decl is not None else None
+        overrides = ()
+        if base is not None and decl is not None:
+            overrides = tuple(sorted({_FIELD_OF_KEY.get(k, k) for k in decl.overrides()}))
+        texture = read_texture(source_dir, phong.texture) if phong.texture else None
+        out[name] = from_preset(name, phong, vertex_colors=used.get(name, False), base=base,
+                                overrides=overrides, texture=texture)  # fmt: skip
+    return out
 
 
 def roughness(shininess: float) -> float:

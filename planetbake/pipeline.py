@@ -16,7 +16,7 @@ import numpy as np
 from . import __version__
 from .geometry.icosphere import Icosphere, icosphere_levels
 from .geometry.mesh import TriMesh, face_normals, flat_shade, make_mesh, normalize
-from .materials import from_preset
+from .materials import resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
 from .scene import MeshNode, Scene
@@ -127,19 +127,21 @@ def screen_coverage(levels: tuple[int, ...]) -> tuple[float, ...]:
 
 
 def _stage_assemble(preset: Preset, st: BakeState) -> None:
-    materials = {"terrain": from_preset("terrain", preset.materials.terrain, vertex_colors=True)}
+    used = {preset.assign.terrain: True}
+    if st.ocean is not None:
+        used.setdefault(preset.assign.ocean, False)
+    materials = resolve_materials(preset, used, preset.source_dir)
     planet = MeshNode(
         name="planet",
         mesh=st.planet_lods[0],
-        material="terrain",
+        material=preset.assign.terrain,
         lods=tuple(st.planet_lods[1:]),
         coverage=screen_coverage(preset.planet.lods) if len(st.planet_lods) > 1 else (),
         levels=tuple(preset.planet.lods),
     )
     nodes = [planet]
     if st.ocean is not None:
-        materials["ocean"] = from_preset("ocean", preset.materials.ocean)
-        nodes.append(MeshNode("ocean", st.ocean, "ocean", levels=(preset.ocean.level,)))
+        nodes.append(MeshNode("ocean", st.ocean, preset.assign.ocean, levels=(preset.ocean.level,)))
     metadata = {
         "generator": f"planetbake {__version__}",
         "seed": preset.seed,

@@ -71,4 +71,4 @@ def test_schema_command_is_json_schema() -> None:
 def test_canonical_round_trip() -> None:
     for name in builtin_names():
         p = load_preset(builtin_path(name))
-        assert Preset.model_validate(p.canonical()) == p
+        assert Preset.model_validate(p.canonical()).canonical() == p.canonical()

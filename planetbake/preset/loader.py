@@ -18,6 +18,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import PresetError
+from ..images import image_size
 from .model import Preset
 
 Path_ = tuple[str | int, ...]
@@ -101,6 +102,10 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
     if kind == "missing":
         return PresetError("required key is missing", file=file,
                            line=_line_for(path[:-1], lines, value=False), key=_dotted(path))  # fmt: skip
+    if kind == "reference":
+        path = tuple(err["ctx"]["path"])
+        return PresetError(err["msg"], file=file, line=_line_for(path, lines, value=True),
+                           key=_dotted(path))  # fmt: skip
     message = err["msg"].removeprefix("Value error, ")
     if kind == "too_short":
         message = f"needs at least {err['ctx']['min_length']} entry (got none)"
@@ -114,9 +119,18 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
 
 
 def load_preset_text(
-    text: str, file: str = "<preset>", *, default_name: str | None = None
+    text: str,
+    file: str = "<preset>",
+    *,
+    default_name: str | None = None,
+    source_dir: Path | None = None,
+    allow_external_textures: bool = False,
 ) -> Preset:
-    """Parse and validate preset YAML ``text``; ``file`` names it in errors."""
+    """Parse and validate preset YAML ``text``; ``file`` names it in errors.
+
+    Texture paths are relative to ``source_dir`` (the preset file's folder) and
+    must stay inside it unless ``allow_external_textures``.
+    """
     try:
         loader = yaml.SafeLoader(text)
         try:
@@ -142,9 +156,40 @@ def load_preset_text(
     if default_name is not None and "name" not in data:
         data = {"name": default_name, **data}
     try:
-        return Preset.model_validate(data)
+        preset = Preset.model_validate(data)
     except ValidationError as exc:
         raise _error_from_validation(exc, lines, file) from None
+    folder = (source_dir or Path.cwd()).resolve()
+    _check_textures(preset, folder, allow_external_textures, lines, file)
+    preset._source_dir = folder
+    return preset
+
+
+def _check_textures(
+    preset: Preset, folder: Path, allow_external: bool, lines: dict[Path_, int], file: str
+) -> None:
+    """PresetError for a texture that is missing, not an image, or outside ``folder``."""
+    for name, decl in preset.materials.items():
+        if decl.texture is None:
+            continue
+        key: Path_ = ("materials", name, "texture")
+
+        def fail(message: str, key: Path_ = key) -> PresetError:
+            return PresetError(message, file=file, line=_line_for(key, lines, value=True),
+                               key=_dotted(key))  # fmt: skip
+
+        path = (folder / decl.texture).resolve()
+        if not allow_external and not path.is_relative_to(folder):
+            raise fail(f"texture {decl.texture!r} is outside the preset's folder "
+                       "(--allow-external-textures permits it)")  # fmt: skip
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            raise fail(f"texture file {decl.texture!r} not found") from None
+        except OSError as exc:
+            raise fail(f"texture file {decl.texture!r} cannot be read: {exc.strerror}") from None
+        if image_size(data) is None:
+            raise fail(f"texture file {decl.texture!r} is not a readable PNG or JPEG image")
 
 
 def _default_name(stem: str) -> str:
@@ -153,7 +198,7 @@ def _default_name(stem: str) -> str:
     return name or "preset"
 
 
-def load_preset(path: str | Path) -> Preset:
+def load_preset(path: str | Path, *, allow_external_textures: bool = False) -> Preset:
     """Load the preset file at ``path``; its name defaults to the file stem."""
     p = Path(path)
     try:
@@ -164,7 +209,13 @@ def load_preset(path: str | Path) -> Preset:
         raise PresetError("is a folder, not a preset file", file=str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise PresetError(f"cannot read preset: {exc}", file=str(path)) from None
-    return load_preset_text(text, str(path), default_name=_default_name(p.stem))
+    return load_preset_text(
+        text,
+        str(path),
+        default_name=_default_name(p.stem),
+        source_dir=p.parent,
+        allow_external_textures=allow_external_textures,
+    )
 
 
 def _builtin_dir() -> Path:
@@ -209,7 +260,9 @@ def with_overrides(
     if formats:
         data["output"]["formats"] = list(dict.fromkeys(formats))
     try:
-        return Preset.model_validate(data)
+        out = Preset.model_validate(data)
     except ValidationError as exc:
         flag = "--lod" if lod is not None and "lods" in str(exc) else "--seed"
         raise PresetError(exc.errors(include_url=False)[0]["msg"], file=flag) from None
+    out._source_dir = preset.source_dir
+    return out

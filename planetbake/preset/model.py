@@ -7,6 +7,8 @@ planet radii unless a field says otherwise; colours are authored in sRGB.
 
 from __future__ import annotations
 
+import difflib
+from pathlib import Path
 from typing import Annotated, Literal
 
 from pydantic import (
@@ -14,10 +16,13 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     Strict,
     WithJsonSchema,
     field_validator,
+    model_validator,
 )
+from pydantic_core import PydanticCustomError
 
 from .colors import parse_color
 
@@ -173,7 +178,7 @@ class Ocean(_Frozen):
 
 
 class PhongMaterial(_Frozen):
-    """Phong-style parameters (the paper's section 2)."""
+    """Phong-style parameters (the paper's section 2), every one set."""
 
     diffuse: Color = Field((1.0, 1.0, 1.0), description="Diffuse colour (times vertex colour)")
     ambient: Color = Field((0.0, 0.0, 0.0), description="Ambient colour (kept in extras)")
@@ -182,19 +187,58 @@ class PhongMaterial(_Frozen):
     emissive: Color = Field((0.0, 0.0, 0.0), description="Emissive colour")
     emissive_strength: Float = Field(1.0, ge=0, le=1000, description="Multiplies emissive")
     opacity: Float = Field(1.0, ge=0, le=1, description="1 opaque; below 1 alpha-blended")
-
-
-def _ocean_material() -> PhongMaterial:
-    return PhongMaterial(
-        diffuse=(0.12, 0.35, 0.65), specular=(0.6, 0.6, 0.6), shininess=120.0, opacity=0.7
+    texture: str | None = Field(
+        None, description="PNG or JPEG, relative to the preset file (multiplies diffuse)"
     )
 
 
-class Materials(_Frozen):
-    """The materials the planet's meshes use."""
+PHONG_FIELDS = tuple(PhongMaterial.model_fields)
 
-    terrain: PhongMaterial = Field(default_factory=PhongMaterial)
-    ocean: PhongMaterial = Field(default_factory=_ocean_material)
+# The built-in materials every preset can use without declaring them.
+BUILTIN_MATERIALS: dict[str, PhongMaterial] = {
+    "terrain": PhongMaterial(specular=(0.1, 0.1, 0.1), shininess=16.0),
+    "ocean": PhongMaterial(
+        diffuse=(0.12, 0.35, 0.65), specular=(0.6, 0.6, 0.6), shininess=120.0, opacity=0.7
+    ),
+    "foliage": PhongMaterial(diffuse=(0.29, 0.54, 0.23), specular=(0.06, 0.06, 0.06), shininess=8),
+    "bark": PhongMaterial(diffuse=(0.42, 0.29, 0.18), specular=(0.03, 0.03, 0.03), shininess=4),
+    "rock": PhongMaterial(diffuse=(0.54, 0.52, 0.5), specular=(0.12, 0.12, 0.12), shininess=10),
+    "cloud": PhongMaterial(
+        diffuse=(1.0, 1.0, 1.0), specular=(0.0, 0.0, 0.0), shininess=2, opacity=0.85
+    ),  # fmt: skip
+    "ring": PhongMaterial(diffuse=(0.72, 0.66, 0.56), specular=(0.1, 0.1, 0.1), shininess=6),
+}
+
+MaterialName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,63}$")]
+
+
+class MaterialDecl(_Frozen):
+    """A material a preset declares: a base material, or an instance of ``base``.
+
+    Only the keys given are set; the rest come from ``base`` (an instance), from
+    the built-in of the same name, or from the PhongMaterial defaults.
+    """
+
+    base: MaterialName | None = Field(None, description="Make this an instance of that material")
+    diffuse: Color | None = None
+    ambient: Color | None = None
+    specular: Color | None = None
+    shininess: Float | None = Field(None, ge=0, le=10000)
+    emissive: Color | None = None
+    emissive_strength: Float | None = Field(None, ge=0, le=1000)
+    opacity: Float | None = Field(None, ge=0, le=1)
+    texture: str | None = Field(None, min_length=1, description="PNG or JPEG, relative path")
+
+    def overrides(self) -> dict:
+        """The Phong keys this declaration sets, with their values."""
+        return {k: getattr(self, k) for k in PHONG_FIELDS if getattr(self, k) is not None}
+
+
+class Assign(_Frozen):
+    """Which material (or instance) each generated mesh uses."""
+
+    terrain: MaterialName = "terrain"
+    ocean: MaterialName = "ocean"
 
 
 class Output(_Frozen):
@@ -220,9 +264,58 @@ class Preset(_Frozen):
     terrain: Terrain = Field(default_factory=Terrain)
     palette: Palette = Field(default_factory=Palette)
     ocean: Ocean = Field(default_factory=Ocean)
-    materials: Materials = Field(default_factory=Materials)
+    materials: dict[MaterialName, MaterialDecl] = Field(
+        default_factory=dict,
+        description="Materials and instances by name; built-ins: " + ", ".join(BUILTIN_MATERIALS),
+    )
+    assign: Assign = Field(default_factory=Assign)
     output: Output = Field(default_factory=Output)
+
+    _source_dir: Path | None = PrivateAttr(default=None)
+
+    @property
+    def source_dir(self) -> Path | None:
+        """The folder of the preset file (textures are relative to it), if loaded from one."""
+        return self._source_dir
+
+    @model_validator(mode="after")
+    def _references(self) -> Preset:
+        for path, message in material_reference_problems(self):
+            raise PydanticCustomError("reference", message, {"path": path})
+        return self
 
     def canonical(self) -> dict:
         """The preset as plain JSON data (every default filled in)."""
         return self.model_dump(mode="json")
+
+
+def material_reference_problems(preset: Preset) -> list[tuple[tuple, str]]:
+    """(key path, message) for every unknown material name or instance cycle."""
+    known = set(BUILTIN_MATERIALS) | set(preset.materials)
+    problems: list[tuple[tuple, str]] = []
+
+    def unknown(name: str) -> str:
+        close = difflib.get_close_matches(name, sorted(known), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else f"; known: {', '.join(sorted(known))}"
+        return f"unknown material {name!r}{hint}"
+
+    for name, decl in preset.materials.items():
+        if decl.base is None:
+            continue
+        if decl.base not in known:
+            problems.append((("materials", name, "base"), unknown(decl.base)))
+            continue
+        chain, cur = [name], decl.base
+        while cur is not None:
+            if cur in chain:
+                loop = " -> ".join([*chain[chain.index(cur) :], cur])
+                problems.append((("materials", name, "base"), f"instances form a cycle: {loop}"))
+                break
+            chain.append(cur)
+            nxt = preset.materials.get(cur)
+            cur = nxt.base if nxt is not None else None
+    for role in Assign.model_fields:
+        name = getattr(preset.assign, role)
+        if name not in known:
+            problems.append((("assign", role), unknown(name)))
+    return problems

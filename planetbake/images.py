@@ -1,0 +1,56 @@
+"""Small image helpers: recognise PNG/JPEG and read their size; encode PNG.
+
+Pure functions on bytes and arrays; deterministic (fixed zlib level, no
+timestamps or text chunks).
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def image_size(data: bytes) -> tuple[str, int, int] | None:
+    """(mime type, width, height) of a PNG or baseline/progressive JPEG, else None."""
+    if data[:8] == PNG_MAGIC and len(data) >= 24 and data[12:16] == b"IHDR":
+        w, h = struct.unpack(">II", data[16:24])
+        return ("image/png", w, h) if w and h else None
+    if data[:3] == b"\xff\xd8\xff":
+        i = 2
+        while i + 9 < len(data):
+            if data[i] != 0xFF:
+                return None
+            marker = data[i + 1]
+            if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7:
+                i += 2
+                continue
+            (length,) = struct.unpack(">H", data[i + 2 : i + 4])
+            if 0xC0 <= marker <= 0xCF and marker not in (0xC4, 0xC8, 0xCC):
+                h, w = struct.unpack(">HH", data[i + 5 : i + 9])
+                return ("image/jpeg", w, h) if w and h else None
+            i += 2 + length
+    return None
+
+
+def encode_png(rgb: np.ndarray) -> bytes:
+    """PNG bytes of an (h, w, 3) or (h, w, 4) uint8 image."""
+    img = np.ascontiguousarray(rgb, dtype=np.uint8)
+    h, w, c = img.shape
+    color_type = {3: 2, 4: 6}[c]
+    rows = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * c)], axis=1)
+
+    def chunk(tag: bytes, payload: bytes) -> bytes:
+        crc = zlib.crc32(tag + payload) & 0xFFFFFFFF
+        return struct.pack(">I", len(payload)) + tag + payload + struct.pack(">I", crc)
+
+    header = struct.pack(">IIBBBBB", w, h, 8, color_type, 0, 0, 0)
+    return (
+        PNG_MAGIC
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(rows.tobytes(), 9))
+        + chunk(b"IEND", b"")
+    )
