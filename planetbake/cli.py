@@ -68,7 +68,7 @@ def main() -> None:
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Override the preset's seed.")
 @click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
 @click.option(
-    "--format", "formats", multiple=True, type=click.Choice(["glb", "gltf"]),
+    "--format", "formats", multiple=True, type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
     help="Output format (repeatable); default from the preset.",
 )  # fmt: skip
 @quiet_option

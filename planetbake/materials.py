@@ -124,7 +124,7 @@ def resolve_materials(
 
     def visit(name: str, depth: int) -> None:
         decl = preset.materials.get(name)
-        names[name] = max(names.get(name, 0), depth)
+        names[name] = min(names.get(name, 0), depth)  # bases sort first
         if decl is not None and decl.base is not None:
             visit(decl.base, depth - 1)
 

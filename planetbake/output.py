@@ -22,6 +22,7 @@ from .scene import Scene
 from .writers import write
 
 MANIFEST = "manifest.json"
+PER_LOD_FORMATS = ("glb", "gltf")  # USD carries its LODs as variants
 
 
 @dataclass(frozen=True)
@@ -36,14 +37,15 @@ class WriteResult:
 def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
     """Every output file of ``scene`` as bytes, by relative path, sorted.
 
-    The main ``planet`` file holds the whole scene with MSFT_lod; with
-    ``output.lod_files`` each LOD is also its own ``planet_LOD<i>`` file.
+    The main ``planet`` file holds the whole scene (glTF: LODs through MSFT_lod;
+    USD: a 'lod' variant set). With ``output.lod_files`` the glTF formats also
+    write each LOD as its own ``planet_LOD<i>`` file, for engines without MSFT_lod.
     """
     files: dict[str, bytes] = {}
     planet = scene.node("planet")
     for fmt in preset.output.formats:
         files.update(write(fmt, scene, "planet"))
-        if preset.output.lod_files:
+        if preset.output.lod_files and fmt in PER_LOD_FORMATS:
             for i in range(len(planet.chain)):
                 files.update(write(fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
     return dict(sorted(files.items()))

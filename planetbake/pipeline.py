@@ -145,7 +145,9 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
     metadata = {
         "generator": f"planetbake {__version__}",
         "seed": preset.seed,
-        "preset": preset.canonical(),
+        # Everything that shapes the geometry; not `output`, so a glb's bytes
+        # do not depend on which other formats were written beside it.
+        "preset": {k: v for k, v in preset.canonical().items() if k != "output"},
     }
     st.scene = Scene(preset.name, tuple(nodes), materials, metadata)
 

@@ -47,7 +47,7 @@ def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
     folder = _bake(tmp_path)
     manifest = json.loads((folder / "manifest.json").read_text())
     listed = {f["path"]: f for f in manifest["files"]}
-    on_disk = {p.name for p in folder.iterdir()} - {"manifest.json"}
+    on_disk = set(tree(folder)) - {"manifest.json"}
     assert set(listed) == on_disk
     for name, entry in listed.items():
         data = (folder / name).read_bytes()

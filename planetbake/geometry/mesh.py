@@ -20,12 +20,14 @@ class TriMesh:
     normals:   (n, 3) float32, unit length.
     colors:    (n, 3) float32 linear RGB in [0, 1], or None.
     indices:   (m, 3) uint32 into positions, or None for a triangle soup (n = 3 m).
+    uvs:       (n, 2) float32 texture coordinates (glTF convention: v down), or None.
     """
 
     positions: np.ndarray
     normals: np.ndarray
     colors: np.ndarray | None = None
     indices: np.ndarray | None = None
+    uvs: np.ndarray | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -49,6 +51,7 @@ def make_mesh(
     normals: np.ndarray,
     colors: np.ndarray | None = None,
     indices: np.ndarray | None = None,
+    uvs: np.ndarray | None = None,
 ) -> TriMesh:
     """Build a TriMesh with the canonical dtypes, read-only arrays."""
     arrays = [
@@ -56,6 +59,7 @@ def make_mesh(
         np.ascontiguousarray(normals, dtype=np.float32),
         None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
         None if indices is None else np.ascontiguousarray(indices, dtype=np.uint32),
+        None if uvs is None else np.ascontiguousarray(uvs, dtype=np.float32),
     ]
     for a in arrays:
         if a is not None:

@@ -244,10 +244,15 @@ class Assign(_Frozen):
 class Output(_Frozen):
     """What files a bake writes."""
 
-    formats: tuple[Literal["glb", "gltf"], ...] = Field(
-        ("glb",), min_length=1, description="glb: binary glTF; gltf: JSON + .bin"
+    formats: tuple[Literal["glb", "gltf", "usdc", "usda", "usdz"], ...] = Field(
+        ("glb", "usdc"),
+        min_length=1,
+        description="glb: binary glTF; gltf: JSON + .bin; usdc / usda: USD layers "
+        "(binary / text, assets in assets/); usdz: one USD package",
     )
-    lod_files: Bool = Field(True, description="Also write planet_LOD<i> files, one per LOD")
+    lod_files: Bool = Field(
+        True, description="glTF formats: also write planet_LOD<i> files, one per LOD"
+    )
 
 
 class Preset(_Frozen):

@@ -27,3 +27,4 @@ def write(fmt: str, scene: Scene, stem: str) -> dict[str, bytes]:
 
 
 from . import gltf  # noqa: E402,F401  (registers glb and gltf)
+from . import usd as usd  # noqa: E402,F401  (registers usda, usdc, usdz)

@@ -1,0 +1,374 @@
+"""USD writer: .usda or .usdc layers, or one .usdz package.
+
+Layout (every asset path relative, every layer a stage of its own with upAxis Y,
+metersPerUnit 1 and a default prim, so a studio can reference any of them)::
+
+    {stem}.{ext}                      /<Scene> Xform, kind assembly; one child per
+                                      scene node, kind component, referencing:
+    assets/{stem}_{node}.{ext}        /<node> (component): Materials scope + Geom/mesh,
+                                      a 'lod' variant set LOD0.. when the node has LODs
+    assets/{stem}_materials.{ext}     /Materials: every scene material, UsdPreviewSurface
+
+Each asset layer references the materials layer into its own ``Materials`` scope, so
+the asset is self-contained (its binding stays inside its namespace) while every
+material is authored once. A material instance specializes its base and authors only
+its overrides. ``.usdz`` packages the .usdc layers above, main layer first.
+
+pxr is imported inside the functions: importing this module must stay cheap.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..geometry.mesh import TriMesh
+from ..materials import Material, roughness
+from ..scene import MeshNode, Scene
+from . import register
+
+LOD_SET = "lod"
+SURFACE = "PreviewSurface"
+READER = "DisplayColorReader"
+
+# Material field -> (UsdPreviewSurface input, Sdr type name, value of a Material).
+_INPUTS = {
+    "diffuse": ("diffuseColor", "Color3f", lambda m: m.diffuse),
+    "specular": ("specularColor", "Color3f", lambda m: m.specular),
+    "shininess": ("roughness", "Float", lambda m: roughness(m.shininess)),
+    "emissive": ("emissiveColor", "Color3f", lambda m: m.emissive),
+    "opacity": ("opacity", "Float", lambda m: m.opacity),
+}
+# Material fields without a UsdPreviewSurface input, kept in the prim's customData.
+_CUSTOM = ("ambient", "shininess")
+
+
+def _identifier(name: str) -> str:
+    from pxr import Tf
+
+    return Tf.MakeValidIdentifier(name)
+
+
+def layer_paths(scene: Scene, stem: str, ext: str) -> dict[str, str]:
+    """Relative file path of every layer: '' the main one, '@materials' the materials
+    layer, node names their asset layers."""
+    paths = {"": f"{stem}.{ext}", "@materials": f"assets/{stem}_materials.{ext}"}
+    for node in scene.nodes:
+        paths[node.name] = f"assets/{stem}_{_identifier(node.name)}.{ext}"
+    if len(set(paths.values())) != len(paths):
+        raise ValueError(f"scene {scene.name!r}: node names give clashing USD layer names")
+    return paths
+
+
+def _stage_metadata(stage, default_prim: str) -> None:
+    """upAxis Y, metersPerUnit 1 and the default prim (a root prim's name)."""
+    from pxr import UsdGeom
+
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.LinearUnits.meters)
+    stage.GetRootLayer().defaultPrim = default_prim
+
+
+# --- materials ------------------------------------------------------------------
+
+
+def _set_input(shader, field: str, m: Material) -> None:
+    from pxr import Gf, Sdf
+
+    name, type_name, get = _INPUTS[field]
+    value = get(m)
+    value = Gf.Vec3f(*value) if type_name == "Color3f" else float(value)
+    shader.CreateInput(name, getattr(Sdf.ValueTypeNames, type_name)).Set(value)
+
+
+def _connect_vertex_colors(stage, material_path, shader) -> None:
+    """diffuseColor <- UsdPrimvarReader_float3('displayColor'), the only way vertex
+    colours reach UsdPreviewSurface renderers."""
+    from pxr import Sdf, UsdShade
+
+    reader = UsdShade.Shader.Define(stage, material_path.AppendChild(READER))
+    reader.CreateIdAttr("UsdPrimvarReader_float3")
+    # Sdr declares varname as a string (older docs and the old compliance checker
+    # used a token); the ShaderSdrCompliance validator wants the Sdr type.
+    reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("displayColor")
+    out = reader.CreateOutput("result", Sdf.ValueTypeNames.Float3)
+    diffuse = shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
+    diffuse.ConnectToSource(out)
+
+
+def _phong_custom(prim, m: Material, fields) -> None:
+    """Phong values with no UsdPreviewSurface input; customData dictionaries compose
+    key by key, so an instance authors only the keys it overrides."""
+    from pxr import Gf
+
+    for field in fields:
+        value = getattr(m, field)
+        value = Gf.Vec3f(*value) if isinstance(value, tuple) else float(value)
+        prim.SetCustomDataByKey(f"planetbake:{field}", value)
+
+
+def _base_material(stage, path, m: Material) -> None:
+    """A Material with its own UsdPreviewSurface, every input authored."""
+    from pxr import Sdf, UsdShade
+
+    material = UsdShade.Material.Define(stage, path)
+    shader = UsdShade.Shader.Define(stage, path.AppendChild(SURFACE))
+    shader.CreateIdAttr("UsdPreviewSurface")
+    shader.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
+    for field in _INPUTS:
+        _set_input(shader, field, m)
+    if m.vertex_colors:
+        # The authored diffuseColor stays as the value a renderer falls back to.
+        _connect_vertex_colors(stage, path, shader)
+    surface = shader.CreateOutput("surface", Sdf.ValueTypeNames.Token)
+    material.CreateSurfaceOutput().ConnectToSource(surface)
+    _phong_custom(material.GetPrim(), m, _CUSTOM)
+    material.GetPrim().SetCustomDataByKey("planetbake:vertexColors", bool(m.vertex_colors))
+
+
+def _instance_material(stage, path, m: Material, base: Material, base_path) -> None:
+    """A Material specializing ``base_path``: it authors only ``m.overrides`` (and a
+    vertex-colour switch when it differs from its base); the rest composes."""
+    from pxr import Sdf, UsdShade
+
+    material = UsdShade.Material.Define(stage, path)
+    material.SetBaseMaterialPath(base_path)
+    shader = UsdShade.Shader(stage.OverridePrim(path.AppendChild(SURFACE)))
+    for field in m.overrides:
+        if field in _INPUTS:
+            _set_input(shader, field, m)
+    _phong_custom(material.GetPrim(), m, [f for f in _CUSTOM if f in m.overrides])
+    if m.vertex_colors != base.vertex_colors:
+        material.GetPrim().SetCustomDataByKey("planetbake:vertexColors", m.vertex_colors)
+        if m.vertex_colors:
+            _connect_vertex_colors(stage, path, shader)
+        else:
+            # An explicit empty connection list hides the base's primvar reader.
+            diffuse = shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f)
+            diffuse.GetAttr().SetConnections([])
+
+
+def _write_materials(path: Path, scene: Scene) -> None:
+    """/Materials with one UsdShade.Material per scene material, in scene order."""
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.CreateNew(str(path))
+    root = UsdGeom.Scope.Define(stage, "/Materials").GetPath()
+    _stage_metadata(stage, "Materials")
+    for m in scene.materials.values():
+        mpath = root.AppendChild(_identifier(m.name))
+        if m.base is None:
+            _base_material(stage, mpath, m)
+            continue
+        if m.base not in scene.materials:
+            raise ValueError(f"material {m.name!r}: its base {m.base!r} is not in the scene")
+        base = scene.materials[m.base]
+        _instance_material(stage, mpath, m, base, root.AppendChild(_identifier(base.name)))
+    stage.GetRootLayer().Save()
+
+
+# --- meshes ---------------------------------------------------------------------
+
+
+def mesh_arrays(mesh: TriMesh) -> dict[str, np.ndarray]:
+    """The USD arrays of a TriMesh: points, normals (n, 3) float32; faceVertexCounts
+    (m,) and faceVertexIndices (3 m,) int32; displayColor (n, 3) float32 when the
+    mesh has colours. Soups index their points in order."""
+    points = np.ascontiguousarray(mesh.positions, dtype=np.float32)
+    if mesh.indices is None:
+        indices = np.arange(mesh.vertex_count, dtype=np.int32)
+    else:
+        indices = np.ascontiguousarray(mesh.indices.reshape(-1), dtype=np.int32)
+    out = {
+        "points": points,
+        "normals": np.ascontiguousarray(mesh.normals, dtype=np.float32),
+        "faceVertexCounts": np.full(mesh.face_count, 3, dtype=np.int32),
+        "faceVertexIndices": indices,
+    }
+    if mesh.colors is not None:
+        out["displayColor"] = np.ascontiguousarray(mesh.colors, dtype=np.float32)
+    return out
+
+
+def _interpolation(count: int, mesh: TriMesh) -> str:
+    """The primvar interpolation whose element count is ``count``."""
+    if count == 1:
+        return "constant"
+    if count == mesh.vertex_count:
+        return "vertex"
+    if count == mesh.face_count:
+        return "uniform"
+    if count == 3 * mesh.face_count:
+        return "faceVarying"
+    raise ValueError(f"{count} primvar elements fit no interpolation of this mesh")
+
+
+def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) -> None:
+    from pxr import UsdGeom, UsdShade, Vt
+
+    a = mesh_arrays(mesh)
+    geom = UsdGeom.Mesh.Define(stage, path)
+    geom.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    points = Vt.Vec3fArray.FromNumpy(a["points"])
+    geom.CreatePointsAttr(points)
+    geom.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(a["faceVertexCounts"]))
+    geom.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(a["faceVertexIndices"]))
+    # One normal per point in both layouts (a soup's points are its corners).
+    geom.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(a["normals"]))
+    geom.SetNormalsInterpolation(_interpolation(len(a["normals"]), mesh))
+    # The float32 min and max of the points, in C++ (8x faster than numpy's axis-0 min/max).
+    geom.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
+    if "displayColor" in a:
+        colors = a["displayColor"]
+        primvar = geom.CreateDisplayColorPrimvar(_interpolation(len(colors), mesh))
+        primvar.Set(Vt.Vec3fArray.FromNumpy(colors))
+    else:
+        # Viewers and Unity's default import read displayColor, not the material.
+        diffuse = np.array([material.diffuse], dtype=np.float32)
+        geom.CreateDisplayColorPrimvar("constant").Set(Vt.Vec3fArray.FromNumpy(diffuse))
+        if material.blended:
+            opacity = np.array([material.opacity], dtype=np.float32)
+            geom.CreateDisplayOpacityPrimvar("constant").Set(Vt.FloatArray.FromNumpy(opacity))
+    target = UsdShade.Material(stage.GetPrimAtPath(material_path))
+    UsdShade.MaterialBindingAPI.Apply(geom.GetPrim()).Bind(target)
+
+
+def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) -> None:
+    """/<node>: kind component, Materials scope referencing ``materials_file``,
+    Geom/mesh, and for a LOD chain a 'lod' variant set with one mesh per level."""
+    from pxr import Kind, Sdf, Usd, UsdGeom, Vt
+
+    stage = Usd.Stage.CreateNew(str(path))
+    root = UsdGeom.Xform.Define(stage, "/" + _identifier(node.name))
+    prim = root.GetPrim()
+    _stage_metadata(stage, prim.GetName())
+    Usd.ModelAPI(prim).SetKind(Kind.Tokens.component)
+    if node.levels:
+        levels = Vt.IntArray.FromNumpy(np.array(node.levels, dtype=np.int32))
+        prim.SetCustomDataByKey("planetbake:levels", levels)
+    if node.coverage:
+        coverage = Vt.DoubleArray.FromNumpy(np.array(node.coverage, dtype=np.float64))
+        prim.SetCustomDataByKey("planetbake:screenCoverage", coverage)
+    materials = stage.DefinePrim(root.GetPath().AppendChild("Materials"), "Scope")
+    materials.GetReferences().AddReference(Sdf.Reference(materials_file))
+    material = scene.materials[node.material]
+    material_path = materials.GetPath().AppendChild(_identifier(material.name))
+    geom = UsdGeom.Xform.Define(stage, root.GetPath().AppendChild("Geom"))
+    mesh_path = geom.GetPath().AppendChild("mesh")
+    chain = node.chain
+    if len(chain) == 1:
+        _define_mesh(stage, mesh_path, chain[0], material, material_path)
+    else:
+        vset = prim.GetVariantSets().AddVariantSet(LOD_SET)
+        for i, mesh in enumerate(chain):
+            name = f"LOD{i}"
+            vset.AddVariant(name)
+            vset.SetVariantSelection(name)
+            with vset.GetVariantEditContext():
+                _define_mesh(stage, mesh_path, mesh, material, material_path)
+        vset.SetVariantSelection("LOD0")
+    stage.GetRootLayer().Save()
+
+
+def _write_main(path: Path, scene: Scene, paths: dict[str, str]) -> None:
+    """/<Scene> assembly with one referencing component per node.
+
+    Authored through Sdf on a stage masked to nothing, so writing it never
+    composes (and loads) the asset layers.
+    """
+    from pxr import Kind, Sdf, Usd
+
+    layer = Sdf.Layer.CreateNew(str(path))
+    root = Sdf.CreatePrimInLayer(layer, "/" + _identifier(scene.name))
+    root.specifier, root.typeName, root.kind = Sdf.SpecifierDef, "Xform", Kind.Tokens.assembly
+    for node in scene.nodes:
+        child = Sdf.PrimSpec(root, _identifier(node.name), Sdf.SpecifierDef, "Xform")
+        child.kind = Kind.Tokens.component
+        child.referenceList.Prepend(Sdf.Reference("./" + paths[node.name]))
+    layer.customLayerData = {
+        "generator": f"planetbake {__version__}",
+        "seed": int(scene.metadata.get("seed", 0)),
+        "metadata": json.dumps(scene.metadata, sort_keys=True, separators=(",", ":")),
+    }
+    stage = Usd.Stage.OpenMasked(layer, Usd.StagePopulationMask())
+    _stage_metadata(stage, root.name)
+    layer.Save()
+
+
+def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, str]:
+    """Write every layer of ``scene`` below ``folder``; returns ``layer_paths``."""
+    paths = layer_paths(scene, stem, ext)
+    (folder / "assets").mkdir(parents=True, exist_ok=True)
+    _write_materials(folder / paths["@materials"], scene)
+    materials_ref = "./" + Path(paths["@materials"]).name  # relative to assets/
+    for node in scene.nodes:
+        _write_asset(folder / paths[node.name], node, scene, materials_ref)
+    _write_main(folder / paths[""], scene, paths)
+    return paths
+
+
+def _layers_as_bytes(scene: Scene, stem: str, ext: str) -> dict[str, bytes]:
+    with tempfile.TemporaryDirectory(prefix="planetbake-usd-") as tmp:
+        paths = write_layers(scene, stem, ext, Path(tmp))
+        return {rel: (Path(tmp) / rel).read_bytes() for rel in sorted(paths.values())}
+
+
+def to_usda(scene: Scene, stem: str) -> dict[str, bytes]:
+    """``{stem}.usda`` and its ``assets/*.usda`` layers."""
+    return _layers_as_bytes(scene, stem, "usda")
+
+
+def to_usdc(scene: Scene, stem: str) -> dict[str, bytes]:
+    """``{stem}.usdc`` and its ``assets/*.usdc`` layers."""
+    return _layers_as_bytes(scene, stem, "usdc")
+
+
+def to_usdz(scene: Scene, stem: str) -> dict[str, bytes]:
+    """``{stem}.usdz``: the .usdc layers in one package, the main layer first."""
+    from pxr import Sdf, UsdUtils
+
+    with tempfile.TemporaryDirectory(prefix="planetbake-usdz-") as tmp:
+        folder = Path(tmp) / "layers"
+        paths = write_layers(scene, stem, "usdc", folder)
+        package = Path(tmp) / f"{stem}.usdz"
+        if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(folder / paths[""])), str(package)):
+            raise RuntimeError(f"{stem}.usdz: packaging failed")
+        return {f"{stem}.usdz": fixed_zip_times(package.read_bytes())}
+
+
+# 1980-01-01 00:00:00, the earliest DOS date a zip entry can hold.
+_DOS_TIME, _DOS_DATE = 0, (1 << 5) | 1
+
+
+def fixed_zip_times(data: bytes) -> bytes:
+    """``data`` (a zip) with every entry's modification time set to 1980-01-01.
+
+    Sdf's zip writer stamps entries with the wall clock; patching the fixed-size
+    fields in place keeps sizes, offsets and usdz's 64-byte alignment.
+    """
+    out = bytearray(data)
+    end = data.rfind(b"PK\x05\x06")
+    if end < 0:
+        raise ValueError("not a zip file: no end of central directory")
+    count, _, offset = struct.unpack_from("<HII", data, end + 10)
+    for _ in range(count):
+        if data[offset : offset + 4] != b"PK\x01\x02":
+            raise ValueError("zip central directory is malformed")
+        name_len, extra_len, comment_len = struct.unpack_from("<HHH", data, offset + 28)
+        (local,) = struct.unpack_from("<I", data, offset + 42)
+        if data[local : local + 4] != b"PK\x03\x04":
+            raise ValueError("zip local header is malformed")
+        struct.pack_into("<HH", out, offset + 12, _DOS_TIME, _DOS_DATE)
+        struct.pack_into("<HH", out, local + 10, _DOS_TIME, _DOS_DATE)
+        offset += 46 + name_len + extra_len + comment_len
+    return bytes(out)
+
+
+register("usda", to_usda)
+register("usdc", to_usdc)
+register("usdz", to_usdz)

@@ -1,0 +1,355 @@
+"""USD output: validator clean per LOD variant, read back equal to the Scene and the glb."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planetbake.geometry.mesh import make_mesh
+from planetbake.materials import Material, roughness
+from planetbake.pipeline import bake
+from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
+from planetbake.preset.loader import with_overrides
+from planetbake.scene import MeshNode, Scene
+from planetbake.writers import write
+from tests.test_gltf import accessor, read_glb
+
+pytest.importorskip("pxr")  # usd-core
+from pxr import Sdf, Usd, UsdGeom, UsdShade, UsdValidation  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PRESETS = ["default", *builtin_names()]
+# Indexed planet meshes too (every built-in planet is a flat-shaded soup).
+SMOOTH = {"planet": {"lods": [3, 2], "shading": "smooth"}, "ocean": {"shading": "flat"}}
+
+
+def _preset(name: str) -> Preset:
+    if name == "smooth":
+        return Preset.model_validate({"name": "smooth", **SMOOTH})
+    preset = Preset() if name == "default" else load_preset(builtin_path(name))
+    return with_overrides(preset, lod=4)
+
+
+@pytest.fixture(scope="module")
+def scenes() -> dict[str, Scene]:
+    return {name: bake(_preset(name)) for name in [*PRESETS, "smooth"]}
+
+
+def save(files: dict[str, bytes], folder: Path) -> Path:
+    """Write ``files`` below ``folder``; returns the main layer (the one at the top)."""
+    for name, data in files.items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_bytes(data)
+    (main,) = [name for name in files if "/" not in name]
+    return folder / main
+
+
+@pytest.fixture(scope="module")
+def written(scenes, tmp_path_factory) -> dict[str, Path]:
+    """Main .usdc layer of every scene, written to disk (the validators resolve files)."""
+    root = tmp_path_factory.mktemp("usd")
+    return {name: save(write("usdc", s, "planet"), root / name) for name, s in scenes.items()}
+
+
+def validation_errors(stage: Usd.Stage) -> list[str]:
+    """Every issue all of usd-core's validators report on the current variant selection."""
+    validators = UsdValidation.ValidationRegistry().GetOrLoadAllValidators()
+    issues = UsdValidation.ValidationContext(validators).Validate(stage)
+    return [f"{e.GetType().displayName} {e.GetName()}: {e.GetMessage()}" for e in issues]
+
+
+def lod_selections(stage: Usd.Stage):
+    """Yield (node prim, variant name) for every LOD variant, selecting it first (in
+    the session layer, so the shared main layer stays clean); a node without LODs
+    is yielded once with variant None."""
+    for prim in stage.GetDefaultPrim().GetChildren():
+        vset = prim.GetVariantSets().GetVariantSet("lod")
+        names = vset.GetVariantNames() if prim.GetVariantSets().HasVariantSet("lod") else []
+        assert not names or vset.GetVariantSelection() == "LOD0"  # the default
+        for name in names or [None]:
+            if name is not None:
+                with Usd.EditContext(stage, stage.GetSessionLayer()):
+                    vset.SetVariantSelection(name)
+            yield prim, name
+        if names:
+            with Usd.EditContext(stage, stage.GetSessionLayer()):
+                vset.ClearVariantSelection()
+
+
+def as_np(value) -> np.ndarray:
+    return np.asarray(value)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_validators_clean_for_every_lod_variant(written, scenes, name: str) -> None:
+    stage = Usd.Stage.Open(str(written[name]))
+    seen = []
+    for prim, variant in lod_selections(stage):
+        assert validation_errors(stage) == [], (prim.GetName(), variant)
+        seen.append((prim.GetName(), variant))
+    planet = scenes[name].node("planet")
+    assert [v for n, v in seen if n == "planet"] == [f"LOD{i}" for i in range(len(planet.chain))]
+    # Every asset layer is a usable stage on its own.
+    for layer in sorted((written[name].parent / "assets").iterdir()):
+        assert validation_errors(Usd.Stage.Open(str(layer))) == [], layer.name
+
+
+def expected_count(interpolation: str, mesh) -> int:
+    counts = {"constant": 1, "uniform": mesh.face_count, "vertex": mesh.vertex_count}
+    return counts.get(interpolation, 3 * mesh.face_count)
+
+
+@pytest.mark.parametrize("name", [*PRESETS, "smooth"])
+def test_read_back_matches_the_scene(written, scenes, name: str) -> None:
+    scene = scenes[name]
+    stage = Usd.Stage.Open(str(written[name]))
+    root = stage.GetDefaultPrim()
+    assert [p.GetName() for p in root.GetChildren()] == [n.name for n in scene.nodes]
+    for prim, variant in lod_selections(stage):
+        node = scene.node(prim.GetName())
+        mesh = node.chain[int(variant[3:]) if variant else 0]
+        geom = UsdGeom.Mesh(prim.GetPrimAtPath("Geom/mesh"))
+        assert geom, (node.name, variant)
+        points = as_np(geom.GetPointsAttr().Get())
+        assert points.dtype == np.float32 and np.array_equal(points, mesh.positions)
+        assert np.array_equal(as_np(geom.GetFaceVertexCountsAttr().Get()), [3] * mesh.face_count)
+        indices = as_np(geom.GetFaceVertexIndicesAttr().Get())
+        expected = np.arange(mesh.vertex_count) if mesh.indices is None else mesh.indices.ravel()
+        assert np.array_equal(indices, expected)
+        assert geom.GetNormalsInterpolation() == "vertex"
+        assert np.array_equal(as_np(geom.GetNormalsAttr().Get()), mesh.normals)
+        extent = as_np(geom.GetExtentAttr().Get())
+        assert np.array_equal(extent, [mesh.positions.min(axis=0), mesh.positions.max(axis=0)])
+        assert geom.GetSubdivisionSchemeAttr().Get() == "none"
+        color = geom.GetDisplayColorPrimvar()
+        values = as_np(color.Get())
+        assert len(values) == expected_count(color.GetInterpolation(), mesh)
+        material = scene.materials[node.material]
+        if mesh.colors is not None:
+            assert color.GetInterpolation() == "vertex"
+            assert np.array_equal(values, mesh.colors)
+        else:
+            assert color.GetInterpolation() == "constant"
+            assert np.allclose(values, [material.diffuse])
+        bound, _ = UsdShade.MaterialBindingAPI(geom.GetPrim()).ComputeBoundMaterial()
+        assert bound.GetPath() == prim.GetPath().AppendPath(f"Materials/{material.name}")
+        assert geom.GetPrim().HasAPI(UsdShade.MaterialBindingAPI)
+
+
+def surface(material: UsdShade.Material) -> UsdShade.Shader:
+    source, name, _ = material.ComputeSurfaceSource()
+    assert name == "surface"
+    return source
+
+
+@pytest.mark.parametrize("name", ["volcanic", "earthlike"])
+def test_materials_are_preview_surfaces(written, scenes, name: str) -> None:
+    stage = Usd.Stage.Open(str(written[name]))
+    for node in scenes[name].nodes:
+        m = scenes[name].materials[node.material]
+        path = stage.GetDefaultPrim().GetPath().AppendPath(f"{node.name}/Materials/{m.name}")
+        shader = surface(UsdShade.Material(stage.GetPrimAtPath(path)))
+        assert shader.GetIdAttr().Get() == "UsdPreviewSurface"
+        spec = shader.GetInput("useSpecularWorkflow")
+        assert spec.GetTypeName() == Sdf.ValueTypeNames.Int and spec.Get() == 1
+        for input_name, value in [("diffuseColor", m.diffuse), ("specularColor", m.specular),
+                                  ("emissiveColor", m.emissive)]:  # fmt: skip
+            attr = shader.GetInput(input_name)
+            assert attr.GetTypeName() == Sdf.ValueTypeNames.Color3f
+            assert np.allclose(attr.Get(), value, rtol=1e-6)
+        assert shader.GetInput("roughness").Get() == pytest.approx(roughness(m.shininess))
+        assert shader.GetInput("opacity").Get() == pytest.approx(m.opacity)
+        custom = shader.GetPrim().GetParent().GetCustomData()["planetbake"]
+        assert np.allclose(custom["ambient"], m.ambient) and custom["shininess"] == m.shininess
+        sources, _ = shader.GetInput("diffuseColor").GetConnectedSources()
+        if m.vertex_colors:
+            reader = UsdShade.Shader(sources[0].source.GetPrim())
+            assert reader.GetIdAttr().Get() == "UsdPrimvarReader_float3"
+            varname = reader.GetInput("varname")
+            assert varname.GetTypeName() == Sdf.ValueTypeNames.String  # Sdr: string, not token
+            assert varname.Get() == "displayColor"
+        else:
+            assert sources == []
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_gltf_and_usd_describe_the_same_meshes(written, scenes, name: str) -> None:
+    doc, binary = read_glb(write("glb", scenes[name], "planet")["planet.glb"])
+    stage = Usd.Stage.Open(str(written[name]))
+    for prim, variant in lod_selections(stage):
+        top = next(n for n in doc["nodes"] if n["name"] == prim.GetName())
+        lod = int(variant[3:]) if variant else 0
+        ids = top.get("extensions", {}).get("MSFT_lod", {}).get("ids", [])
+        gnode = doc["nodes"][[doc["nodes"].index(top), *ids][lod]]
+        position = doc["meshes"][gnode["mesh"]]["primitives"][0]["attributes"]["POSITION"]
+        geom = UsdGeom.Mesh(prim.GetPrimAtPath("Geom/mesh"))
+        points = as_np(geom.GetPointsAttr().Get())
+        assert points.shape == accessor(doc, binary, position).shape
+        acc = doc["accessors"][position]
+        assert as_np(geom.GetExtentAttr().Get()).tolist() == [acc["min"], acc["max"]]
+
+
+def test_stage_metadata_and_model_hierarchy(written, scenes) -> None:
+    stage = Usd.Stage.Open(str(written["earthlike"]))
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y
+    assert UsdGeom.GetStageMetersPerUnit(stage) == 1.0
+    root = stage.GetDefaultPrim()
+    assert root.GetPath() == Sdf.Path("/earthlike") and root.IsA(UsdGeom.Xform)
+    assert Usd.ModelAPI(root).GetKind() == "assembly"
+    for prim in root.GetChildren():
+        assert Usd.ModelAPI(prim).GetKind() == "component" and prim.IsA(UsdGeom.Xform)
+        assert prim.GetVariantSets().GetVariantSelection("lod") == (
+            "LOD0" if prim.GetName() == "planet" else ""
+        )
+    data = stage.GetRootLayer().customLayerData
+    assert data["seed"] == scenes["earthlike"].metadata["seed"] == 7
+    for layer in (written["earthlike"].parent / "assets").iterdir():
+        asset = Usd.Stage.Open(str(layer))
+        assert UsdGeom.GetStageUpAxis(asset) == "Y" and asset.HasDefaultPrim()
+
+
+def test_asset_layers_are_referenced_relatively(written) -> None:
+    main = written["earthlike"]
+    layer = Sdf.Layer.FindOrOpen(str(main))
+    refs = {
+        child.name: [r.assetPath for r in child.referenceList.prependedItems]
+        for child in layer.GetPrimAtPath(layer.defaultPrim).nameChildren
+    }
+    assert refs == {
+        "planet": ["./assets/planet_planet.usdc"],
+        "ocean": ["./assets/planet_ocean.usdc"],
+    }
+    for path in (main.parent / "assets").glob("planet_[po]*.usdc"):
+        deps = Sdf.Layer.FindOrOpen(str(path)).GetCompositionAssetDependencies()
+        assert list(deps) == ["./planet_materials.usdc"]
+    stage = Usd.Stage.Open(str(main))
+    for used in stage.GetUsedLayers():
+        for dep in used.GetCompositionAssetDependencies():
+            assert not os.path.isabs(dep) and dep.startswith("./")
+    # No temporary folder of the writer leaks into the bytes.
+    for path in main.parent.rglob("*.usdc"):
+        assert b"planetbake-usd" not in path.read_bytes()
+
+
+def _instance_scene() -> Scene:
+    corners = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], dtype=np.float32)
+    quad = make_mesh(corners, np.tile([0, 0, 1], (4, 1)), indices=np.array([[0, 1, 2], [1, 3, 2]]))
+    rock = Material("rock", diffuse=(0.3, 0.3, 0.3), shininess=50.0, ambient=(0.1, 0.1, 0.1))
+    sand = Material("sand", diffuse=(0.9, 0.8, 0.5), shininess=50.0, ambient=(0.1, 0.1, 0.1),
+                    base="rock", overrides=("diffuse",))  # fmt: skip
+    wet = Material("wet", diffuse=(0.3, 0.3, 0.3), shininess=200.0, ambient=(0.1, 0.1, 0.1),
+                   vertex_colors=True, base="rock", overrides=("shininess",))  # fmt: skip
+    nodes = (MeshNode("cliff", quad, "rock"), MeshNode("dune", quad, "sand"))
+    return Scene("dunes", nodes, {"rock": rock, "sand": sand, "wet": wet})
+
+
+def test_material_instance_specializes_its_base(tmp_path: Path) -> None:
+    main = save(write("usda", _instance_scene(), "dunes"), tmp_path)
+    layer = Sdf.Layer.FindOrOpen(str(tmp_path / "assets" / "dunes_materials.usda"))
+    sand = layer.GetPrimAtPath("/Materials/sand")
+    assert list(sand.specializesList.GetAddedOrExplicitItems()) == [Sdf.Path("/Materials/rock")]
+    # The instance authors its override and nothing else.
+    assert [p.name for p in sand.properties] == []
+    assert list(sand.nameChildren.keys()) == ["PreviewSurface"]
+    assert list(sand.nameChildren["PreviewSurface"].properties.keys()) == ["inputs:diffuseColor"]
+
+    stage = Usd.Stage.Open(str(main))
+    assert validation_errors(stage) == []
+    mesh = stage.GetPrimAtPath("/dunes/dune/Geom/mesh")
+    material, _ = UsdShade.MaterialBindingAPI(mesh).ComputeBoundMaterial()
+    assert material.GetPath() == Sdf.Path("/dunes/dune/Materials/sand")
+    assert material.GetBaseMaterialPath() == Sdf.Path("/dunes/dune/Materials/rock")
+    shader = surface(material)
+    assert shader.GetPath() == Sdf.Path("/dunes/dune/Materials/sand/PreviewSurface")
+    assert np.allclose(shader.GetInput("diffuseColor").Get(), (0.9, 0.8, 0.5))
+    rough = shader.GetInput("roughness").GetAttr()
+    assert rough.Get() == pytest.approx(roughness(50.0))
+    # Composed from the base, not authored on the instance.
+    assert [s.path for s in rough.GetPropertyStack()] == [
+        Sdf.Path("/Materials/rock/PreviewSurface.inputs:roughness")
+    ]
+    assert shader.GetInput("useSpecularWorkflow").Get() == 1
+    assert np.allclose(material.GetPrim().GetCustomData()["planetbake"]["ambient"], 0.1)
+    # An instance that adds vertex colours gets its own primvar reader.
+    wet = surface(UsdShade.Material(stage.GetPrimAtPath("/dunes/dune/Materials/wet")))
+    assert wet.GetInput("roughness").Get() == pytest.approx(roughness(200.0))
+    (source,), _ = wet.GetInput("diffuseColor").GetConnectedSources()
+    assert source.source.GetPath() == Sdf.Path("/dunes/dune/Materials/wet/DisplayColorReader")
+
+
+def _digest(files: dict[str, bytes]) -> str:
+    return hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(files.items()))).hexdigest()
+
+
+def test_usda_bytes_are_deterministic(scenes) -> None:
+    a, b = write("usda", scenes["ice"], "planet"), write("usda", scenes["ice"], "planet")
+    assert a == b
+
+
+# usdc: measured byte-identical across writes, processes, PYTHONHASHSEED and
+# PXR_WORK_THREAD_LIMIT (usd-core 26.11), so the manifest's hashes hold for it too.
+USDC_DIGEST = """
+from planetbake.pipeline import bake
+from planetbake.preset import Preset
+from planetbake.preset.loader import with_overrides
+from planetbake.writers import write
+from tests.test_usd import _digest
+print(_digest(write("usdc", bake(with_overrides(Preset(), lod=3)), "planet")))
+"""
+
+
+def test_usdc_bytes_are_deterministic_across_writes_and_processes() -> None:
+    scene = bake(with_overrides(Preset(), lod=3))
+    here = _digest(write("usdc", scene, "planet"))
+    assert _digest(write("usdc", scene, "planet")) == here
+    env = {**os.environ, "PYTHONHASHSEED": "12345", "PXR_WORK_THREAD_LIMIT": "1"}
+    proc = subprocess.run([sys.executable, "-c", USDC_DIGEST], capture_output=True, text=True,
+                          cwd=ROOT, env=env, check=True)  # fmt: skip
+    assert proc.stdout.strip() == here
+
+
+def test_usdz_is_an_aligned_zip_usd_opens(scenes, tmp_path: Path) -> None:
+    files = write("usdz", scenes["earthlike"], "planet")
+    assert list(files) == ["planet.usdz"]
+    data = files["planet.usdz"]
+    assert write("usdz", scenes["earthlike"], "planet")["planet.usdz"] == data
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        assert zf.testzip() is None
+        infos = zf.infolist()
+        assert infos[0].filename == "planet.usdc"  # the root layer comes first
+        assert {i.filename for i in infos} == {
+            "planet.usdc",
+            "assets/planet_materials.usdc",
+            "assets/planet_planet.usdc",
+            "assets/planet_ocean.usdc",
+        }
+        for info in infos:
+            assert info.compress_type == zipfile.ZIP_STORED
+            assert info.date_time == (1980, 1, 1, 0, 0, 0)  # no wall clock in the bytes
+            start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+            assert start % 64 == 0
+    path = tmp_path / "planet.usdz"
+    path.write_bytes(data)
+    stage = Usd.Stage.Open(str(path))
+    assert stage.GetDefaultPrim().GetName() == "earthlike"
+    meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert [str(p.GetPath()) for p in meshes] == [
+        "/earthlike/planet/Geom/mesh",
+        "/earthlike/ocean/Geom/mesh",
+    ]
+    for _ in lod_selections(stage):
+        assert validation_errors(stage) == []
+
+
+def test_importing_the_writers_does_not_import_pxr() -> None:
+    code = "import sys, planetbake.writers as w; assert 'usdz' in w.WRITERS; print('pxr' in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "False"
