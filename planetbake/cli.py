@@ -68,6 +68,10 @@ def main() -> None:
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Override the preset's seed.")
 @click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
 @click.option(
+    "--allow-external-textures", is_flag=True,
+    help="Accept texture paths outside the preset file's folder.",
+)  # fmt: skip
+@click.option(
     "--format", "formats", multiple=True, type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
     help="Output format (repeatable); default from the preset.",
 )  # fmt: skip
@@ -75,12 +79,15 @@ def main() -> None:
 @json_option
 @debug_option
 @handle_errors
-def build(preset_file, preset_name, out, seed, lod, formats, quiet, as_json) -> None:
+def build(
+    preset_file, preset_name, out, seed, lod, allow_external_textures, formats, quiet, as_json
+) -> None:
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
 
     report = bake_command(
         preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
+        allow_external_textures=allow_external_textures,
         progress=None if quiet or as_json else _progress,
     )  # fmt: skip
     if as_json:

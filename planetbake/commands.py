@@ -9,12 +9,14 @@ from .preset import Preset, builtin_names, builtin_path, load_preset
 from .preset.loader import with_overrides
 
 
-def resolve_preset(preset_file: str | None, preset_name: str | None) -> Preset:
+def resolve_preset(
+    preset_file: str | None, preset_name: str | None, *, allow_external_textures: bool = False
+) -> Preset:
     """The preset a command names: a file, a built-in name, or the embedded default."""
     if preset_file and preset_name:
         raise PresetError("give a preset file or --preset NAME, not both", file="--preset")
     if preset_file:
-        return load_preset(preset_file)
+        return load_preset(preset_file, allow_external_textures=allow_external_textures)
     if preset_name:
         return load_preset(builtin_path(preset_name))
     return Preset()
@@ -28,10 +30,13 @@ def bake_command(
     seed: int | None = None,
     lod: int | None = None,
     formats: tuple[str, ...] = (),
+    allow_external_textures: bool = False,
     progress: StageCallback | None = None,
 ) -> dict:
     """Load, override, bake and write; returns the JSON summary."""
-    preset = resolve_preset(preset_file, preset_name)
+    preset = resolve_preset(
+        preset_file, preset_name, allow_external_textures=allow_external_textures
+    )
     preset = with_overrides(preset, seed=seed, lod=lod, formats=formats or None)
     root = check_output_root(out)
     timings: dict[str, float] = {}

@@ -38,14 +38,21 @@ class _Buffer:
         self.views: list[dict] = []
         self.accessors: list[dict] = []
 
-    def add(self, data: np.ndarray, *, target: int, accessor: dict) -> int:
-        raw = np.ascontiguousarray(data).tobytes()
-        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(raw), "target": target}
+    def view(self, raw: bytes, target: int | None = None) -> int:
+        """Append ``raw`` as a new buffer view (padded to 4 bytes); its index."""
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(raw)}
+        if target is not None:
+            view["target"] = target
         self.views.append(view)
         pad = (-len(raw)) % 4
         self.chunks.append(raw + b"\0" * pad)
         self.length += len(raw) + pad
-        self.accessors.append({"bufferView": len(self.views) - 1, **accessor})
+        return len(self.views) - 1
+
+    def add(self, data: np.ndarray, *, target: int, accessor: dict) -> int:
+        """Append ``data`` as a view with one accessor; the accessor's index."""
+        view = self.view(np.ascontiguousarray(data).tobytes(), target)
+        self.accessors.append({"bufferView": view, **accessor})
         return len(self.accessors) - 1
 
     def data(self) -> bytes:
@@ -68,6 +75,13 @@ def _primitive(buf: _Buffer, mesh: TriMesh, material: int) -> dict:
     }
     if mesh.colors is not None:
         attributes["COLOR_0"] = _vec3(buf, mesh.colors)
+    if mesh.uvs is not None:
+        uv = np.ascontiguousarray(mesh.uvs, dtype=np.float32)
+        attributes["TEXCOORD_0"] = buf.add(
+            uv,
+            target=ARRAY_BUFFER,
+            accessor={"componentType": FLOAT, "count": int(uv.shape[0]), "type": "VEC2"},
+        )
     prim: dict = {"attributes": attributes}
     if mesh.indices is not None:
         small = mesh.vertex_count < 65536
@@ -86,17 +100,18 @@ def _primitive(buf: _Buffer, mesh: TriMesh, material: int) -> dict:
     return prim
 
 
-def material_json(m: Material) -> tuple[dict, list[str]]:
-    """The glTF material for a Phong Material, and the extensions it uses."""
+def material_json(m: Material, texture: int | None = None) -> tuple[dict, list[str]]:
+    """The glTF material for a Phong Material, and the extensions it uses.
+
+    texture: index of the glTF texture for ``m.texture`` (sampled by TEXCOORD_0).
+    """
     base = [*m.diffuse, m.opacity]
-    out: dict = {
-        "name": m.name,
-        "pbrMetallicRoughness": {
-            "baseColorFactor": [float(c) for c in base],
-            "metallicFactor": 0.0,
-            "roughnessFactor": roughness(m.shininess),
-        },
-    }
+    pbr: dict = {"baseColorFactor": [float(c) for c in base]}
+    if texture is not None:
+        pbr["baseColorTexture"] = {"index": texture, "texCoord": 0}
+    pbr["metallicFactor"] = 0.0
+    pbr["roughnessFactor"] = roughness(m.shininess)
+    out: dict = {"name": m.name, "pbrMetallicRoughness": pbr}
     used: list[str] = []
     extensions: dict = {}
     spec = specular_color_factor(m.specular)
@@ -127,16 +142,52 @@ def material_json(m: Material) -> tuple[dict, list[str]]:
     return out, used
 
 
+LINEAR, LINEAR_MIPMAP_LINEAR, REPEAT = 9729, 9987, 10497
+
+
+def _materials(scene: Scene, buf: _Buffer) -> tuple[dict, set[str], dict[str, int]]:
+    """glTF materials, images, textures and samplers for the materials meshes use.
+
+    glTF has no material inheritance: every instance is its own flattened
+    material, and materials whose glTF form is identical (but for the name)
+    are written once. Images are embedded in the buffer, each once.
+    """
+    out: dict = {"materials": [], "images": [], "textures": [], "samplers": []}
+    used: set[str] = set()
+    index_of: dict[str, int] = {}
+    by_form: dict[str, int] = {}
+    image_of: dict[bytes, int] = {}
+    for name in dict.fromkeys(n.material for n in scene.nodes):
+        m = scene.materials[name]
+        texture = None
+        if m.texture is not None:
+            if m.texture.data not in image_of:
+                view = buf.view(m.texture.data)
+                out["images"].append(
+                    {"name": m.texture.name, "bufferView": view, "mimeType": m.texture.mime}
+                )
+                image_of[m.texture.data] = len(out["images"]) - 1
+            if not out["samplers"]:
+                out["samplers"].append({"magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
+                                        "wrapS": REPEAT, "wrapT": REPEAT})  # fmt: skip
+            source = {"sampler": 0, "source": image_of[m.texture.data]}
+            if source not in out["textures"]:
+                out["textures"].append(source)
+            texture = out["textures"].index(source)
+        mj, ext = material_json(m, texture)
+        form = json.dumps({k: v for k, v in mj.items() if k != "name"}, sort_keys=True)
+        if form not in by_form:
+            by_form[form] = len(out["materials"])
+            out["materials"].append(mj)
+            used.update(ext)
+        index_of[name] = by_form[form]
+    return {k: v for k, v in out.items() if v}, used, index_of
+
+
 def document(scene: Scene) -> tuple[dict, bytes]:
     """The glTF JSON (without ``buffers``) and the binary buffer of ``scene``."""
     buf = _Buffer()
-    used: set[str] = set()
-    materials, material_index = [], {}
-    for name, m in scene.materials.items():
-        mj, ext = material_json(m)
-        used.update(ext)
-        material_index[name] = len(materials)
-        materials.append(mj)
+    material_parts, used, material_index = _materials(scene, buf)
 
     meshes: list[dict] = []
     nodes: list[dict] = []
@@ -178,7 +229,7 @@ def document(scene: Scene) -> tuple[dict, bytes]:
             "scenes": [{"name": scene.name, "nodes": roots}],
             "nodes": nodes,
             "meshes": meshes,
-            "materials": materials,
+            **material_parts,
             "accessors": buf.accessors,
             "bufferViews": buf.views,
         }
