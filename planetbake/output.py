@@ -43,11 +43,14 @@ def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
     """
     files: dict[str, bytes] = {}
     planet = scene.node("planet")
+    main = scene.subset(scene.nodes, scene.name)  # without the standalone assets
     for fmt in preset.output.formats:
-        files.update(write(fmt, scene, "planet"))
+        files.update(write(fmt, main, "planet"))
         if preset.output.lod_files and fmt in PER_LOD_FORMATS:
             for i in range(len(planet.chain)):
                 files.update(write(fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
+        for node in scene.standalone:
+            files.update(write(fmt, scene.subset((node,), node.name), node.name))
     return dict(sorted(files.items()))
 
 
@@ -60,7 +63,7 @@ def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -
     ]
     meshes = [
         {"node": n.name, "vertices": n.mesh.vertex_count, "faces": n.mesh.face_count}
-        for n in scene.nodes
+        for n in (*scene.nodes, *scene.standalone)
     ]
     return {
         "generator": f"planetbake {__version__}",

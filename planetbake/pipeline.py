@@ -9,19 +9,21 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from . import __version__
 from .geometry.icosphere import Icosphere, icosphere_levels
 from .geometry.mesh import TriMesh, face_normals, flat_shade, make_mesh, normalize
-from .materials import resolve_materials
+from .geometry.uv import with_uvs
+from .materials import Material, Texture, resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
 from .scene import MeshNode, Scene
 from .terrain.height import altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
+from .texturing.albedo import bake_albedo
 
 StageCallback = Callable[[str, float], None]
 
@@ -34,6 +36,8 @@ class BakeState:
     altitude: np.ndarray | None = None  # (V_max,) float64, finest level's vertices
     planet_lods: list[TriMesh] = field(default_factory=list)
     ocean: TriMesh | None = None
+    materials: dict[str, Material] = field(default_factory=dict)
+    standalone: list[MeshNode] = field(default_factory=list)
     scene: Scene | None = None
 
 
@@ -126,11 +130,46 @@ def screen_coverage(levels: tuple[int, ...]) -> tuple[float, ...]:
     return tuple(cov)
 
 
-def _stage_assemble(preset: Preset, st: BakeState) -> None:
+def _stage_materials(preset: Preset, st: BakeState) -> None:
     used = {preset.assign.terrain: True}
     if st.ocean is not None:
         used.setdefault(preset.assign.ocean, False)
-    materials = resolve_materials(preset, used, preset.source_dir)
+    st.materials = resolve_materials(preset, used, preset.source_dir)
+
+
+def _stage_texcoords(preset: Preset, st: BakeState) -> None:
+    # Meshes whose material samples a texture need TEXCOORD_0.
+    if st.materials[preset.assign.terrain].texture is not None:
+        st.planet_lods = [with_uvs(m) for m in st.planet_lods]
+    if st.ocean is not None and st.materials[preset.assign.ocean].texture is not None:
+        st.ocean = with_uvs(st.ocean)
+
+
+def albedo_material(terrain: Material, png: bytes) -> Material:
+    """The terrain material with the baked texture in place of vertex colours."""
+    return replace(terrain, name=f"{terrain.name}_albedo", diffuse=(1.0, 1.0, 1.0),
+                   vertex_colors=False, base=None, overrides=(),
+                   texture=Texture(f"{terrain.name}_albedo.png", png, "image/png"))  # fmt: skip
+
+
+def _stage_albedo(preset: Preset, st: BakeState) -> None:
+    cfg = preset.albedo
+    if not cfg.enabled:
+        return
+    level = preset.planet.lods[cfg.lod]
+    sphere = st.spheres[level]
+    alt = st.altitude[: sphere.vertices.shape[0]]
+    lod_mesh = st.planet_lods[cfg.lod]
+    # The LOD's own colours, per face corner (the soup's or the indexed mesh's).
+    colors = lod_mesh.colors if lod_mesh.indices is None else lod_mesh.colors[lod_mesh.indices]
+    corner_rgb = np.asarray(colors, dtype=np.float64).reshape(-1, 3, 3)
+    mesh, png = bake_albedo(sphere.vertices * alt[:, None], sphere.faces, corner_rgb, cfg.size)
+    material = albedo_material(st.materials[preset.assign.terrain], png)
+    st.materials[material.name] = material
+    st.standalone.append(MeshNode("planet_albedo", mesh, material.name, levels=(level,)))
+
+
+def _stage_assemble(preset: Preset, st: BakeState) -> None:
     planet = MeshNode(
         name="planet",
         mesh=st.planet_lods[0],
@@ -149,7 +188,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         # do not depend on which other formats were written beside it.
         "preset": {k: v for k, v in preset.canonical().items() if k != "output"},
     }
-    st.scene = Scene(preset.name, tuple(nodes), materials, metadata)
+    st.scene = Scene(preset.name, tuple(nodes), st.materials, metadata, tuple(st.standalone))
 
 
 STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
@@ -157,6 +196,9 @@ STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
     ("terrain", _stage_terrain),
     ("shade", _stage_shade),
     ("ocean", _stage_ocean),
+    ("materials", _stage_materials),
+    ("texcoords", _stage_texcoords),
+    ("albedo", _stage_albedo),
     ("assemble", _stage_assemble),
 ]
 

@@ -40,22 +40,35 @@ class Scene:
     """What a bake produced.
 
     name: the preset name; nodes: top-level nodes in output order;
-    materials: by name, in output order; metadata: JSON-ready data for the
-    asset's extras (preset, seed, generator) so any file can be regenerated.
+    materials: by name, bases before their instances; metadata: JSON-ready
+    data for the asset's extras (preset, seed, generator) so any file can be
+    regenerated; standalone: nodes written only as files of their own (for
+    example the albedo-baked planet), not part of the main scene.
     """
 
     name: str
     nodes: tuple[MeshNode, ...]
     materials: dict[str, Material]
     metadata: dict = field(default_factory=dict)
+    standalone: tuple[MeshNode, ...] = ()
 
     def node(self, name: str) -> MeshNode:
-        return next(n for n in self.nodes if n.name == name)
+        return next(n for n in (*self.nodes, *self.standalone) if n.name == name)
+
+    def subset(self, nodes: tuple[MeshNode, ...], name: str, **metadata: object) -> Scene:
+        """A scene of just ``nodes``, with their materials and those materials' bases."""
+        keep: set[str] = set()
+        for n in nodes:
+            m: str | None = n.material
+            while m is not None and m not in keep:
+                keep.add(m)
+                m = self.materials[m].base
+        materials = {k: v for k, v in self.materials.items() if k in keep}
+        return Scene(name, nodes, materials, {**self.metadata, **metadata})
 
     def lod_scene(self, node_name: str, lod: int) -> Scene:
         """A scene holding only LOD ``lod`` of node ``node_name`` (for the per-LOD files)."""
         src = self.node(node_name)
         single = replace(src, name=f"{src.name}_LOD{lod}", mesh=src.chain[lod], lods=(),
                          coverage=(), levels=src.levels[lod : lod + 1])  # fmt: skip
-        materials = {src.material: self.materials[src.material]}
-        return Scene(single.name, (single,), materials, {**self.metadata, "lod": lod})
+        return self.subset((single,), single.name, lod=lod)

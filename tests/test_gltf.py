@@ -33,7 +33,7 @@ def accessor(doc: dict, binary: bytes, index: int) -> np.ndarray:
     acc = doc["accessors"][index]
     view = doc["bufferViews"][acc["bufferView"]]
     dtype = {5126: np.float32, 5123: np.uint16, 5125: np.uint32}[acc["componentType"]]
-    width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[acc["type"]]
+    width = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}[acc["type"]]
     raw = binary[view["byteOffset"] : view["byteOffset"] + view["byteLength"]]
     return np.frombuffer(raw, dtype=dtype).reshape(acc["count"], width)
 

@@ -241,6 +241,14 @@ class Assign(_Frozen):
     ocean: MaterialName = "ocean"
 
 
+class Albedo(_Frozen):
+    """Optional albedo bake: one planet LOD UV-unwrapped (xatlas), its colours in a texture."""
+
+    enabled: Bool = False
+    lod: Int = Field(1, ge=0, le=7, description="Which LOD of planet.lods (0 = most detailed)")
+    size: Int = Field(512, ge=16, le=8192, description="Texture width and height in pixels")
+
+
 class Output(_Frozen):
     """What files a bake writes."""
 
@@ -274,6 +282,7 @@ class Preset(_Frozen):
         description="Materials and instances by name; built-ins: " + ", ".join(BUILTIN_MATERIALS),
     )
     assign: Assign = Field(default_factory=Assign)
+    albedo: Albedo = Field(default_factory=Albedo)
     output: Output = Field(default_factory=Output)
 
     _source_dir: Path | None = PrivateAttr(default=None)
@@ -319,6 +328,9 @@ def material_reference_problems(preset: Preset) -> list[tuple[tuple, str]]:
             chain.append(cur)
             nxt = preset.materials.get(cur)
             cur = nxt.base if nxt is not None else None
+    if preset.albedo.enabled and preset.albedo.lod >= len(preset.planet.lods):
+        problems.append((("albedo", "lod"), f"LOD {preset.albedo.lod} is not in planet.lods "
+                         f"(LOD0..LOD{len(preset.planet.lods) - 1})"))  # fmt: skip
     for role in Assign.model_fields:
         name = getattr(preset.assign, role)
         if name not in known:

@@ -35,6 +35,8 @@ from . import register
 LOD_SET = "lod"
 SURFACE = "PreviewSurface"
 READER = "DisplayColorReader"
+TEXTURE = "DiffuseTexture"
+ST_READER = "STReader"
 
 # Material field -> (UsdPreviewSurface input, Sdr type name, value of a Material).
 _INPUTS = {
@@ -56,13 +58,35 @@ def _identifier(name: str) -> str:
 
 def layer_paths(scene: Scene, stem: str, ext: str) -> dict[str, str]:
     """Relative file path of every layer: '' the main one, '@materials' the materials
-    layer, node names their asset layers."""
+    layer, node names their asset layers; '@texture:<material>' the images."""
     paths = {"": f"{stem}.{ext}", "@materials": f"assets/{stem}_materials.{ext}"}
     for node in scene.nodes:
         paths[node.name] = f"assets/{stem}_{_identifier(node.name)}.{ext}"
     if len(set(paths.values())) != len(paths):
         raise ValueError(f"scene {scene.name!r}: node names give clashing USD layer names")
+    for key, rel in texture_paths(scene).items():  # materials may share an image
+        paths[key] = "assets/" + rel
     return paths
+
+
+def texture_paths(scene: Scene) -> dict[str, str]:
+    """'@texture:<material>' -> path of its image relative to assets/ (textures/<file>).
+
+    Identical images share one file; different images with one name get the
+    material's name in front.
+    """
+    out: dict[str, str] = {}
+    by_data: dict[bytes, str] = {}
+    for m in scene.materials.values():
+        if m.texture is None:
+            continue
+        if m.texture.data not in by_data:
+            rel = f"textures/{m.texture.name}"
+            if rel in by_data.values():
+                rel = f"textures/{_identifier(m.name)}_{m.texture.name}"
+            by_data[m.texture.data] = rel
+        out[f"@texture:{m.name}"] = by_data[m.texture.data]
+    return out
 
 
 def _stage_metadata(stage, default_prim: str) -> None:
@@ -101,6 +125,27 @@ def _connect_vertex_colors(stage, material_path, shader) -> None:
     diffuse.ConnectToSource(out)
 
 
+def _connect_texture(stage, material_path, shader, m: Material, file: str) -> None:
+    """diffuseColor <- UsdUVTexture(file, sRGB) sampled at primvar 'st'; the texture's
+    scale carries the diffuse colour, so diffuse still multiplies the image."""
+    from pxr import Gf, Sdf, UsdShade
+
+    st = UsdShade.Shader.Define(stage, material_path.AppendChild(ST_READER))
+    st.CreateIdAttr("UsdPrimvarReader_float2")
+    st.CreateInput("varname", Sdf.ValueTypeNames.String).Set("st")
+    st_out = st.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    tex = UsdShade.Shader.Define(stage, material_path.AppendChild(TEXTURE))
+    tex.CreateIdAttr("UsdUVTexture")
+    tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath(file))
+    tex.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("sRGB")
+    tex.CreateInput("wrapS", Sdf.ValueTypeNames.Token).Set("repeat")
+    tex.CreateInput("wrapT", Sdf.ValueTypeNames.Token).Set("repeat")
+    tex.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(Gf.Vec4f(*m.diffuse, 1.0))
+    tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(st_out)
+    rgb = tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(rgb)
+
+
 def _phong_custom(prim, m: Material, fields) -> None:
     """Phong values with no UsdPreviewSurface input; customData dictionaries compose
     key by key, so an instance authors only the keys it overrides."""
@@ -112,8 +157,11 @@ def _phong_custom(prim, m: Material, fields) -> None:
         prim.SetCustomDataByKey(f"planetbake:{field}", value)
 
 
-def _base_material(stage, path, m: Material) -> None:
-    """A Material with its own UsdPreviewSurface, every input authored."""
+def _base_material(stage, path, m: Material, texture: str | None = None) -> None:
+    """A Material with its own UsdPreviewSurface, every input authored.
+
+    texture: the image's asset path relative to the materials layer, if any.
+    """
     from pxr import Sdf, UsdShade
 
     material = UsdShade.Material.Define(stage, path)
@@ -122,7 +170,9 @@ def _base_material(stage, path, m: Material) -> None:
     shader.CreateInput("useSpecularWorkflow", Sdf.ValueTypeNames.Int).Set(1)
     for field in _INPUTS:
         _set_input(shader, field, m)
-    if m.vertex_colors:
+    if texture is not None:
+        _connect_texture(stage, path, shader, m, texture)
+    elif m.vertex_colors:
         # The authored diffuseColor stays as the value a renderer falls back to.
         _connect_vertex_colors(stage, path, shader)
     surface = shader.CreateOutput("surface", Sdf.ValueTypeNames.Token)
@@ -131,7 +181,9 @@ def _base_material(stage, path, m: Material) -> None:
     material.GetPrim().SetCustomDataByKey("planetbake:vertexColors", bool(m.vertex_colors))
 
 
-def _instance_material(stage, path, m: Material, base: Material, base_path) -> None:
+def _instance_material(
+    stage, path, m: Material, base: Material, base_path, texture: str | None = None
+) -> None:
     """A Material specializing ``base_path``: it authors only ``m.overrides`` (and a
     vertex-colour switch when it differs from its base); the rest composes."""
     from pxr import Sdf, UsdShade
@@ -143,7 +195,9 @@ def _instance_material(stage, path, m: Material, base: Material, base_path) -> N
         if field in _INPUTS:
             _set_input(shader, field, m)
     _phong_custom(material.GetPrim(), m, [f for f in _CUSTOM if f in m.overrides])
-    if m.vertex_colors != base.vertex_colors:
+    if "texture" in m.overrides and texture is not None:
+        _connect_texture(stage, path, shader, m, texture)
+    elif m.vertex_colors != base.vertex_colors:
         material.GetPrim().SetCustomDataByKey("planetbake:vertexColors", m.vertex_colors)
         if m.vertex_colors:
             _connect_vertex_colors(stage, path, shader)
@@ -160,15 +214,19 @@ def _write_materials(path: Path, scene: Scene) -> None:
     stage = Usd.Stage.CreateNew(str(path))
     root = UsdGeom.Scope.Define(stage, "/Materials").GetPath()
     _stage_metadata(stage, "Materials")
+    textures = texture_paths(scene)
     for m in scene.materials.values():
         mpath = root.AppendChild(_identifier(m.name))
+        rel = textures.get(f"@texture:{m.name}")
+        texture = "./" + rel if rel else None  # relative to assets/, where this layer is
         if m.base is None:
-            _base_material(stage, mpath, m)
+            _base_material(stage, mpath, m, texture)
             continue
         if m.base not in scene.materials:
             raise ValueError(f"material {m.name!r}: its base {m.base!r} is not in the scene")
         base = scene.materials[m.base]
-        _instance_material(stage, mpath, m, base, root.AppendChild(_identifier(base.name)))
+        base_path = root.AppendChild(_identifier(base.name))
+        _instance_material(stage, mpath, m, base, base_path, texture)
     stage.GetRootLayer().Save()
 
 
@@ -192,6 +250,11 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, np.ndarray]:
     }
     if mesh.colors is not None:
         out["displayColor"] = np.ascontiguousarray(mesh.colors, dtype=np.float32)
+    if mesh.uvs is not None:
+        # USD's t runs up the image, glTF's v down it.
+        st = np.array(mesh.uvs, dtype=np.float32)
+        st[:, 1] = 1.0 - st[:, 1]
+        out["st"] = st
     return out
 
 
@@ -209,7 +272,7 @@ def _interpolation(count: int, mesh: TriMesh) -> str:
 
 
 def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) -> None:
-    from pxr import UsdGeom, UsdShade, Vt
+    from pxr import Sdf, UsdGeom, UsdShade, Vt
 
     a = mesh_arrays(mesh)
     geom = UsdGeom.Mesh.Define(stage, path)
@@ -234,6 +297,11 @@ def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) 
         if material.blended:
             opacity = np.array([material.opacity], dtype=np.float32)
             geom.CreateDisplayOpacityPrimvar("constant").Set(Vt.FloatArray.FromNumpy(opacity))
+    if "st" in a:
+        st = UsdGeom.PrimvarsAPI(geom).CreatePrimvar(
+            "st", Sdf.ValueTypeNames.TexCoord2fArray, _interpolation(len(a["st"]), mesh)
+        )
+        st.Set(Vt.Vec2fArray.FromNumpy(a["st"]))
     target = UsdShade.Material(stage.GetPrimAtPath(material_path))
     UsdShade.MaterialBindingAPI.Apply(geom.GetPrim()).Bind(target)
 
@@ -304,6 +372,11 @@ def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, s
     """Write every layer of ``scene`` below ``folder``; returns ``layer_paths``."""
     paths = layer_paths(scene, stem, ext)
     (folder / "assets").mkdir(parents=True, exist_ok=True)
+    for m in scene.materials.values():
+        key = f"@texture:{m.name}"
+        if key in paths:
+            (folder / paths[key]).parent.mkdir(parents=True, exist_ok=True)
+            (folder / paths[key]).write_bytes(m.texture.data)  # type: ignore[union-attr]
     _write_materials(folder / paths["@materials"], scene)
     materials_ref = "./" + Path(paths["@materials"]).name  # relative to assets/
     for node in scene.nodes:
@@ -315,7 +388,7 @@ def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, s
 def _layers_as_bytes(scene: Scene, stem: str, ext: str) -> dict[str, bytes]:
     with tempfile.TemporaryDirectory(prefix="planetbake-usd-") as tmp:
         paths = write_layers(scene, stem, ext, Path(tmp))
-        return {rel: (Path(tmp) / rel).read_bytes() for rel in sorted(paths.values())}
+        return {rel: (Path(tmp) / rel).read_bytes() for rel in sorted(set(paths.values()))}
 
 
 def to_usda(scene: Scene, stem: str) -> dict[str, bytes]:

@@ -1,0 +1,1 @@
+"""Texturing: UV unwrapping and baking vertex colours into images."""
