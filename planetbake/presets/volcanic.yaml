@@ -23,11 +23,15 @@ palette:
 ocean:
   level: 5
 materials:
-  terrain: {specular: "#202020", shininess: 30}
-  ocean:
+  basalt: {base: rock, diffuse: "#ffffff", specular: "#202020", shininess: 30}
+  lava:                 # an instance of the built-in ocean: only these keys differ
+    base: ocean
     diffuse: "#ff4500"
     emissive: "#ff5a10"
     emissive_strength: 4.0
     specular: "#ffaa60"
     shininess: 20
     opacity: 0.9
+assign:
+  terrain: basalt
+  ocean: lava
