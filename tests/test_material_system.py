@@ -211,3 +211,28 @@ def test_albedo_bake(tmp_path: Path, validate_gltf) -> None:
     listed = {f["path"]: f["sha256"] for f in manifest["files"]}
     assert listed["planet_albedo.glb"] == hashlib.sha256(first["planet_albedo.glb"]).hexdigest()
     assert "planet_albedo" not in json.dumps(read_glb(first["planet.glb"])[0]["nodes"])
+
+
+def test_textured_usd_is_validator_clean(tmp_path: Path) -> None:
+    from pxr import Usd, UsdShade
+
+    from tests.test_usd import validation_errors
+
+    _png(tmp_path / "stripes.png")
+    preset = tmp_path / "tex.yaml"
+    preset.write_text(
+        "planet:\n  lods: [3]\nmaterials:\n  sand: {base: rock, texture: stripes.png}\n"
+        "assign:\n  terrain: sand\nalbedo:\n  enabled: true\n  lod: 0\n  size: 64\n"
+    )
+    out = tmp_path / "out"
+    for fmt in ("usda", "usdz"):
+        result = run_cli("build", str(preset), "-o", str(out), "-q", "--format", fmt)
+        assert result.exit_code == 0, result.stderr
+        for main in ("planet", "planet_albedo"):
+            stage = Usd.Stage.Open(str(out / "tex" / f"{main}.{fmt}"))
+            assert validation_errors(stage) == []
+            for prim in stage.Traverse():
+                if prim.GetTypeName() == "Shader" and prim.GetName() == "DiffuseTexture":
+                    file = UsdShade.Shader(prim).GetInput("file").Get()
+                    # Resolves to the file, or inside the package: x.usdz[assets/textures/y.png]
+                    assert file.resolvedPath.rstrip("]").endswith(".png"), file
