@@ -43,7 +43,7 @@ def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
     """
     files: dict[str, bytes] = {}
     planet = scene.node("planet")
-    main = scene.subset(scene.nodes, scene.name)  # without the standalone assets
+    main = scene.subset(scene.nodes, scene.name, scene.instancers)  # not the standalone assets
     for fmt in preset.output.formats:
         files.update(write(fmt, main, "planet"))
         if preset.output.lod_files and fmt in PER_LOD_FORMATS:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from .geometry.mesh import TriMesh
 from .materials import Material
 
@@ -36,6 +38,48 @@ class MeshNode:
 
 
 @dataclass(frozen=True, eq=False)
+class Instancer:
+    """Copies of prototype meshes placed by transforms (GPU instancing in engines).
+
+    prototypes: the meshes copied, each with its material (and LOD chain, which
+    the standalone asset files carry); proto_indices: (n,) int32 prototype of
+    each instance; positions: (n, 3) float32 in the parent's frame;
+    rotations: (n, 4) float32 unit quaternions (x, y, z, w); scales: (n, 3) float32.
+    """
+
+    name: str
+    prototypes: tuple[MeshNode, ...]
+    proto_indices: np.ndarray
+    positions: np.ndarray
+    rotations: np.ndarray
+    scales: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.proto_indices.shape[0])
+
+
+def make_instancer(
+    name: str,
+    prototypes: tuple[MeshNode, ...],
+    proto_indices: np.ndarray,
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    scales: np.ndarray,
+) -> Instancer:
+    """An Instancer with canonical dtypes and read-only arrays."""
+    arrays = [
+        np.ascontiguousarray(proto_indices, dtype=np.int32),
+        np.ascontiguousarray(positions, dtype=np.float32).reshape(-1, 3),
+        np.ascontiguousarray(rotations, dtype=np.float32).reshape(-1, 4),
+        np.ascontiguousarray(scales, dtype=np.float32).reshape(-1, 3),
+    ]
+    for a in arrays:
+        a.setflags(write=False)
+    return Instancer(name, prototypes, *arrays)
+
+
+@dataclass(frozen=True, eq=False)
 class Scene:
     """What a bake produced.
 
@@ -43,7 +87,8 @@ class Scene:
     materials: by name, bases before their instances; metadata: JSON-ready
     data for the asset's extras (preset, seed, generator) so any file can be
     regenerated; standalone: nodes written only as files of their own (for
-    example the albedo-baked planet), not part of the main scene.
+    example the albedo-baked planet, each asset with its LODs), not part of
+    the main scene; instancers: scattered copies of prototype meshes.
     """
 
     name: str
@@ -51,20 +96,30 @@ class Scene:
     materials: dict[str, Material]
     metadata: dict = field(default_factory=dict)
     standalone: tuple[MeshNode, ...] = ()
+    instancers: tuple[Instancer, ...] = ()
+    instancing: str = "gpu"  # glTF: "gpu" (EXT_mesh_gpu_instancing) or "nodes" (plain nodes)
 
     def node(self, name: str) -> MeshNode:
         return next(n for n in (*self.nodes, *self.standalone) if n.name == name)
 
-    def subset(self, nodes: tuple[MeshNode, ...], name: str, **metadata: object) -> Scene:
-        """A scene of just ``nodes``, with their materials and those materials' bases."""
+    def subset(
+        self,
+        nodes: tuple[MeshNode, ...],
+        name: str,
+        instancers: tuple[Instancer, ...] = (),
+        **metadata: object,
+    ) -> Scene:
+        """A scene of just ``nodes`` (and ``instancers``), with the materials they use
+        and those materials' bases."""
         keep: set[str] = set()
-        for n in nodes:
+        for n in (*nodes, *(p for inst in instancers for p in inst.prototypes)):
             m: str | None = n.material
             while m is not None and m not in keep:
                 keep.add(m)
                 m = self.materials[m].base
         materials = {k: v for k, v in self.materials.items() if k in keep}
-        return Scene(name, nodes, materials, {**self.metadata, **metadata})
+        return Scene(name, nodes, materials, {**self.metadata, **metadata}, (), instancers,
+                     self.instancing)  # fmt: skip
 
     def lod_scene(self, node_name: str, lod: int) -> Scene:
         """A scene holding only LOD ``lod`` of node ``node_name`` (for the per-LOD files)."""

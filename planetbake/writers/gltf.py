@@ -49,7 +49,7 @@ class _Buffer:
         self.length += len(raw) + pad
         return len(self.views) - 1
 
-    def add(self, data: np.ndarray, *, target: int, accessor: dict) -> int:
+    def add(self, data: np.ndarray, *, target: int | None, accessor: dict) -> int:
         """Append ``data`` as a view with one accessor; the accessor's index."""
         view = self.view(np.ascontiguousarray(data).tobytes(), target)
         self.accessors.append({"bufferView": view, **accessor})
@@ -157,7 +157,8 @@ def _materials(scene: Scene, buf: _Buffer) -> tuple[dict, set[str], dict[str, in
     index_of: dict[str, int] = {}
     by_form: dict[str, int] = {}
     image_of: dict[bytes, int] = {}
-    for name in dict.fromkeys(n.material for n in scene.nodes):
+    prototypes = [p for inst in scene.instancers for p in inst.prototypes]
+    for name in dict.fromkeys(n.material for n in (*scene.nodes, *prototypes)):
         m = scene.materials[name]
         texture = None
         if m.texture is not None:
@@ -214,6 +215,26 @@ def document(scene: Scene) -> tuple[dict, bytes]:
             top["extras"] = {"MSFT_screencoverage": [float(c) for c in node.coverage]}
             used.add("MSFT_lod")
 
+    for inst in scene.instancers:
+        roots.append(len(nodes))
+        parent: dict = {"name": inst.name, "children": []}
+        nodes.append(parent)
+        for k, proto in enumerate(inst.prototypes):
+            sel = np.nonzero(inst.proto_indices == k)[0]
+            if sel.size == 0:
+                continue
+            prim = _primitive(buf, proto.mesh, material_index[proto.material])
+            meshes.append({"name": proto.name, "primitives": [prim]})
+            mesh = len(meshes) - 1
+            if scene.instancing == "gpu":
+                parent["children"].append(len(nodes))
+                nodes.append(_gpu_instances(buf, f"{inst.name}_{proto.name}", mesh, inst, sel))
+                used.add("EXT_mesh_gpu_instancing")
+            else:
+                first = len(nodes)
+                nodes.extend(_plain_instances(proto.name, mesh, inst, sel))
+                parent["children"].extend(range(first, len(nodes)))
+
     doc: dict = {
         "asset": {
             "version": "2.0",
@@ -235,6 +256,34 @@ def document(scene: Scene) -> tuple[dict, bytes]:
         }
     )
     return doc, buf.data()
+
+
+def _gpu_instances(buf: _Buffer, name: str, mesh: int, inst, sel: np.ndarray) -> dict:
+    """One node drawing ``mesh`` at every selected instance (EXT_mesh_gpu_instancing)."""
+    attributes = {}
+    for key, data, kind in (
+        ("TRANSLATION", inst.positions[sel], "VEC3"),
+        ("ROTATION", inst.rotations[sel], "VEC4"),
+        ("SCALE", inst.scales[sel], "VEC3"),
+    ):
+        acc = {"componentType": FLOAT, "count": int(sel.size), "type": kind}
+        attributes[key] = buf.add(np.ascontiguousarray(data, np.float32), target=None, accessor=acc)
+    return {
+        "name": name,
+        "mesh": mesh,
+        "extensions": {"EXT_mesh_gpu_instancing": {"attributes": attributes}},
+    }
+
+
+def _plain_instances(name: str, mesh: int, inst, sel: np.ndarray) -> list[dict]:
+    """One plain node per selected instance, for engines without the extension."""
+    t = inst.positions[sel].astype(np.float64).tolist()
+    r = inst.rotations[sel].astype(np.float64).tolist()
+    s = inst.scales[sel].astype(np.float64).tolist()
+    return [
+        {"name": f"{name}_{i}", "mesh": mesh, "translation": ti, "rotation": ri, "scale": si}
+        for i, ti, ri, si in zip(sel.tolist(), t, r, s, strict=True)
+    ]
 
 
 def _json_bytes(doc: dict) -> bytes:

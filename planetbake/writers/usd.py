@@ -29,7 +29,7 @@ import numpy as np
 from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, roughness
-from ..scene import MeshNode, Scene
+from ..scene import Instancer, MeshNode, Scene
 from . import register
 
 LOD_SET = "lod"
@@ -60,13 +60,23 @@ def layer_paths(scene: Scene, stem: str, ext: str) -> dict[str, str]:
     """Relative file path of every layer: '' the main one, '@materials' the materials
     layer, node names their asset layers; '@texture:<material>' the images."""
     paths = {"": f"{stem}.{ext}", "@materials": f"assets/{stem}_materials.{ext}"}
-    for node in scene.nodes:
+    for node in asset_nodes(scene):
         paths[node.name] = f"assets/{stem}_{_identifier(node.name)}.{ext}"
     if len(set(paths.values())) != len(paths):
         raise ValueError(f"scene {scene.name!r}: node names give clashing USD layer names")
     for key, rel in texture_paths(scene).items():  # materials may share an image
         paths[key] = "assets/" + rel
     return paths
+
+
+def asset_nodes(scene: Scene) -> list[MeshNode]:
+    """Every mesh that gets an asset layer: the scene's nodes, then each distinct
+    instancer prototype (by name)."""
+    out = {n.name: n for n in scene.nodes}
+    for inst in scene.instancers:
+        for proto in inst.prototypes:
+            out.setdefault(proto.name, proto)
+    return list(out.values())
 
 
 def texture_paths(scene: Scene) -> dict[str, str]:
@@ -358,6 +368,8 @@ def _write_main(path: Path, scene: Scene, paths: dict[str, str]) -> None:
         child = Sdf.PrimSpec(root, _identifier(node.name), Sdf.SpecifierDef, "Xform")
         child.kind = Kind.Tokens.component
         child.referenceList.Prepend(Sdf.Reference("./" + paths[node.name]))
+    for inst in scene.instancers:
+        _point_instancer(root, inst, paths)
     layer.customLayerData = {
         "generator": f"planetbake {__version__}",
         "seed": int(scene.metadata.get("seed", 0)),
@@ -366,6 +378,36 @@ def _write_main(path: Path, scene: Scene, paths: dict[str, str]) -> None:
     stage = Usd.Stage.OpenMasked(layer, Usd.StagePopulationMask())
     _stage_metadata(stage, root.name)
     layer.Save()
+
+
+def _point_instancer(root, inst: Instancer, paths: dict[str, str]) -> None:
+    """A UsdGeom.PointInstancer (authored as Sdf specs) whose prototypes reference the
+    prototypes' asset layers; orientations in half precision (quath), as USD wants."""
+    from pxr import Kind, Sdf, Vt
+
+    prim = Sdf.PrimSpec(root, _identifier(inst.name), Sdf.SpecifierDef, "PointInstancer")
+    prim.kind = Kind.Tokens.group
+    protos = Sdf.PrimSpec(prim, "Prototypes", Sdf.SpecifierDef, "Scope")
+    targets = []
+    for proto in inst.prototypes:
+        spec = Sdf.PrimSpec(protos, _identifier(proto.name), Sdf.SpecifierDef, "Xform")
+        spec.referenceList.Prepend(Sdf.Reference("./" + paths[proto.name]))
+        targets.append(spec.path)
+    rel = Sdf.RelationshipSpec(prim, "prototypes", custom=False)
+    rel.targetPathList.explicitItems = targets
+    values = {
+        "protoIndices": (Sdf.ValueTypeNames.IntArray, Vt.IntArray.FromNumpy(inst.proto_indices)),
+        "positions": (Sdf.ValueTypeNames.Point3fArray, Vt.Vec3fArray.FromNumpy(inst.positions)),
+        "orientations": (
+            Sdf.ValueTypeNames.QuathArray,
+            # (n, 4) half as (x, y, z, w): the layout Vt.QuathArray reads.
+            Vt.QuathArray.FromNumpy(np.ascontiguousarray(inst.rotations, dtype=np.float16)),
+        ),
+        "scales": (Sdf.ValueTypeNames.Float3Array, Vt.Vec3fArray.FromNumpy(inst.scales)),
+    }
+    for name, (type_name, value) in values.items():
+        attr = Sdf.AttributeSpec(prim, name, type_name)
+        attr.default = value
 
 
 def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, str]:
@@ -379,7 +421,7 @@ def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, s
             (folder / paths[key]).write_bytes(m.texture.data)  # type: ignore[union-attr]
     _write_materials(folder / paths["@materials"], scene)
     materials_ref = "./" + Path(paths["@materials"]).name  # relative to assets/
-    for node in scene.nodes:
+    for node in asset_nodes(scene):
         _write_asset(folder / paths[node.name], node, scene, materials_ref)
     _write_main(folder / paths[""], scene, paths)
     return paths
