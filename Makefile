@@ -24,6 +24,20 @@ $(VENV)/.dev: $(VENV)/.runtime requirements/dev.lock
 	$(PIP) install -r requirements/dev.lock
 	@touch $@
 
+# The preview renderer's OpenGL 3.3 through EGL: Debian's EGL, Mesa's EGL driver, libGL and
+# its software renderer (llvmpipe), installed only when the probe finds no usable
+# context (CI runs as root on a machine without GL).
+GL_PACKAGES := libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri
+GL_PROBE    := $(PY) tools/gl_probe.py
+
+$(VENV)/.gl: $(VENV)/.runtime tools/gl_probe.py
+	@$(GL_PROBE) 2>/dev/null || { \
+		echo "no OpenGL through EGL: apt-get install $(GL_PACKAGES)"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+			apt-get install -y -qq --no-install-recommends $(GL_PACKAGES) >/dev/null && \
+		$(GL_PROBE); }
+	@touch $@
+
 node_modules/.installed: package.json package-lock.json
 	npm ci --no-audit --no-fund --silent
 	@touch $@
@@ -31,7 +45,7 @@ node_modules/.installed: package.json package-lock.json
 demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev node_modules/.installed ## install test tools from the lock files, run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.gl node_modules/.installed ## install test tools from the lock files (and EGL + Mesa if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest

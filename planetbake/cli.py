@@ -75,13 +75,18 @@ def main() -> None:
     "--format", "formats", multiple=True, type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
     help="Output format (repeatable); default from the preset.",
 )  # fmt: skip
+@click.option(
+    "--preview", "with_preview", is_flag=True,
+    help="After the bake, render preview.png beside the files (needs OpenGL through EGL).",
+)  # fmt: skip
 @quiet_option
 @json_option
 @debug_option
 @handle_errors
 def build(
-    preset_file, preset_name, out, seed, lod, allow_external_textures, formats, quiet, as_json
-) -> None:
+    preset_file, preset_name, out, seed, lod, allow_external_textures, formats, quiet, as_json,
+    with_preview=False,
+) -> None:  # fmt: skip
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
 
@@ -90,12 +95,18 @@ def build(
         allow_external_textures=allow_external_textures,
         progress=None if quiet or as_json else _progress,
     )  # fmt: skip
+    if with_preview:
+        from .commands import build_preview_command
+
+        report["preview"] = build_preview_command(report["folder"])
     if as_json:
         click.echo(json.dumps(report, indent=2))
     elif not quiet:
         click.echo(f"wrote {report['folder']}/")
         for f in report["files"]:
             click.echo(f"  {f['path']:<24} {f['bytes']:>12,} bytes")
+        if with_preview:
+            click.echo(f"  {'preview.png':<24} (not in the manifest)")
 
 
 def _progress(stage: str, seconds: float) -> None:
@@ -126,6 +137,157 @@ def schema() -> None:
     from .preset.model import Preset
 
     click.echo(json.dumps(Preset.model_json_schema(), indent=2))
+
+
+# --- preview and check --------------------------------------------------------------
+
+
+@main.command()
+@click.argument("path", type=click.Path())
+@click.option(
+    "-o",
+    "--out",
+    "out_file",
+    metavar="FILE",
+    help="Image to write: .png, or .png / .gif for --turntable "
+    "[default: preview.png, preview_lods.png or preview_turntable.png in PATH].",
+)
+@click.option("--lods", is_flag=True, help="A contact sheet of every LOD, labelled with faces.")
+@click.option("--turntable", is_flag=True, help="An animated PNG (or .gif) of a full turn.")
+@click.option(
+    "--size",
+    default="512",
+    show_default=True,
+    metavar="W[xH]",
+    help="Image size in pixels (of each cell with --lods).",
+)
+@click.option(
+    "--yaw",
+    type=float,
+    default=30.0,
+    show_default=True,
+    help="Camera degrees around +Y (0 looks from +Z).",
+)
+@click.option(
+    "--pitch",
+    type=click.FloatRange(-89.0, 89.0),
+    default=20.0,
+    show_default=True,
+    help="Camera degrees above the equator.",
+)
+@click.option(
+    "--distance",
+    type=click.FloatRange(0, min_open=True),
+    help="Camera distance from the centre [default: frame the scene].",
+)
+@click.option(
+    "--fov",
+    type=click.FloatRange(5.0, 120.0),
+    default=30.0,
+    show_default=True,
+    help="Vertical field of view in degrees.",
+)
+@click.option(
+    "--light",
+    metavar="X,Y,Z",
+    help="World direction towards the light [default: a key light fixed to the camera].",
+)
+@click.option(
+    "--background",
+    default="#080910",
+    show_default=True,
+    help="#rrggbb, #rrggbbaa or 'transparent'.",
+)
+@click.option(
+    "--frames",
+    type=click.IntRange(1, 720),
+    default=36,
+    show_default=True,
+    help="Frames of --turntable.",
+)
+@click.option(
+    "--fps",
+    type=click.FloatRange(1.0, 100.0),
+    default=12.0,
+    show_default=True,
+    help="Frames per second of --turntable.",
+)
+@quiet_option
+@debug_option
+@handle_errors
+def preview(
+    path,
+    out_file,
+    lods,
+    turntable,
+    size,
+    yaw,
+    pitch,
+    distance,
+    fov,
+    light,
+    background,
+    frames,
+    fps,
+    quiet,
+) -> None:
+    """Render the baked files in PATH (a bake folder, or a .glb / .gltf) to an image.
+
+    Needs OpenGL 3.3 through EGL (Mesa's llvmpipe renders without a GPU); where it
+    is missing, one line says how to install it and the exit status is 2.
+    """
+    from .commands import preview_command
+
+    written = preview_command(
+        path,
+        out_file,
+        lods=lods,
+        turntable=turntable,
+        size=size,
+        yaw=yaw,
+        pitch=pitch,
+        distance=distance,
+        fov=fov,
+        light=light,
+        background=background,
+        frames=frames,
+        fps=fps,
+    )
+    if not quiet:
+        click.echo(f"wrote {written}")
+
+
+@main.command()
+@click.argument("folder", type=click.Path())
+@click.option(
+    "--junit",
+    "junit_file",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="Also write the report as JUnit XML to FILE.",
+)
+@json_option
+@quiet_option
+@debug_option
+@handle_errors
+def check(folder, junit_file, as_json, quiet) -> None:
+    """Verify the bake in FOLDER: glTF and USD structure, geometry, manifest hashes.
+
+    Exit status: 0 every check passed, 1 a check found a problem (each one named
+    by file, element and what was expected), 2 bad input (no such folder).
+    """
+    from .commands import check_command
+
+    report = check_command(folder, junit_file)
+    if as_json:
+        click.echo(json.dumps(report.to_json(), indent=2))
+    elif not quiet or not report.ok:
+        click.echo(
+            report.to_text().rstrip("\n")
+            if not quiet
+            else "\n".join(f"FAIL {f.line()}" for f in report.findings)
+        )
+    sys.exit(0 if report.ok else 1)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
-from .errors import PresetError
+import math
+import os
+from pathlib import Path
+
+from .errors import InputError, PresetError, ResourceError
 from .output import check_output_root, write_outputs
 from .pipeline import StageCallback, bake
 from .preset import Preset, builtin_names, builtin_path, load_preset
@@ -62,4 +66,107 @@ def list_presets() -> list[dict]:
     return rows
 
 
-__all__ = ["bake_command", "list_presets", "resolve_preset"]
+# --- preview and check (planetbake/preview/, planetbake/check/) ---------------------
+
+PREVIEW_NAMES = {"still": "preview.png", "lods": "preview_lods.png",
+                 "turntable": "preview_turntable.png"}  # fmt: skip
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise ResourceError(f"{path}: cannot write: {exc.strerror}") from None
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'512' or '640x480' as (width, height), each 16..4096."""
+    parts = text.lower().split("x")
+    try:
+        w, h = (int(parts[0]), int(parts[-1])) if len(parts) <= 2 else (0, 0)
+    except ValueError:
+        w = h = 0
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise InputError(f"--size: {text!r} is not W or WxH with sides of 16..4096 pixels")
+    return w, h
+
+
+def parse_vector(text: str, option: str) -> tuple[float, float, float]:
+    """'x,y,z' as a non-zero 3-vector."""
+    try:
+        x, y, z = (float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError(f"{option}: {text!r} is not X,Y,Z") from None
+    if not all(math.isfinite(v) for v in (x, y, z)) or (x, y, z) == (0.0, 0.0, 0.0):
+        raise InputError(f"{option}: {text!r} is not a finite, non-zero direction")
+    return (x, y, z)
+
+
+def preview_command(
+    path: str,
+    out_file: str | None,
+    *,
+    lods: bool = False,
+    turntable: bool = False,
+    size: str = "512",
+    yaw: float = 30.0,
+    pitch: float = 20.0,
+    distance: float | None = None,
+    fov: float = 30.0,
+    light: str | None = None,
+    background: str = "#080910",
+    frames: int = 36,
+    fps: float = 12.0,
+) -> str:
+    """Render the files at ``path`` and write the image; returns where it went."""
+    from .preview import PreviewOptions, parse_color, preview_bytes, scene_file
+
+    if lods and turntable:
+        raise InputError("--lods and --turntable: choose one")
+    mode = "lods" if lods else "turntable" if turntable else "still"
+    source = scene_file(path)
+    width, height = parse_size(size)
+    options = PreviewOptions(
+        width=width, height=height, yaw=yaw, pitch=pitch, distance=distance, fov=fov,
+        light=parse_vector(light, "--light") if light else None,
+        background=parse_color(background), frames=frames, fps=fps,
+    )  # fmt: skip
+    out = Path(out_file) if out_file else Path(path if Path(path).is_dir() else source.parent)
+    if not out_file:
+        out = out / PREVIEW_NAMES[mode]
+    data = preview_bytes(source, out.name, options, mode=mode)
+    _write_bytes(out, data)
+    return str(out)
+
+
+def build_preview_command(folder: str) -> str:
+    """preview.png in a freshly committed bake folder (written after the atomic swap and
+    left out of the manifest: its pixels depend on the GL driver, the bake's bytes not)."""
+    try:
+        return preview_command(folder, None)
+    except (InputError, ResourceError) as exc:  # no GL, or no glTF among the formats
+        raise type(exc)(f"{exc} (the bake itself was written to {folder}/)") from None
+
+
+def check_command(folder: str, junit_file: str | None = None):
+    """The check Report of the bake in ``folder``; with ``junit_file`` also JUnit XML there."""
+    from .check import check_folder
+
+    report = check_folder(folder)
+    if junit_file:
+        _write_bytes(Path(junit_file), report.to_junit())
+    return report
+
+
+__all__ = [
+    "bake_command",
+    "build_preview_command",
+    "check_command",
+    "list_presets",
+    "preview_command",
+    "resolve_preset",
+]

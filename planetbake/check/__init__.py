@@ -1,0 +1,110 @@
+"""``planetbake check DIR``: verify a bake folder for CI pipelines.
+
+    report = check_folder("out/earthlike")
+    report.ok, report.findings, report.to_text(), report.to_json(), report.to_junit()
+
+Checks the manifest (every listed file present, sizes and sha256), every glTF
+file (structure, data and geometry: check/gltf.py), every USD layer (usd-core's
+validators on every LOD variant, and geometry: check/usd.py), that the per-LOD
+files hold the main file's LODs, and the manifest's counts. Raises InputError
+only for a folder that does not exist; everything wrong inside it is a finding.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..readers.gltf import GltfFile, draws
+from .gltf import Facts, check_gltf
+from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest
+from .report import CheckRun, Finding, Report
+from .runner import Emit, run_check
+from .usd import check_usd
+
+GLTF_SUFFIXES = (".glb", ".gltf")
+USD_SUFFIXES = (".usda", ".usdc", ".usdz")
+LOD_FILE = re.compile(r"(?P<stem>.+)_LOD(?P<lod>\d+)(?P<ext>\.glb|\.gltf)")
+
+
+def _files(folder: Path, listed: list[str], suffixes: tuple[str, ...], sub: str = "") -> list[str]:
+    base = folder / sub if sub else folder
+    found = {str(p.relative_to(folder)) for p in base.glob("*") if p.suffix in suffixes}
+    wanted = {f for f in listed if Path(f).suffix in suffixes and (folder / f).is_file()}
+    return sorted(found | wanted)
+
+
+def _manifest_run(folder: Path) -> tuple[CheckRun, dict | None]:
+    findings: list[Finding] = []
+    t0 = time.perf_counter()
+
+    def emit(element: str, message: str) -> None:
+        findings.append(Finding("manifest.files", MANIFEST, element, message))
+
+    def emit_file(file: str, element: str, message: str) -> None:
+        findings.append(Finding("manifest.files", file, element, message))
+
+    manifest = load_manifest(folder, emit)
+    check_files(folder, manifest, emit_file)
+    return CheckRun("manifest.files", MANIFEST, tuple(findings), time.perf_counter() - t0), manifest
+
+
+def check_lod_file(rel: str, gf: GltfFile, main: GltfFile, lod: int, emit: Emit) -> None:
+    """A per-LOD file holds exactly the main file's LOD ``lod`` of the same node."""
+    mine = draws(gf, 0)
+    if not mine:
+        emit("/nodes", "holds no mesh; expected one LOD of the main file")
+        return
+    base = mine[0].name.rsplit("_LOD", 1)[0]
+    theirs = [d for d in draws(main, lod) if d.name.rsplit("_LOD", 1)[0] == base]
+    if not theirs:
+        emit("/nodes/0", f"{main.name} has no node {base!r} at LOD{lod}")
+        return
+    a, b = mine[0].positions, theirs[0].positions
+    if a.shape != b.shape or not np.array_equal(a, b):
+        emit(f"{mine[0].pointer}/attributes/POSITION", f"{len(a)} vertices differ from "
+             f"{main.name}'s LOD{lod} ({len(b)} vertices); expected the same mesh")  # fmt: skip
+
+
+def check_folder(folder: str | Path) -> Report:
+    """Every check on the bake in ``folder``; InputError if it is not a folder."""
+    root = Path(folder)
+    if not root.exists():
+        raise InputError(f"{folder}: no such folder")
+    if not root.is_dir():
+        raise InputError(f"{folder}: not a folder (give the bake's output folder)")
+    report = Report(str(folder))
+    manifest_run, manifest = _manifest_run(root)
+    report.runs.append(manifest_run)
+    listed = listed_files(manifest)
+    facts = Facts()
+    loaded: dict[str, GltfFile] = {}
+    for rel in _files(root, listed, GLTF_SUFFIXES):
+        runs, gf = check_gltf(root, rel, facts)
+        report.runs.extend(runs)
+        if gf is not None and not any(r.findings for r in runs if r.check == "geometry.read"):
+            loaded[rel] = gf
+    for rel, gf in loaded.items():
+        m = LOD_FILE.fullmatch(rel)
+        main = loaded.get(f"{m['stem']}{m['ext']}") if m else None
+        if m and main is not None:
+            lod = int(m["lod"])
+            report.runs.append(
+                run_check("gltf.lod_files", rel, lambda e, r=rel, gf=gf, main=main, lod=lod:
+                          check_lod_file(r, gf, main, lod, e))
+            )  # fmt: skip
+    main = loaded.get("planet.glb") or loaded.get("planet.gltf")
+    if manifest is not None and main is not None:
+        report.runs.append(run_check("manifest.lods", MANIFEST,
+                                     lambda e: check_lods(manifest, main, e)))  # fmt: skip
+    usd = _files(root, listed, USD_SUFFIXES) + _files(root, listed, USD_SUFFIXES, "assets")
+    for rel in sorted(set(usd)):
+        report.runs.extend(check_usd(root, rel))
+    return report
+
+
+__all__ = ["Finding", "Report", "check_folder"]

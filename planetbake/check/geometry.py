@@ -1,0 +1,197 @@
+"""Geometry checks as pure array functions: welding, manifoldness, orientation,
+degenerate and non-finite triangles, LOD nesting, and the planet's surface radius
+under a direction (for instances).
+
+Triangles are (m, 3, 3) float arrays of corners in the mesh's own space, the
+planet's centre at the origin. Every function returns plain numbers or masks;
+the callers turn them into findings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def weld(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (v, 3) float32, faces (m, 3) int64): corners merged by exact position.
+
+    A flat-shaded soup repeats each position once per corner; welding by the
+    exact float32 bits (with -0.0 made 0.0) recovers the shared surface.
+    """
+    corners = np.ascontiguousarray(triangles.reshape(-1, 3), dtype=np.float32) + np.float32(0.0)
+    keys = corners.view(np.dtype((np.void, 12))).ravel()
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    return corners[first], inverse.reshape(-1, 3).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class EdgeReport:
+    """Edge usage of a welded mesh.
+
+    boundary: undirected edges used by one face (holes); non_manifold: by more than
+    two; misoriented: used twice in the same direction (a neighbour flipped);
+    euler: V - E + F (2 for a closed surface of genus 0).
+    """
+
+    boundary: np.ndarray  # (b, 2) vertex pairs
+    non_manifold: np.ndarray
+    misoriented: np.ndarray
+    euler: int
+
+    @property
+    def closed_manifold(self) -> bool:
+        return not (len(self.boundary) or len(self.non_manifold) or len(self.misoriented))
+
+
+def edges(faces: np.ndarray, vertex_count: int) -> EdgeReport:
+    """Edge usage of ``faces`` (m, 3) over ``vertex_count`` vertices."""
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    directed = directed[directed[:, 0] != directed[:, 1]]  # collapsed edges: degenerate check
+    lo, hi = directed.min(axis=1), directed.max(axis=1)
+    undirected = lo * vertex_count + hi
+    keys, inverse, counts = np.unique(undirected, return_inverse=True, return_counts=True)
+    forward = (directed[:, 0] == lo).astype(np.int64)
+    forward_counts = np.bincount(inverse, forward, minlength=len(keys))
+    pairs = np.stack([keys // vertex_count, keys % vertex_count], axis=1)
+    misoriented = (counts == 2) & (forward_counts != 1)
+    faces_alive = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
+                        & (faces[:, 2] != faces[:, 0])]  # fmt: skip
+    used = np.unique(faces_alive)
+    return EdgeReport(
+        boundary=pairs[counts == 1],
+        non_manifold=pairs[counts > 2],
+        misoriented=pairs[misoriented],
+        euler=int(len(used) - len(keys) + len(faces_alive)),
+    )
+
+
+def non_finite_rows(a: np.ndarray) -> np.ndarray:
+    """Indices of rows of ``a`` (n, k) holding NaN or infinity."""
+    return np.flatnonzero(~np.isfinite(a).all(axis=1))
+
+
+def degenerate_faces(triangles: np.ndarray) -> np.ndarray:
+    """Indices of triangles with zero area in float32 (two equal corners or collinear);
+    non-finite triangles are left to ``non_finite_rows``."""
+    t = triangles.astype(np.float64)
+    area2 = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    same = (
+        (triangles[:, 0] == triangles[:, 1]).all(axis=1)
+        | (triangles[:, 1] == triangles[:, 2]).all(axis=1)
+        | (triangles[:, 2] == triangles[:, 0]).all(axis=1)
+    )
+    finite = np.isfinite(t).all(axis=(1, 2))
+    return np.flatnonzero(finite & (same | (area2 == 0.0)))
+
+
+def inward_faces(triangles: np.ndarray) -> np.ndarray:
+    """Indices of triangles wound clockwise seen from outside, i.e. facing the centre.
+
+    For a surface over a sphere (every point reached by a ray from the centre
+    once), counter-clockwise corners a, b, c have det(a, b, c) > 0, however the
+    terrain is displaced; a flipped triangle has det < 0.
+    """
+    t = triangles.astype(np.float64)
+    det = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2]))
+    finite = np.isfinite(det)
+    return np.flatnonzero(finite & (det < 0))
+
+
+def signed_volume(triangles: np.ndarray) -> float:
+    """Enclosed volume of a closed mesh, positive when its faces point outwards."""
+    t = triangles.astype(np.float64)
+    det = np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2]))
+    return float(det[np.isfinite(det)].sum() / 6.0)
+
+
+def normals_against_winding(triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Indices of triangles whose NORMAL (m, 3, 3, corner normals) points against
+    the face's winding (dot product with the geometric normal below zero at any
+    corner)."""
+    t = triangles.astype(np.float64)
+    face = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    dots = np.einsum("ik,ijk->ij", face, normals.astype(np.float64))
+    ok = np.isfinite(dots).all(axis=1) & (np.linalg.norm(face, axis=1) > 0)
+    return np.flatnonzero(ok & (dots < 0).any(axis=1))
+
+
+def smooth_normals_against(triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Indices of triangles with a corner NORMAL (m, 3, 3) pointing away from the
+    area-weighted normal of the faces around that corner's position (what smooth
+    shading averages). Smooth normals on steep terrain may lean past a face's own
+    normal; they never point against the average of their faces unless flipped."""
+    t = triangles.astype(np.float64)
+    verts, faces = weld(triangles)
+    face = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])  # length = 2 * area
+    ok = np.isfinite(face).all(axis=1)
+    acc = np.zeros((len(verts), 3))
+    for k in range(3):
+        for axis in range(3):
+            acc[:, axis] += np.bincount(faces[ok, k], face[ok, axis], minlength=len(verts))
+    dots = np.einsum("ijk,ijk->ij", acc[faces], normals.astype(np.float64))
+    return np.flatnonzero(ok & np.isfinite(dots).all(axis=1) & (dots < 0).any(axis=1))
+
+
+def missing_vertices(coarse: np.ndarray, fine: np.ndarray) -> np.ndarray:
+    """Indices of rows of ``coarse`` (n, 3) float32 found nowhere in ``fine`` (k, 3)."""
+
+    def keys(a: np.ndarray) -> np.ndarray:
+        a = np.ascontiguousarray(a, dtype=np.float32) + np.float32(0.0)
+        return a.view(np.dtype((np.void, 12))).ravel()
+
+    return np.flatnonzero(~np.isin(keys(coarse), keys(fine)))
+
+
+def radii(points: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(np.asarray(points, dtype=np.float64), axis=-1)
+
+
+def surface_radius(vertices: np.ndarray, faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """(k,) distance from the centre to the surface along each direction (k, 3), or
+    NaN where no face is hit. The surface is a welded mesh over a sphere.
+
+    Candidates are the faces around the 3 vertices nearest in direction (the
+    hit face has one of them as a corner on any reasonable tessellation);
+    the ray through the centre is intersected with each candidate's plane.
+    """
+    v = vertices.astype(np.float64)
+    unit = v / np.maximum(radii(v), 1e-30)[:, None]
+    d = np.asarray(directions, dtype=np.float64)
+    d = d / np.maximum(radii(d), 1e-30)[:, None]
+    # Faces around each vertex, padded to the largest valence with -1.
+    corner_vertex = faces.reshape(-1)
+    order = np.argsort(corner_vertex, kind="stable")
+    valence = np.bincount(corner_vertex, minlength=len(v))
+    width = int(valence.max()) if len(valence) else 0
+    start = np.concatenate([[0], np.cumsum(valence)[:-1]])
+    ring = np.full((len(v), width), -1, np.int64)
+    slot = np.arange(len(order)) - np.repeat(start, valence)
+    ring[corner_vertex[order], slot] = order // 3
+    out = np.full(len(d), np.nan)
+    step = max(16, min(1024, 2**24 // max(len(v), 1)))  # bounded memory: 16 M dot products
+    for begin in range(0, len(d), step):
+        chunk = d[begin : begin + step]
+        dots = chunk @ unit.T
+        nearest = np.argpartition(-dots, min(2, len(v) - 1), axis=1)[:, :3]
+        cand = ring[nearest].reshape(len(chunk), -1)  # (c, 3 * width)
+        valid = cand >= 0
+        f = faces[np.where(valid, cand, 0)]  # (c, n, 3)
+        a, b, c = (v[f[..., k]] for k in range(3))
+        dd = chunk[:, None, :]
+        inside = (
+            (np.einsum("cnk,cnk->cn", np.cross(a, b), dd) >= -1e-12)
+            & (np.einsum("cnk,cnk->cn", np.cross(b, c), dd) >= -1e-12)
+            & (np.einsum("cnk,cnk->cn", np.cross(c, a), dd) >= -1e-12)
+            & valid
+        )
+        normal = np.cross(b - a, c - a)
+        denom = np.einsum("cnk,cnk->cn", normal, np.broadcast_to(dd, normal.shape))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.einsum("cnk,cnk->cn", normal, a) / denom
+        t = np.where(inside & (denom > 0) & np.isfinite(t), t, np.nan)
+        with np.errstate(all="ignore"):
+            hit = np.nanmax(np.where(np.isnan(t), -np.inf, t), axis=1)
+        out[begin : begin + len(chunk)] = np.where(np.isfinite(hit), hit, np.nan)
+    return out

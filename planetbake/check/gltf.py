@@ -1,0 +1,598 @@
+"""Checks of one glTF file (.glb or .gltf): structure, data, and the geometry in it.
+
+Structure: the GLB container, the compact JSON schema (schema.py) and its
+index references, declared extensions, buffer sizes and 4-byte alignment,
+accessor data (exact min/max, finite numbers, unit normals and quaternions,
+colours in [0, 1], indices in range). Geometry: no NaN or degenerate
+triangles; the planet and the ocean closed 2-manifolds of genus 0, facing
+outwards, their normals on the outer side; LOD nesting; radii within the
+preset's radius and maximum deformation; instances on the surface and above
+the sea. Elements are named by JSON pointer.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..readers.gltf import (
+    COMPONENT_DTYPES,
+    TRIANGLES,
+    TYPE_WIDTHS,
+    GltfError,
+    GltfFile,
+    Instances,
+    instances,
+    load,
+    lod_count,
+    lod_ids,
+    primitive_arrays,
+    read_accessor,
+    transform_points,
+    walk,
+)
+from . import geometry as geo
+from .report import CheckRun
+from .runner import Emit, fmt_list, fmt_point, run_check
+from .schema import validate
+
+PLANET = re.compile(r"planet(_\w+)?")
+OCEAN = re.compile(r"ocean(_\w+)?")
+# Instanced meshes placed in the air or in orbit, not on the ground (by node or mesh name).
+AIRBORNE = ("cloud", "ring")
+# How far an instance's base may sit from the LOD0 surface: a fraction of the planet
+# radius, plus fractions of the instance's own size (bases may sink a little).
+SURFACE_TOLERANCE = 0.005
+SIZE_ABOVE, SIZE_BELOW = 0.1, 0.5
+UNIT_TOLERANCE = 0.0067  # |length - 1| of normals and quaternions (glTF-Validator's)
+RADIUS_TOLERANCE = 1e-5  # relative, float32 rounding of radii
+
+
+@dataclass(frozen=True, eq=False)
+class MeshItem:
+    """A triangle primitive as placed in the scene.
+
+    lod: (owner node index, level) when the node takes part in MSFT_lod, else None.
+    """
+
+    node: int
+    name: str
+    pointer: str
+    attributes: dict
+    arrays: dict
+    world: np.ndarray
+    instances: Instances | None
+    lod: tuple[int, int] | None
+
+    @property
+    def role(self) -> str:
+        if self.instances is not None:
+            return "instances"
+        if OCEAN.fullmatch(self.name):
+            return "ocean"
+        if PLANET.fullmatch(self.name):
+            return "planet"
+        return "mesh"
+
+    def label(self) -> str:
+        return self.name if self.lod is None else f"{self.name} (LOD{self.lod[1]})"
+
+    def triangles(self) -> np.ndarray:
+        p, idx = self.arrays["positions"], self.arrays["indices"]
+        return p[: len(p) // 3 * 3].reshape(-1, 3, 3) if idx is None else p[idx]
+
+    def corner_normals(self) -> np.ndarray | None:
+        n, idx = self.arrays["normals"], self.arrays["indices"]
+        if n is None:
+            return None
+        return n[: len(n) // 3 * 3].reshape(-1, 3, 3) if idx is None else n[idx]
+
+
+@dataclass
+class Facts:
+    """Shared, content-addressed results (the per-LOD files repeat the main file's meshes)."""
+
+    cache: dict = field(default_factory=dict)
+
+    def get(self, kind: str, item: MeshItem, compute):
+        h = hashlib.sha1(kind.encode())
+        h.update(np.ascontiguousarray(item.world).tobytes())
+        for key in ("positions", "indices", "normals"):
+            a = item.arrays.get(key)
+            h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
+        key = h.hexdigest()
+        if key not in self.cache:
+            self.cache[key] = compute()
+        return self.cache[key]
+
+
+def mesh_items(gf: GltfFile) -> list[MeshItem]:
+    """Every triangle primitive of every node drawn at some LOD, once each."""
+    doc = gf.doc
+    nodes = doc.get("nodes") or []
+    owner: dict[int, tuple[int, int]] = {}
+    for i, node in enumerate(nodes):
+        ids = lod_ids(node)
+        if ids:
+            owner[i] = (i, 0)
+            for level, alt in enumerate(ids, start=1):
+                owner.setdefault(alt, (i, level))
+    placed: dict[int, np.ndarray] = {}
+    for lod in range(lod_count(doc)):
+        for index, world, _ in walk(doc, lod):
+            placed.setdefault(index, world)
+    items = []
+    for index, world in sorted(placed.items()):
+        node = nodes[index]
+        if "mesh" not in node:
+            continue
+        mesh = doc["meshes"][node["mesh"]]
+        inst = instances(gf, index)
+        for p, prim in enumerate(mesh.get("primitives", [])):
+            if prim.get("mode", TRIANGLES) != TRIANGLES:
+                continue
+            items.append(
+                MeshItem(
+                    node=index,
+                    name=str(node.get("name", f"node {index}")),
+                    pointer=f"/meshes/{node['mesh']}/primitives/{p}",
+                    attributes=dict(prim.get("attributes") or {}),
+                    arrays=primitive_arrays(gf, node["mesh"], p),
+                    world=world,
+                    instances=inst,
+                    lod=owner.get(index),
+                )
+            )
+    return items
+
+
+# --- structure --------------------------------------------------------------------
+
+
+def _extension_sites(value, pointer: str, out: dict[str, str]) -> None:
+    if isinstance(value, dict):
+        extensions = value.get("extensions")
+        for name in extensions if isinstance(extensions, dict) else ():
+            out.setdefault(name, f"{pointer}/extensions/{name}")
+        for key, child in value.items():
+            _extension_sites(child, f"{pointer}/{key}", out)
+    elif isinstance(value, list):
+        for i, child in enumerate(value):
+            _extension_sites(child, f"{pointer}/{i}", out)
+
+
+def check_extensions(gf: GltfFile, emit: Emit) -> None:
+    """Every extension present is declared in extensionsUsed; required ones are used."""
+    sites: dict[str, str] = {}
+    _extension_sites(gf.doc, "", sites)
+    used = gf.doc.get("extensionsUsed") or []
+    required = gf.doc.get("extensionsRequired") or []
+    for name, pointer in sorted(sites.items()):
+        if name not in used:
+            emit(pointer, f"extension {name} is present but not declared; expected it in "
+                          "extensionsUsed")  # fmt: skip
+    for i, name in enumerate(required):
+        if name not in used:
+            emit(f"/extensionsRequired/{i}", f"{name} is required but not in extensionsUsed")
+
+
+def _attribute_accessors(doc: dict) -> dict[int, str]:
+    """Accessor index -> how a primitive or an instancing node uses it."""
+    out: dict[int, str] = {}
+    for mesh in doc.get("meshes") or []:
+        for prim in mesh.get("primitives") or []:
+            for semantic, acc in (prim.get("attributes") or {}).items():
+                out.setdefault(acc, semantic)
+            if "indices" in prim:
+                out.setdefault(prim["indices"], "indices")
+    for node in doc.get("nodes") or []:
+        ext = (node.get("extensions") or {}).get("EXT_mesh_gpu_instancing") or {}
+        for semantic, acc in (ext.get("attributes") or {}).items():
+            out.setdefault(acc, f"instance {semantic}")
+    return out
+
+
+def check_buffers(gf: GltfFile, emit: Emit) -> None:
+    """Buffer lengths against the bytes there, views inside buffers, accessors inside
+    views, offsets aligned (4 bytes for views and vertex data, the component size
+    for every accessor)."""
+    doc = gf.doc
+    buffers = doc.get("buffers") or []
+    for i, buf in enumerate(buffers):
+        data = gf.buffers[i] if i < len(gf.buffers) else None
+        declared = buf.get("byteLength")
+        if data is None or not isinstance(declared, int):
+            continue  # reported by the container or the schema check
+        if "uri" not in buf:
+            if len(data) < declared:
+                emit(f"/buffers/{i}/byteLength",
+                     f"declares {declared} bytes, the BIN chunk holds {len(data)}")  # fmt: skip
+            elif len(data) > declared + 3:
+                emit(f"/buffers/{i}/byteLength", f"declares {declared} bytes, the BIN chunk "
+                     f"holds {len(data)}; expected at most 3 bytes of padding")  # fmt: skip
+        elif len(data) != declared:
+            emit(f"/buffers/{i}/byteLength",
+                 f"declares {declared} bytes, {buf['uri']} has {len(data)}")  # fmt: skip
+    usage = _attribute_accessors(doc)
+    views = doc.get("bufferViews") or []
+    accessor_views = {a.get("bufferView") for a in doc.get("accessors") or []}
+    for j, view in enumerate(views):
+        b, off, length = view.get("buffer"), view.get("byteOffset", 0), view.get("byteLength", 0)
+        if isinstance(b, int) and 0 <= b < len(buffers):
+            size = buffers[b].get("byteLength", 0)
+            if off + length > size:
+                emit(f"/bufferViews/{j}", f"bytes {off}..{off + length} run past the end of "
+                     f"buffer {b} ({size} bytes)")  # fmt: skip
+        if j in accessor_views and off % 4:
+            emit(f"/bufferViews/{j}/byteOffset", f"{off} is not a multiple of 4")
+    for k, acc in enumerate(doc.get("accessors") or []):
+        if "bufferView" not in acc or not isinstance(acc.get("bufferView"), int):
+            continue
+        if not 0 <= acc["bufferView"] < len(views):
+            continue  # a reference problem
+        dtype = COMPONENT_DTYPES.get(acc.get("componentType"))
+        width = TYPE_WIDTHS.get(acc.get("type"))
+        if dtype is None or width is None:
+            continue  # a schema problem
+        view = views[acc["bufferView"]]
+        element = dtype.itemsize * width
+        stride = view.get("byteStride") or element
+        start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+        count = acc.get("count", 0)
+        end = acc.get("byteOffset", 0) + (stride * (count - 1) + element if count else 0)
+        if end > view.get("byteLength", 0):
+            emit(f"/accessors/{k}", f"{count} elements need {end} bytes of bufferView "
+                 f"{acc['bufferView']}, which has {view.get('byteLength', 0)}")  # fmt: skip
+        if start % dtype.itemsize:
+            emit(f"/accessors/{k}/byteOffset", f"data starts at byte {start} of the buffer, "
+                 f"not a multiple of the component size {dtype.itemsize}")  # fmt: skip
+        if k in usage and usage[k] != "indices" and (start % 4 or stride % 4):
+            emit(f"/accessors/{k}", f"{usage[k]} data at byte {start} with stride {stride}; "
+                 "expected both multiples of 4")  # fmt: skip
+        if stride < element:
+            emit(
+                f"/bufferViews/{acc['bufferView']}/byteStride",
+                f"{stride} is smaller than the {element}-byte elements of accessor {k}",
+            )
+
+
+def check_accessors(gf: GltfFile, emit: Emit) -> None:
+    """Exact min/max from the data, finite floats, unit normals and quaternions,
+    colours in [0, 1], indices below the vertex count."""
+    doc = gf.doc
+    usage = _attribute_accessors(doc)
+    data: dict[int, np.ndarray] = {}
+    for k, acc in enumerate(doc.get("accessors") or []):
+        pointer = f"/accessors/{k}"
+        try:
+            raw = read_accessor(gf, k, normalize=False)
+        except GltfError:
+            continue  # unreadable: the buffers check names why
+        data[k] = raw
+        floats = raw.dtype == np.float32
+        if floats:
+            bad = geo.non_finite_rows(raw)
+            if len(bad):
+                emit(
+                    pointer,
+                    f"{len(bad)} of {len(raw)} elements hold NaN or infinity, first "
+                    f"element {bad[0]} = {fmt_point(raw[bad[0]])}; expected finite numbers",
+                )
+        if usage.get(k) == "POSITION" and ("min" not in acc or "max" not in acc):
+            emit(pointer, "a POSITION accessor needs min and max; they are missing")
+        for key, fn in (("min", np.nanmin), ("max", np.nanmax)):
+            if key not in acc or not len(raw) or not isinstance(acc[key], list):
+                continue
+            if acc.get("normalized"):
+                continue  # planetbake writes none; their bounds' units vary between tools
+            with np.errstate(all="ignore"):
+                actual = fn(raw.astype(np.float64) if floats else raw, axis=0)
+            declared = acc[key]
+            if len(declared) != raw.shape[1] or any(
+                float(d) != float(a) for d, a in zip(declared, actual, strict=False)
+            ):
+                emit(
+                    f"{pointer}/{key}",
+                    f"is {fmt_list(declared)}, the data gives "
+                    f"{fmt_list([float(a) for a in actual])}; expected the exact {key}imum",
+                )
+        semantic = usage.get(k, "")
+        if semantic == "NORMAL" and floats:
+            length = np.linalg.norm(raw.astype(np.float64), axis=1)
+            bad = np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)
+            if len(bad):
+                emit(pointer, f"NORMAL: {len(bad)} vectors are not unit length, first element "
+                     f"{bad[0]} has length {length[bad[0]]:.6g}; expected 1 within "
+                     f"{UNIT_TOLERANCE}")  # fmt: skip
+        if semantic == "instance ROTATION" and floats:
+            length = np.linalg.norm(raw.astype(np.float64), axis=1)
+            bad = np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)
+            if len(bad):
+                emit(pointer, f"ROTATION: {len(bad)} quaternions are not unit length, first "
+                     f"element {bad[0]}; expected unit quaternions")  # fmt: skip
+        if semantic.startswith("COLOR_") and floats:
+            bad = np.flatnonzero(((raw < 0) | (raw > 1)).any(axis=1))
+            if len(bad):
+                emit(pointer, f"{semantic}: {len(bad)} colours outside [0, 1], first element "
+                     f"{bad[0]} = {fmt_point(raw[bad[0]])}")  # fmt: skip
+    for m, mesh in enumerate(doc.get("meshes") or []):
+        for p, prim in enumerate(mesh.get("primitives") or []):
+            idx, pos = prim.get("indices"), (prim.get("attributes") or {}).get("POSITION")
+            if idx not in data or pos not in data:
+                continue
+            n = len(data[pos])
+            flat = data[idx].reshape(-1)
+            if flat.size and int(flat.max()) >= n:
+                first = int(np.flatnonzero(flat >= n)[0])
+                emit(f"/meshes/{m}/primitives/{p}/indices", f"index {int(flat[first])} at "
+                     f"position {first} is past the {n} vertices")  # fmt: skip
+            if prim.get("mode", TRIANGLES) == TRIANGLES and flat.size % 3:
+                emit(f"/meshes/{m}/primitives/{p}/indices",
+                     f"{flat.size} indices do not make whole triangles")  # fmt: skip
+
+
+# --- geometry ---------------------------------------------------------------------
+
+
+def check_triangles(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+    """No NaN or infinite corners, no zero-area triangles."""
+    for it in items:
+        tri = it.triangles()
+        pos_ptr = f"/accessors/{it.attributes.get('POSITION')}"
+        bad = facts.get("nonfinite", it, lambda tri=tri: geo.non_finite_rows(tri.reshape(-1, 9)))
+        if len(bad):
+            emit(pos_ptr, f"{it.label()}: {len(bad)} of {len(tri)} triangles have a NaN or "
+                 f"infinite corner, first triangle {bad[0]} = {fmt_point(tri[bad[0]].ravel())}; "
+                 "expected finite positions")  # fmt: skip
+        degen = facts.get("degenerate", it, lambda tri=tri: geo.degenerate_faces(tri))
+        if len(degen):
+            emit(
+                it.pointer,
+                f"{it.label()}: {len(degen)} degenerate (zero-area) triangles, "
+                f"first triangle {degen[0]} at {fmt_point(tri[degen[0]][0])}; expected none",
+            )
+
+
+def _closed_surfaces(items: list[MeshItem]) -> list[MeshItem]:
+    return [it for it in items if it.role in ("planet", "ocean")]
+
+
+def check_manifold(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+    """The planet and the ocean, welded by exact position, are closed 2-manifolds of
+    genus 0: every edge shared by two triangles winding opposite ways, V - E + F = 2."""
+    for it in _closed_surfaces(items):
+        tri = it.triangles()
+
+        def compute(tri=tri):
+            verts, faces = geo.weld(tri)
+            return verts, geo.edges(faces, len(verts))
+
+        verts, report = facts.get("edges", it, compute)
+        name = it.label()
+        if len(report.boundary):
+            a, b = report.boundary[0]
+            emit(it.pointer, f"{name} is not closed: {len(report.boundary)} boundary edges "
+                 f"(a hole), first from {fmt_point(verts[a])} to {fmt_point(verts[b])}; "
+                 "expected every edge shared by exactly two triangles")  # fmt: skip
+        if len(report.non_manifold):
+            a, b = report.non_manifold[0]
+            emit(
+                it.pointer,
+                f"{name}: {len(report.non_manifold)} edges shared by more than two "
+                f"triangles, first at {fmt_point(verts[a])}; expected a 2-manifold",
+            )
+        if len(report.misoriented):
+            a, b = report.misoriented[0]
+            emit(it.pointer, f"{name}: {len(report.misoriented)} edges where neighbouring "
+                 f"triangles wind the same way (one is flipped), first at {fmt_point(verts[a])};"
+                 " expected consistent winding")  # fmt: skip
+        if report.closed_manifold and report.euler != 2:
+            emit(
+                it.pointer,
+                f"{name}: Euler characteristic V - E + F = {report.euler}; expected 2 (a sphere)",
+            )
+
+
+def check_orientation(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+    """The planet and the ocean face outwards, and their normals agree."""
+    for it in _closed_surfaces(items):
+        tri = it.triangles()
+        name = it.label()
+        inward = facts.get("inward", it, lambda tri=tri: geo.inward_faces(tri))
+        if len(inward):
+            emit(it.pointer, f"{name}: {len(inward)} of {len(tri)} triangles face the centre "
+                 f"(clockwise seen from outside), first triangle {inward[0]}; expected "
+                 "counter-clockwise winding, facing outwards")  # fmt: skip
+        normals = it.corner_normals()
+        if normals is None:
+            continue
+        # A soup carries face normals; an indexed mesh smooth ones (averaged over faces).
+        smooth = it.arrays["indices"] is not None
+        test = geo.smooth_normals_against if smooth else geo.normals_against_winding
+        against = facts.get("against", it, lambda t=test, tri=tri, n=normals: t(tri, n))
+        if len(against):
+            emit(f"/accessors/{it.attributes.get('NORMAL')}", f"{name}: NORMAL points against "
+                 f"the winding in {len(against)} of {len(tri)} triangles, first triangle "
+                 f"{against[0]}; expected normals on the outer side")  # fmt: skip
+
+
+def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
+    """Every vertex of LOD i + 1 is a vertex of LOD i (the icosphere's shared midpoints)."""
+    by_node = {it.node: it for it in items if it.lod is not None}
+    nodes = gf.doc.get("nodes") or []
+    for owner, node in enumerate(nodes):
+        chain = [owner, *lod_ids(node)]
+        if len(chain) < 2:
+            continue
+        for level in range(len(chain) - 1):
+            fine, coarse = by_node.get(chain[level]), by_node.get(chain[level + 1])
+            if fine is None or coarse is None:
+                continue
+            missing = geo.missing_vertices(coarse.arrays["positions"], fine.arrays["positions"])
+            if len(missing):
+                p = coarse.arrays["positions"][missing[0]]
+                emit(f"/nodes/{chain[level + 1]}", f"{coarse.name} (LOD{level + 1}): "
+                     f"{len(missing)} of {len(coarse.arrays['positions'])} vertices are not "
+                     f"vertices of LOD{level}, first {fmt_point(p)}; expected every coarser "
+                     "vertex among the finer level's")  # fmt: skip
+
+
+def preset_shape(gf: GltfFile) -> tuple[float, float, float, bool] | None:
+    """(radius, max_deformation, sea radius, ocean enabled) from asset.extras.preset."""
+    preset = ((gf.doc.get("asset") or {}).get("extras") or {}).get("preset")
+    try:
+        radius = float(preset["planet"]["radius"])
+        deform = float(preset["terrain"]["max_deformation"])
+        sea = radius * (1.0 + float(preset["terrain"]["sea_level"]) * deform)
+        ocean = bool(preset.get("ocean", {}).get("enabled", True))
+    except (TypeError, KeyError, ValueError):
+        return None
+    return radius, deform, sea, ocean
+
+
+def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
+    """Planet radii within radius * (1 +- max_deformation), the ocean at sea level."""
+    shape = preset_shape(gf)
+    surfaces = _closed_surfaces(items)
+    if not surfaces:
+        return
+    if shape is None:
+        emit("/asset/extras/preset", "missing or incomplete: the planet's radius and "
+             "max_deformation are needed to check its bounds")  # fmt: skip
+        return
+    radius, deform, sea, _ = shape
+    tol = RADIUS_TOLERANCE * radius
+    for it in surfaces:
+        r = geo.radii(transform_points(it.world, it.arrays["positions"]))
+        if it.role == "planet":
+            lo, hi = radius * (1 - deform) - tol, radius * (1 + deform) + tol
+            what = f"radius {radius:g} * (1 +- max_deformation {deform:g})"
+        else:
+            lo, hi = sea - tol, sea + tol
+            what = f"the sea level radius {sea:.6g}"
+        bad = np.flatnonzero(np.isfinite(r) & ((r < lo) | (r > hi)))
+        if len(bad):
+            emit(f"/accessors/{it.attributes.get('POSITION')}", f"{it.label()}: {len(bad)} "
+                 f"vertices outside {lo:.6g}..{hi:.6g}, first vertex {bad[0]} at radius "
+                 f"{r[bad[0]]:.6g}; expected {what}")  # fmt: skip
+
+
+def _instance_size(it: MeshItem) -> np.ndarray:
+    """(k,) how far each instance reaches from its base, in scene units."""
+    reach = (
+        float(np.nanmax(geo.radii(it.arrays["positions"]))) if len(it.arrays["positions"]) else 0
+    )
+    grow = float(np.linalg.svd(it.world[:3, :3], compute_uv=False).max())
+    assert it.instances is not None
+    return np.abs(it.instances.scale).max(axis=1).astype(np.float64) * reach * grow
+
+
+def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+    """Ground instances stand on the LOD0 surface and above the sea; airborne ones
+    (clouds, rings) are above the ground."""
+    placed = [it for it in items if it.instances is not None and it.instances.count]
+    planet = next((it for it in items if it.role == "planet" and (it.lod or (0, 0))[1] == 0),
+                  None)  # fmt: skip
+    if not placed or planet is None:
+        return
+    tri = transform_points(planet.world, planet.triangles().reshape(-1, 3)).reshape(-1, 3, 3)
+    verts, faces = facts.get("weld-world", planet, lambda: geo.weld(tri))
+    shape = preset_shape(gf)
+    radius = shape[0] if shape else float(np.nanmax(geo.radii(verts)))
+    ocean = any(it.role == "ocean" for it in items) or bool(shape and shape[3])
+    sea = shape[2] if shape else None
+    for it in placed:
+        assert it.instances is not None
+        base = transform_points(it.world, it.instances.translation)
+        r = geo.radii(base)
+        surface = geo.surface_radius(verts, faces, base)
+        size = _instance_size(it)
+        attrs = f"/nodes/{it.node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
+        mesh_name = str(gf.doc["nodes"][it.node].get("name") or "").lower()
+        airborne = any(word in mesh_name for word in AIRBORNE)
+        if airborne:
+            bad = np.flatnonzero(np.isfinite(surface) & (r <= surface))
+            if len(bad):
+                i = bad[0]
+                emit(attrs, f"{it.name}: {len(bad)} of {len(r)} instances are inside the planet, "
+                     f"first instance {i} at radius {r[i]:.6g} under the surface at "
+                     f"{surface[i]:.6g}; expected above the ground")  # fmt: skip
+            continue
+        above = r - surface
+        tol = SURFACE_TOLERANCE * radius
+        floating = np.flatnonzero(np.isfinite(above) & (above > tol + SIZE_ABOVE * size))
+        sunk = np.flatnonzero(np.isfinite(above) & (-above > tol + SIZE_BELOW * size))
+        missed = np.flatnonzero(~np.isfinite(surface) & np.isfinite(r))
+        for kind, bad in (("float above", floating), ("are sunk below", sunk)):
+            if len(bad):
+                i = bad[0]
+                emit(
+                    attrs,
+                    f"{it.name}: {len(bad)} of {len(r)} instances {kind} the surface, "
+                    f"first instance {i} at {fmt_point(base[i])}, {abs(above[i]):.4g} "
+                    f"{'above' if above[i] > 0 else 'below'} it (radius {r[i]:.6g}, surface "
+                    f"{surface[i]:.6g}); expected on the LOD0 surface within "
+                    f"{tol + (SIZE_ABOVE if above[i] > 0 else SIZE_BELOW) * size[i]:.4g}",
+                )
+        if len(missed):
+            emit(attrs, f"{it.name}: {len(missed)} instances are over no triangle of the "
+                 f"planet, first instance {missed[0]}; expected on the surface")  # fmt: skip
+        if ocean and sea is not None:
+            wet = np.flatnonzero(np.isfinite(surface) & (surface < sea - RADIUS_TOLERANCE * sea))
+            if len(wet):
+                i = wet[0]
+                emit(attrs, f"{it.name}: {len(wet)} of {len(r)} instances stand under the sea, "
+                     f"first instance {i} where the ground is at {surface[i]:.6g}; expected "
+                     f"ground above the sea level radius {sea:.6g}")  # fmt: skip
+
+
+def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], GltfFile | None]:
+    """Every check of the glTF file ``folder / rel``; also the file, when it could be read."""
+    holder: dict = {}
+
+    def container(emit: Emit) -> None:
+        gf = load(folder / rel, rel)
+        holder["gf"] = gf
+        for element, message in gf.problems:
+            emit(element, message)
+
+    runs = [run_check("gltf.container", rel, container)]
+    gf = holder.get("gf")
+    if gf is None:
+        return runs, None
+    problems = validate(gf.doc)
+
+    def schema_of(kind: str):
+        def fn(emit: Emit) -> None:
+            for k, pointer, message in problems:
+                if k == kind:
+                    emit(pointer, message)
+
+        return fn
+
+    runs.append(run_check("gltf.schema", rel, schema_of("schema")))
+    runs.append(run_check("gltf.references", rel, schema_of("reference")))
+    runs.append(run_check("gltf.extensions", rel, lambda e: check_extensions(gf, e)))
+    runs.append(run_check("gltf.buffers", rel, lambda e: check_buffers(gf, e)))
+    runs.append(run_check("gltf.accessors", rel, lambda e: check_accessors(gf, e)))
+
+    def gather(emit: Emit) -> None:
+        holder["items"] = mesh_items(gf)
+
+    read = run_check("geometry.read", rel, gather)
+    if read.findings:
+        return [*runs, read], gf
+    items = holder["items"]
+    runs += [
+        run_check("geometry.triangles", rel, lambda e: check_triangles(items, facts, e)),
+        run_check("geometry.manifold", rel, lambda e: check_manifold(items, facts, e)),
+        run_check("geometry.orientation", rel, lambda e: check_orientation(items, facts, e)),
+        run_check("geometry.lod_nesting", rel, lambda e: check_lod_nesting(gf, items, e)),
+        run_check("geometry.bounds", rel, lambda e: check_bounds(gf, items, e)),
+        run_check("geometry.instances", rel, lambda e: check_instances(gf, items, facts, e)),
+    ]
+    return runs, gf

@@ -1,0 +1,231 @@
+"""Preview images of a bake, rendered from the files written (not the in-memory scene).
+
+    render_still(gf, options, renderer)       one (h, w, 3|4) uint8 image
+    render_lod_sheet(gf, options, renderer)   every MSFT_lod level side by side, labelled
+    render_turntable(gf, options, renderer)   frames of a full turn
+
+``preview_bytes(path, ...)`` ties them to a file format (.png, animated .png,
+.gif). Importing this package does not import moderngl; creating a Renderer
+does, and raises GLUnavailableError where there is no EGL.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..images import encode_png
+from ..readers.gltf import Draw, GltfError, GltfFile, draws, load, lod_count, lod_ids
+from .anim import encode_apng, encode_gif
+from .camera import bounding_sphere, make_view
+from .context import INSTALL_HINT, GLUnavailableError
+from .font import GLYPH_H, draw_text, text_mask
+from .render import FrameStyle, Renderer, srgb_decode
+
+SCENE_FILES = ("planet.glb", "planet.gltf")
+
+
+@dataclass(frozen=True)
+class PreviewOptions:
+    """How to render. Sizes in pixels; angles in degrees (yaw around +Y, 0 looking
+    from +Z; pitch above the equator); distance from the scene's centre in scene
+    units, None to frame everything; light: world direction towards the light,
+    None for a key light fixed to the camera; background: sRGB in [0, 1] with
+    alpha (0 for a transparent PNG); fill: light seen on the night side, as a
+    fraction of the diffuse colour; frames and fps: the turntable's."""
+
+    width: int = 512
+    height: int = 512
+    yaw: float = 30.0
+    pitch: float = 20.0
+    distance: float | None = None
+    fov: float = 30.0
+    light: tuple[float, float, float] | None = None
+    background: tuple[float, float, float, float] = (8 / 255, 9 / 255, 16 / 255, 1.0)
+    fill: float = 0.08
+    samples: int = 4
+    frames: int = 36
+    fps: float = 12.0
+
+    def style(self) -> FrameStyle:
+        lin = srgb_decode(self.background[:3])
+        bg = (*(float(c) for c in lin), float(self.background[3]))
+        return FrameStyle(self.width, self.height, bg, self.fill, self.samples)  # type: ignore[arg-type]
+
+
+def parse_color(text: str) -> tuple[float, float, float, float]:
+    """'#rrggbb', '#rgb', '#rrggbbaa' or 'transparent' as sRGB + alpha in [0, 1]."""
+    t = text.strip().lower()
+    if t == "transparent":
+        return (0.0, 0.0, 0.0, 0.0)
+    h = t.removeprefix("#")
+    if len(h) == 3:
+        h = "".join(c * 2 for c in h)
+    if len(h) not in (6, 8) or any(c not in "0123456789abcdef" for c in h):
+        raise InputError(f"--background: {text!r} is not #rrggbb, #rgb, #rrggbbaa or transparent")
+    values = [int(h[i : i + 2], 16) / 255.0 for i in range(0, len(h), 2)]
+    return (values[0], values[1], values[2], values[3] if len(values) == 4 else 1.0)
+
+
+def scene_file(path: str | Path) -> Path:
+    """The glTF file to preview: ``path`` itself, or planet.glb / planet.gltf in a folder."""
+    p = Path(path)
+    if p.is_dir():
+        for name in SCENE_FILES:
+            if (p / name).is_file():
+                return p / name
+        raise InputError(f"{p}: no {' or '.join(SCENE_FILES)} in this folder")
+    if not p.is_file():
+        raise InputError(f"{p}: no such file or folder")
+    if p.suffix.lower() not in (".glb", ".gltf"):
+        raise InputError(f"{p}: not a .glb or .gltf file")
+    return p
+
+
+def load_scene(path: str | Path) -> GltfFile:
+    """The glTF file at ``path`` (a file or a bake folder); InputError if unreadable."""
+    file = scene_file(path)
+    try:
+        return load(file)
+    except GltfError as exc:
+        raise InputError(f"{file}: {exc}") from None
+
+
+def _draws(gf: GltfFile, lod: int) -> list[Draw]:
+    try:
+        return draws(gf, lod)
+    except GltfError as exc:
+        raise InputError(f"{gf.name}: {exc}") from None
+
+
+def _views(gf_draws: list[Draw], options: PreviewOptions, yaws: list[float]):
+    centre, radius = bounding_sphere(gf_draws)
+    aspect = options.width / options.height
+    return [
+        make_view(centre, radius, yaw=y, pitch=options.pitch, distance=options.distance,
+                  fov=options.fov, aspect=aspect, light=options.light)
+        for y in yaws
+    ]  # fmt: skip
+
+
+def _finish(img: np.ndarray, options: PreviewOptions) -> np.ndarray:
+    return img if options.background[3] < 1.0 else np.ascontiguousarray(img[..., :3])
+
+
+def render_still(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> np.ndarray:
+    """(height, width, 3) uint8 sRGB image of the scene at LOD0 ((…, 4) if transparent)."""
+    ds = _draws(gf, 0)
+    (img,) = renderer.render(ds, _views(ds, options, [options.yaw]), options.style())
+    return _finish(img, options)
+
+
+def render_turntable(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> list[np.ndarray]:
+    """``options.frames`` images of one full turn of the camera around +Y (the key
+    light turns with it, so the planet spins under a fixed light)."""
+    ds = _draws(gf, 0)
+    n = max(1, options.frames)
+    yaws = [options.yaw + 360.0 * i / n for i in range(n)]
+    return [
+        _finish(i, options) for i in renderer.render(ds, _views(ds, options, yaws), options.style())
+    ]
+
+
+def lod_faces(gf: GltfFile, ds: list[Draw]) -> int:
+    """Faces drawn by the MSFT_lod nodes (the planet), or by everything without MSFT_lod."""
+    nodes = gf.doc.get("nodes") or []
+    switching = set()
+    for i, node in enumerate(nodes):
+        if lod_ids(node):
+            switching.update([i, *lod_ids(node)])
+    chosen = [d for d in ds if d.node in switching] or ds
+    return sum(d.face_count * (d.instances.count if d.instances else 1) for d in chosen)
+
+
+def label_scale(cell: int) -> int:
+    return 1 if cell < 200 else 2 if cell < 600 else 3
+
+
+def _label_layout(labels: list[tuple[str, str]], width: int, scale: int):
+    """(scale, lines per label): one line 'LOD<i>  <n> FACES' where every label fits
+    the cell's width, else two lines, at the largest scale (<= ``scale``) that fits;
+    in cells too narrow for that, 'LOD<i>' over the bare count."""
+    for s in range(scale, 0, -1):
+        room = width - 6 * s
+        if all(text_mask("  ".join(parts), s).shape[1] <= room for parts in labels):
+            return s, [["  ".join(parts)] for parts in labels]
+        if all(text_mask(p, s).shape[1] <= room for parts in labels for p in parts):
+            return s, [list(parts) for parts in labels]
+    # Narrow cells: the count alone under the level (clipped below about 40 pixels).
+    return 1, [[lod, faces.removesuffix(" FACES")] for lod, faces in labels]
+
+
+def render_lod_sheet(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> np.ndarray:
+    """Every LOD level side by side (4 to a row), each labelled 'LOD<i>  <faces> FACES'
+    below the picture; all cells share the framing of LOD0, so sizes compare."""
+    n = lod_count(gf.doc)
+    levels = [_draws(gf, i) for i in range(n)]
+    views = _views(levels[0], options, [options.yaw])
+    cells = [renderer.render(ds, views, options.style())[0] for ds in levels]
+    labels = [(f"LOD{i}", f"{lod_faces(gf, ds):,} FACES") for i, ds in enumerate(levels)]
+    cw = options.width
+    scale, lines = _label_layout(labels, cw, label_scale(min(options.width, options.height)))
+    pad, gap = 3 * scale, 2 * scale
+    rows_of_text = max(len(x) for x in lines)
+    strip = rows_of_text * GLYPH_H * scale + (rows_of_text - 1) * gap + 2 * pad
+    cols = min(n, 4)
+    rows = math.ceil(n / cols)
+    ch = options.height + strip
+    bg = np.round(np.asarray(options.background) * 255).astype(np.uint8)
+    sheet = np.empty((rows * ch, cols * cw, 4), np.uint8)
+    sheet[:] = bg
+    luminance = 0.2126 * bg[0] + 0.7152 * bg[1] + 0.0722 * bg[2]
+    ink = (30, 30, 30, 255) if luminance > 140 else (235, 235, 235, 255)
+    for i, (img, text) in enumerate(zip(cells, lines, strict=True)):
+        y, x = (i // cols) * ch, (i % cols) * cw
+        sheet[y : y + options.height, x : x + cw] = img
+        for k, line in enumerate(text):
+            width = text_mask(line, scale).shape[1]
+            ty = y + options.height + pad + k * (GLYPH_H * scale + gap)
+            sheet = draw_text(sheet, line, x + max((cw - width) // 2, 0), ty, ink, scale)
+    return _finish(sheet, options)
+
+
+def preview_bytes(
+    path: str | Path, out_name: str, options: PreviewOptions, *, mode: str = "still"
+) -> bytes:
+    """The encoded preview of the bake at ``path``: mode 'still', 'lods' or 'turntable';
+    the format follows ``out_name`` (.png, or .gif for a turntable)."""
+    suffix = Path(out_name).suffix.lower()
+    if suffix not in (".png", ".gif"):
+        raise InputError(f"{out_name}: the preview is written as .png (or .gif for --turntable)")
+    if suffix == ".gif" and mode != "turntable":
+        raise InputError(f"{out_name}: .gif is for --turntable; write a still as .png")
+    gf = load_scene(path)
+    with Renderer() as renderer:
+        if mode == "turntable":
+            frames = render_turntable(gf, options, renderer)
+            if suffix == ".gif":
+                return encode_gif(frames, options.fps)
+            return encode_apng(frames, options.fps)
+        if mode == "lods":
+            return encode_png(render_lod_sheet(gf, options, renderer))
+        return encode_png(render_still(gf, options, renderer))
+
+
+__all__ = [
+    "INSTALL_HINT",
+    "GLUnavailableError",
+    "PreviewOptions",
+    "Renderer",
+    "load_scene",
+    "parse_color",
+    "preview_bytes",
+    "render_lod_sheet",
+    "render_still",
+    "render_turntable",
+    "scene_file",
+]
