@@ -1,0 +1,214 @@
+"""Levels of detail for assets: quadric simplification, then flat shading again.
+
+``simplify(mesh, ratio)`` welds the triangle soup into an indexed mesh (equal
+float32 positions become one vertex), reduces it with fast-simplification
+(Garland-Heckbert quadrics, the sp4cerat implementation), drops zero-area
+faces and flat-shades the result, normals renormalised.
+
+Colour: the simplifier knows nothing of colours, and welding would average
+them across the low-poly face boundaries anyway. Each output face therefore
+takes the colour of the *input* face nearest to its centroid (point to
+triangle distance, ties to the lower index): per-face colours survive
+exactly, bark stays bark and leaves stay leaves, and no new colours appear.
+The search prunes with bounding spheres, so it is close to linear in the
+face count for the small meshes assets are.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..geometry.mesh import TriMesh
+from ._common import soup_from_triangles
+
+DEFAULT_RATIOS = (1.0, 0.5, 0.25)
+
+
+def weld(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indexed form of a triangle soup.
+
+    Returns (vertices (V, 3) float64, faces (F, 3) int64, face colours (F, 3)
+    float64: the mean of each face's corner colours, white without colours).
+    """
+    tri = mesh.triangles()
+    flat = tri.reshape(-1, 3)
+    vertices, inverse = np.unique(flat, axis=0, return_inverse=True)
+    faces = inverse.reshape(-1, 3).astype(np.int64)
+    if mesh.colors is None:
+        colors = np.ones((faces.shape[0], 3))
+    elif mesh.indices is None:
+        colors = mesh.colors.astype(np.float64).reshape(-1, 3, 3).mean(axis=1)
+    else:
+        colors = mesh.colors.astype(np.float64)[mesh.indices].mean(axis=1)
+    return vertices.astype(np.float64), faces, colors
+
+
+def closest_on_triangles(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Distances (n,) from points (n, 3) to triangles (n, 3, 3), pairwise by row.
+
+    Ericson's region test ("Real-Time Collision Detection", 5.1.5), vectorised;
+    degenerate triangles fall back to their corners and edges.
+    """
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    ab, ac, ap = b - a, c - a, points - a
+    d1, d2 = np.einsum("ij,ij->i", ab, ap), np.einsum("ij,ij->i", ac, ap)
+    bp = points - b
+    d3, d4 = np.einsum("ij,ij->i", ab, bp), np.einsum("ij,ij->i", ac, bp)
+    cp = points - c
+    d5, d6 = np.einsum("ij,ij->i", ab, cp), np.einsum("ij,ij->i", ac, cp)
+    vc = d1 * d4 - d3 * d2
+    vb = d5 * d2 - d1 * d6
+    va = d3 * d6 - d5 * d4
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v_ab = d1 / (d1 - d3)
+        w_ac = d2 / (d2 - d6)
+        w_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        denom = 1.0 / (va + vb + vc)
+        v_in, w_in = vb * denom, vc * denom
+    inside = a + ab * v_in[:, None] + ac * w_in[:, None]
+    q = np.select(
+        [
+            ((d1 <= 0) & (d2 <= 0))[:, None],
+            ((d3 >= 0) & (d4 <= d3))[:, None],
+            ((vc <= 0) & (d1 >= 0) & (d3 <= 0))[:, None],
+            ((d6 >= 0) & (d5 <= d6))[:, None],
+            ((vb <= 0) & (d2 >= 0) & (d6 <= 0))[:, None],
+            ((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0))[:, None],
+        ],
+        [
+            a,
+            b,
+            a + ab * v_ab[:, None],
+            c,
+            a + ac * w_ac[:, None],
+            b + (c - b) * w_bc[:, None],
+        ],
+        inside,
+    )
+    d = np.sqrt(np.einsum("ij,ij->i", points - q, points - q))
+    # A degenerate triangle can send every test to NaN: use its nearest corner.
+    bad = ~np.isfinite(d)
+    if bad.any():
+        corners = np.linalg.norm(tri[bad] - points[bad][:, None], axis=2)
+        d[bad] = corners.min(axis=1)
+    return d
+
+
+def nearest_faces(points: np.ndarray, tri: np.ndarray, chunk: int = 1 << 21) -> np.ndarray:
+    """Index (n,) int64 of the triangle of ``tri`` (m, 3, 3) nearest each point (n, 3).
+
+    Bounding spheres prune: triangle t can only win if |p - c_t| - R_t is at
+    most the smallest |p - c| over all centroids (a centroid lies on its
+    triangle). The exact distance runs on the survivors only. Ties go to the
+    lower index.
+    """
+    centroid = tri.mean(axis=1)
+    reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1)
+    out = np.empty(points.shape[0], dtype=np.int64)
+    rows = max(1, chunk // max(tri.shape[0], 1))
+    for s in range(0, points.shape[0], rows):  # blocks of rows, not one per point
+        p = points[s : s + rows]
+        diff = p[:, None] - centroid[None]
+        dc = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        upper = dc.min(axis=1) + 1e-9
+        pi, ti = np.nonzero(dc - reach[None] <= upper[:, None])
+        d = closest_on_triangles(p[pi], tri[ti])
+        order = np.lexsort((ti, d, pi))  # by point, then distance, then index
+        pi, ti = pi[order], ti[order]
+        first = np.ones(pi.size, bool)
+        first[1:] = pi[1:] != pi[:-1]
+        out[s + pi[first]] = ti[first]
+    return out
+
+
+def _reduce(
+    vertices: np.ndarray, faces: np.ndarray, target: int, border: bool, agg: float
+) -> np.ndarray:
+    """fast-simplification of one indexed piece; returns its triangles (m, 3, 3) float64."""
+    import fast_simplification  # compiled extension: import where it is used
+
+    if faces.shape[0] == 0:
+        return np.zeros((0, 3, 3))
+    used, local = np.unique(faces, return_inverse=True)
+    if target >= faces.shape[0] or faces.shape[0] < 8:
+        return vertices[faces]
+    points, new_faces = fast_simplification.simplify(
+        vertices[used],
+        local.reshape(-1, 3).astype(np.int32),
+        target_count=max(target, 1),
+        agg=agg,
+        preserve_border=border,
+    )
+    new_faces = np.asarray(new_faces, dtype=np.int64).reshape(-1, 3)
+    distinct = (
+        (new_faces[:, 0] != new_faces[:, 1])
+        & (new_faces[:, 1] != new_faces[:, 2])
+        & (new_faces[:, 0] != new_faces[:, 2])
+    )
+    return np.asarray(points, dtype=np.float64)[new_faces[distinct]]
+
+
+def simplify(
+    mesh: TriMesh, ratio: float, *, keep_base: float | None = None, aggressiveness: float = 7.0
+) -> TriMesh:
+    """A flat-shaded TriMesh with about ``ratio`` (0, 1] of ``mesh``'s faces.
+
+    keep_base: if set, the mesh is cut into horizontal slabs by where its
+    faces lie: wholly on the lowest plane (a flat footprint), wholly within
+    ``keep_base`` of the height above it (a trunk's bottom, a rock's foot),
+    and the rest. Each slab is simplified on its own with its cut edges held
+    fixed (fast-simplification's preserve_border), so the footprint's
+    outline and the rim of the base band are the same at every level and
+    the slabs still meet edge to edge. About 0.02 suits ground assets.
+    ratio 1 returns the input re-shaded and cleaned (same faces, zero-area
+    ones dropped). Every output is a triangle soup: float32 positions, unit
+    float32 normals, per-corner colours copied from the nearest input face.
+    """
+    if not 0.0 < ratio <= 1.0:
+        raise ValueError(f"LOD ratio must lie in (0, 1], got {ratio}")
+    vertices, faces, colors = weld(mesh)
+    original = vertices[faces]
+    if ratio >= 1.0 or faces.shape[0] < 8:
+        return soup_from_triangles(original, colors)
+    slab = np.full(faces.shape[0], 2)
+    if keep_base is not None:
+        y = vertices[:, 1]
+        top = y[faces].max(axis=1)
+        height = y.max() - y.min()
+        slab[top <= y.min() + keep_base * height] = 1
+        slab[top <= y.min() + 1e-6 * height] = 0
+    present = [k for k in (0, 1, 2) if (slab == k).any()]
+    cut = len(present) > 1
+    pieces = []
+    for k in present:
+        sel = slab == k
+        target = int(round(ratio * sel.sum()))
+        pieces.append(_reduce(vertices, faces[sel], target, cut, aggressiveness))
+    tri = np.concatenate(pieces)
+    if tri.shape[0] == 0:
+        return soup_from_triangles(original, colors)
+    return soup_from_triangles(tri, colors[nearest_faces(tri.mean(axis=1), original)])
+
+
+def lod_chain(
+    mesh: TriMesh,
+    ratios: Sequence[float] = DEFAULT_RATIOS,
+    *,
+    keep_base: float | None = None,
+    min_faces: int = 16,
+) -> tuple[TriMesh, ...]:
+    """One simplified mesh per ratio (LOD0 first), each from the full mesh.
+
+    Simplifying every level from the original (not from the previous level)
+    keeps the error of one level from compounding into the next. No level
+    goes below ``min_faces`` faces (or the input's count).
+    ``keep_base``: see ``simplify`` (about 0.02 for assets standing on the ground).
+    """
+    full = mesh.face_count
+    out = []
+    for r in ratios:
+        r = max(float(r), min(1.0, min_faces / max(full, 1)))
+        out.append(simplify(mesh, r, keep_base=keep_base))
+    return tuple(out)

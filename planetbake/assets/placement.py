@@ -1,0 +1,580 @@
+"""Scattering assets over a planet: blue-noise sites, surface hits, rules, transforms.
+
+The pieces take plain arrays so the caller can evaluate them on exactly what
+is exported (the terrain's own height function and the most detailed LOD):
+
+1. ``poisson_sphere(r, rng)``: blue-noise unit directions, no two closer than
+   r (straight-line distance), by Bridson's dart throwing on a 3D grid of
+   r / sqrt(3) cells, every active point of a batch at once.
+2. ``surface_point(triangles, dirs)``: where rays from the planet's centre
+   along ``dirs`` meet a triangle mesh, exactly (Moller-Trumbore in float64).
+3. ``select(...)``: which candidates pass the rules (``PlacementRules``): above
+   sea level, in an altitude band, under a slope limit, in a latitude band,
+   in a moisture band, thinned by a density or cut to a count.
+4. ``instance_transforms(...)``: upright on the radial direction or aligned
+   to the surface normal, random yaw, scale jitter, bases sunk a little.
+
+``scatter`` chains them; ``place_clouds`` fills a shell above the terrain.
+Units: the planet's (its centre at the origin); directions are unit vectors.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ..geometry.mesh import normalize
+from ..noise.fractal import FractalParams, fbm
+from ..rng import generator, permutation
+from ._common import RngLike, as_rng, check_range
+from .branching import perpendicular
+from .transforms import Instances, make_instances, orient, pick_prototypes
+
+MAX_GRID_CELLS = 1 << 26  # the Poisson grid's int32 cells: 256 MiB at most
+
+# Neighbour cells of a grid of r / sqrt(3) cells that can hold a point closer
+# than r: offsets in -2..2 on each axis, minus the 8 corners (a corner cell's
+# nearest point is exactly r away). The 27 nearest come first.
+_OFFSETS = np.array(
+    [
+        (i, j, k)
+        for i in range(-2, 3)
+        for j in range(-2, 3)
+        for k in range(-2, 3)
+        if not (abs(i) == 2 and abs(j) == 2 and abs(k) == 2)
+    ]
+)
+_OFFSETS = _OFFSETS[np.argsort(np.abs(_OFFSETS).max(axis=1), kind="stable")]
+_NEAR = 27
+
+
+def spacing_for_count(n: int) -> float:
+    """Poisson spacing r (chord) that yields about ``n`` points on the unit sphere.
+
+    The sets ``poisson_sphere`` makes hold about 0.545 of the hexagonal
+    packing density: n ~ 0.545 * 8 pi / (sqrt(3) r^2) (measured within a few
+    per cent for n from 1,000 to 50,000).
+    """
+    if n < 1:
+        raise ValueError("n must be positive")
+    return math.sqrt(0.545 * 8.0 * math.pi / (math.sqrt(3.0) * n))
+
+
+def poisson_sphere(
+    min_distance: float, rng: RngLike, *, candidates: int = 30, batch: int = 1024
+) -> np.ndarray:
+    """Blue-noise unit directions (n, 3) float64, pairwise distance >= ``min_distance``.
+
+    Bridson's algorithm on the sphere: every active point throws up to
+    ``candidates`` darts at chord distance r..2r around itself; a dart is
+    kept if no point lies within r (checked through a grid of r / sqrt(3)
+    cells, at most one point per cell); a point whose darts all fail
+    retires. A batch of active points throws at once; darts of one batch
+    that conflict with each other keep only the lowest-numbered one. The
+    set is maximal when the active list is empty: n ~ spacing_for_count's
+    estimate. An int ``rng`` is a seed (stream ``"poisson"``).
+    """
+    r = float(min_distance)
+    if not 0.0 < r < 2.0:
+        raise ValueError(f"min_distance must lie in (0, 2), got {min_distance}")
+    g = as_rng(rng, "poisson")
+    cell = r / math.sqrt(3.0)
+    pad = 2
+    dim = int(math.ceil(2.0 / cell)) + 1 + 2 * pad
+    if dim**3 > MAX_GRID_CELLS:
+        raise ValueError(f"min_distance {r} is too small for the grid ({dim}^3 cells)")
+    grid = np.full(dim**3, -1, dtype=np.int32)
+    offsets = (_OFFSETS[:, 0] * dim + _OFFSETS[:, 1]) * dim + _OFFSETS[:, 2]
+    r2 = r * r
+    cap = int(20.0 / r2) + 64
+    pts = np.empty((cap, 3))
+    count = 0
+
+    def keys(p: np.ndarray) -> np.ndarray:
+        c = np.floor((p + 1.0) / cell).astype(np.int64) + pad
+        return (c[:, 0] * dim + c[:, 1]) * dim + c[:, 2]
+
+    def free(q: np.ndarray) -> np.ndarray:
+        """Mask (m,) of darts with no accepted point within r."""
+        k = keys(q)
+        ok = np.ones(q.shape[0], bool)
+        alive = np.arange(q.shape[0])
+        for group in (offsets[:_NEAR], offsets[_NEAR:]):
+            if alive.size == 0:
+                break
+            idx = grid[k[alive, None] + group[None]]
+            rows, cols = np.nonzero(idx >= 0)
+            diff = pts[idx[rows, cols]] - q[alive[rows]]
+            ok[alive[rows[np.einsum("ij,ij->i", diff, diff) < r2]]] = False
+            alive = alive[ok[alive]]
+        return ok
+
+    def admit(q: np.ndarray) -> np.ndarray:
+        """Add darts q (m, 3) (already free of old points); returns the new indices.
+
+        Darts of one batch that conflict keep the lowest-numbered one: each
+        dart is entered in the grid as the code -2 - i, a dart sharing a cell
+        with an earlier one or finding an earlier one within r is dropped.
+        """
+        nonlocal pts, count
+        k = keys(q)
+        _, firsts = np.unique(k, return_index=True)
+        cand = np.sort(firsts)
+        grid[k[cand]] = -2 - cand.astype(np.int32)
+        code = grid[k[cand, None] + offsets[None]]
+        rows, cols = np.nonzero(code <= -2)
+        other = -2 - code[rows, cols].astype(np.int64)
+        earlier = other < cand[rows]
+        rows, other = rows[earlier], other[earlier]
+        diff = q[other] - q[cand[rows]]
+        lose = np.unique(rows[np.einsum("ij,ij->i", diff, diff) < r2])
+        grid[k[cand]] = -1
+        cand = np.delete(cand, lose)
+        q = q[cand]
+        if count + q.shape[0] > pts.shape[0]:
+            pts = np.concatenate([pts, np.empty((max(pts.shape[0], q.shape[0]), 3))])
+        new = np.arange(count, count + q.shape[0])
+        pts[new] = q
+        grid[k[cand]] = new.astype(np.int32)
+        count += q.shape[0]
+        return new
+
+    # Seeds: a few darts anywhere, so fronts start all over the sphere.
+    seeds = normalize(g.normal(size=(min(64, max(1, int(1.0 / r2))), 3)))
+    active = admit(seeds)
+    rounds = (min(4, candidates), candidates - min(4, candidates))
+    while active.size:
+        act, rest = active[:batch], active[batch:]
+        p = pts[act]
+        e1 = perpendicular(p)
+        e2 = np.cross(p, e1)
+        chosen = np.full(act.size, -1)
+        picks = np.zeros((act.size, 3))
+        todo = np.arange(act.size)
+        for k in rounds:
+            if k == 0 or todo.size == 0:
+                continue
+            psi = g.uniform(0.0, 2.0 * math.pi, size=(todo.size, k))
+            theta = 2.0 * np.arcsin(np.minimum(g.uniform(r, 2.0 * r, size=(todo.size, k)) / 2, 1))
+            tang = np.cos(psi)[..., None] * e1[todo, None] + np.sin(psi)[..., None] * e2[todo, None]
+            q = np.cos(theta)[..., None] * p[todo, None] + np.sin(theta)[..., None] * tang
+            q = normalize(q.reshape(-1, 3)).reshape(todo.size, k, 3)
+            ok = free(q.reshape(-1, 3)).reshape(todo.size, k)
+            has = ok.any(axis=1)
+            first = np.argmax(ok, axis=1)
+            got = todo[has]
+            chosen[got] = first[has]
+            picks[got] = q[has, first[has]]
+            todo = todo[~has]
+        alive = chosen >= 0
+        new = admit(picks[alive]) if alive.any() else np.zeros(0, np.int64)
+        active = np.concatenate([rest, act[alive], new])
+    return pts[:count].copy()
+
+
+def _ray_hits(dr: np.ndarray, t3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Moller-Trumbore for rays from the origin: (hit (m,) bool, distance (m,)).
+
+    dr: (m, 3) unit directions; t3: (m, 3, 3) float64 triangles, pairwise.
+    Edges count as inside (barycentric tolerance 1e-9), so no ray slips
+    between two faces.
+    """
+    a = t3[:, 0]
+    e1 = t3[:, 1] - a
+    e2 = t3[:, 2] - a
+    pv = np.cross(dr, e2)
+    det = np.einsum("ij,ij->i", e1, pv)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        tv = -a
+        u = np.einsum("ij,ij->i", tv, pv) * inv
+        qv = np.cross(tv, e1)
+        v = np.einsum("ij,ij->i", dr, qv) * inv
+        dist = np.einsum("ij,ij->i", e2, qv) * inv
+        eps = 1e-9
+        hit = (det != 0) & (u >= -eps) & (v >= -eps) & (u + v <= 1.0 + eps) & (dist > 0)
+    return hit, dist
+
+
+def surface_point(
+    triangles: np.ndarray, dirs: np.ndarray, chunk: int = 1 << 18
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where rays from the origin along ``dirs`` meet a triangle mesh.
+
+    triangles: (F, 3, 3) float32 or float64 corners (e.g. ``TriMesh.triangles()``
+    of the exported planet LOD). dirs: (n, 3) directions (normalised here).
+    Returns (points (n, 3) float64 on the hit face, face_index (n,) int64,
+    normals (n, 3) float64 unit face normals, as wound). A ray that meets no
+    face gets NaN point and normal and face -1; where several faces are hit
+    (overhangs) the farthest wins, ties to the lower index.
+
+    Cost: the faces are binned once by the direction of their centroid in a
+    3D grid whose cells are at least as large as any face's angular reach,
+    so a ray only meets faces of the 27 cells around its own: O(F) numpy
+    work to bin (F = 1.3 M at LOD 8 takes a fraction of a second) plus about
+    a few dozen exact ray-triangle tests per ray.
+    """
+    tri = np.asarray(triangles)
+    if tri.ndim != 3 or tri.shape[1:] != (3, 3):
+        raise ValueError(f"triangles must be (F, 3, 3), got {tri.shape}")
+    d = normalize(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
+    n, nf = d.shape[0], tri.shape[0]
+    points = np.full((n, 3), np.nan)
+    normals = np.full((n, 3), np.nan)
+    face = np.full(n, -1, dtype=np.int64)
+    if n == 0 or nf == 0:
+        return points, face, normals
+
+    # Bin the faces by the direction of their centroid. float32 is enough for
+    # binning (the cell size gets a margin); the exact test below is float64.
+    center = np.empty((nf, 3), dtype=np.float32)
+    reach = 0.0
+    for s in range(0, nf, chunk):  # blocks of faces bound the temporaries
+        t = np.asarray(tri[s : s + chunk], dtype=np.float32)
+        with np.errstate(divide="ignore", invalid="ignore"):  # a corner at the centre
+            c = t.sum(axis=1)
+            c /= np.sqrt(np.einsum("ij,ij->i", c, c))[:, None]
+            center[s : s + chunk] = c
+            corners = t / np.sqrt(np.einsum("ijk,ijk->ij", t, t))[..., None]
+            gap = corners - c[:, None]
+            far = np.einsum("ijk,ijk->ij", gap, gap).max(axis=1)
+        far = far[np.isfinite(far)]
+        if far.size:
+            reach = max(reach, float(np.sqrt(far.max())))
+    size = reach * 1.001 + 1e-6 if reach > 0 else 2.0
+    g = max(1, min(int(2.0 / size), 4096))  # cells may be coarser, never finer, than a face
+    cell = 2.0 / g
+
+    def cells(v: np.ndarray) -> np.ndarray:
+        c = np.floor((np.nan_to_num(v.astype(np.float64), nan=-1.0) + 1.0) / cell)
+        return np.clip(c, 0, g - 1).astype(np.int64)
+
+    near = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+    rc = cells(d)[:, None] + near[None]  # (n, 27, 3)
+    inside = np.all((rc >= 0) & (rc < g), axis=2)
+    rkey = np.where(inside, (rc[..., 0] * g + rc[..., 1]) * g + rc[..., 2], -2)
+    # A coarse (x, y) column mask first, so the exact key lookup runs on few faces.
+    column = np.zeros(g * g, dtype=bool)
+    column[(rc[..., 0] * g + rc[..., 1])[inside]] = True
+    fc = cells(center)
+    sel = np.flatnonzero(column[fc[:, 0] * g + fc[:, 1]])
+    fkey = (fc[sel, 0] * g + fc[sel, 1]) * g + fc[sel, 2]
+    wanted = np.unique(rkey[inside])
+    pos = np.clip(np.searchsorted(wanted, fkey), 0, wanted.size - 1)
+    hit_cell = wanted[pos] == fkey
+    sel, fkey = sel[hit_cell], fkey[hit_cell]
+    order = np.argsort(fkey, kind="stable")
+    sel, skey = sel[order], fkey[order]
+    lo = np.searchsorted(skey, rkey, side="left").reshape(-1)
+    hi = np.searchsorted(skey, rkey, side="right").reshape(-1)
+    counts = hi - lo
+    total = int(counts.sum())
+    ray = np.repeat(np.repeat(np.arange(n), near.shape[0]), counts)
+    starts = np.repeat(lo - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    cand = sel[starts + np.arange(total)]
+
+    # Moller-Trumbore with the origin as the ray's start, in blocks of pairs.
+    keep_ray, keep_face, keep_dist = [], [], []
+    for s in range(0, total, chunk):
+        rr, cc = ray[s : s + chunk], cand[s : s + chunk]
+        hit, dist = _ray_hits(d[rr], tri[cc].astype(np.float64))
+        keep_ray.append(rr[hit])
+        keep_face.append(cc[hit])
+        keep_dist.append(dist[hit])
+    if not keep_ray:
+        return points, face, normals
+    ray, cand, dist = np.concatenate(keep_ray), np.concatenate(keep_face), np.concatenate(keep_dist)
+    if ray.size:
+        order = np.lexsort((cand, -dist, ray))
+        ray, cand, dist = ray[order], cand[order], dist[order]
+        first = np.ones(ray.size, bool)
+        first[1:] = ray[1:] != ray[:-1]
+        r, f, t = ray[first], cand[first], dist[first]
+        points[r] = d[r] * t[:, None]
+        face[r] = f
+        tf = tri[f].astype(np.float64)
+        normals[r] = normalize(np.cross(tf[:, 1] - tf[:, 0], tf[:, 2] - tf[:, 0]))
+    return points, face, normals
+
+
+@dataclass(frozen=True)
+class PlacementRules:
+    """Where a layer of assets may stand. Heights are in the terrain's height
+    units (-1 deepest .. 1 highest, sea level ``sea_level``), angles in degrees.
+
+    height: band of height above sea level (h - sea_level); its low end is
+        also kept strictly above 0, so nothing stands under water.
+    max_slope: largest angle between the surface normal and the radial up.
+    latitude: band of |latitude| (0 equator, 90 poles) about the planet's axis.
+    moisture: band of the moisture field (a noise in [-1, 1]); the full
+        range (-1, 1) disables the test.
+    density: probability of keeping each candidate that passes (thinning).
+    count: at most this many survivors (a random subset), or None.
+    """
+
+    height: tuple[float, float] = (0.02, 2.0)
+    max_slope: float = 30.0
+    latitude: tuple[float, float] = (0.0, 90.0)
+    moisture: tuple[float, float] = (-1.0, 1.0)
+    density: float = 1.0
+    count: int | None = None
+
+    def __post_init__(self) -> None:
+        check_range("height", self.height, -2.0, 2.0)
+        check_range("latitude", self.latitude, 0.0, 90.0)
+        check_range("moisture", self.moisture, -1.0, 1.0)
+        if not 0.0 <= self.max_slope <= 180.0 or not 0.0 <= self.density <= 1.0:
+            raise ValueError("max_slope must lie in [0, 180] and density in [0, 1]")
+        if self.count is not None and self.count < 0:
+            raise ValueError("count must be >= 0")
+
+
+def slope_degrees(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Angle (n,) in degrees between surface normals (n, 3) and the radial up of points."""
+    up = normalize(np.asarray(points, dtype=np.float64))
+    c = np.clip(np.einsum("ij,ij->i", up, normalize(np.asarray(normals, np.float64))), -1, 1)
+    return np.degrees(np.arccos(c))
+
+
+def latitude_degrees(dirs: np.ndarray, axis: tuple[float, float, float] = (0.0, 1.0, 0.0)):
+    """Latitude (n,) in degrees of unit directions (n, 3) about the planet's ``axis``."""
+    ax = normalize(np.asarray(axis, dtype=np.float64)[None])[0]
+    return np.degrees(np.arcsin(np.clip(normalize(dirs) @ ax, -1.0, 1.0)))
+
+
+def select(
+    dirs: np.ndarray,
+    points: np.ndarray,
+    normals: np.ndarray,
+    heights: np.ndarray,
+    rules: PlacementRules,
+    rng: np.random.Generator,
+    *,
+    sea_level: float = 0.0,
+    sea_radius: float | None = None,
+    moisture: np.ndarray | None = None,
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+) -> np.ndarray:
+    """Indices (m,) int64, ascending, of the candidates that pass ``rules``.
+
+    dirs: (n, 3) unit candidate directions. points, normals: (n, 3) their
+    hits on the exported surface (``surface_point``; NaN rows are dropped).
+    heights: (n,) terrain height at dirs (the preset's height function).
+    sea_radius: if given, the surface point must also lie farther than this
+    from the centre (above the ocean sphere the bake exports).
+    moisture: (n,) field in [-1, 1], needed when ``rules.moisture`` restricts.
+    rng: draws one uniform per candidate (thinning) and, with ``count``, one
+    permutation of the survivors, whatever the other rules decide.
+    """
+    n = dirs.shape[0]
+    pts = np.asarray(points, dtype=np.float64)
+    nrm = np.asarray(normals, dtype=np.float64)
+    keep = np.all(np.isfinite(pts), axis=1) & np.all(np.isfinite(nrm), axis=1)
+    above = np.asarray(heights, dtype=np.float64) - sea_level
+    keep &= (above > 0.0) & (above >= rules.height[0]) & (above <= rules.height[1])
+    if sea_radius is not None:
+        keep &= np.einsum("ij,ij->i", pts, pts) > sea_radius * sea_radius
+    with np.errstate(invalid="ignore"):
+        keep &= slope_degrees(np.where(keep[:, None], pts, 1.0), nrm) <= rules.max_slope
+    lat = np.abs(latitude_degrees(dirs, axis))
+    keep &= (lat >= rules.latitude[0]) & (lat <= rules.latitude[1])
+    if rules.moisture != (-1.0, 1.0):
+        if moisture is None:
+            raise ValueError("rules.moisture restricts the band but no moisture field was given")
+        m = np.asarray(moisture, dtype=np.float64)
+        keep &= (m >= rules.moisture[0]) & (m <= rules.moisture[1])
+    keep &= rng.uniform(size=n) < rules.density
+    idx = np.flatnonzero(keep)
+    if rules.count is not None:
+        order = rng.permutation(idx.size)
+        if idx.size > rules.count:
+            idx = np.sort(idx[order[: rules.count]])
+    return idx
+
+
+@dataclass(frozen=True)
+class InstanceRules:
+    """How each placed asset is posed (assets: base at the origin, up +Y, height 1).
+
+    align: "radial" (trees: upright, along the planet's radius) or "normal"
+        (rocks: on the surface's face normal).
+    size: instance height in planet units at scale factor 1.
+    scale_jitter: range of the random scale factor (uniform).
+    sink: the base goes this fraction of the instance height below the surface.
+    footprint: base radius in local units; radially aligned assets on a
+        slope sink a further footprint * tan(slope) so no edge floats.
+    prototype_weights: relative frequency of each prototype, or None (uniform).
+    """
+
+    align: Literal["radial", "normal"] = "radial"
+    size: float = 0.02
+    scale_jitter: tuple[float, float] = (0.8, 1.2)
+    sink: float = 0.002
+    footprint: float = 0.05
+    prototype_weights: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.align not in ("radial", "normal"):
+            raise ValueError(f"align must be 'radial' or 'normal', got {self.align!r}")
+        check_range("scale_jitter", self.scale_jitter, 0.0, 100.0)
+        if self.size <= 0 or self.sink < 0 or self.footprint < 0:
+            raise ValueError("size must be positive, sink and footprint >= 0")
+
+
+def instance_transforms(
+    points: np.ndarray,
+    normals: np.ndarray,
+    rules: InstanceRules,
+    rng: np.random.Generator,
+    prototypes: int,
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+) -> Instances:
+    """Instances standing on ``points`` (n, 3) with surface ``normals`` (n, 3).
+
+    Draws, in this order: n scale factors, n yaws, n prototype indices.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    nrm = normalize(np.asarray(normals, dtype=np.float64))
+    n = pts.shape[0]
+    radial = normalize(pts)
+    up = radial if rules.align == "radial" else nrm
+    scale = rules.size * rng.uniform(rules.scale_jitter[0], rules.scale_jitter[1], size=n)
+    yaw = rng.uniform(0.0, 2.0 * math.pi, size=n)
+    protos = pick_prototypes(n, prototypes, rng, rules.prototype_weights)
+    cos = np.clip(np.einsum("ij,ij->i", up, nrm), 1e-3, 1.0)
+    tilt = np.sqrt(1.0 - cos * cos) / cos  # tan of the angle between the up and the face
+    sink = scale * (rules.sink + rules.footprint * tilt)
+    return make_instances(
+        pts - up * sink[:, None],
+        orient(up, yaw, np.asarray(axis, dtype=np.float64)),
+        np.repeat(scale[:, None], 3, axis=1),
+        protos,
+    )
+
+
+def moisture_field(
+    dirs: np.ndarray, seed: int, name: str = "moisture", params: FractalParams | None = None
+) -> np.ndarray:
+    """Moisture (n,) float64 in [-1, 1]: fBm of unit ``dirs`` (n, 3).
+
+    The permutation comes from ``rng.permutation(seed, name)`` like the
+    terrain's layers, so the field is the same on every machine.
+    """
+    p = FractalParams(octaves=4, frequency=1.5) if params is None else params
+    return fbm(np.asarray(dirs, dtype=np.float64), permutation(seed, name), p)
+
+
+def scatter(
+    triangles: np.ndarray,
+    height_fn: Callable[[np.ndarray], np.ndarray],
+    rules: PlacementRules,
+    pose: InstanceRules,
+    seed: int,
+    name: str,
+    *,
+    spacing: float,
+    prototypes: int,
+    sea_level: float = 0.0,
+    sea_radius: float | None = None,
+    moisture_fn: Callable[[np.ndarray], np.ndarray] | None = None,
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+) -> Instances:
+    """One layer of instances on the mesh ``triangles`` (F, 3, 3).
+
+    Poisson sites at chord ``spacing`` (unit sphere), their hits on the mesh,
+    ``height_fn(dirs (n, 3)) -> (n,)`` heights, the rules, the poses. Streams:
+    ``generator(seed, name, "sites" | "select" | "pose")``.
+    """
+    dirs = poisson_sphere(spacing, generator(seed, name, "sites"))
+    points, _, normals = surface_point(triangles, dirs)
+    heights = np.asarray(height_fn(dirs), dtype=np.float64)
+    moist = None if moisture_fn is None else moisture_fn(dirs)
+    keep = select(
+        dirs,
+        points,
+        normals,
+        heights,
+        rules,
+        generator(seed, name, "select"),
+        sea_level=sea_level,
+        sea_radius=sea_radius,
+        moisture=moist,
+        axis=axis,
+    )
+    return instance_transforms(
+        points[keep], normals[keep], pose, generator(seed, name, "pose"), prototypes, axis
+    )
+
+
+@dataclass(frozen=True)
+class CloudLayerParams:
+    """Clouds on a shell above the terrain (planet units; clouds: length 1 local).
+
+    spacing: least chord distance between cloud centres on the unit sphere.
+    coverage: fraction of the candidate sites that get a cloud: those where
+        the coverage noise is highest, so clouds gather in weather systems.
+    noise: the coverage fBm (frequency in cells per planet radius).
+    radius: shell radius; raised to ``terrain top + clearance`` if lower.
+    clearance: least gap between the highest terrain and a cloud's bottom.
+    altitude_jitter: clouds rise up to this much above the shell.
+    size: cloud length in planet units at scale factor 1.
+    scale_jitter: range of the random scale factor.
+    yaw_jitter: degrees a cloud's long axis strays from local east (wind).
+    prototype_weights: relative frequency of each cloud prototype, or None.
+    """
+
+    spacing: float = 0.3
+    coverage: float = 0.45
+    noise: FractalParams = field(default_factory=lambda: FractalParams(octaves=3, frequency=1.6))
+    radius: float = 1.2
+    clearance: float = 0.04
+    altitude_jitter: float = 0.03
+    size: float = 0.3
+    scale_jitter: tuple[float, float] = (0.7, 1.0)
+    yaw_jitter: float = 25.0
+    prototype_weights: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.coverage <= 1.0 or not 0.0 < self.spacing < 2.0:
+            raise ValueError("coverage must lie in [0, 1] and spacing in (0, 2)")
+        check_range("scale_jitter", self.scale_jitter, 0.0, 100.0)
+
+
+def place_clouds(
+    params: CloudLayerParams,
+    seed: int,
+    prototypes: int,
+    terrain_top: float,
+    *,
+    name: str = "clouds",
+    axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+) -> Instances:
+    """Cloud instances: bottoms on the shell, local up radial, long axis east-ish.
+
+    terrain_top: the highest altitude the terrain reaches (planet units), e.g.
+    ``terrain.height.altitude_range(...)[1]``. Streams: ``generator(seed, name,
+    "sites" | "pose")``; the coverage noise uses ``permutation(seed, name, "coverage")``.
+    """
+    p = params
+    dirs = poisson_sphere(p.spacing, generator(seed, name, "sites"))
+    cover = fbm(dirs, permutation(seed, name, "coverage"), p.noise)
+    m = int(round(p.coverage * dirs.shape[0]))
+    keep = np.sort(np.argsort(-cover, kind="stable")[:m])
+    dirs = dirs[keep]
+    g = generator(seed, name, "pose")
+    n = dirs.shape[0]
+    shell = max(p.radius, terrain_top + p.clearance)
+    radius = shell + p.altitude_jitter * g.uniform(size=n)
+    scale = p.size * g.uniform(p.scale_jitter[0], p.scale_jitter[1], size=n)
+    yaw = np.radians(p.yaw_jitter) * g.uniform(-1.0, 1.0, size=n)
+    protos = pick_prototypes(n, prototypes, g, p.prototype_weights)
+    return make_instances(
+        dirs * radius[:, None],
+        orient(dirs, yaw, np.asarray(axis, dtype=np.float64)),
+        np.repeat(scale[:, None], 3, axis=1),
+        protos,
+    )

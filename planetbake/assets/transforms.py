@@ -1,0 +1,161 @@
+"""Instance transforms: unit quaternions (x, y, z, w, the glTF order) and the container.
+
+An instance maps an asset's local frame (base at the origin, up +Y) to the
+planet: world = position + rotate(rotation, scale * local).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.mesh import normalize
+
+
+@dataclass(frozen=True, eq=False)
+class Instances:
+    """Placed copies of a few prototype meshes.
+
+    positions:  (n, 3) float32, planet units.
+    rotations:  (n, 4) float32 unit quaternions, x y z w.
+    scales:     (n, 3) float32 per-axis scale of the local frame.
+    prototypes: (n,) int32 index of the prototype (variant) mesh.
+    """
+
+    positions: np.ndarray
+    rotations: np.ndarray
+    scales: np.ndarray
+    prototypes: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.positions.shape[0])
+
+
+def make_instances(
+    positions: np.ndarray, rotations: np.ndarray, scales: np.ndarray, prototypes: np.ndarray
+) -> Instances:
+    """Instances with the canonical dtypes, quaternions renormalised, arrays read-only."""
+    q = np.asarray(rotations, dtype=np.float64).reshape(-1, 4)
+    q = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    arrays = [
+        np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3), np.float32),
+        np.ascontiguousarray(q, dtype=np.float32),
+        np.ascontiguousarray(np.asarray(scales, dtype=np.float64).reshape(-1, 3), np.float32),
+        np.ascontiguousarray(np.asarray(prototypes).reshape(-1), dtype=np.int32),
+    ]
+    for a in arrays:
+        a.setflags(write=False)
+    return Instances(*arrays)
+
+
+def empty_instances() -> Instances:
+    return make_instances(np.zeros((0, 3)), np.zeros((0, 4)), np.zeros((0, 3)), np.zeros(0))
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a * b of quaternions (n, 4) xyzw (apply b, then a)."""
+    ax, ay, az, aw = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
+    bx, by, bz, bw = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=1,
+    )
+
+
+def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors v (n, 3) rotated by unit quaternions q (n, 4) xyzw."""
+    u = q[:, :3]
+    w = q[:, 3:4]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def quat_from_frame(x_axis: np.ndarray, y_axis: np.ndarray) -> np.ndarray:
+    """Quaternions (n, 4) xyzw of the rotations taking +X, +Y to the given axes.
+
+    x_axis, y_axis: (n, 3) orthonormal rows; z = x cross y. Shepperd's method:
+    the largest of the four diagonal combinations is divided by, so there is
+    no cancellation anywhere.
+    """
+    x = np.asarray(x_axis, dtype=np.float64)
+    y = np.asarray(y_axis, dtype=np.float64)
+    z = np.cross(x, y)
+    m00, m10, m20 = x[:, 0], x[:, 1], x[:, 2]
+    m01, m11, m21 = y[:, 0], y[:, 1], y[:, 2]
+    m02, m12, m22 = z[:, 0], z[:, 1], z[:, 2]
+    tr = m00 + m11 + m22
+    cands = np.stack(
+        [
+            np.stack([m21 - m12, m02 - m20, m10 - m01, 1.0 + tr], 1),
+            np.stack([1.0 + m00 - m11 - m22, m01 + m10, m02 + m20, m21 - m12], 1),
+            np.stack([m01 + m10, 1.0 - m00 + m11 - m22, m12 + m21, m02 - m20], 1),
+            np.stack([m02 + m20, m12 + m21, 1.0 - m00 - m11 + m22, m10 - m01], 1),
+        ],
+        1,
+    )  # (n, 4 candidates, 4 components), each 4 |q_k| q
+    pick = np.argmax(np.stack([tr, m00, m11, m22], 1), axis=1)
+    q = cands[np.arange(x.shape[0]), pick]
+    q = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    return q * np.where(q[:, 3:4] < 0, -1.0, 1.0)  # canonical sign: w >= 0
+
+
+def tangent_frame(up: np.ndarray, axis: np.ndarray | None = None) -> np.ndarray:
+    """Unit tangents (n, 3) perpendicular to ``up`` (n, 3): local east of ``axis``.
+
+    east = axis x up, normalised; at the poles (up parallel to the axis)
+    another fixed perpendicular is used.
+    """
+    ax = np.array([0.0, 1.0, 0.0]) if axis is None else np.asarray(axis, dtype=np.float64)
+    east = np.cross(ax[None], up)
+    weak = np.einsum("ij,ij->i", east, east) < 1e-12
+    if weak.any():
+        other = np.array([1.0, 0.0, 0.0]) if abs(ax[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+        east[weak] = np.cross(other[None], up[weak])
+    return normalize(east)
+
+
+def orient(up: np.ndarray, yaw: np.ndarray, axis: np.ndarray | None = None) -> np.ndarray:
+    """Quaternions (n, 4) taking local +Y to ``up`` (n, 3, unit) and turning by ``yaw``.
+
+    yaw: (n,) radians about ``up``, measured from the local east of ``axis``
+    (the planet's rotation axis, default +Y): yaw 0 points local +X east.
+    """
+    up = normalize(np.asarray(up, dtype=np.float64))
+    east = tangent_frame(up, axis)
+    north = np.cross(up, east)
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    x = c * east + s * north
+    return quat_from_frame(x, up)
+
+
+def random_quaternions(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Uniformly distributed unit quaternions (n, 4) xyzw (Shoemake 1992)."""
+    u1, u2, u3 = rng.uniform(size=(3, n))
+    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
+    t2, t3 = 2.0 * math.pi * u2, 2.0 * math.pi * u3
+    return np.stack([a * np.sin(t2), a * np.cos(t2), b * np.sin(t3), b * np.cos(t3)], axis=1)
+
+
+def pick_prototypes(
+    n: int, count: int, rng: np.random.Generator, weights: tuple[float, ...] | None = None
+) -> np.ndarray:
+    """Prototype indices (n,) int32 in 0..count-1, uniform or by ``weights``."""
+    if count < 1:
+        raise ValueError("at least one prototype is needed")
+    if weights is None:
+        return rng.integers(0, count, size=n).astype(np.int32)
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != (count,) or (w < 0).any() or w.sum() <= 0:
+        raise ValueError(f"weights must be {count} non-negative numbers, not all zero")
+    cdf = np.cumsum(w / w.sum())
+    return np.minimum(np.searchsorted(cdf, rng.uniform(size=n), side="right"), count - 1).astype(
+        np.int32
+    )
