@@ -51,6 +51,11 @@ def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
                 files.update(write(fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
         for node in scene.standalone:
             files.update(write(fmt, scene.subset((node,), node.name), node.name))
+        if fmt in PER_LOD_FORMATS:
+            # Each prototype on its own, LODs through MSFT_lod, for engines that
+            # scatter themselves (USD already has a layer per asset in assets/).
+            for proto in scene.prototypes():
+                files.update(write(fmt, scene.subset((proto,), proto.name), f"assets/{proto.name}"))
     return dict(sorted(files.items()))
 
 
@@ -65,10 +70,15 @@ def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -
         {"node": n.name, "vertices": n.mesh.vertex_count, "faces": n.mesh.face_count}
         for n in (*scene.nodes, *scene.standalone)
     ]
+    instancers = [
+        {"name": i.name, "instances": i.count, "prototypes": [p.name for p in i.prototypes]}
+        for i in scene.instancers
+    ]
     return {
         "generator": f"planetbake {__version__}",
         "preset": scene.name,
         "seed": scene.metadata.get("seed"),
+        "instancers": instancers,
         "files": [
             {"path": name, "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
             for name, data in files.items()

@@ -14,13 +14,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import __version__
+from .decorations import decorate
 from .geometry.icosphere import Icosphere, icosphere_levels
 from .geometry.mesh import TriMesh, face_normals, flat_shade, make_mesh, normalize
 from .geometry.uv import with_uvs
 from .materials import Material, Texture, resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
-from .scene import MeshNode, Scene
+from .scene import Instancer, MeshNode, Scene
 from .terrain.height import altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
 from .texturing.albedo import bake_albedo
@@ -37,6 +38,7 @@ class BakeState:
     planet_lods: list[TriMesh] = field(default_factory=list)
     ocean: TriMesh | None = None
     materials: dict[str, Material] = field(default_factory=dict)
+    instancers: list[Instancer] = field(default_factory=list)
     standalone: list[MeshNode] = field(default_factory=list)
     scene: Scene | None = None
 
@@ -130,10 +132,20 @@ def screen_coverage(levels: tuple[int, ...]) -> tuple[float, ...]:
     return tuple(cov)
 
 
+def _stage_decorate(preset: Preset, st: BakeState) -> None:
+    # Instances stand on the most detailed exported LOD: the surface engines draw.
+    top = st.planet_lods[0]
+    surface = top.triangles().astype(np.float64)
+    st.instancers = list(decorate(preset, surface, float(np.sqrt((surface**2).sum(-1)).max())))
+
+
 def _stage_materials(preset: Preset, st: BakeState) -> None:
     used = {preset.assign.terrain: True}
     if st.ocean is not None:
         used.setdefault(preset.assign.ocean, False)
+    for inst in st.instancers:
+        for proto in inst.prototypes:
+            used.setdefault(proto.material, proto.mesh.colors is not None)
     st.materials = resolve_materials(preset, used, preset.source_dir)
 
 
@@ -188,7 +200,8 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         # do not depend on which other formats were written beside it.
         "preset": {k: v for k, v in preset.canonical().items() if k != "output"},
     }
-    st.scene = Scene(preset.name, tuple(nodes), st.materials, metadata, tuple(st.standalone))
+    st.scene = Scene(preset.name, tuple(nodes), st.materials, metadata, tuple(st.standalone),
+                     tuple(st.instancers), preset.output.instancing)  # fmt: skip
 
 
 STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
@@ -196,6 +209,7 @@ STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
     ("terrain", _stage_terrain),
     ("shade", _stage_shade),
     ("ocean", _stage_ocean),
+    ("decorate", _stage_decorate),
     ("materials", _stage_materials),
     ("texcoords", _stage_texcoords),
     ("albedo", _stage_albedo),

@@ -102,6 +102,14 @@ class Scene:
     def node(self, name: str) -> MeshNode:
         return next(n for n in (*self.nodes, *self.standalone) if n.name == name)
 
+    def prototypes(self) -> list[MeshNode]:
+        """Every instancer prototype once (by name), in instancer order."""
+        out: dict[str, MeshNode] = {}
+        for inst in self.instancers:
+            for proto in inst.prototypes:
+                out.setdefault(proto.name, proto)
+        return list(out.values())
+
     def subset(
         self,
         nodes: tuple[MeshNode, ...],

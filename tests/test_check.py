@@ -385,21 +385,25 @@ def test_undeclared_extension_and_schema(fresh: Path, tmp_path: Path) -> None:
 def test_bounds_and_references(fresh: Path, tmp_path: Path) -> None:
     folder = copy(fresh, tmp_path)
 
+    count = {}
+
     def break_it(doc, binary):
         def fn(a):
             a[0:3] *= 1.5  # one whole triangle, so it stays a closed surface
             return a
 
         edit_accessor(doc, binary, planet_attr(doc, "POSITION"), fn)
-        doc["meshes"][1]["primitives"][0]["material"] = 7
+        count["materials"] = len(doc["materials"])
+        doc["meshes"][1]["primitives"][0]["material"] = count["materials"] + 5
         doc["accessors"][0]["max"][0] += 1.0
 
     tamper_glb(folder, "planet.glb", break_it)
     found = failing(check_folder(folder))
     bounds = found[("geometry.bounds", "planet.glb")]
     assert any("planet (LOD0): 3 vertices outside" in m and "max_deformation" in m for m in bounds)
+    n = count["materials"]
     assert found[("gltf.references", "planet.glb")] == [
-        "/meshes/1/primitives/0/material: refers to materials[7], but there are 2"
+        f"/meshes/1/primitives/0/material: refers to materials[{n + 5}], but there are {n}"
     ]
     assert any(m.startswith("/accessors/0/max: is [") and "expected the exact maximum" in m
                for m in found[("gltf.accessors", "planet.glb")])  # fmt: skip

@@ -44,7 +44,7 @@ def test_builtins_exist() -> None:
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_every_file_is_validator_clean(baked: dict[str, Path], validate_gltf, name: str) -> None:
-    files = sorted(baked[name].glob("*.glb"))
+    files = sorted(baked[name].glob("*.glb")) + sorted((baked[name] / "assets").glob("*.glb"))
     assert len(files) >= 2
     for report in validate_gltf(files):
         assert report["numErrors"] == 0, report["messages"]
@@ -127,4 +127,5 @@ def test_ocean_is_translucent_and_at_sea_level(baked: dict[str, Path]) -> None:
 
 def test_desert_has_no_ocean(baked: dict[str, Path]) -> None:
     doc, _ = read_glb((baked["desert"] / "planet.glb").read_bytes())
-    assert [n["name"] for n in doc["nodes"] if "LOD" not in n["name"]] == ["planet"]
+    names = {n["name"] for n in doc["nodes"]}
+    assert "planet" in names and "ocean" not in names

@@ -22,6 +22,10 @@ from planetbake.writers import write
 from tests.conftest import run_cli, tree
 from tests.test_gltf import accessor, read_glb
 
+NO_DECORATIONS = (
+    "vegetation: []\nrocks: {enabled: false}\nclouds: {enabled: false}\nring: {enabled: false}\n"
+)
+
 INSTANCES = """\
 materials:
   wet_rock: {base: rock, specular: "#ffffff", shininess: 200}
@@ -119,7 +123,8 @@ def test_textured_material_is_embedded_with_uvs(tmp_path: Path, validate_gltf) -
     preset = tmp_path / "tex.yaml"
     preset.write_text(
         "planet:\n  lods: [4, 3]\n  shading: smooth\n"
-        "materials:\n  ocean: {texture: stripes.png}\n  sand: {base: rock, texture: stripes.png}\n"
+        + NO_DECORATIONS
+        + "materials:\n  ocean: {texture: stripes.png}\n  sand: {base: rock, texture: stripes.png}\n"
         "assign:\n  terrain: sand\n"
     )
     out = tmp_path / "out"

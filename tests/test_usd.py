@@ -66,11 +66,11 @@ def validation_errors(stage: Usd.Stage) -> list[str]:
     return [f"{e.GetType().displayName} {e.GetName()}: {e.GetMessage()}" for e in issues]
 
 
-def lod_selections(stage: Usd.Stage):
+def lod_selections(stage: Usd.Stage, prims=None):
     """Yield (node prim, variant name) for every LOD variant, selecting it first (in
     the session layer, so the shared main layer stays clean); a node without LODs
-    is yielded once with variant None."""
-    for prim in stage.GetDefaultPrim().GetChildren():
+    is yielded once with variant None. ``prims``: default, the root's children."""
+    for prim in list(stage.GetDefaultPrim().GetChildren() if prims is None else prims):
         vset = prim.GetVariantSets().GetVariantSet("lod")
         names = vset.GetVariantNames() if prim.GetVariantSets().HasVariantSet("lod") else []
         assert not names or vset.GetVariantSelection() == "LOD0"  # the default
@@ -97,9 +97,14 @@ def test_validators_clean_for_every_lod_variant(written, scenes, name: str) -> N
         seen.append((prim.GetName(), variant))
     planet = scenes[name].node("planet")
     assert [v for n, v in seen if n == "planet"] == [f"LOD{i}" for i in range(len(planet.chain))]
-    # Every asset layer is a usable stage on its own.
-    for layer in sorted((written[name].parent / "assets").iterdir()):
-        assert validation_errors(Usd.Stage.Open(str(layer))) == [], layer.name
+    # Every asset layer is a usable stage on its own, in every LOD variant (the
+    # instancers' prototypes carry their LODs as variants in their own layers).
+    layers = sorted((written[name].parent / "assets").iterdir())
+    assert len(layers) == 1 + len(scenes[name].nodes) + len(scenes[name].prototypes())
+    for layer in layers:
+        asset = Usd.Stage.Open(str(layer))
+        for _, variant in lod_selections(asset, [asset.GetDefaultPrim()]):
+            assert validation_errors(asset) == [], (layer.name, variant)
 
 
 def expected_count(interpolation: str, mesh) -> int:
@@ -112,8 +117,9 @@ def test_read_back_matches_the_scene(written, scenes, name: str) -> None:
     scene = scenes[name]
     stage = Usd.Stage.Open(str(written[name]))
     root = stage.GetDefaultPrim()
-    assert [p.GetName() for p in root.GetChildren()] == [n.name for n in scene.nodes]
-    for prim, variant in lod_selections(stage):
+    children = [n.name for n in scene.nodes] + [i.name for i in scene.instancers]
+    assert [p.GetName() for p in root.GetChildren()] == children
+    for prim, variant in lod_selections(stage, [root.GetChild(n.name) for n in scene.nodes]):
         node = scene.node(prim.GetName())
         mesh = node.chain[int(variant[3:]) if variant else 0]
         geom = UsdGeom.Mesh(prim.GetPrimAtPath("Geom/mesh"))
@@ -184,7 +190,8 @@ def test_materials_are_preview_surfaces(written, scenes, name: str) -> None:
 def test_gltf_and_usd_describe_the_same_meshes(written, scenes, name: str) -> None:
     doc, binary = read_glb(write("glb", scenes[name], "planet")["planet.glb"])
     stage = Usd.Stage.Open(str(written[name]))
-    for prim, variant in lod_selections(stage):
+    root = stage.GetDefaultPrim()
+    for prim, variant in lod_selections(stage, [root.GetChild(n.name) for n in scenes[name].nodes]):
         top = next(n for n in doc["nodes"] if n["name"] == prim.GetName())
         lod = int(variant[3:]) if variant else 0
         ids = top.get("extensions", {}).get("MSFT_lod", {}).get("ids", [])
@@ -205,6 +212,9 @@ def test_stage_metadata_and_model_hierarchy(written, scenes) -> None:
     assert root.GetPath() == Sdf.Path("/earthlike") and root.IsA(UsdGeom.Xform)
     assert Usd.ModelAPI(root).GetKind() == "assembly"
     for prim in root.GetChildren():
+        if prim.IsA(UsdGeom.PointInstancer):
+            assert Usd.ModelAPI(prim).GetKind() == "group"
+            continue
         assert Usd.ModelAPI(prim).GetKind() == "component" and prim.IsA(UsdGeom.Xform)
         assert prim.GetVariantSets().GetVariantSelection("lod") == (
             "LOD0" if prim.GetName() == "planet" else ""
@@ -222,6 +232,7 @@ def test_asset_layers_are_referenced_relatively(written) -> None:
     refs = {
         child.name: [r.assetPath for r in child.referenceList.prependedItems]
         for child in layer.GetPrimAtPath(layer.defaultPrim).nameChildren
+        if child.typeName != "PointInstancer"
     }
     assert refs == {
         "planet": ["./assets/planet_planet.usdc"],
@@ -325,11 +336,13 @@ def test_usdz_is_an_aligned_zip_usd_opens(scenes, tmp_path: Path) -> None:
         assert zf.testzip() is None
         infos = zf.infolist()
         assert infos[0].filename == "planet.usdc"  # the root layer comes first
+        protos = {f"assets/planet_{p.name}.usdc" for p in scenes["earthlike"].prototypes()}
         assert {i.filename for i in infos} == {
             "planet.usdc",
             "assets/planet_materials.usdc",
             "assets/planet_planet.usdc",
             "assets/planet_ocean.usdc",
+            *protos,
         }
         for info in infos:
             assert info.compress_type == zipfile.ZIP_STORED
@@ -340,11 +353,9 @@ def test_usdz_is_an_aligned_zip_usd_opens(scenes, tmp_path: Path) -> None:
     path.write_bytes(data)
     stage = Usd.Stage.Open(str(path))
     assert stage.GetDefaultPrim().GetName() == "earthlike"
-    meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
-    assert [str(p.GetPath()) for p in meshes] == [
-        "/earthlike/planet/Geom/mesh",
-        "/earthlike/ocean/Geom/mesh",
-    ]
+    meshes = [str(p.GetPath()) for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert meshes[:2] == ["/earthlike/planet/Geom/mesh", "/earthlike/ocean/Geom/mesh"]
+    assert all("/Prototypes/" in m for m in meshes[2:]) and len(meshes) > 2
     for _ in lod_selections(stage):
         assert validation_errors(stage) == []
 

@@ -421,12 +421,15 @@ def check_orientation(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
 
 
 def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
-    """Every vertex of LOD i + 1 is a vertex of LOD i (the icosphere's shared midpoints)."""
+    """Every vertex of LOD i + 1 is a vertex of LOD i (the icosphere's shared midpoints).
+
+    Only the planet's chain nests; asset LODs are simplified, which moves vertices.
+    """
     by_node = {it.node: it for it in items if it.lod is not None}
     nodes = gf.doc.get("nodes") or []
     for owner, node in enumerate(nodes):
         chain = [owner, *lod_ids(node)]
-        if len(chain) < 2:
+        if len(chain) < 2 or node.get("name") != "planet":
             continue
         for level in range(len(chain) - 1):
             fine, coarse = by_node.get(chain[level]), by_node.get(chain[level + 1])

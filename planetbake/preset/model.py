@@ -194,19 +194,21 @@ class PhongMaterial(_Frozen):
 
 PHONG_FIELDS = tuple(PhongMaterial.model_fields)
 
-# The built-in materials every preset can use without declaring them.
+# The built-in materials every preset can use without declaring them. The asset
+# generators colour their meshes per vertex, so the asset materials' diffuse is
+# white (it multiplies those colours); declare one to tint a whole layer.
 BUILTIN_MATERIALS: dict[str, PhongMaterial] = {
     "terrain": PhongMaterial(specular=(0.1, 0.1, 0.1), shininess=16.0),
     "ocean": PhongMaterial(
         diffuse=(0.12, 0.35, 0.65), specular=(0.6, 0.6, 0.6), shininess=120.0, opacity=0.7
     ),
-    "foliage": PhongMaterial(diffuse=(0.29, 0.54, 0.23), specular=(0.06, 0.06, 0.06), shininess=8),
-    "bark": PhongMaterial(diffuse=(0.42, 0.29, 0.18), specular=(0.03, 0.03, 0.03), shininess=4),
-    "rock": PhongMaterial(diffuse=(0.54, 0.52, 0.5), specular=(0.12, 0.12, 0.12), shininess=10),
+    "foliage": PhongMaterial(specular=(0.06, 0.06, 0.06), shininess=8),
+    "bark": PhongMaterial(specular=(0.03, 0.03, 0.03), shininess=4),
+    "rock": PhongMaterial(specular=(0.12, 0.12, 0.12), shininess=10),
     "cloud": PhongMaterial(
         diffuse=(1.0, 1.0, 1.0), specular=(0.0, 0.0, 0.0), shininess=2, opacity=0.85
     ),  # fmt: skip
-    "ring": PhongMaterial(diffuse=(0.72, 0.66, 0.56), specular=(0.1, 0.1, 0.1), shininess=6),
+    "ring": PhongMaterial(specular=(0.1, 0.1, 0.1), shininess=6),
 }
 
 MaterialName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,63}$")]
@@ -241,6 +243,120 @@ class Assign(_Frozen):
     ocean: MaterialName = "ocean"
 
 
+TreeKind = Literal["conifer", "broadleaf", "palm", "bush", "cactus", "dead"]
+Range = tuple[Float, Float]
+
+
+def _ordered_range(lo: float, hi: float, name: str):
+    def check(r: tuple[float, float]) -> tuple[float, float]:
+        if not lo <= r[0] <= r[1] <= hi:
+            raise ValueError(f"{name} must satisfy {lo} <= low <= high <= {hi}, got {list(r)}")
+        return r
+
+    return check
+
+
+class _Scatter(_Frozen):
+    """Where a layer of ground assets may stand (Poisson-disk sites, then rules)."""
+
+    variants: Int = Field(3, ge=1, le=16, description="Different meshes generated for the layer")
+    size: Float = Field(0.03, gt=0, le=1, description="Instance height, in planet radii")
+    spacing: Float = Field(
+        0.05, gt=0.005, lt=2, description="Least distance between sites on the unit sphere"
+    )
+    count: Int | None = Field(
+        None, ge=0, le=200000, description="At most this many instances (None: all that pass)"
+    )
+    density: Float = Field(1.0, ge=0, le=1, description="Probability of keeping a site that passes")
+    height: Range = Field(
+        (0.02, 1.0), description="Band of height above sea level (terrain height units)"
+    )
+    max_slope: Float = Field(30.0, ge=0, le=90, description="Steepest ground, in degrees")
+    latitude: Range = Field((0.0, 90.0), description="Band of |latitude|, in degrees")
+    moisture: Range = Field((-1.0, 1.0), description="Band of the moisture noise (-1..1: any)")
+
+    _h = field_validator("height")(classmethod(lambda cls, v: _ordered_range(0, 2, "height")(v)))
+    _lat = field_validator("latitude")(
+        classmethod(lambda cls, v: _ordered_range(0, 90, "latitude")(v))
+    )
+    _m = field_validator("moisture")(
+        classmethod(lambda cls, v: _ordered_range(-1, 1, "moisture")(v))
+    )
+
+
+class TreeLayer(_Scatter):
+    """One species of tree or plant, placed by the geography."""
+
+    kind: TreeKind = Field(description="Tree kind: conifer, broadleaf, palm, bush, cactus, dead")
+    material: MaterialName = Field("foliage", description="Material (multiplies vertex colours)")
+
+
+class RockLayer(_Scatter):
+    """Rocks, aligned to the surface normal."""
+
+    enabled: Bool = True
+    size: Float = Field(0.015, gt=0, le=1, description="Rock height, in planet radii")
+    spacing: Float = Field(0.06, gt=0.005, lt=2, description="Least distance between rocks")
+    max_slope: Float = Field(60.0, ge=0, le=90, description="Steepest ground, in degrees")
+    height: Range = Field((0.0, 2.0), description="Band of height above sea level")
+    material: MaterialName = "rock"
+
+
+class CloudLayer(_Frozen):
+    """Clouds of icosphere puffs in a shell above the highest terrain."""
+
+    enabled: Bool = True
+    variants: Int = Field(4, ge=1, le=16)
+    spacing: Float = Field(0.3, gt=0.02, lt=2, description="Least distance between cloud centres")
+    coverage: Float = Field(0.45, ge=0, le=1, description="Share of sites with a cloud")
+    radius: Float = Field(1.22, gt=1, le=4, description="Shell radius, in planet radii")
+    size: Float = Field(0.16, gt=0, le=2, description="Cloud length, in planet radii")
+    material: MaterialName = "cloud"
+
+
+class RingLayer(_Frozen):
+    """A ring of instanced rocks: a piecewise radial density with gaps."""
+
+    enabled: Bool = False
+    variants: Int = Field(4, ge=1, le=16)
+    edges: tuple[Float, ...] = Field(
+        (1.5, 1.75, 1.82, 2.2), min_length=2, max_length=33,
+        description="Band edges in planet radii, increasing",
+    )  # fmt: skip
+    density: tuple[Float, ...] = Field(
+        (1.0, 0.0, 0.7), min_length=1, max_length=32,
+        description="Relative surface density per band (0: a gap), len(edges) - 1 entries",
+    )  # fmt: skip
+    count: Int = Field(3000, ge=1, le=200000, description="Number of ring rocks")
+    thickness: Float = Field(0.01, ge=0, le=1, description="Gaussian sigma, in planet radii")
+    tilt: Float = Field(20.0, ge=-90, le=90, description="Ring plane tilt, in degrees")
+    size_range: Range = Field((0.004, 0.03), description="Rock diameters, in planet radii")
+    size_exponent: Float = Field(3.0, gt=0, le=10, description="Power-law exponent of sizes")
+    material: MaterialName = "ring"
+
+    @model_validator(mode="after")
+    def _bands(self) -> RingLayer:
+        e = self.edges
+        if any(b <= a for a, b in zip(e, e[1:], strict=False)) or e[0] <= 0:
+            raise ValueError(f"edges must be positive and increasing, got {list(e)}")
+        if len(self.density) != len(e) - 1:
+            raise ValueError(f"density needs {len(e) - 1} entries (one per band)")
+        if not any(d > 0 for d in self.density) or any(d < 0 for d in self.density):
+            raise ValueError("density must be >= 0 with at least one band above 0")
+        if not 0 < self.size_range[0] <= self.size_range[1]:
+            raise ValueError("size_range must satisfy 0 < low <= high")
+        return self
+
+
+def _default_vegetation() -> tuple[TreeLayer, ...]:
+    return (
+        TreeLayer(kind="palm", height=(0.0, 0.12), latitude=(0, 35), size=0.035, spacing=0.08),
+        TreeLayer(kind="broadleaf", height=(0.05, 0.45), latitude=(0, 60), size=0.035),
+        TreeLayer(kind="conifer", height=(0.3, 0.75), latitude=(20, 80), size=0.04),
+        TreeLayer(kind="bush", height=(0.02, 0.6), size=0.018, spacing=0.07, moisture=(-1, 0.2)),
+    )
+
+
 class Albedo(_Frozen):
     """Optional albedo bake: one planet LOD UV-unwrapped (xatlas), its colours in a texture."""
 
@@ -261,6 +377,15 @@ class Output(_Frozen):
     lod_files: Bool = Field(
         True, description="glTF formats: also write planet_LOD<i> files, one per LOD"
     )
+    instancing: Literal["gpu", "nodes"] = Field(
+        "gpu",
+        description="glTF instances: gpu (EXT_mesh_gpu_instancing) or nodes (one plain node "
+        "each, for engines without the extension); USD always uses a PointInstancer",
+    )
+    asset_lods: tuple[Float, ...] = Field(
+        (1.0, 0.5, 0.25), min_length=1, max_length=6,
+        description="Face ratio of each asset LOD (assets/<kind>_<variant> files)",
+    )  # fmt: skip
 
 
 class Preset(_Frozen):
@@ -283,6 +408,10 @@ class Preset(_Frozen):
     )
     assign: Assign = Field(default_factory=Assign)
     albedo: Albedo = Field(default_factory=Albedo)
+    vegetation: tuple[TreeLayer, ...] = Field(default_factory=_default_vegetation, max_length=16)
+    rocks: RockLayer = Field(default_factory=RockLayer)
+    clouds: CloudLayer = Field(default_factory=CloudLayer)
+    ring: RingLayer = Field(default_factory=lambda: RingLayer(enabled=True))
     output: Output = Field(default_factory=Output)
 
     _source_dir: Path | None = PrivateAttr(default=None)
@@ -335,4 +464,9 @@ def material_reference_problems(preset: Preset) -> list[tuple[tuple, str]]:
         name = getattr(preset.assign, role)
         if name not in known:
             problems.append((("assign", role), unknown(name)))
+    layers = [(("vegetation", i, "material"), t.material) for i, t in enumerate(preset.vegetation)]
+    layers += [((k, "material"), getattr(preset, k).material) for k in ("rocks", "clouds", "ring")]
+    for path, name in layers:
+        if name not in known:
+            problems.append((path, unknown(name)))
     return problems

@@ -7,6 +7,7 @@ terrain:
   max_deformation: 0.07
   scale: 1.3
   offset: 0.1
+  sea_level: -0.8       # no ocean: plants may stand almost anywhere
   layers:
     - {kind: fbm, weight: 0.6, frequency: 2.5, octaves: 5, persistence: 0.45}
     - {kind: ridged, weight: 0.4, frequency: 1.2, octaves: 4, gain: 2.5}
@@ -24,3 +25,10 @@ ocean:
   enabled: false
 materials:
   terrain: {specular: "#0a0a0a", shininess: 4}
+vegetation:             # dry-land plants only
+  - {kind: cactus, height: [0.1, 0.9], max_slope: 20, size: 0.03, spacing: 0.08}
+  - {kind: dead, height: [0.3, 1.2], size: 0.03, spacing: 0.12, density: 0.6, material: bark}
+  - {kind: bush, height: [0.05, 0.8], size: 0.014, spacing: 0.09, moisture: [0.0, 1.0]}
+rocks: {size: 0.014, spacing: 0.1, max_slope: 70}
+clouds: {coverage: 0.08, spacing: 0.4}
+ring: {enabled: false}

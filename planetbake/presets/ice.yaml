@@ -24,5 +24,17 @@ ocean:
   level: 4
   shading: flat
 materials:
+  ring: {diffuse: "#dce9f5"}   # tints the generated ring rocks
   terrain: {specular: "#606a70", shininess: 60}
   ocean: {diffuse: "#1a3550", specular: "#ffffff", shininess: 300, opacity: 0.8}
+vegetation:             # a little taiga near the equator, nothing tropical
+  - {kind: conifer, height: [0.05, 0.5], latitude: [0, 35], size: 0.035, spacing: 0.06}
+  - {kind: dead, height: [0.1, 0.8], latitude: [0, 50], size: 0.03, spacing: 0.15, material: bark}
+rocks: {size: 0.016, spacing: 0.08, height: [0.0, 2.0]}
+clouds: {coverage: 0.35}
+ring:                   # an icy ring with the Cassini-like gap
+  enabled: true
+  edges: [1.45, 1.7, 1.78, 2.15]
+  density: [1.0, 0.0, 0.6]
+  count: 4000
+  tilt: 28

@@ -23,6 +23,7 @@ palette:
 ocean:
   level: 5
 materials:
+  ash: {base: cloud, diffuse: "#5a5450", opacity: 0.9}
   basalt: {base: rock, diffuse: "#ffffff", specular: "#202020", shininess: 30}
   lava:                 # an instance of the built-in ocean: only these keys differ
     base: ocean
@@ -35,3 +36,10 @@ materials:
 assign:
   terrain: basalt
   ocean: lava
+vegetation:             # only the dead survive
+  - {kind: dead, height: [0.1, 0.6], size: 0.03, spacing: 0.12, density: 0.5, material: bark}
+rocks: {size: 0.016, spacing: 0.09, max_slope: 75, height: [0.0, 2.0], material: basalt}
+clouds:                 # ash clouds
+  coverage: 0.55
+  material: ash
+ring: {enabled: false}

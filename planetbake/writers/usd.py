@@ -73,9 +73,8 @@ def asset_nodes(scene: Scene) -> list[MeshNode]:
     """Every mesh that gets an asset layer: the scene's nodes, then each distinct
     instancer prototype (by name)."""
     out = {n.name: n for n in scene.nodes}
-    for inst in scene.instancers:
-        for proto in inst.prototypes:
-            out.setdefault(proto.name, proto)
+    for proto in scene.prototypes():
+        out.setdefault(proto.name, proto)
     return list(out.values())
 
 
