@@ -9,7 +9,7 @@ PIP    := $(PY) -m pip --disable-pip-version-check -q
 OUT    ?= out
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test lint format bench presets clean
+.PHONY: help demo test lint format bench examples presets clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
@@ -60,6 +60,9 @@ format: $(VENV)/.dev ## reformat the code with ruff
 
 bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
+
+examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
+	$(PY) tools/render_examples.py examples --size 320
 
 presets: $(VENV)/.runtime ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
