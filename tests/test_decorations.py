@@ -70,7 +70,7 @@ def test_ground_instances_stand_on_the_exported_surface(default_scene, name: str
 
 
 def test_trees_stand_upright_and_rocks_follow_the_ground(default_scene) -> None:
-    from tests.test_instancing import quat_to_matrix
+    from planetbake.readers.gltf import quat_matrices as quat_to_matrix
 
     _, scene = default_scene
     for inst in scene.instancers:

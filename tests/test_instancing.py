@@ -11,22 +11,10 @@ import pytest
 from planetbake.geometry.icosphere import icosphere
 from planetbake.geometry.mesh import flat_shade, make_mesh
 from planetbake.materials import Material
+from planetbake.readers.gltf import quat_matrices as quat_to_matrix
 from planetbake.scene import MeshNode, Scene, make_instancer
 from planetbake.writers import write
 from tests.test_gltf import accessor, read_glb
-
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) rotation matrices of unit quaternions (n, 4) xyzw."""
-    x, y, z, w = q.T
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        axis=1,
-    )
 
 
 @pytest.fixture(scope="module")
