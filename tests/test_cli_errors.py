@@ -33,7 +33,7 @@ CASES = {
     "wrong-type": (GOOD.replace("seed: 3", "seed: three"), ["valid integer"], 1, "seed"),
     "out-of-range": (
         GOOD.replace("max_deformation: 0.1", "max_deformation: 5"),
-        ["less than or equal to 1"],
+        ["less than or equal to 0.9"],
         5,
         "terrain.max_deformation",
     ),

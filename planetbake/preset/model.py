@@ -89,7 +89,10 @@ class Terrain(_Frozen):
     """Displacement of the unit icosphere along its radial normal."""
 
     max_deformation: Float = Field(
-        0.12, ge=0, le=1, description="Largest displacement, in planet radii"
+        0.12,
+        ge=0,
+        le=0.9,
+        description="Largest displacement, in planet radii (below 1, so the surface never reaches the centre)",
     )
     scale: Float = Field(2.0, ge=-16, le=16, description="Multiplies the summed noise")
     offset: Float = Field(-0.1, ge=-1, le=1, description="Added after scaling")
