@@ -1,7 +1,9 @@
-"""planetbake benchmarks, beside the peer libraries, in one process with fixed seeds.
+"""planetbake benchmarks, beside the peer libraries, with fixed seeds.
 
 What is measured (wall-clock time.perf_counter, best of N repeats: N = 3 below
-level 8, N = 1 from level 8 on; nothing here asserts a time):
+level 8, N = 1 from level 8 on, unless a section says otherwise; nothing here
+asserts a time). The numba kernels are compiled, or loaded from their cache,
+once before anything is timed; section 7 reports what that costs.
 
 1. Per LOD level (default 5, 6, 7, 8): the icosphere vertices and faces, and
    the seconds of each stage of a one-level bake of the default preset:
@@ -12,21 +14,46 @@ level 8, N = 1 from level 8 on; nothing here asserts a time):
                 ``planetbake.bake`` makes for ``planet.lods = (level,)``
                 (the default ocean sphere, level 5, is part of that scene).
 2. Noise throughput, samples per second, on the same 1,000,000 random points
-   (float64, ``numpy.random.default_rng(0)``, uniform in [-50, 50]^3):
-   ``planetbake.noise.perlin3``, pyfastnoiselite's Perlin (frequency 1, one
-   octave, fed the points as a (3, n) float32 array, converted outside the
-   timing) and the ``noise`` package's scalar ``pnoise3`` called in a Python
-   loop over the first 100,000 points. Ratios are planetbake / peer (> 1 means
-   planetbake is faster).
-3. Icosphere construction, ``icosphere_levels([n])`` beside
+   (float64, ``numpy.random.default_rng(0)``, uniform in [-50, 50]^3), best of
+   9, the candidates interleaved: ``planetbake.noise.perlin3`` on one thread
+   (``numba.set_num_threads(1)``) and on all cores, pyfastnoiselite's Perlin
+   (single-threaded C++; frequency 1, one octave, fed the points as a (3, n)
+   float32 array, converted outside the timing) and the ``noise`` package's
+   scalar ``pnoise3`` called in a Python loop over the first 100,000 points.
+   Ratios are planetbake / peer (> 1 means planetbake is faster).
+3. Fractal sums on the same points, one thread, 8 octaves: fbm, hetero and
+   ridged as the cost of one octave in ``perlin3`` evaluations (interleaved
+   with a ``perlin3`` run), and pyfastnoiselite's FBm and Ridged at 8 octaves.
+4. Icosphere construction, ``icosphere_levels([n])`` beside
    ``trimesh.creation.icosphere(subdivisions=n)`` (default n = 6..9); the ratio
    is trimesh / planetbake (> 1 means planetbake is faster).
+5. End to end at level 8: the default preset with ``--lod 8`` (four planet
+   LODs, the ocean, the decorations; glb and usdc, the per-LOD glb files, the
+   manifest) through ``planetbake.bake`` and ``planetbake.write_outputs`` into a
+   temporary folder, beside ``benchmarks/naive_planet.py`` (trimesh icosphere,
+   pyfastnoiselite ridged noise, vertex colours, trimesh's glb export; one
+   mesh, one file), and the default preset cut down to that scope (one smooth
+   LOD, no ocean or decorations, glb only). In this process (best of 3,
+   interleaved, with the default bake's stage seconds) and as fresh processes
+   (``planetbake build`` and ``python benchmarks/naive_planet.py``: wall time
+   and peak resident memory).
+6. Memory per level (default 6, 7, 8, 9; ``--memory-levels 6 7 8 9 10`` adds
+   level 10, about 12 GiB): ``planetbake build --lod N`` of the default preset
+   in a fresh process, its peak resident set (``getrusage(RUSAGE_CHILDREN)``
+   of a probe process whose only child it is) and wall time; the estimate of
+   ``planetbake.resources`` beside it, the growth from level to level, and the
+   (BASE_BYTES, BYTES_PER_FACE) that fit the measured peaks best.
+7. Start-up: ``planetbake --help`` (best of 5), and a fresh process that runs
+   every kernel once on a level-5 sphere, with the kernel cache warm and with
+   an empty cache (``NUMBA_CACHE_DIR`` set to an empty folder: what a fresh
+   clone pays once).
 
 Results go to benchmarks/results/latest.json (keys sorted, with machine
 information); a Markdown block for the README is printed last, under
 '## README table'.
 
-Usage: ``.venv/bin/python benchmarks/run.py [--quick] [--levels 5 6 7 8] [--ico-levels 6 7 8 9]``
+Usage: ``.venv/bin/python benchmarks/run.py [--quick] [--levels 5 6 7 8] [--ico-levels 6 7 8 9]
+[--memory-levels 6 7 8 9] [--e2e-level 8]``
 """
 
 from __future__ import annotations
@@ -39,24 +66,32 @@ import json
 import math
 import os
 import platform
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import trimesh
+from naive_planet import naive_planet
 from noise import pnoise3
-from pyfastnoiselite.pyfastnoiselite import FastNoiseLite, NoiseType
+from pyfastnoiselite.pyfastnoiselite import FastNoiseLite, FractalType, NoiseType
 
 import planetbake
-from planetbake.geometry.icosphere import MAX_LEVEL, icosphere_levels
-from planetbake.noise import perlin3
+from planetbake.geometry.icosphere import MAX_LEVEL, counts, icosphere_levels
+from planetbake.noise import FRACTALS, perlin3
+from planetbake.noise.fractal import FractalParams
+from planetbake.output import write_outputs
 from planetbake.pipeline import bake, planet_mesh
 from planetbake.preset import Preset
+from planetbake.preset.loader import with_overrides
+from planetbake.resources import BASE_BYTES, BYTES_PER_FACE, estimate_peak_bytes
 from planetbake.rng import permutation
 from planetbake.terrain.height import altitudes, heights
 from planetbake.writers import write
@@ -67,13 +102,19 @@ RESULTS = HERE / "results" / "latest.json"
 DEFAULT_LEVELS = (5, 6, 7, 8)
 QUICK_LEVELS = (4, 5, 6)
 DEFAULT_ICO_LEVELS = (6, 7, 8, 9)
+DEFAULT_MEMORY_LEVELS = (6, 7, 8, 9)
+E2E_LEVEL = 8
 
 NOISE_POINTS = 1_000_000
 SCALAR_POINTS = 100_000  # pnoise3 is scalar: a Python loop over a subset
 POINT_SPREAD = 50.0  # points uniform in [-POINT_SPREAD, POINT_SPREAD]^3
 POINTS_SEED = 0  # numpy default_rng seed of the points
 NOISE_SEED = 1  # planetbake permutation seed and FastNoiseLite seed
-NOISE_REPEATS = 3
+NOISE_REPEATS = 9
+FRACTAL_OCTAVES = 8
+FRACTAL_REPEATS = 5
+E2E_REPEATS = 3
+HELP_REPEATS = 5
 
 
 # --------------------------------------------------------------------------- timing
@@ -97,12 +138,82 @@ def best_of(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     return best, result
 
 
+def interleaved_best(
+    fns: dict[str, Callable[[], Any]], repeats: int
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """Best wall time per candidate, the candidates taking turns (the machine's
+    load drifts; turns spread it evenly), and each one's result of its best run."""
+    best = {name: math.inf for name in fns}
+    results: dict[str, Any] = {}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            gc.collect()
+            t0 = time.perf_counter()
+            result = fn()
+            seconds = time.perf_counter() - t0
+            if seconds < best[name]:
+                best[name], results[name] = seconds, result
+    return best, results
+
+
+def on_threads(n: int, fn: Callable[[], Any]) -> Callable[[], Any]:
+    """``fn`` run with numba limited to ``n`` threads."""
+
+    def run() -> Any:
+        numba.set_num_threads(n)
+        return fn()
+
+    return run
+
+
+PROBE = (
+    "import json, resource, subprocess, sys, time\n"
+    "t0 = time.perf_counter()\n"
+    "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL)\n"
+    "wall = time.perf_counter() - t0\n"
+    "peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024\n"
+    "print(json.dumps({'wall_seconds': wall, 'peak_bytes': peak}))\n"
+)
+
+
+def probe(cmd: Sequence[str], env: dict[str, str] | None = None) -> dict:
+    """Wall time and peak resident bytes of ``cmd`` in a fresh process.
+
+    A probe process runs ``cmd`` as its only child, so RUSAGE_CHILDREN's
+    ru_maxrss (KiB on Linux) is that child's peak alone.
+    """
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE, *cmd], check=True, capture_output=True, text=True, env=env
+    )
+    return json.loads(out.stdout)
+
+
+def planetbake_command(*args: str) -> list[str]:
+    """The ``planetbake`` console script of this interpreter's environment, with ``args``."""
+    script = Path(sys.executable).with_name("planetbake")
+    if script.exists():
+        return [str(script), *args]
+    return [sys.executable, "-m", "planetbake", *args]
+
+
 # --------------------------------------------------------------------------- benchmarks
 
 
 def lod_preset(level: int) -> Preset:
     """The default preset with a single planet LOD at ``level``."""
     return Preset.model_validate({"planet": {"lods": [level]}})
+
+
+def warm_up() -> float:
+    """Compile or load every kernel once (a small bake and each fractal); its seconds."""
+    t0 = time.perf_counter()
+    bake(Preset.model_validate({"planet": {"lods": [3, 2]}}))
+    pts = noise_points(1000)
+    perm = permutation(NOISE_SEED, "bench")
+    perlin3(pts, perm)
+    for fn in FRACTALS.values():
+        fn(pts, perm, FractalParams())
+    return time.perf_counter() - t0
 
 
 def bench_lod(level: int) -> dict:
@@ -151,35 +262,93 @@ def _throughput(samples: int, seconds: float, values: Sequence[float] | np.ndarr
     }
 
 
-def bench_noise(points: np.ndarray, scalar_points: int = SCALAR_POINTS) -> dict:
-    """Single-octave 3D Perlin noise throughput of planetbake and its peers."""
-    n = points.shape[0]
-
-    perm = permutation(NOISE_SEED, "bench")
-    t, values = best_of(functools.partial(perlin3, points, perm), NOISE_REPEATS)
-    ours = _throughput(n, t, values)
-
+def fast_noise(fractal: FractalType | None = None, octaves: int = 1) -> FastNoiseLite:
+    """pyfastnoiselite's Perlin at frequency 1, optionally as a fractal sum."""
     fnl = FastNoiseLite(seed=NOISE_SEED)
     fnl.noise_type = NoiseType.NoiseType_Perlin
     fnl.frequency = 1.0
+    if fractal is not None:
+        fnl.fractal_type = fractal
+        fnl.fractal_octaves = octaves
+    return fnl
+
+
+def bench_noise(points: np.ndarray, scalar_points: int = SCALAR_POINTS) -> dict:
+    """Single-octave 3D Perlin noise throughput of planetbake, on one and all cores, and peers."""
+    n = points.shape[0]
+    cores = numba.config.NUMBA_NUM_THREADS
+    perm = permutation(NOISE_SEED, "bench")
+    ours = functools.partial(perlin3, points, perm)
     coords = np.ascontiguousarray(points.T, dtype=np.float32)  # (3, n), its input type
-    t, values = best_of(functools.partial(fnl.gen_from_coords, coords), NOISE_REPEATS)
-    fast = _throughput(n, t, values)
+    times, values = interleaved_best(
+        {
+            "one": on_threads(1, ours),
+            "all": on_threads(cores, ours),
+            "fast": functools.partial(fast_noise().gen_from_coords, coords),
+        },
+        NOISE_REPEATS,
+    )
+    numba.set_num_threads(cores)
+    assert values["one"].tobytes() == values["all"].tobytes(), "thread count changed the noise"
 
     subset = points[:scalar_points].tolist()
 
     def scalar_loop() -> list[float]:
         return [pnoise3(x, y, z) for x, y, z in subset]
 
-    t, values = best_of(scalar_loop, NOISE_REPEATS)
-    scalar = _throughput(len(subset), t, values)
+    t_scalar, scalar_values = best_of(scalar_loop, 3)
 
-    for peer in (fast, scalar):
-        peer["ratio_planetbake_over_peer"] = ours["samples_per_second"] / peer["samples_per_second"]
+    one = _throughput(n, times["one"], values["one"])
+    one["threads"] = 1
+    every = _throughput(n, times["all"], values["all"])
+    every["threads"] = cores
+    fast = _throughput(n, times["fast"], values["fast"])
+    scalar = _throughput(len(subset), t_scalar, scalar_values)
+    for peer in (fast, scalar):  # per core: both peers run on one thread
+        peer["ratio_planetbake_over_peer"] = one["samples_per_second"] / peer["samples_per_second"]
     return {
-        "planetbake_perlin3": ours,
+        "load_average": load_average(),
+        "planetbake_perlin3_one_thread": one,
+        "planetbake_perlin3_all_threads": every,
         "pyfastnoiselite_perlin": fast,
         "noise_pnoise3_loop": scalar,
+        "thread_scaling": times["one"] / times["all"],
+        "all_cores_over_pyfastnoiselite": every["samples_per_second"] / fast["samples_per_second"],
+    }
+
+
+def bench_fractals(points: np.ndarray, octaves: int = FRACTAL_OCTAVES) -> dict:
+    """Seconds of each fractal sum at ``octaves`` octaves, one thread, per octave in perlin3s."""
+    cores = numba.config.NUMBA_NUM_THREADS
+    perm = permutation(NOISE_SEED, "bench")
+    params = FractalParams(octaves=octaves)
+    coords = np.ascontiguousarray(points.T, dtype=np.float32)
+    fns: dict[str, Callable[[], Any]] = {
+        "perlin3": on_threads(1, functools.partial(perlin3, points, perm))
+    }
+    for kind, fn in FRACTALS.items():
+        fns[kind] = on_threads(1, functools.partial(fn, points, perm, params))
+    peers = {"FBm": FractalType.FractalType_FBm, "Ridged": FractalType.FractalType_Ridged}
+    for name, kind in peers.items():
+        fns[f"pyfastnoiselite {name}"] = functools.partial(
+            fast_noise(kind, octaves).gen_from_coords, coords
+        )
+    times, _ = interleaved_best(fns, FRACTAL_REPEATS)
+    numba.set_num_threads(cores)
+    one = times.pop("perlin3")
+    return {
+        "octaves": octaves,
+        "points": int(points.shape[0]),
+        "perlin3_seconds": one,
+        # Seconds of a sum over octaves * one perlin3 call: 1 = an octave costs one evaluation.
+        "sums": {
+            name: {"seconds": t, "perlin3_per_octave": t / (octaves * one)}
+            for name, t in times.items()
+        },
+        "ratio_pyfastnoiselite_over_planetbake": {
+            "fbm": times["pyfastnoiselite FBm"] / times["fbm"],
+            "ridged": times["pyfastnoiselite Ridged"] / times["ridged"],
+        },
     }
 
 
@@ -199,6 +368,234 @@ def bench_icosphere(level: int) -> dict:
         "planetbake_counts": [int(len(spheres[level].vertices)), int(len(spheres[level].faces))],
         "trimesh_counts": [int(len(mesh.vertices)), int(len(mesh.faces))],
     }
+
+
+# The naive script's scope: one smooth indexed mesh with vertex colours, one glb.
+LIKE_FOR_LIKE = {
+    "planet": {"shading": "smooth"},
+    "palette": {"per_face": False},
+    "ocean": {"enabled": False},
+    "vegetation": [],
+    "rocks": {"enabled": False},
+    "clouds": {"enabled": False},
+    "ring": {"enabled": False},
+    "output": {"formats": ["glb"], "lod_files": False},
+}
+
+
+def like_for_like_preset(level: int) -> Preset:
+    """The default preset cut down to what naive_planet.py makes, at subdivision ``level``."""
+    data = Preset().canonical()
+    for key, value in LIKE_FOR_LIKE.items():
+        if key in Preset.model_fields:  # keys of features this version has
+            data[key] = {**data[key], **value} if isinstance(value, dict) else value
+    data["planet"]["lods"] = [level]
+    return Preset.model_validate(data)
+
+
+def bench_end_to_end(level: int = E2E_LEVEL) -> dict:
+    """The default preset at --lod ``level``, baked and written, beside naive_planet.py."""
+    preset = with_overrides(Preset(), lod=level)
+    small = like_for_like_preset(level)
+    with tempfile.TemporaryDirectory(prefix="planetbake-bench-") as tmp:
+        root = Path(tmp)
+
+        def run(p: Preset, name: str) -> Callable[[], dict]:
+            def go() -> dict:
+                stages: dict[str, float] = {}
+                t0 = time.perf_counter()
+                scene = bake(p, stages.__setitem__)
+                t1 = time.perf_counter()
+                result = write_outputs(scene, p, root / name)
+                t2 = time.perf_counter()
+                sizes = [(result.folder / f).stat().st_size for f in result.files]
+                stages["write_outputs"] = t2 - t1
+                return {"bake": t1 - t0, "stages": stages, "files": len(sizes), "bytes": sum(sizes)}
+
+            return go
+
+        def naive() -> dict:
+            data = naive_planet(level)
+            (root / "naive.glb").write_bytes(data)
+            return {"files": 1, "bytes": len(data)}
+
+        times, parts = interleaved_best(
+            {
+                "planetbake": run(preset, "default"),
+                "like_for_like": run(small, "like-for-like"),
+                "naive": naive,
+            },
+            E2E_REPEATS,
+        )
+        fresh = {
+            "planetbake": probe(
+                planetbake_command("build", "--lod", str(level), "-o", str(root / "cli"), "-q")
+            ),
+            "naive": probe(
+                [
+                    sys.executable,
+                    str(HERE / "naive_planet.py"),
+                    "--level",
+                    str(level),
+                    "--out",
+                    str(root / "cli-naive.glb"),
+                ]
+            ),
+        }
+    return {
+        "level": level,
+        "lods": list(preset.planet.lods),
+        "formats": list(preset.output.formats),
+        "repeats": E2E_REPEATS,
+        "in_process": {
+            **{name: {"seconds": t, **parts[name]} for name, t in times.items()},
+            "ratio_naive_over_planetbake": times["naive"] / times["planetbake"],
+            "ratio_naive_over_like_for_like": times["naive"] / times["like_for_like"],
+        },
+        "fresh_process": {
+            **fresh,
+            "ratio_naive_over_planetbake": fresh["naive"]["wall_seconds"]
+            / fresh["planetbake"]["wall_seconds"],
+            "memory_ratio_planetbake_over_naive": fresh["planetbake"]["peak_bytes"]
+            / fresh["naive"]["peak_bytes"],
+        },
+    }
+
+
+def bench_decorations(level: int = 7, repeats: int = 3) -> dict:
+    """Asset generation per kind (3 variants with their LODs) and placement of every
+    layer of the default preset on a LOD-``level`` planet, with instance counts."""
+    from planetbake.assets import ASSET_KINDS, asset_lods
+    from planetbake.decorations import decorate
+
+    kinds = {}
+    for kind in ASSET_KINDS:
+        seconds, chains = best_of(lambda k=kind: [asset_lods(k, 1, v) for v in range(3)], repeats)
+        kinds[kind] = {"seconds": seconds, "faces_lod0": int(sum(c[0].face_count for c in chains))}
+    preset = lod_preset(level)
+    scene = bake(preset)
+    surface = scene.node("planet").mesh.triangles().astype(np.float64)
+    top = float(np.sqrt((surface**2).sum(-1)).max())
+    seconds, instancers = best_of(lambda: decorate(preset, surface, top), repeats)
+    return {
+        "level": level,
+        "faces": int(surface.shape[0]),
+        "kinds": kinds,
+        "decorate_seconds": seconds,
+        "instances": {i.name: i.count for i in instancers},
+    }
+
+
+def decoration_rows(dec: dict) -> tuple[list[str], list[list[str]]]:
+    headers = ["asset / layer", "count", "faces (LOD0)", "seconds"]
+    rows = [[f"{k} x3 with LODs", "3", f"{v['faces_lod0']:,}", f"{v['seconds']:.4f}"]
+            for k, v in dec["kinds"].items()]  # fmt: skip
+    total = sum(dec["instances"].values())
+    rows.append([f"decorate (assets + placement), LOD {dec['level']}", f"{total:,}",
+                 "-", f"{dec['decorate_seconds']:.4f}"])  # fmt: skip
+    rows += [[f"  {name}", f"{n:,}", "-", "-"] for name, n in dec["instances"].items()]
+    return headers, rows
+
+
+def fit_estimate(rows: Sequence[dict]) -> dict:
+    """(BASE_BYTES, BYTES_PER_FACE) minimising the squared relative error over ``rows``."""
+    faces = np.array([r["faces"] for r in rows], dtype=np.float64)
+    peak = np.array([r["peak_bytes"] for r in rows], dtype=np.float64)
+    design = np.stack([1.0 / peak, faces / peak], axis=1)
+    if len(rows) < 2:
+        return {}
+    (base, per_face), *_ = np.linalg.lstsq(design, np.ones_like(peak), rcond=None)
+    fitted = (base + per_face * faces) / peak - 1.0
+    return {
+        "base_bytes": float(base),
+        "bytes_per_face": float(per_face),
+        "max_abs_error": float(np.abs(fitted).max()),
+    }
+
+
+def bench_memory(levels: Sequence[int]) -> dict:
+    """Peak memory and wall time of ``planetbake build --lod N`` per level, beside the estimate."""
+    rows = []
+    for level in levels:
+        with tempfile.TemporaryDirectory(prefix="planetbake-bench-") as tmp:
+            cmd = planetbake_command("build", "--lod", str(level), "-o", tmp, "-q")
+            measured = probe(cmd)
+        estimate = estimate_peak_bytes(with_overrides(Preset(), lod=level))
+        rows.append(
+            {
+                "level": level,
+                "faces": counts(level)[1],
+                **measured,
+                "estimate_bytes": estimate,
+                "estimate_error": estimate / measured["peak_bytes"] - 1.0,
+            }
+        )
+        print(f"  level {level}: {measured['peak_bytes'] / 2**20:,.0f} MiB peak", flush=True)
+    growth = [
+        {
+            "from": a["level"],
+            "to": b["level"],
+            "time": b["wall_seconds"] / a["wall_seconds"],
+            "memory": b["peak_bytes"] / a["peak_bytes"],
+        }
+        for a, b in zip(rows, rows[1:], strict=False)
+        if b["level"] == a["level"] + 1
+    ]
+    return {
+        "levels": rows,
+        "growth": growth,
+        "estimate": {"base_bytes": BASE_BYTES, "bytes_per_face": BYTES_PER_FACE},
+        "best_fit": fit_estimate(rows),
+    }
+
+
+FIRST_USE = (
+    "import time\n"
+    "t0 = time.perf_counter()\n"
+    "import numpy as np\n"
+    "from planetbake.geometry import mesh\n"
+    "from planetbake.geometry.icosphere import icosphere_levels\n"
+    "from planetbake.noise import FRACTALS, perlin3\n"
+    "from planetbake.noise.fractal import FractalParams\n"
+    "t1 = time.perf_counter()\n"
+    "sphere = icosphere_levels([5])[5]\n"
+    "v, f = sphere.vertices, sphere.faces\n"
+    "mesh.normalize(v)\n"
+    "mesh.flat_shade(v, f, v)\n"
+    "perm = np.arange(256)\n"
+    "perlin3(v, perm)\n"
+    "for fn in FRACTALS.values():\n"
+    "    fn(v, perm, FractalParams())\n"
+    "t2 = time.perf_counter()\n"
+    "print(t1 - t0, t2 - t1)\n"
+)
+
+
+def first_use(env: dict[str, str] | None = None) -> dict:
+    """A fresh process: seconds to import the core, then to run every kernel once (level 5)."""
+    out = subprocess.run(
+        [sys.executable, "-c", FIRST_USE], check=True, capture_output=True, text=True, env=env
+    )
+    t_import, t_first = (float(x) for x in out.stdout.split())
+    return {"import_seconds": t_import, "first_use_seconds": t_first}
+
+
+def bench_startup(cold: bool = True) -> dict:
+    """planetbake --help, and the kernels' first use in a fresh process, cache warm and empty."""
+    help_cmd = planetbake_command("--help")
+
+    def run_help() -> None:
+        subprocess.run(help_cmd, check=True, stdout=subprocess.DEVNULL)
+
+    t_help, _ = best_of(run_help, HELP_REPEATS)
+    out: dict = {"help_seconds": t_help, "warm_cache": first_use()}
+    if cold:
+        empty = tempfile.mkdtemp(prefix="planetbake-numba-cache-")
+        try:
+            out["empty_cache"] = first_use({**os.environ, "NUMBA_CACHE_DIR": empty})
+        finally:
+            shutil.rmtree(empty, ignore_errors=True)
+    return out
 
 
 # --------------------------------------------------------------------------- reporting
@@ -229,9 +626,18 @@ def _git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
+def load_average() -> list[float]:
+    """The 1, 5 and 15 minute load averages: other work on the machine skews the figures."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return []
+
+
 def machine_info() -> dict:
     """Where the figures were measured."""
     return {
+        "load_average_at_start": load_average(),
         "machine": platform.machine(),
         "processor": platform.processor(),
         "cpu_model": _cpu_model(),
@@ -246,6 +652,8 @@ def versions() -> dict:
     return {
         "planetbake": planetbake.__version__,
         "git_commit": _git_commit(),
+        "numba": numba.__version__,
+        "numba_threading_layer": numba.config.THREADING_LAYER,
         "trimesh": trimesh.__version__,
         "pyfastnoiselite": metadata.version("pyfastnoiselite"),
         "noise": metadata.version("noise"),
@@ -279,6 +687,10 @@ def _si(x: float) -> str:
     return f"{x / 1e6:.2f} M/s"
 
 
+def _mib(n: float) -> str:
+    return f"{n / 2**20:,.0f}"
+
+
 def lod_rows(lods: list[dict]) -> tuple[list[str], list[list[str]]]:
     headers = [
         "level",
@@ -304,18 +716,21 @@ def lod_rows(lods: list[dict]) -> tuple[list[str], list[list[str]]]:
 
 
 NOISE_LABELS = {
-    "planetbake_perlin3": "planetbake perlin3 (numpy, float64)",
-    "pyfastnoiselite_perlin": "pyfastnoiselite Perlin (C++, float32)",
+    "planetbake_perlin3_one_thread": "planetbake perlin3 (numba, float64), 1 thread",
+    "planetbake_perlin3_all_threads": "planetbake perlin3 (numba, float64), all cores",
+    "pyfastnoiselite_perlin": "pyfastnoiselite Perlin (C++, float32), 1 thread",
     "noise_pnoise3_loop": "noise pnoise3 (C, Python loop)",
 }
 
 
 def noise_rows(noise: dict) -> tuple[list[str], list[list[str]]]:
-    headers = ["noise, 1 octave", "points", "samples/s", "planetbake / peer"]
+    headers = ["noise, 1 octave", "points", "samples/s", "planetbake 1 thread / peer"]
     rows = []
     for key, label in NOISE_LABELS.items():
         r = noise[key]
         ratio = r.get("ratio_planetbake_over_peer")
+        if key == "planetbake_perlin3_all_threads":
+            label = f"{label} ({r['threads']})"
         rows.append(
             [
                 label,
@@ -324,6 +739,33 @@ def noise_rows(noise: dict) -> tuple[list[str], list[list[str]]]:
                 "-" if ratio is None else f"{ratio:.2f}",
             ]
         )
+    return headers, rows
+
+
+def noise_line(noise: dict) -> str:
+    return (
+        f"All cores / one thread: x{noise['thread_scaling']:.2f}; all cores / pyfastnoiselite: "
+        f"{noise['all_cores_over_pyfastnoiselite']:.2f} (load average {noise['load_average']})."
+    )
+
+
+def fractal_rows(fractals: dict) -> tuple[list[str], list[list[str]]]:
+    headers = [
+        f"fractal sum, {fractals['octaves']} octaves, 1 thread",
+        "seconds",
+        "octave / planetbake perlin3",
+        "peer / planetbake",
+    ]
+    speedup = fractals["ratio_pyfastnoiselite_over_planetbake"]
+    rows = [
+        [
+            f"planetbake {name}" if name in speedup or name == "hetero" else name,
+            f"{r['seconds']:.4f}",
+            f"{r['perlin3_per_octave']:.2f}",
+            f"{speedup[name]:.2f}" if name in speedup else "-",
+        ]
+        for name, r in fractals["sums"].items()
+    ]
     return headers, rows
 
 
@@ -342,18 +784,111 @@ def ico_rows(ico: list[dict]) -> tuple[list[str], list[list[str]]]:
     return headers, rows
 
 
+def e2e_rows(e2e: dict) -> tuple[list[str], list[list[str]]]:
+    headers = [
+        f"end to end, level {e2e['level']}",
+        "files",
+        "MiB written",
+        "in process s",
+        "naive / this",
+        "fresh process s",
+        "peak MiB",
+    ]
+    labels = {
+        "planetbake": f"planetbake, default preset --lod {e2e['level']} "
+        f"(LODs {', '.join(map(str, e2e['lods']))}; " + " + ".join(e2e["formats"]) + ")",
+        "like_for_like": "planetbake, like for like (one smooth LOD, glb only)",
+        "naive": "naive_planet.py (trimesh + pyfastnoiselite, one glb)",
+    }
+    inside, fresh = e2e["in_process"], e2e["fresh_process"]
+    rows = []
+    for key, label in labels.items():
+        r = inside[key]
+        rows.append(
+            [
+                label,
+                str(r["files"]),
+                _mib(r["bytes"]),
+                f"{r['seconds']:.2f}",
+                f"{inside['naive']['seconds'] / r['seconds']:.2f}",
+                f"{fresh[key]['wall_seconds']:.2f}" if key in fresh else "-",
+                _mib(fresh[key]["peak_bytes"]) if key in fresh else "-",
+            ]
+        )
+    return headers, rows
+
+
+def stage_line(e2e: dict) -> str:
+    stages = e2e["in_process"]["planetbake"]["stages"]
+    return "stages of the default bake: " + ", ".join(
+        f"{name} {seconds:.2f} s" for name, seconds in stages.items()
+    )
+
+
+def memory_rows(memory: dict) -> tuple[list[str], list[list[str]]]:
+    headers = [
+        "planetbake build --lod",
+        "faces",
+        "wall s",
+        "peak MiB",
+        "estimate MiB",
+        "estimate error",
+        "time growth",
+        "memory growth",
+    ]
+    growth = {g["to"]: g for g in memory["growth"]}
+    rows = []
+    for r in memory["levels"]:
+        g = growth.get(r["level"])
+        rows.append(
+            [
+                str(r["level"]),
+                f"{r['faces']:,}",
+                f"{r['wall_seconds']:.2f}",
+                _mib(r["peak_bytes"]),
+                _mib(r["estimate_bytes"]),
+                f"{100 * r['estimate_error']:+.0f} %",
+                "-" if g is None else f"{g['time']:.2f}",
+                "-" if g is None else f"{g['memory']:.2f}",
+            ]
+        )
+    return headers, rows
+
+
+def startup_line(startup: dict) -> str:
+    warm = startup["warm_cache"]
+    line = (
+        f"Start-up: `planetbake --help` {startup['help_seconds']:.3f} s. A fresh process imports "
+        f"the core in {warm['import_seconds']:.2f} s and runs every kernel once (numba import, "
+        f"kernels loaded from the cache, a level-5 sphere) in {warm['first_use_seconds']:.2f} s"
+    )
+    if "empty_cache" in startup:
+        line += f"; {startup['empty_cache']['first_use_seconds']:.1f} s compiling them from scratch"
+    return line + "."
+
+
 def readme_block(results: dict) -> str:
     m = results["machine"]
     cpu = m["cpu_model"] or m["processor"] or m["machine"]
     note = (
         f"Measured {m['date']} on {cpu} ({m['cpu_count']} CPUs), Python {m['python']}, "
-        f"numpy {m['numpy']}; best of 3 (1 from level 8), `make bench`."
+        f"numpy {m['numpy']}, numba {results['versions']['numba']}; best of 3 "
+        f"(1 from level 8), `make bench`."
     )
     tables = [
         markdown_table(*lod_rows(results["lod"])),
         markdown_table(*noise_rows(results["noise"])),
+        noise_line(results["noise"]),
+        markdown_table(*fractal_rows(results["fractals"])),
         markdown_table(*ico_rows(results["icosphere"])),
     ]
+    if "end_to_end" in results:
+        tables.append(markdown_table(*e2e_rows(results["end_to_end"])))
+        tables.append(stage_line(results["end_to_end"]) + ".")
+    if "memory" in results:
+        tables.append(markdown_table(*memory_rows(results["memory"])))
+    if "startup" in results:
+        tables.append(startup_line(results["startup"]))
     return "\n\n".join([note, *tables])
 
 
@@ -368,9 +903,11 @@ def save(results: dict, path: Path) -> None:
 # --------------------------------------------------------------------------- main
 
 
-def _levels(values: Sequence[int], flag: str, parser: argparse.ArgumentParser) -> list[int]:
+def _levels(
+    values: Sequence[int], flag: str, parser: argparse.ArgumentParser, allow_empty: bool = False
+) -> list[int]:
     out = sorted(set(values))
-    if not out or out[0] < 0 or out[-1] > MAX_LEVEL:
+    if (not out and not allow_empty) or (out and (out[0] < 0 or out[-1] > MAX_LEVEL)):
         parser.error(f"{flag}: levels must lie in 0..{MAX_LEVEL}")
     return out
 
@@ -387,7 +924,22 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="levels of the trimesh comparison (default 6 7 8 9, or --levels if given)",
     )
     parser.add_argument(
-        "--quick", action="store_true", help="levels 4 5 6 everywhere (a smoke run of seconds)"
+        "--memory-levels",
+        type=int,
+        nargs="*",
+        help="levels of the memory table, each a fresh `planetbake build` "
+        "(default 6 7 8 9; 10 needs about 12 GiB; none to skip)",
+    )
+    parser.add_argument(
+        "--e2e-level",
+        type=int,
+        default=E2E_LEVEL,
+        help=f"--lod of the end-to-end comparison (default {E2E_LEVEL})",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="levels 4 5 6 everywhere, no compile-from-scratch run (a smoke run)",
     )
     parser.add_argument(
         "--output", type=Path, default=RESULTS, help=f"JSON file (default {RESULTS})"
@@ -399,6 +951,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if args.ico_levels is None:
         args.ico_levels = args.levels if explicit else list(DEFAULT_ICO_LEVELS)
     args.ico_levels = _levels(args.ico_levels, "--ico-levels", parser)
+    if args.memory_levels is None:
+        args.memory_levels = args.levels if args.quick else list(DEFAULT_MEMORY_LEVELS)
+    args.memory_levels = _levels(args.memory_levels, "--memory-levels", parser, allow_empty=True)
+    if args.quick and args.e2e_level == E2E_LEVEL:
+        args.e2e_level = QUICK_LEVELS[-1]
+    args.e2e_level = _levels([args.e2e_level], "--e2e-level", parser)[0]
     return args
 
 
@@ -411,27 +969,70 @@ def main(argv: Sequence[str] | None = None) -> int:
         "config": {
             "levels": args.levels,
             "ico_levels": args.ico_levels,
+            "memory_levels": args.memory_levels,
+            "e2e_level": args.e2e_level,
             "noise_points": NOISE_POINTS,
             "scalar_points": SCALAR_POINTS,
             "point_spread": POINT_SPREAD,
             "points_seed": POINTS_SEED,
             "noise_seed": NOISE_SEED,
             "preset_seed": Preset().seed,
-            "timer": "time.perf_counter, best of 3 (1 from level 8)",
+            "threads": numba.config.NUMBA_NUM_THREADS,
+            "timer": "time.perf_counter, best of 3 (1 from level 8); noise best of 9",
         },
     }
+
+    print("== warm-up: compile or load the numba kernels ==", flush=True)
+    results["warm_up_seconds"] = warm_up()
+    print(f"{results['warm_up_seconds']:.2f} s\n", flush=True)
 
     print("== bake stages per LOD level (default preset, one LOD, glb) ==", flush=True)
     results["lod"] = [bench_lod(level) for level in args.levels]
     print(text_table(*lod_rows(results["lod"])), end="\n\n", flush=True)
 
+    points = noise_points()
     print(f"== noise throughput ({NOISE_POINTS:,} points in [-50, 50]^3) ==", flush=True)
-    results["noise"] = bench_noise(noise_points())
-    print(text_table(*noise_rows(results["noise"])), end="\n\n", flush=True)
+    results["noise"] = bench_noise(points)
+    noise = results["noise"]
+    print(text_table(*noise_rows(noise)), flush=True)
+    print(noise_line(noise), end="\n\n", flush=True)
+
+    print(f"== fractal sums ({FRACTAL_OCTAVES} octaves, 1 thread) ==", flush=True)
+    results["fractals"] = bench_fractals(points)
+    print(text_table(*fractal_rows(results["fractals"])), end="\n\n", flush=True)
+    del points
 
     print("== icosphere construction beside trimesh ==", flush=True)
     results["icosphere"] = [bench_icosphere(level) for level in args.ico_levels]
     print(text_table(*ico_rows(results["icosphere"])), end="\n\n", flush=True)
+
+    print("== decorations: asset generation and placement ==", flush=True)
+    results["decorations"] = bench_decorations(7 if not args.quick else 5)
+    print(text_table(*decoration_rows(results["decorations"])), end="\n\n", flush=True)
+
+    print(f"== end to end, --lod {args.e2e_level}, beside naive_planet.py ==", flush=True)
+    results["end_to_end"] = bench_end_to_end(args.e2e_level)
+    print(text_table(*e2e_rows(results["end_to_end"])), flush=True)
+    print(stage_line(results["end_to_end"]), end="\n\n", flush=True)
+
+    if args.memory_levels:
+        print("== peak memory of `planetbake build --lod N`, fresh processes ==", flush=True)
+        results["memory"] = bench_memory(args.memory_levels)
+        memory = results["memory"]
+        print(text_table(*memory_rows(memory)), flush=True)
+        fit = memory["best_fit"]
+        if fit:
+            print(
+                f"best fit: BASE_BYTES = {fit['base_bytes'] / 2**20:.0f} MiB, "
+                f"BYTES_PER_FACE = {fit['bytes_per_face']:.0f} "
+                f"(largest error {100 * fit['max_abs_error']:.0f} %)",
+                flush=True,
+            )
+        print(flush=True)
+
+    print("== start-up ==", flush=True)
+    results["startup"] = bench_startup(cold=not args.quick)
+    print(startup_line(results["startup"]), end="\n\n", flush=True)
 
     results["total_seconds"] = time.perf_counter() - t_start
     save(results, args.output)

@@ -7,11 +7,15 @@ import os
 from .errors import ResourceError
 from .preset.model import Preset
 
-# Peak resident memory per face of the finest LOD, fitted to `/usr/bin/time -v`
-# of `planetbake build --lod N` for N = 6, 7, 8 (97, 253, 784 MiB; December 2026).
-# The coarser LODs and the ocean are inside the constant term's reach.
-BYTES_PER_FACE = 566
-BASE_BYTES = 80 * 2**20
+# Peak resident memory of `planetbake build --lod N` (the default preset: glb and
+# usdc, LOD files) in a fresh process, measured by `benchmarks/run.py
+# --memory-levels 6 7 8 9 10` for N = 6..10: 333, 472, 1035, 3278, 12216 MiB
+# (December 2026). A straight line fits them within 0.2 %: 287 MiB of imports
+# (numpy, pydantic, usd-core, numba with LLVM and the loaded kernels) and 598
+# bytes per face of the finest LOD; the coarser LODs and the ocean are inside
+# the per-face term. Both rounded up a little, so the guard errs on the safe side.
+BYTES_PER_FACE = 600
+BASE_BYTES = 300 * 2**20
 
 
 def estimate_peak_bytes(preset: Preset) -> int:

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 
 import numpy as np
 import pytest
 
 from planetbake.geometry.icosphere import MAX_LEVEL, counts, icosphere, icosphere_levels
-from planetbake.geometry.mesh import flat_shade
+from planetbake.geometry.mesh import face_normals, flat_shade, normalize
 
 # The module itself (a package may re-export a same-named function over it).
 icosphere_module = importlib.import_module("planetbake.geometry.icosphere")
+mesh_module = importlib.import_module("planetbake.geometry.mesh")
 
 LEVELS = list(range(8))
 
@@ -162,3 +164,137 @@ def test_flat_shade(spheres, n):
     p2, n2, none = flat_shade(v, f)
     assert none is None
     assert np.array_equal(p2, positions) and np.array_equal(n2, normals)
+
+
+# --- the compiled subdivision against the sort-based one it replaced -----------------
+
+# sha256 of level 6 (vertices as <f8, faces as <i8): only IEEE basic operations and a
+# correctly rounded sqrt, so the same bytes on every machine.
+GOLDEN_LEVEL6_VERTICES = "3d8bd0567dfde54b2b6fdb2371693a60be3b5931dcf08736c48ad78c1cd7fd41"
+GOLDEN_LEVEL6_FACES = "841afa80ca2a5eeb7947b793fe6f9f8877ff03f87cd40db44b325307be05548d"
+
+
+def _np_normalize(v: np.ndarray) -> np.ndarray:
+    """mesh.normalize as numpy had it: einsum row lengths."""
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))
+    length[length == 0] = 1.0
+    return v / length[:, None]
+
+
+def _sorted_subdivide(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The subdivision up to planetbake 0.1.0: np.unique numbers the edge keys min * V + max."""
+    n_vertices = v.shape[0]
+    ends = np.roll(f, -1, axis=1)
+    keys = np.minimum(f, ends) * n_vertices + np.maximum(f, ends)
+    unique_keys, inverse = np.unique(keys.reshape(-1), return_inverse=True)
+    mids = inverse.reshape(-1, 3) + n_vertices
+    lo, hi = np.divmod(unique_keys, n_vertices)
+    vertices = np.concatenate([v, _np_normalize(v[lo] + v[hi])])
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    ab, bc, ca = mids[:, 0], mids[:, 1], mids[:, 2]
+    faces = np.stack(
+        [
+            np.stack([a, ab, ca], axis=1),
+            np.stack([b, bc, ab], axis=1),
+            np.stack([c, ca, bc], axis=1),
+            np.stack([ab, bc, ca], axis=1),
+        ],
+        axis=1,
+    ).reshape(-1, 3)
+    return vertices, faces
+
+
+def test_matches_sorted_subdivision_bit_for_bit(spheres):
+    v, f = _np_normalize(icosphere_module._ICO_VERTICES), icosphere_module._ICO_FACES
+    for n in LEVELS:
+        assert spheres[n].vertices.tobytes() == v.tobytes(), n
+        assert spheres[n].faces.tobytes() == f.tobytes(), n
+        v, f = _sorted_subdivide(v, f)
+
+
+def test_golden_level6(spheres):
+    s = spheres[6]
+    assert hashlib.sha256(s.vertices.astype("<f8").tobytes()).hexdigest() == GOLDEN_LEVEL6_VERTICES
+    assert hashlib.sha256(s.faces.astype("<i8").tobytes()).hexdigest() == GOLDEN_LEVEL6_FACES
+
+
+@pytest.mark.parametrize("n", [0, 1, 3])
+def test_compiled_split_matches_its_python_source(spheres, n):
+    v, f = spheres[n].vertices, spheres[n].faces
+    py_v, py_f = icosphere_module._split(v, f)  # the kernel's source, run as Python
+    assert py_v.tobytes() == spheres[n + 1].vertices.tobytes()
+    assert py_f.tobytes() == spheres[n + 1].faces.tobytes()
+
+
+def test_subdivide_accepts_other_index_dtypes(spheres):
+    s = spheres[3]
+    narrow = icosphere_module.Icosphere(s.vertices, s.faces.astype(np.uint32), 3)
+    out = icosphere_module.subdivide(narrow)
+    assert out.faces.dtype == np.int64
+    assert out.faces.tobytes() == spheres[4].faces.tobytes()
+    assert out.vertices.tobytes() == spheres[4].vertices.tobytes()
+
+
+# --- mesh kernels: the same bits as the numpy formulas --------------------------------
+
+
+def _np_face_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    a, b, c = (v[f[:, k]] for k in range(3))
+    return _np_normalize(np.cross(b - a, c - a))
+
+
+@pytest.mark.parametrize("rows", [1, 7, mesh_module.COMPILED_MIN_ROWS, 50_001])
+def test_normalize_matches_numpy(rows):
+    g = np.random.default_rng(rows)
+    v = g.normal(size=(rows, 3)) * g.uniform(1e-3, 1e3, (rows, 1))
+    v[::5] = 0.0  # zero rows stay zero
+    v[1::7] = -0.0
+    assert normalize(v).tobytes() == _np_normalize(v).tobytes()
+    # A strided view gives the bits of its contiguous copy (numpy's einsum sums a
+    # strided row in another order, so the numpy formula itself differs there).
+    strided = np.repeat(v, 2, axis=1)[:, ::2]
+    assert normalize(strided).tobytes() == _np_normalize(v).tobytes()
+    as32 = v.astype(np.float32)  # other dtypes keep numpy's arithmetic
+    assert normalize(as32).tobytes() == _np_normalize(as32).tobytes()
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_face_normals_and_flat_shade_match_numpy(spheres, n):
+    s = spheres[n]
+    g = np.random.default_rng(n)
+    v = s.vertices * g.uniform(0.9, 1.1, (len(s.vertices), 1))
+    assert face_normals(v, s.faces).tobytes() == _np_face_normals(v, s.faces).tobytes()
+    assert face_normals(v, s.faces.astype(np.uint32)).tobytes() == (
+        _np_face_normals(v, s.faces).tobytes()
+    )
+    colors = g.random((len(v), 4))
+    positions, normals, values = flat_shade(v, s.faces, colors)
+    flat = s.faces.reshape(-1)
+    assert positions.tobytes() == v[flat].tobytes()
+    assert normals.tobytes() == np.repeat(_np_face_normals(v, s.faces), 3, axis=0).tobytes()
+    assert values.tobytes() == colors[flat].tobytes()
+    p2, n2, none = flat_shade(v, s.faces)
+    assert (
+        none is None and p2.tobytes() == positions.tobytes() and n2.tobytes() == normals.tobytes()
+    )
+
+
+def test_mesh_kernels_check_indices(spheres):
+    s = spheres[6]
+    bad = s.faces.copy()
+    bad[17, 1] = len(s.vertices)
+    with pytest.raises(IndexError):
+        face_normals(s.vertices, bad)
+    with pytest.raises(IndexError):
+        flat_shade(s.vertices, bad)
+
+
+def test_subdivide_rejects_open_or_broken_meshes(spheres):
+    tri = np.eye(3)
+    with pytest.raises(ValueError, match="closed"):
+        icosphere_module.subdivide(icosphere_module.Icosphere(tri, np.array([[0, 1, 2]]), 0))
+    s = spheres[2]
+    bad = s.faces.copy()
+    bad[5, 2] = len(s.vertices) + 3
+    with pytest.raises(IndexError):
+        icosphere_module.subdivide(icosphere_module.Icosphere(s.vertices, bad, 2))

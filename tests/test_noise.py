@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import math
+import subprocess
+import sys
 import typing
 
 import numpy as np
@@ -446,3 +449,275 @@ def test_heights_default_terrain():
         other = heights(lv[5].vertices, terrain, seed)
         assert np.all((other >= -1.0) & (other <= 1.0))
         assert np.mean(other != h5) > 0.95
+
+
+# --- the compiled kernels against the numpy formulation they replaced ------------------
+#
+# perlin.py and fractal.py were numpy until the numba kernels (planetbake 0.1.0); that
+# code is kept here as the reference, verbatim but for names and the 65,536-point
+# chunks (which never changed a bit): the kernels must give its bytes, signed zeros
+# included, for any input (array_equal alone would let -0.0 pass for 0.0).
+
+_NP_GX = np.array([1, -1, 1, -1, 1, -1, 1, -1, 0, 0, 0, 0, 1, 0, -1, 0], dtype=np.float64)
+_NP_GY = np.array([1, 1, -1, -1, 0, 0, 0, 0, 1, -1, 1, -1, 1, -1, 1, -1], dtype=np.float64)
+_NP_GZ = np.array([0, 0, 0, 0, 1, 1, -1, -1, 1, 1, -1, -1, 0, 1, 0, -1], dtype=np.float64)
+
+
+def _np_fade(t):
+    return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+
+
+def _np_grad(h, x, y, z):
+    h = h & 15
+    return _NP_GX[h] * x + _NP_GY[h] * y + _NP_GZ[h] * z
+
+
+def _np_lerp(t, a, b):
+    return a + t * (b - a)
+
+
+def np_perlin3(points: np.ndarray, perm: np.ndarray) -> np.ndarray:
+    pts = np.asarray(points, dtype=np.float64)
+    p = np.concatenate([np.asarray(perm, np.int64)] * 2)
+    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    fx, fy, fz = np.floor(x), np.floor(y), np.floor(z)
+    xi = fx.astype(np.int64) & 255
+    yi = fy.astype(np.int64) & 255
+    zi = fz.astype(np.int64) & 255
+    x, y, z = x - fx, y - fy, z - fz
+    u, v, w = _np_fade(x), _np_fade(y), _np_fade(z)
+    a = p[xi] + yi
+    aa, ab = p[a] + zi, p[a + 1] + zi
+    b = p[xi + 1] + yi
+    ba, bb = p[b] + zi, p[b + 1] + zi
+    x1, y1, z1 = x - 1.0, y - 1.0, z - 1.0
+    g, lerp = _np_grad, _np_lerp
+    return lerp(
+        w,
+        lerp(
+            v,
+            lerp(u, g(p[aa], x, y, z), g(p[ba], x1, y, z)),
+            lerp(u, g(p[ab], x, y1, z), g(p[bb], x1, y1, z)),
+        ),
+        lerp(
+            v,
+            lerp(u, g(p[aa + 1], x, y, z1), g(p[ba + 1], x1, y, z1)),
+            lerp(u, g(p[ab + 1], x, y1, z1), g(p[bb + 1], x1, y1, z1)),
+        ),
+    )
+
+
+def _np_octaves(params: FractalParams) -> list[tuple[float, float]]:
+    out, f, a = [], params.frequency, 1.0
+    for _ in range(params.octaves):
+        out.append((f, a))
+        f *= params.lacunarity
+        a *= params.persistence
+    return out
+
+
+def np_fbm(points, perm, params):
+    total = np.zeros(points.shape[0])
+    norm = 0.0
+    for f, a in _np_octaves(params):
+        total += a * np_perlin3(points * f, perm)
+        norm += a
+    return np.clip(total / norm, -1.0, 1.0)
+
+
+def np_hetero(points, perm, params):
+    octs = _np_octaves(params)
+    h = np_perlin3(points * octs[0][0], perm)
+    norm = 1.0
+    shift = params.offset - 1.0
+    for f, a in octs[1:]:
+        w = np.clip(h + shift, 0.0, 1.0)
+        h = h + a * w * np_perlin3(points * f, perm)
+        norm += a
+    return np.clip(h / norm, -1.0, 1.0)
+
+
+def np_ridged(points, perm, params):
+    octs = _np_octaves(params)
+    bound = max(params.offset, abs(params.offset - 1.0)) ** 2
+    result = np.zeros(points.shape[0])
+    weight = np.ones(points.shape[0])
+    norm = 0.0
+    for i, (f, a) in enumerate(octs):
+        signal = params.offset - np.abs(np_perlin3(points * f, perm))
+        signal *= signal
+        if i:
+            signal *= weight
+        weight = np.clip(signal * params.gain, 0.0, 1.0)
+        result += a * signal
+        norm += a
+    return np.clip(2.0 * result / (bound * norm) - 1.0, -1.0, 1.0)
+
+
+NP_FRACTALS = {"fbm": np_fbm, "hetero": np_hetero, "ridged": np_ridged}
+
+
+def _kernel_points() -> np.ndarray:
+    """Random points of several scales, lattice points, near-lattice points and signed zeros."""
+    g = np.random.default_rng(2026)
+    lattice = g.integers(-600, 600, (3000, 3)).astype(np.float64)
+    near = lattice + g.choice([-1e-13, 1e-13, -0.5, 0.5, -0.0, 0.0], size=lattice.shape)
+    zeros = g.choice([-0.0, 0.0, 1.0, -1.0], size=(500, 3))
+    return np.concatenate(
+        [
+            _reference_points(),
+            g.uniform(-1000.0, 1000.0, (20_000, 3)),
+            g.uniform(-1.0, 1.0, (5_000, 3)),
+            g.normal(size=(5_000, 3)),  # the unit-sphere scale the terrain samples
+            lattice,
+            near,
+            zeros,
+        ]
+    )
+
+
+@pytest.mark.parametrize("which", ["perlin", "seeded"])
+def test_kernel_bytes_match_numpy_formulation(perm, which):
+    table = np.asarray(PERLIN_P) if which == "perlin" else perm
+    pts = _kernel_points()
+    assert perlin3(pts, table).tobytes() == np_perlin3(pts, table).tobytes()
+
+
+@pytest.mark.parametrize("kind", sorted(FRACTALS))
+@pytest.mark.parametrize("params", PARAM_SETS, ids=range(len(PARAM_SETS)))
+def test_fractal_kernels_bytes_match_numpy_formulation(perm, kind, params):
+    pts = _kernel_points()[::3] * 0.1  # fractals multiply up the frequency
+    got = FRACTALS[kind](pts, perm, params)
+    assert got.tobytes() == NP_FRACTALS[kind](pts, perm, params).tobytes()
+
+
+@pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 511, 513, 3000])
+def test_block_edges(perm, n):
+    # The kernels work in blocks of 256 points: every size gives each point its own value.
+    pts = np.random.default_rng(59).uniform(-30, 30, (3000, 3))[:n]
+    assert perlin3(pts, perm).tobytes() == np_perlin3(pts, perm).tobytes()
+    params = FractalParams(octaves=3)
+    for kind, fn in FRACTALS.items():
+        assert fn(pts, perm, params).tobytes() == NP_FRACTALS[kind](pts, perm, params).tobytes()
+
+
+def test_independent_of_thread_count(perm):
+    numba = pytest.importorskip("numba")
+    pts = np.random.default_rng(61).uniform(-100, 100, (300_001, 3))
+    params = FractalParams(octaves=4)
+    before = numba.get_num_threads()
+    try:
+        runs = []
+        for threads in sorted({1, 2, before}):
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            runs.append(
+                [perlin3(pts, perm).tobytes()]
+                + [fn(pts, perm, params).tobytes() for fn in FRACTALS.values()]
+            )
+    finally:
+        numba.set_num_threads(before)
+    assert all(r == runs[0] for r in runs[1:])
+
+
+def test_strided_and_read_only_points(perm):
+    base = np.random.default_rng(67).uniform(-10, 10, (4000, 6))
+    view = base[:, ::2]  # not contiguous
+    want = np_perlin3(view, perm).tobytes()
+    assert perlin3(view, perm).tobytes() == want
+    frozen = np.ascontiguousarray(view)
+    frozen.setflags(write=False)
+    assert perlin3(frozen, perm).tobytes() == want
+    assert (
+        perlin3(view.astype(np.float32), perm).tobytes()
+        == np_perlin3(view.astype(np.float32), perm).tobytes()
+    )
+
+
+def test_non_finite_and_huge_points(perm):
+    pts = np.array(
+        [
+            [np.inf, 0.5, 0.5],
+            [0.5, -np.inf, 0.5],
+            [0.5, 0.5, np.nan],
+            [2.0**70, 2.0**80, -(2.0**90)],  # integers: a lattice point
+            [1e300, -1e300, 0.0],
+            [2.0**63, -(2.0**63), 2.0**62],
+        ]
+    )
+    n = perlin3(pts, perm)
+    assert np.all(np.isnan(n[:3]))
+    assert np.all(n[3:] == 0.0)
+    for fn in FRACTALS.values():
+        out = fn(pts, perm, FractalParams(octaves=3))
+        assert np.all(np.isnan(out[:3])) and np.all(np.isfinite(out[3:]))
+
+
+@pytest.mark.parametrize("bad", [np.zeros(3), np.zeros((4, 2)), np.zeros((2, 3, 3))])
+def test_rejects_points_of_wrong_shape(perm, bad):
+    with pytest.raises(ValueError):
+        perlin3(bad, perm)
+    for fn in FRACTALS.values():
+        with pytest.raises(ValueError):
+            fn(bad, perm, FractalParams())
+
+
+def test_rejects_zero_octaves(perm):
+    for fn in FRACTALS.values():
+        with pytest.raises(ValueError):
+            fn(np.zeros((4, 3)), perm, FractalParams(octaves=0))
+
+
+# --- compilation: lazy, cached, and working without a writable cache ------------------
+
+
+def test_importing_the_cli_and_the_core_does_not_import_numba():
+    code = (
+        "import sys\n"
+        "import planetbake.cli, planetbake.noise, planetbake.noise.fractal\n"
+        "import planetbake.geometry.icosphere, planetbake.geometry.mesh\n"
+        "assert 'numba' not in sys.modules, 'numba imported at import time'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_jit_compiles_without_any_writable_cache(tmp_path, monkeypatch):
+    numba = pytest.importorskip("numba")
+    from planetbake._jit import LazyKernel, jit
+
+    src = tmp_path / "kernel_module.py"
+    src.write_text("def twice(a):\n    return a * 2.0\n", encoding="utf-8")
+    (tmp_path / "__pycache__").write_text("a file where numba wants its cache folder")
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker / "cache"))  # user-wide cache: no
+    monkeypatch.setattr(numba.config, "CACHE_DIR", "")  # no NUMBA_CACHE_DIR either
+    spec = importlib.util.spec_from_file_location("kernel_module", src)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+
+    with pytest.raises(RuntimeError, match="cannot cache"):
+        numba.njit(cache=True)(module.twice)  # what jit falls back from
+    assert jit(module.twice)(np.arange(3.0)).tolist() == [0.0, 2.0, 4.0]
+    lazy = LazyKernel(module.twice)
+    assert lazy.py_func(1.5) == 3.0
+    assert lazy(np.arange(2.0)).tolist() == [0.0, 2.0]
+    assert (tmp_path / "__pycache__").is_file()
+
+
+def test_jit_survives_a_corrupt_cache(tmp_path):
+    pytest.importorskip("numba")
+    from planetbake._jit import jit
+
+    src = tmp_path / "cached_module.py"
+    src.write_text("def plus_one(a):\n    return a + 1.0\n", encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("cached_module", src)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert jit(module.plus_one)(np.zeros(2)).tolist() == [1.0, 1.0]  # compiled and cached
+    (index,) = (tmp_path / "__pycache__").glob("*.nbi")
+    index.write_bytes(index.read_bytes()[:20])  # truncated, as by an interrupted copy
+    fresh = jit(module.plus_one)  # a new dispatcher reads the cache again
+    assert fresh(np.zeros(2)).tolist() == [1.0, 1.0]
+    healed = jit(module.plus_one)
+    assert healed(np.ones(1)).tolist() == [2.0]
+    assert sum(healed.stats.cache_hits.values()) == 1  # the index was rewritten

@@ -4,6 +4,9 @@ Level n has V = 10 * 4**n + 2 vertices and F = 20 * 4**n faces. Each level keeps
 the previous level's vertices first and in order, bit for bit, and appends the
 new edge midpoints after them: so a coarser level's vertices appear unchanged
 in every finer level and LODs deformed by the same function nest without cracks.
+
+The midpoints are numbered in the order of their edges (lo, hi), lo < hi; one
+compiled pass per level finds the edges without sorting (see ``subdivide``).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import LazyKernel
 from .mesh import normalize
 
 _PHI = (1.0 + 5.0**0.5) / 2.0
@@ -36,8 +40,8 @@ _ICO_FACES = np.array(
     dtype=np.int64,
 )  # fmt: skip
 
-# Level 14 has 2.7e9 vertices: edge keys (V^2) still fit int64 and indices
-# uint32; level 15 would overflow both (and needs terabytes anyway).
+# Level 14 has 2.7e9 vertices, still uint32 indices; level 15 would overflow
+# them (and needs terabytes anyway).
 MAX_LEVEL = 14
 
 
@@ -60,36 +64,98 @@ def icosahedron() -> Icosphere:
     return Icosphere(normalize(_ICO_VERTICES), _ICO_FACES.copy(), 0)
 
 
+def _split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One subdivision step on arrays: (V + E, 3) float64 vertices, (4F, 3) int64 faces.
+
+    Plain Python that numba compiles on first use (``_split_kernel``); the
+    tests run it as Python too.
+    """
+    n_vertices = v.shape[0]
+    n_faces = f.shape[0]
+    # Every edge is two opposite half-edges and exactly one of them runs from
+    # the lower vertex to the higher: counting those counts each edge once.
+    # start[lo] .. start[lo + 1] are then the edges (lo, hi) of vertex lo.
+    start = np.zeros(n_vertices + 1, np.int64)
+    for i in range(n_faces):
+        for k in range(3):
+            a = f[i, k]
+            b = f[i, (k + 1) % 3]
+            if a < b:
+                start[a + 1] += 1
+    for a in range(n_vertices):
+        start[a + 1] += start[a]
+    n_edges = start[n_vertices]
+    upper = np.empty(n_edges, np.int64)  # hi of each edge
+    fill = start[:n_vertices].copy()
+    for i in range(n_faces):
+        for k in range(3):
+            a = f[i, k]
+            b = f[i, (k + 1) % 3]
+            if a < b:
+                upper[fill[a]] = b
+                fill[a] += 1
+    # Sort each vertex's (at most six) upper neighbours: the edges are then
+    # numbered in (lo, hi) order, as a sort of the keys lo * V + hi would number them.
+    for a in range(n_vertices):
+        for e in range(start[a] + 1, start[a + 1]):
+            b = upper[e]
+            j = e - 1
+            while j >= start[a] and upper[j] > b:
+                upper[j + 1] = upper[j]
+                j -= 1
+            upper[j + 1] = b
+
+    vertices = np.empty((n_vertices + n_edges, 3), np.float64)
+    vertices[:n_vertices] = v
+    for a in range(n_vertices):
+        for e in range(start[a], start[a + 1]):
+            b = upper[e]
+            x = v[a, 0] + v[b, 0]
+            y = v[a, 1] + v[b, 1]
+            z = v[a, 2] + v[b, 2]
+            length = np.sqrt(x * x + z * z + y * y)  # as mesh.normalize sums
+            vertices[n_vertices + e, 0] = x / length
+            vertices[n_vertices + e, 1] = y / length
+            vertices[n_vertices + e, 2] = z / length
+
+    faces = np.empty((4 * n_faces, 3), np.int64)
+    mids = np.empty(3, np.int64)  # midpoints of ab, bc, ca
+    for i in range(n_faces):
+        for k in range(3):
+            a = f[i, k]
+            b = f[i, (k + 1) % 3]
+            lo, hi = min(a, b), max(a, b)
+            e = start[lo]
+            while e < start[lo + 1] and upper[e] != hi:
+                e += 1
+            if e == start[lo + 1]:  # only the high-to-low half of this edge exists
+                raise ValueError("subdivide needs a closed, consistently oriented mesh")
+            mids[k] = n_vertices + e
+        a, b, c = f[i, 0], f[i, 1], f[i, 2]
+        ab, bc, ca = mids[0], mids[1], mids[2]
+        j = 4 * i
+        faces[j, 0], faces[j, 1], faces[j, 2] = a, ab, ca
+        faces[j + 1, 0], faces[j + 1, 1], faces[j + 1, 2] = b, bc, ab
+        faces[j + 2, 0], faces[j + 2, 1], faces[j + 2, 2] = c, ca, bc
+        faces[j + 3, 0], faces[j + 3, 1], faces[j + 3, 2] = ab, bc, ca
+    return vertices, faces
+
+
+# Bounds checked: faces that index past the vertices raise IndexError.
+_split_kernel = LazyKernel(_split, fastmath=False, error_model="numpy", boundscheck=True)
+
+
 def subdivide(sphere: Icosphere) -> Icosphere:
     """Split every triangle into four, sharing each edge midpoint.
 
-    The midpoint cache is a sort: every undirected edge gets one key
-    (min * V + max); ``np.unique`` numbers the distinct keys, and edge k's
-    midpoint becomes vertex V + k. Existing vertices are copied unchanged.
+    Edge k, in the order of (lo, hi) with lo < hi, gets midpoint V + k:
+    normalize(v[lo] + v[hi]). Existing vertices are copied unchanged. Face
+    (a, b, c) becomes (a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca).
+    Linear time: no sort, a few passes over the faces.
     """
-    v, f = sphere.vertices, sphere.faces
-    n_vertices = v.shape[0]
-    # Half-edges per face: (a, b), (b, c), (c, a).
-    starts = f
-    ends = np.roll(f, -1, axis=1)
-    keys = np.minimum(starts, ends) * n_vertices + np.maximum(starts, ends)
-    unique_keys, inverse = np.unique(keys.reshape(-1), return_inverse=True)
-    mids = inverse.reshape(-1, 3) + n_vertices  # (F, 3): midpoints of ab, bc, ca
-    lo, hi = np.divmod(unique_keys, n_vertices)
-    midpoints = normalize(v[lo] + v[hi])
-    vertices = np.concatenate([v, midpoints])
-
-    a, b, c = f[:, 0], f[:, 1], f[:, 2]
-    ab, bc, ca = mids[:, 0], mids[:, 1], mids[:, 2]
-    faces = np.stack(
-        [
-            np.stack([a, ab, ca], axis=1),
-            np.stack([b, bc, ab], axis=1),
-            np.stack([c, ca, bc], axis=1),
-            np.stack([ab, bc, ca], axis=1),
-        ],
-        axis=1,
-    ).reshape(-1, 3)
+    f = np.ascontiguousarray(sphere.faces, dtype=np.int64)
+    v = np.ascontiguousarray(sphere.vertices, dtype=np.float64)
+    vertices, faces = _split_kernel(v, f)
     return Icosphere(vertices, faces, sphere.level + 1)
 
 

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import LazyKernel
+
 
 @dataclass(frozen=True, eq=False)
 class TriMesh:
@@ -67,8 +69,95 @@ def make_mesh(
     return TriMesh(*arrays)
 
 
+def _normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
+    # x*x + z*z + y*y is the order numpy's einsum("ij,ij->i") sums three
+    # products in on x86-64 (AVX2 and AVX-512), so both paths give the same bits.
+    for i in range(v.shape[0]):
+        x, y, z = v[i, 0], v[i, 1], v[i, 2]
+        length = np.sqrt(x * x + z * z + y * y)
+        if length == 0.0:
+            length = 1.0
+        out[i, 0] = x / length
+        out[i, 1] = y / length
+        out[i, 2] = z / length
+
+
+def _face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
+    # normalize(np.cross(b - a, c - a)), the same operations in the same order.
+    for i in range(faces.shape[0]):
+        a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+        ux = vertices[b, 0] - vertices[a, 0]
+        uy = vertices[b, 1] - vertices[a, 1]
+        uz = vertices[b, 2] - vertices[a, 2]
+        wx = vertices[c, 0] - vertices[a, 0]
+        wy = vertices[c, 1] - vertices[a, 1]
+        wz = vertices[c, 2] - vertices[a, 2]
+        nx = uy * wz - uz * wy
+        ny = uz * wx - ux * wz
+        nz = ux * wy - uy * wx
+        length = np.sqrt(nx * nx + nz * nz + ny * ny)
+        if length == 0.0:
+            length = 1.0
+        out[i, 0] = nx / length
+        out[i, 1] = ny / length
+        out[i, 2] = nz / length
+
+
+def _corner_rows(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    normals: np.ndarray,
+    values: np.ndarray,
+    positions: np.ndarray,
+    corner_normals: np.ndarray,
+    corner_values: np.ndarray,
+) -> None:
+    # Row 3i + k: vertices[faces[i, k]], normals[i] and values[faces[i, k]].
+    for i in range(faces.shape[0]):
+        for k in range(3):
+            j = 3 * i + k
+            v = faces[i, k]
+            for c in range(3):
+                positions[j, c] = vertices[v, c]
+                corner_normals[j, c] = normals[i, c]
+            for c in range(values.shape[1]):
+                corner_values[j, c] = values[v, c]
+
+
+# Compiled on first use (numba, cached on disk) for many float64 rows, the
+# bake's case; the numpy formulas serve small arrays (no numba start-up for
+# them) and other dtypes and shapes, with the same bits. Bounds checked: a bad
+# face index raises IndexError as numpy's indexing does.
+_JIT = {"fastmath": False, "error_model": "numpy", "boundscheck": True}
+_normalize_kernel = LazyKernel(_normalize_rows, **_JIT)
+_face_normals_kernel = LazyKernel(_face_normals_rows, **_JIT)
+_corner_kernel = LazyKernel(_corner_rows, **_JIT)
+COMPILED_MIN_ROWS = 4096
+
+
+def _is_rows(v: object, width: int | None = 3) -> bool:
+    """Whether ``v`` is a float64 (n, width) array (any width if None)."""
+    return (
+        isinstance(v, np.ndarray)
+        and v.dtype == np.float64
+        and v.ndim == 2
+        and (width is None or v.shape[1] == width)
+    )
+
+
+def _compiled(v: object, rows: int) -> bool:
+    """Whether to use the kernels: float64 (n, 3) ``v`` and at least COMPILED_MIN_ROWS rows."""
+    return rows >= COMPILED_MIN_ROWS and _is_rows(v)
+
+
 def normalize(v: np.ndarray) -> np.ndarray:
     """Rows of ``v`` (n, 3) scaled to unit length (zero rows stay zero)."""
+    # Contiguous rows either way: numpy's einsum sums a strided row in another order.
+    v = np.ascontiguousarray(v)
+    if _compiled(v, len(v)):
+        out = np.empty(v.shape, dtype=np.float64)
+        _normalize_kernel(v, out)
+        return out
     length = np.sqrt(np.einsum("ij,ij->i", v, v))
     length[length == 0] = 1.0
     return v / length[:, None]
@@ -79,6 +168,11 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
     Counter-clockwise corners give the outward normal.
     """
+    if _compiled(vertices, len(faces)):
+        out = np.empty((len(faces), 3), dtype=np.float64)
+        idx = np.ascontiguousarray(faces, dtype=np.int64)
+        _face_normals_kernel(np.ascontiguousarray(vertices), idx, out)
+        return out
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     return normalize(np.cross(b - a, c - a))
 
@@ -92,6 +186,18 @@ def flat_shade(
     per-vertex data (colours) carried to the corners.
     Returns (positions (3m, 3), normals (3m, 3), values (3m, k) or None).
     """
+    compiled = _compiled(vertices, len(faces))
+    if compiled and (vertex_values is None or _is_rows(vertex_values, None)):
+        v = np.ascontiguousarray(vertices)
+        idx = np.ascontiguousarray(faces, dtype=np.int64)
+        vals = np.zeros((len(v), 0)) if vertex_values is None else vertex_values
+        vals = np.ascontiguousarray(vals)
+        m = len(idx)
+        positions = np.empty((3 * m, 3), dtype=np.float64)
+        normals = np.empty((3 * m, 3), dtype=np.float64)
+        values = np.empty((3 * m, vals.shape[1]), dtype=np.float64)
+        _corner_kernel(v, idx, face_normals(v, idx), vals, positions, normals, values)
+        return positions, normals, None if vertex_values is None else values
     flat_idx = faces.reshape(-1)
     positions = vertices[flat_idx]
     normals = np.repeat(face_normals(vertices, faces), 3, axis=0)

@@ -6,6 +6,11 @@ the noise at ``points * frequency * lacunarity**i`` with amplitude
 ``persistence**i``; the scale factors are built by repeated multiplication in
 Python floats so that no libm ``pow`` enters the result.
 
+Each sum is one compiled kernel (``_kernels.py``) that runs all its octaves
+over a block of points while it is in cache: an octave costs about one
+``perlin3`` evaluation, with the same bits as summing ``perlin3`` calls in
+numpy (the formulas below, in this order).
+
 Registry: ``FRACTALS[name]`` maps a preset's ``kind`` to its function.
 """
 
@@ -16,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .perlin import perlin3
+from .perlin import as_points, doubled
 
 
 @dataclass(frozen=True)
@@ -39,24 +44,30 @@ class FractalParams:
     gain: float = 2.0
 
 
-def _octaves(params: FractalParams) -> list[tuple[float, float]]:
-    """(frequency, amplitude) per octave."""
-    out, f, a = [], params.frequency, 1.0
+def _octaves(params: FractalParams) -> tuple[np.ndarray, np.ndarray, float]:
+    """Frequency and amplitude per octave, (octaves,) float64 each, and the sum of amplitudes."""
+    if params.octaves < 1:
+        raise ValueError(f"a fractal sum needs at least one octave, got {params.octaves}")
+    freqs, amps = [], []
+    f, a, norm = params.frequency, 1.0, 0.0
     for _ in range(params.octaves):
-        out.append((f, a))
+        freqs.append(f)
+        amps.append(a)
+        norm += a  # in octave order, as the numpy sums did (not sum(): 3.12 compensates)
         f *= params.lacunarity
         a *= params.persistence
-    return out
+    return np.array(freqs, dtype=np.float64), np.array(amps, dtype=np.float64), norm
 
 
 def fbm(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.ndarray:
     """Fractional Brownian motion: sum a_i n_i / sum a_i, in [-1, 1]."""
-    total = np.zeros(points.shape[0])
-    norm = 0.0
-    for f, a in _octaves(params):
-        total += a * perlin3(points * f, perm)
-        norm += a
-    return np.clip(total / norm, -1.0, 1.0)
+    from . import _kernels
+
+    pts = as_points(points)
+    freqs, amps, norm = _octaves(params)
+    out = np.empty(pts.shape[0], dtype=np.float64)
+    _kernels.fbm(pts, doubled(perm), freqs, amps, norm, out)
+    return out
 
 
 def hetero(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.ndarray:
@@ -67,16 +78,13 @@ def hetero(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.nd
     sea level (h = 0): lowlands stay smooth, high ground turns jagged (the
     paper's section 4). Divided by sum a_i, in [-1, 1].
     """
-    octs = _octaves(params)
-    f0, _ = octs[0]
-    h = perlin3(points * f0, perm)
-    norm = 1.0
-    shift = params.offset - 1.0
-    for f, a in octs[1:]:
-        w = np.clip(h + shift, 0.0, 1.0)
-        h = h + a * w * perlin3(points * f, perm)
-        norm += a
-    return np.clip(h / norm, -1.0, 1.0)
+    from . import _kernels
+
+    pts = as_points(points)
+    freqs, amps, norm = _octaves(params)
+    out = np.empty(pts.shape[0], dtype=np.float64)
+    _kernels.hetero(pts, doubled(perm), freqs, amps, params.offset - 1.0, norm, out)
+    return out
 
 
 def ridged(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.ndarray:
@@ -86,20 +94,14 @@ def ridged(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.nd
     r = sum a_i s_i. With offset >= 1 each s_i lies in [0, offset^2], so
     2 r / (offset^2 sum a_i) - 1 lies in [-1, 1]: ridges are the high values.
     """
-    octs = _octaves(params)
+    from . import _kernels
+
+    pts = as_points(points)
+    freqs, amps, norm = _octaves(params)
     bound = max(params.offset, abs(params.offset - 1.0)) ** 2
-    result = np.zeros(points.shape[0])
-    weight = np.ones(points.shape[0])
-    norm = 0.0
-    for i, (f, a) in enumerate(octs):
-        signal = params.offset - np.abs(perlin3(points * f, perm))
-        signal *= signal
-        if i:
-            signal *= weight
-        weight = np.clip(signal * params.gain, 0.0, 1.0)
-        result += a * signal
-        norm += a
-    return np.clip(2.0 * result / (bound * norm) - 1.0, -1.0, 1.0)
+    out = np.empty(pts.shape[0], dtype=np.float64)
+    _kernels.ridged(pts, doubled(perm), freqs, amps, params.offset, params.gain, bound * norm, out)
+    return out
 
 
 FractalFn = Callable[[np.ndarray, np.ndarray, FractalParams], np.ndarray]
