@@ -103,8 +103,9 @@ def build(
         click.echo(json.dumps(report, indent=2))
     elif not quiet:
         click.echo(f"wrote {report['folder']}/")
+        width = max(len(f["path"]) for f in report["files"])
         for f in report["files"]:
-            click.echo(f"  {f['path']:<24} {f['bytes']:>12,} bytes")
+            click.echo(f"  {f['path']:<{width}} {f['bytes']:>12,} bytes")
         if with_preview:
             click.echo(f"  {'preview.png':<24} (not in the manifest)")
 
