@@ -4,13 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from ...geometry.mesh import TriMesh
-from .._common import soup, srgb
-from ..branching import BranchingParams, build_skeleton
-from ._base import TreeSkeleton, blob_part, tree_skeleton, wood_part
-from .broadleaf import canopy
+from .._common import srgb
+from ..branching import BranchingParams
+from . import broadleaf
 
 
 def _branching() -> BranchingParams:
@@ -54,15 +50,7 @@ class BushParams:
     leaves: tuple[float, float, float] = srgb("#5a8f34")
 
 
-def skeleton(params: BushParams, rng: np.random.Generator) -> TreeSkeleton:
-    p = params
-    wood = build_skeleton(p.branching, rng)
-    blobs = canopy(wood, rng, p.blob_radius, p.blob_jitter, p.blobs_per_tip, p.crown_blob)
-    return tree_skeleton(wood, rng, blobs=blobs)
-
-
-def mesh(skel: TreeSkeleton, params: BushParams) -> TriMesh:
-    p = params
-    parts = wood_part(skel, p.sides, p.bark)
-    parts.append(blob_part(skel, p.blob_level, p.leaves, p.blob_noise, p.blob_frequency))
-    return soup(parts)
+# A bush is a broadleaf in miniature: the same skeleton (wood plus canopy blobs)
+# and the same meshing, with its own parameters.
+skeleton = broadleaf.skeleton
+mesh = broadleaf.mesh
