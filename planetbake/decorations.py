@@ -46,8 +46,10 @@ def _ground(
     name: str,
     count: int,
     align: str,
+    level: int | None,
 ) -> Instances:
-    """Instances of one ground layer on the exported surface ``surface`` (F, 3, 3)."""
+    """Instances of one ground layer on the exported surface ``surface`` (F, 3, 3)
+    (icosphere ``level``, see ``placement.surface_point``)."""
     radius = preset.planet.radius
     rules = PlacementRules(height=layer.height, max_slope=layer.max_slope,
                            latitude=layer.latitude, moisture=layer.moisture,
@@ -66,6 +68,7 @@ def _ground(
         sea_level=preset.terrain.sea_level,
         sea_radius=sea,
         moisture_fn=lambda dirs: moisture_field(dirs, preset.seed),
+        level=level,
     )
 
 
@@ -84,12 +87,16 @@ def _instancer(name: str, protos: tuple[MeshNode, ...], parts: list[Instances],
     )
 
 
-def decorate(preset: Preset, surface: np.ndarray, terrain_top: float) -> tuple[Instancer, ...]:
+def decorate(
+    preset: Preset, surface: np.ndarray, terrain_top: float, level: int | None = None
+) -> tuple[Instancer, ...]:
     """Every decoration layer of ``preset`` as Instancers.
 
     surface: (F, 3, 3) triangles of the most detailed exported planet LOD, so
     that ground instances stand on what engines will draw; terrain_top: the
-    highest altitude of that surface (clouds float above it).
+    highest altitude of that surface (clouds float above it); level: the
+    icosphere level of that LOD (faces in icosphere order), which lets
+    placement locate faces by descent instead of searching.
     """
     out: list[Instancer] = []
     # Trees: one instancer, prototypes of every layer, each layer its own streams.
@@ -104,14 +111,14 @@ def decorate(preset: Preset, surface: np.ndarray, terrain_top: float) -> tuple[I
             first[key] = len(protos)
             protos.extend(prototypes(preset, layer.kind, layer.variants, layer.material, suffix))
         parts.append(_ground(preset, surface, layer, f"vegetation/{i}/{layer.kind}",
-                             layer.variants, "radial"))  # fmt: skip
+                             layer.variants, "radial", level))  # fmt: skip
         offsets.append(first[key])
     if (trees := _instancer("vegetation", tuple(protos), parts, offsets)) is not None:
         out.append(trees)
 
     if preset.rocks.enabled:
         rocks = prototypes(preset, "rock", preset.rocks.variants, preset.rocks.material)
-        placed = _ground(preset, surface, preset.rocks, "rocks", len(rocks), "normal")
+        placed = _ground(preset, surface, preset.rocks, "rocks", len(rocks), "normal", level)
         if (inst := _instancer("rocks", rocks, [placed], [0])) is not None:
             out.append(inst)
 

@@ -16,7 +16,7 @@ import numpy as np
 from . import __version__
 from .decorations import decorate
 from .geometry.icosphere import Icosphere, icosphere_levels
-from .geometry.mesh import TriMesh, face_normals, flat_shade, make_mesh, normalize
+from .geometry.mesh import TriMesh, face_normals, flat_mesh, make_mesh, normalize
 from .geometry.uv import with_uvs
 from .materials import Material, Texture, resolve_materials
 from .preset.model import Preset
@@ -89,12 +89,9 @@ def planet_mesh(sphere: Icosphere, altitude: np.ndarray, preset: Preset) -> TriM
         return make_mesh(positions, vertex_normals(positions, faces), colors, faces)
     if preset.palette.per_face:
         face_alt = altitude[faces].mean(axis=1)
-        pos, nrm, _ = flat_shade(positions, faces)
-        colors = np.repeat(color_by_altitude(face_alt, low, high, preset.palette), 3, axis=0)
-        return make_mesh(pos, nrm, colors)
-    colors = color_by_altitude(altitude, low, high, preset.palette)
-    pos, nrm, col = flat_shade(positions, faces, colors)
-    return make_mesh(pos, nrm, col)
+        return flat_mesh(positions, faces,
+                         face_colors=color_by_altitude(face_alt, low, high, preset.palette))  # fmt: skip
+    return flat_mesh(positions, faces, color_by_altitude(altitude, low, high, preset.palette))
 
 
 def _stage_shade(preset: Preset, st: BakeState) -> None:
@@ -110,8 +107,7 @@ def ocean_mesh(sphere: Icosphere, radius: float, shading: str) -> TriMesh:
     positions = sphere.vertices * radius
     if shading == "smooth":
         return make_mesh(positions, sphere.vertices, None, sphere.faces)
-    pos, nrm, _ = flat_shade(positions, sphere.faces)
-    return make_mesh(pos, nrm)
+    return flat_mesh(positions, sphere.faces)
 
 
 def _stage_ocean(preset: Preset, st: BakeState) -> None:
@@ -134,9 +130,13 @@ def screen_coverage(levels: tuple[int, ...]) -> tuple[float, ...]:
 
 def _stage_decorate(preset: Preset, st: BakeState) -> None:
     # Instances stand on the most detailed exported LOD: the surface engines draw.
-    top = st.planet_lods[0]
-    surface = top.triangles().astype(np.float64)
-    st.instancers = list(decorate(preset, surface, float(np.sqrt((surface**2).sum(-1)).max())))
+    level = preset.planet.lods[0]
+    # The highest exported vertex, from the LOD's own float32 positions: the
+    # same values as its corners, without a float64 copy of every triangle.
+    sphere = st.spheres[level]
+    corners = (sphere.vertices * st.altitude[: len(sphere.vertices), None]).astype(np.float32)
+    top = float(np.sqrt((corners.astype(np.float64) ** 2).sum(-1)).max())
+    st.instancers = list(decorate(preset, st.planet_lods[0].triangles(), top, level))
 
 
 def _stage_materials(preset: Preset, st: BakeState) -> None:

@@ -8,8 +8,14 @@ import importlib
 import numpy as np
 import pytest
 
-from planetbake.geometry.icosphere import MAX_LEVEL, counts, icosphere, icosphere_levels
-from planetbake.geometry.mesh import face_normals, flat_shade, normalize
+from planetbake.geometry.icosphere import (
+    MAX_LEVEL,
+    counts,
+    icosphere,
+    icosphere_levels,
+    locate,
+)
+from planetbake.geometry.mesh import face_normals, flat_mesh, flat_shade, make_mesh, normalize
 
 # The module itself (a package may re-export a same-named function over it).
 icosphere_module = importlib.import_module("planetbake.geometry.icosphere")
@@ -164,6 +170,52 @@ def test_flat_shade(spheres, n):
     p2, n2, none = flat_shade(v, f)
     assert none is None
     assert np.array_equal(p2, positions) and np.array_equal(n2, normals)
+
+
+@pytest.mark.parametrize("n", [0, 2, 5])
+@pytest.mark.parametrize("colors", ["vertex", "face", None])
+def test_flat_mesh_is_flat_shade_in_float32(spheres, n, colors):
+    # Level 5 (20,480 faces) takes the compiled one-pass kernel, 0 and 2 numpy.
+    v, f = spheres[n].vertices * 1.7, spheres[n].faces
+    rng = np.random.default_rng(n)
+    vc = rng.random((len(v), 3)) if colors == "vertex" else None
+    fc = rng.random((len(f), 3)) if colors == "face" else None
+    mesh = flat_mesh(v, f, vc, fc)
+    pos, nrm, val = flat_shade(v, f, vc)
+    want = make_mesh(pos, nrm, np.repeat(fc, 3, axis=0) if fc is not None else val)
+    for a, b in [(mesh.positions, want.positions), (mesh.normals, want.normals)]:
+        assert a.dtype == np.float32 and np.array_equal(a, b)
+    assert (mesh.colors is None) == (colors is None)
+    if colors is not None:
+        assert mesh.colors.dtype == np.float32 and np.array_equal(mesh.colors, want.colors)
+    with pytest.raises(ValueError, match="not both"):
+        flat_mesh(v, f, rng.random((len(v), 3)), rng.random((len(f), 3)))
+
+
+@pytest.mark.parametrize("n", LEVELS)
+def test_locate_finds_the_face_around_a_direction(spheres, n):
+    v, f = spheres[n].vertices, spheres[n].faces
+    # Every face's centroid lies inside that face and nowhere else.
+    assert np.array_equal(locate(v[f].mean(axis=1), n), np.arange(len(f)))
+    # A vertex lands on one of the faces around it.
+    around = locate(v, n)
+    assert np.all(np.any(f[around] == np.arange(len(v))[:, None], axis=1))
+    # However far each vertex moves along its radius, the ray meets that face.
+    alt = 1.0 + 0.3 * np.random.default_rng(n).random(len(v))
+    tri = (v * alt[:, None])[f]
+    dirs = normalize(np.random.default_rng(10 + n).normal(size=(2000, 3)))
+    face = locate(dirs, n)
+    a, e1, e2 = tri[face, 0], tri[face, 1] - tri[face, 0], tri[face, 2] - tri[face, 0]
+    nrm = np.cross(e1, e2)
+    hit = dirs * (np.einsum("ij,ij->i", nrm, a) / np.einsum("ij,ij->i", nrm, dirs))[:, None]
+    w = hit - a
+    d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+    d20, d21 = (w * e1).sum(1), (w * e2).sum(1)
+    den = d00 * d11 - d01 * d01
+    bary = np.stack([(d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den], 1)
+    assert bary.min() > -1e-9 and bary.sum(1).max() < 1 + 1e-9
+    with pytest.raises(ValueError):
+        locate(dirs, MAX_LEVEL + 1)
 
 
 # --- the compiled subdivision against the sort-based one it replaced -----------------

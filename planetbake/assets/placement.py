@@ -27,6 +27,7 @@ from typing import Literal
 
 import numpy as np
 
+from ..geometry.icosphere import locate
 from ..geometry.mesh import normalize
 from ..noise.fractal import FractalParams, fbm
 from ..rng import generator, permutation
@@ -176,11 +177,11 @@ def poisson_sphere(
     return pts[:count].copy()
 
 
-def _ray_hits(dr: np.ndarray, t3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _ray_hits(dr: np.ndarray, t3: np.ndarray, eps: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
     """Moller-Trumbore for rays from the origin: (hit (m,) bool, distance (m,)).
 
     dr: (m, 3) unit directions; t3: (m, 3, 3) float64 triangles, pairwise.
-    Edges count as inside (barycentric tolerance 1e-9), so no ray slips
+    Edges count as inside (barycentric tolerance ``eps``), so no ray slips
     between two faces.
     """
     a = t3[:, 0]
@@ -195,13 +196,12 @@ def _ray_hits(dr: np.ndarray, t3: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         qv = np.cross(tv, e1)
         v = np.einsum("ij,ij->i", dr, qv) * inv
         dist = np.einsum("ij,ij->i", e2, qv) * inv
-        eps = 1e-9
         hit = (det != 0) & (u >= -eps) & (v >= -eps) & (u + v <= 1.0 + eps) & (dist > 0)
     return hit, dist
 
 
 def surface_point(
-    triangles: np.ndarray, dirs: np.ndarray, chunk: int = 1 << 18
+    triangles: np.ndarray, dirs: np.ndarray, chunk: int = 1 << 18, *, level: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where rays from the origin along ``dirs`` meet a triangle mesh.
 
@@ -217,11 +217,27 @@ def surface_point(
     so a ray only meets faces of the 27 cells around its own: O(F) numpy
     work to bin (F = 1.3 M at LOD 8 takes a fraction of a second) plus about
     a few dozen exact ray-triangle tests per ray.
+
+    level: when the triangles are the faces of an icosphere of this level, in
+    its order, with every vertex moved along its own radius (a planet LOD),
+    each ray's face is found by descending the subdivision instead
+    (``geometry.icosphere.locate``): O(n * level), no binning of the faces.
+    The exact test then confirms each hit; a ray it does not confirm (the
+    mesh is not such a sphere) takes the general path.
     """
     tri = np.asarray(triangles)
     if tri.ndim != 3 or tri.shape[1:] != (3, 3):
         raise ValueError(f"triangles must be (F, 3, 3), got {tri.shape}")
     d = normalize(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
+    if level is not None and len(d) and tri.shape[0] == 20 * 4**level:
+        return _sphere_point(tri, d, level, chunk)
+    return _search_point(tri, d, chunk)
+
+
+def _search_point(
+    tri: np.ndarray, d: np.ndarray, chunk: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``surface_point`` by binning the faces, for unit directions ``d``."""
     n, nf = d.shape[0], tri.shape[0]
     points = np.full((n, 3), np.nan)
     normals = np.full((n, 3), np.nan)
@@ -298,6 +314,23 @@ def surface_point(
         face[r] = f
         tf = tri[f].astype(np.float64)
         normals[r] = normalize(np.cross(tf[:, 1] - tf[:, 0], tf[:, 2] - tf[:, 0]))
+    return points, face, normals
+
+
+def _sphere_point(
+    tri: np.ndarray, d: np.ndarray, level: int, chunk: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``surface_point`` on a displaced icosphere of ``level``: located, then confirmed."""
+    face = locate(d, level)
+    t3 = tri[face].astype(np.float64)
+    # The located face holds the ray in exact arithmetic; float32 corners may
+    # put an edge a hair to the side of it, hence the looser tolerance.
+    hit, dist = _ray_hits(d, t3, eps=1e-5)
+    points = d * dist[:, None]
+    normals = normalize(np.cross(t3[:, 1] - t3[:, 0], t3[:, 2] - t3[:, 0]))
+    if not hit.all():  # not the sphere the caller said: search for those rays
+        miss = np.flatnonzero(~hit)
+        points[miss], face[miss], normals[miss] = _search_point(tri, d[miss], chunk)
     return points, face, normals
 
 
@@ -482,15 +515,20 @@ def scatter(
     sea_radius: float | None = None,
     moisture_fn: Callable[[np.ndarray], np.ndarray] | None = None,
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+    level: int | None = None,
 ) -> Instances:
     """One layer of instances on the mesh ``triangles`` (F, 3, 3).
+
+    level: the icosphere level of ``triangles`` when they are a planet LOD
+    (see ``surface_point``): the same faces (a ray along an edge may take
+    the other one of its two), found faster.
 
     Poisson sites at chord ``spacing`` (unit sphere), their hits on the mesh,
     ``height_fn(dirs (n, 3)) -> (n,)`` heights, the rules, the poses. Streams:
     ``generator(seed, name, "sites" | "select" | "pose")``.
     """
     dirs = poisson_sphere(spacing, generator(seed, name, "sites"))
-    points, _, normals = surface_point(triangles, dirs)
+    points, _, normals = surface_point(triangles, dirs, level=level)
     heights = np.asarray(height_fn(dirs), dtype=np.float64)
     moist = None if moisture_fn is None else moisture_fn(dirs)
     keep = select(
