@@ -30,49 +30,51 @@ TRIANGLES = 4
 
 
 class _Buffer:
-    """Accumulates 4-byte aligned buffer views and their accessors."""
+    """Accumulates 4-byte aligned buffer views and their accessors.
+
+    The views are kept as memoryviews of the arrays themselves, not copies:
+    the file's bytes are joined once, at the end (a level-8 planet is about
+    190 MB, and every copy of it costs a tenth of a second or more).
+    """
 
     def __init__(self) -> None:
-        self.chunks: list[bytes] = []
+        self.chunks: list[bytes | memoryview] = []
         self.length = 0
         self.views: list[dict] = []
         self.accessors: list[dict] = []
 
-    def view(self, raw: bytes, target: int | None = None) -> int:
+    def view(self, raw: bytes | memoryview, target: int | None = None) -> int:
         """Append ``raw`` as a new buffer view (padded to 4 bytes); its index."""
-        view = {"buffer": 0, "byteOffset": self.length, "byteLength": len(raw)}
+        size = raw.nbytes if isinstance(raw, memoryview) else len(raw)
+        view = {"buffer": 0, "byteOffset": self.length, "byteLength": size}
         if target is not None:
             view["target"] = target
         self.views.append(view)
-        pad = (-len(raw)) % 4
-        self.chunks.append(raw + b"\0" * pad)
-        self.length += len(raw) + pad
+        pad = (-size) % 4
+        self.chunks.append(raw)
+        if pad:
+            self.chunks.append(b"\0" * pad)
+        self.length += size + pad
         return len(self.views) - 1
 
     def add(self, data: np.ndarray, *, target: int | None, accessor: dict) -> int:
         """Append ``data`` as a view with one accessor; the accessor's index."""
-        view = self.view(np.ascontiguousarray(data).tobytes(), target)
-        self.accessors.append({"bufferView": view, **accessor})
+        raw = memoryview(np.ascontiguousarray(data)).cast("B")
+        self.accessors.append({"bufferView": self.view(raw, target), **accessor})
         return len(self.accessors) - 1
 
-    def data(self) -> bytes:
-        return b"".join(self.chunks)
 
-
-def _vec3(buf: _Buffer, a: np.ndarray, *, bounds: bool = False) -> int:
+def _vec3(buf: _Buffer, a: np.ndarray) -> int:
     a = np.ascontiguousarray(a, dtype=np.float32)
     acc: dict = {"componentType": FLOAT, "count": int(a.shape[0]), "type": "VEC3"}
-    if bounds:
-        acc["min"] = [float(x) for x in a.min(axis=0)]
-        acc["max"] = [float(x) for x in a.max(axis=0)]
     return buf.add(a, target=ARRAY_BUFFER, accessor=acc)
 
 
 def _primitive(buf: _Buffer, mesh: TriMesh, material: int) -> dict:
-    attributes = {
-        "POSITION": _vec3(buf, mesh.positions, bounds=True),
-        "NORMAL": _vec3(buf, mesh.normals),
-    }
+    position = _vec3(buf, mesh.positions)
+    low, high = mesh.bounds  # the exact float32 extremes, as the validator checks
+    buf.accessors[position].update({"min": list(low), "max": list(high)})
+    attributes = {"POSITION": position, "NORMAL": _vec3(buf, mesh.normals)}
     if mesh.colors is not None:
         attributes["COLOR_0"] = _vec3(buf, mesh.colors)
     if mesh.uvs is not None:
@@ -185,8 +187,9 @@ def _materials(scene: Scene, buf: _Buffer) -> tuple[dict, set[str], dict[str, in
     return {k: v for k, v in out.items() if v}, used, index_of
 
 
-def document(scene: Scene) -> tuple[dict, bytes]:
-    """The glTF JSON (without ``buffers``) and the binary buffer of ``scene``."""
+def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
+    """The glTF JSON (without ``buffers``) and the binary buffer of ``scene``,
+    as the pieces to join (4-byte aligned)."""
     buf = _Buffer()
     material_parts, used, material_index = _materials(scene, buf)
 
@@ -255,7 +258,7 @@ def document(scene: Scene) -> tuple[dict, bytes]:
             "bufferViews": buf.views,
         }
     )
-    return doc, buf.data()
+    return doc, buf.chunks
 
 
 def _gpu_instances(buf: _Buffer, name: str, mesh: int, inst, sel: np.ndarray) -> dict:
@@ -292,27 +295,25 @@ def _json_bytes(doc: dict) -> bytes:
 
 def to_glb(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.glb``: header, JSON chunk padded with spaces, BIN chunk padded with zeros."""
-    doc, binary = document(scene)
-    doc["buffers"] = [{"byteLength": len(binary)}]
+    doc, chunks = document(scene)
+    size = sum(c.nbytes if isinstance(c, memoryview) else len(c) for c in chunks)
+    doc["buffers"] = [{"byteLength": size}]  # a multiple of 4: every view is padded
     js = _json_bytes(doc)
     js += b" " * ((-len(js)) % 4)
-    binary += b"\0" * ((-len(binary)) % 4)
-    total = 12 + 8 + len(js) + 8 + len(binary)
-    out = b"".join(
-        [
-            struct.pack("<4sII", b"glTF", 2, total),
-            struct.pack("<I4s", len(js), b"JSON"),
-            js,
-            struct.pack("<I4s", len(binary), b"BIN\0"),
-            binary,
-        ]
-    )
-    return {f"{stem}.glb": out}
+    total = 12 + 8 + len(js) + 8 + size
+    head = [
+        struct.pack("<4sII", b"glTF", 2, total),
+        struct.pack("<I4s", len(js), b"JSON"),
+        js,
+        struct.pack("<I4s", size, b"BIN\0"),
+    ]
+    return {f"{stem}.glb": b"".join([*head, *chunks])}  # the one copy of the data
 
 
 def to_gltf(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.gltf`` (indented JSON) and ``{stem}.bin``, referenced by a relative URI."""
-    doc, binary = document(scene)
+    doc, chunks = document(scene)
+    binary = b"".join(chunks)
     doc["buffers"] = [{"uri": f"{stem}.bin", "byteLength": len(binary)}]
     js = json.dumps(doc, indent=1, allow_nan=False, ensure_ascii=True).encode() + b"\n"
     return {f"{stem}.gltf": js, f"{stem}.bin": binary}
