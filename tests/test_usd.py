@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from planetbake.geometry.icosphere import counts
 from planetbake.geometry.mesh import make_mesh
 from planetbake.materials import Material, roughness
 from planetbake.pipeline import bake
@@ -107,9 +108,21 @@ def test_validators_clean_for_every_lod_variant(written, scenes, name: str) -> N
             assert validation_errors(asset) == [], (layer.name, variant)
 
 
-def expected_count(interpolation: str, mesh) -> int:
-    counts = {"constant": 1, "uniform": mesh.face_count, "vertex": mesh.vertex_count}
-    return counts.get(interpolation, 3 * mesh.face_count)
+def per_corner(values: np.ndarray, interpolation: str, indices: np.ndarray) -> np.ndarray:
+    """USD primvar values spread to the (3 m) face corners, as glTF stores them."""
+    spread = {
+        "constant": np.zeros(len(indices), dtype=np.int64),
+        "uniform": np.arange(len(indices)) // 3,
+        "vertex": indices,
+        "faceVarying": np.arange(len(indices)),
+    }[interpolation]
+    assert spread.max() < len(values), (interpolation, len(values))
+    return values[spread]
+
+
+def corners(mesh, values: np.ndarray) -> np.ndarray:
+    """A TriMesh's per-vertex ``values`` at its (3 m) face corners."""
+    return values if mesh.indices is None else values[mesh.indices.ravel()]
 
 
 @pytest.mark.parametrize("name", [*PRESETS, "smooth"])
@@ -125,23 +138,31 @@ def test_read_back_matches_the_scene(written, scenes, name: str) -> None:
         geom = UsdGeom.Mesh(prim.GetPrimAtPath("Geom/mesh"))
         assert geom, (node.name, variant)
         points = as_np(geom.GetPointsAttr().Get())
-        assert points.dtype == np.float32 and np.array_equal(points, mesh.positions)
         assert np.array_equal(as_np(geom.GetFaceVertexCountsAttr().Get()), [3] * mesh.face_count)
         indices = as_np(geom.GetFaceVertexIndicesAttr().Get())
-        expected = np.arange(mesh.vertex_count) if mesh.indices is None else mesh.indices.ravel()
-        assert np.array_equal(indices, expected)
-        assert geom.GetNormalsInterpolation() == "vertex"
-        assert np.array_equal(as_np(geom.GetNormalsAttr().Get()), mesh.normals)
+        # The same triangles, corner for corner, with the same normals and colours.
+        assert points.dtype == np.float32
+        assert np.array_equal(points[indices], corners(mesh, mesh.positions))
+        normals = as_np(geom.GetNormalsAttr().Get())
+        interpolation = geom.GetNormalsInterpolation()
+        assert np.array_equal(
+            per_corner(normals, interpolation, indices), corners(mesh, mesh.normals)
+        )
+        if mesh.indices is None and mesh.welded is not None:
+            # A flat-shaded soup: its welded points, one normal per face.
+            assert len(points) == counts(node.levels[int(variant[3:]) if variant else 0])[0]
+            assert interpolation == "uniform"
+        elif mesh.indices is not None:
+            assert np.array_equal(points, mesh.positions) and interpolation == "vertex"
         extent = as_np(geom.GetExtentAttr().Get())
         assert np.array_equal(extent, [mesh.positions.min(axis=0), mesh.positions.max(axis=0)])
         assert geom.GetSubdivisionSchemeAttr().Get() == "none"
         color = geom.GetDisplayColorPrimvar()
         values = as_np(color.Get())
-        assert len(values) == expected_count(color.GetInterpolation(), mesh)
         material = scene.materials[node.material]
         if mesh.colors is not None:
-            assert color.GetInterpolation() == "vertex"
-            assert np.array_equal(values, mesh.colors)
+            spread = per_corner(values, color.GetInterpolation(), indices)
+            assert np.array_equal(spread, corners(mesh, mesh.colors))
         else:
             assert color.GetInterpolation() == "constant"
             assert np.allclose(values, [material.diffuse])
@@ -196,10 +217,15 @@ def test_gltf_and_usd_describe_the_same_meshes(written, scenes, name: str) -> No
         lod = int(variant[3:]) if variant else 0
         ids = top.get("extensions", {}).get("MSFT_lod", {}).get("ids", [])
         gnode = doc["nodes"][[doc["nodes"].index(top), *ids][lod]]
-        position = doc["meshes"][gnode["mesh"]]["primitives"][0]["attributes"]["POSITION"]
+        primitive = doc["meshes"][gnode["mesh"]]["primitives"][0]
+        position = primitive["attributes"]["POSITION"]
         geom = UsdGeom.Mesh(prim.GetPrimAtPath("Geom/mesh"))
         points = as_np(geom.GetPointsAttr().Get())
-        assert points.shape == accessor(doc, binary, position).shape
+        usd_corners = points[as_np(geom.GetFaceVertexIndicesAttr().Get())]
+        gltf_corners = accessor(doc, binary, position)
+        if "indices" in primitive:
+            gltf_corners = gltf_corners[accessor(doc, binary, primitive["indices"]).ravel()]
+        assert np.array_equal(usd_corners, gltf_corners)
         acc = doc["accessors"][position]
         assert as_np(geom.GetExtentAttr().Get()).tolist() == [acc["min"], acc["max"]]
 

@@ -24,6 +24,10 @@ class TriMesh:
     colors:    (n, 3) float32 linear RGB in [0, 1], or None.
     indices:   (m, 3) uint32 into positions, or None for a triangle soup (n = 3 m).
     uvs:       (n, 2) float32 texture coordinates (glTF convention: v down), or None.
+    welded:    for a soup, its indexed form if known: (points (p, 3) float32,
+               faces (m, 3) uint32) with positions == points[faces].reshape(-1, 3);
+               formats with per-face attributes (USD) write those instead of
+               the corners, a third of the points. None otherwise.
     """
 
     positions: np.ndarray
@@ -31,6 +35,7 @@ class TriMesh:
     colors: np.ndarray | None = None
     indices: np.ndarray | None = None
     uvs: np.ndarray | None = None
+    welded: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -67,6 +72,7 @@ def make_mesh(
     colors: np.ndarray | None = None,
     indices: np.ndarray | None = None,
     uvs: np.ndarray | None = None,
+    welded: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> TriMesh:
     """Build a TriMesh with the canonical dtypes, read-only arrays."""
     arrays = [
@@ -76,10 +82,20 @@ def make_mesh(
         None if indices is None else np.ascontiguousarray(indices, dtype=np.uint32),
         None if uvs is None else np.ascontiguousarray(uvs, dtype=np.float32),
     ]
-    for a in arrays:
+    shared = None
+    if welded is not None:
+        if indices is not None:
+            raise ValueError("only a triangle soup has a welded form")
+        shared = (np.ascontiguousarray(welded[0], dtype=np.float32),
+                  np.ascontiguousarray(welded[1], dtype=np.uint32))  # fmt: skip
+        if shared[1].shape != (arrays[0].shape[0] // 3, 3):
+            raise ValueError(
+                f"welded faces {shared[1].shape} do not fit {arrays[0].shape[0]} corners"
+            )
+    for a in [*arrays, *(shared or ())]:
         if a is not None:
             a.setflags(write=False)
-    return TriMesh(*arrays)
+    return TriMesh(*arrays, welded=shared)
 
 
 def _normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
@@ -276,6 +292,7 @@ def flat_mesh(
     ``make_mesh(*flat_shade(vertices, faces, vertex_colors))`` (face colours
     repeated), without the float64 soup in between: one pass writes the
     float32 arrays, 36 to 48 bytes per corner instead of three times that.
+    The mesh keeps its indexed form as ``welded``.
     """
     if vertex_colors is not None and face_colors is not None:
         raise ValueError("give vertex_colors or face_colors, not both")
@@ -287,7 +304,7 @@ def flat_mesh(
         pos, nrm, col = flat_shade(vertices, faces, vertex_colors)
         if face_colors is not None:
             col = np.repeat(face_colors, 3, axis=0)
-        return make_mesh(pos, nrm, col)
+        return make_mesh(pos, nrm, col, welded=(vertices, faces))
     m = len(faces)
     width = values[0].shape[1] + values[1].shape[1]
     positions = np.empty((3 * m, 3), dtype=np.float32)
@@ -295,4 +312,4 @@ def flat_mesh(
     colors = np.empty((3 * m, width), dtype=np.float32)
     idx = np.ascontiguousarray(faces, dtype=np.int64)
     _soup_kernel(np.ascontiguousarray(vertices), idx, *values, positions, normals, colors)
-    return make_mesh(positions, normals, colors if width else None)
+    return make_mesh(positions, normals, colors if width else None, welded=(vertices, idx))

@@ -35,7 +35,7 @@ def with_uvs(mesh: TriMesh) -> TriMesh:
     if mesh.indices is None:
         corners = uv[:, 0].reshape(-1, 3)
         uv[:, 0] += _corner_shift(corners).reshape(-1)
-        return make_mesh(mesh.positions, mesh.normals, mesh.colors, None, uv)
+        return make_mesh(mesh.positions, mesh.normals, mesh.colors, None, uv, mesh.welded)
     faces = mesh.indices.astype(np.int64)
     shift = _corner_shift(uv[faces, 0])
     moved = faces[shift]  # vertex ids whose seam copies are needed
