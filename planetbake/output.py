@@ -12,6 +12,7 @@ import json
 import os
 import shutil
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -80,13 +81,32 @@ def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -
         "seed": scene.metadata.get("seed"),
         "instancers": instancers,
         "files": [
-            {"path": name, "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
-            for name, data in files.items()
+            {"path": name, "bytes": len(data), "sha256": digest}
+            for (name, data), digest in zip(files.items(), _sha256_all(files), strict=True)
         ],
         "lods": lods,
         "meshes": meshes,
         "timings": {k: round(v, 4) for k, v in timings.items()},
     }
+
+
+def _workers(files: dict[str, bytes]) -> int:
+    """Threads for hashing and writing ``files``: hashlib and file writes release
+    the GIL, so large files go about twice as fast on two cores."""
+    return max(1, min(len(files), os.cpu_count() or 1, 4))
+
+
+def _sha256_all(files: dict[str, bytes]) -> list[str]:
+    """sha256 hex digests of the values of ``files``, in order (on threads)."""
+    with ThreadPoolExecutor(_workers(files)) as pool:
+        return list(pool.map(lambda data: hashlib.sha256(data).hexdigest(), files.values()))
+
+
+def _write_synced(path: Path, data: bytes) -> None:
+    with open(path, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def check_output_root(out_root: str | Path) -> Path:
@@ -120,13 +140,17 @@ def commit_folder(files: dict[str, bytes], target: Path) -> None:
         raise ResourceError(f"{parent}: cannot write output: {exc.strerror}") from None
     old: Path | None = None
     try:
-        for name, data in files.items():
-            path = tmp / name
-            path.parent.mkdir(parents=True, exist_ok=True)
-            with open(path, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
+        for folder in sorted({(tmp / name).parent for name in files}):
+            folder.mkdir(parents=True, exist_ok=True)
+        # Written and synced on threads; the first failure (or interrupt) is
+        # raised here once every started write has ended.
+        with ThreadPoolExecutor(_workers(files)) as pool:
+            try:
+                for _ in pool.map(lambda it: _write_synced(tmp / it[0], it[1]), files.items()):
+                    pass
+            except BaseException:
+                pool.shutdown(cancel_futures=True)  # the files not started stay unwritten
+                raise
         if target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
             os.rename(target, old / "previous")
