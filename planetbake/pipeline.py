@@ -16,7 +16,7 @@ import numpy as np
 from . import __version__
 from .decorations import decorate
 from .geometry.icosphere import Icosphere, icosphere_levels
-from .geometry.mesh import TriMesh, face_normals, flat_mesh, make_mesh, normalize
+from .geometry.mesh import TriMesh, face_normals, flat_mesh, make_mesh, vertex_normals
 from .geometry.uv import with_uvs
 from .materials import Material, Texture, resolve_materials
 from .preset.model import Preset
@@ -56,17 +56,6 @@ def _stage_terrain(preset: Preset, st: BakeState) -> None:
     finest = st.spheres[preset.planet.lods[0]]
     h = heights(finest.vertices, preset.terrain, preset.seed)
     st.altitude = altitudes(h, preset.planet.radius, preset.terrain)
-
-
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals (n, 3) float64 of an indexed mesh."""
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    weighted = np.cross(b - a, c - a)  # length = 2 * area
-    out = np.zeros_like(vertices)
-    for k in range(3):  # three corners, not a loop over vertices
-        for axis in range(3):
-            out[:, axis] += np.bincount(faces[:, k], weighted[:, axis], minlength=len(vertices))
-    return normalize(out)
 
 
 def palette_span(preset: Preset) -> tuple[float, float]:
@@ -136,7 +125,10 @@ def _stage_decorate(preset: Preset, st: BakeState) -> None:
     sphere = st.spheres[level]
     corners = (sphere.vertices * st.altitude[: len(sphere.vertices), None]).astype(np.float32)
     top = float(np.sqrt((corners.astype(np.float64) ** 2).sum(-1)).max())
-    st.instancers = list(decorate(preset, st.planet_lods[0].triangles(), top, level))
+    # Only ground layers stand on the surface (an indexed LOD's triangles are a copy).
+    ground = bool(preset.vegetation) or preset.rocks.enabled
+    surface = st.planet_lods[0].triangles() if ground else np.zeros((0, 3, 3), np.float32)
+    st.instancers = list(decorate(preset, surface, top, level))
 
 
 def _stage_materials(preset: Preset, st: BakeState) -> None:

@@ -15,7 +15,14 @@ from planetbake.geometry.icosphere import (
     icosphere_levels,
     locate,
 )
-from planetbake.geometry.mesh import face_normals, flat_mesh, flat_shade, make_mesh, normalize
+from planetbake.geometry.mesh import (
+    face_normals,
+    flat_mesh,
+    flat_shade,
+    make_mesh,
+    normalize,
+    vertex_normals,
+)
 
 # The module itself (a package may re-export a same-named function over it).
 icosphere_module = importlib.import_module("planetbake.geometry.icosphere")
@@ -190,6 +197,25 @@ def test_flat_mesh_is_flat_shade_in_float32(spheres, n, colors):
         assert mesh.colors.dtype == np.float32 and np.array_equal(mesh.colors, want.colors)
     with pytest.raises(ValueError, match="not both"):
         flat_mesh(v, f, rng.random((len(v), 3)), rng.random((len(f), 3)))
+
+
+@pytest.mark.parametrize("n", [2, 5])
+def test_vertex_normals_are_the_bincount_sums_bit_for_bit(spheres, n):
+    # Level 5 takes the compiled kernel, level 2 numpy; both must be the three
+    # bincounts of the area vectors, corner by corner, normalised.
+    v = (
+        spheres[n].vertices
+        * (1 + 0.2 * np.random.default_rng(n).random(len(spheres[n].vertices)))[:, None]
+    )
+    f = spheres[n].faces
+    weighted = _area_vectors(v, f)
+    want = np.zeros_like(v)
+    for k in range(3):
+        for axis in range(3):
+            want[:, axis] += np.bincount(f[:, k], weighted[:, axis], minlength=len(v))
+    got = vertex_normals(v, f)
+    assert np.array_equal(got, normalize(want))
+    assert np.all(np.einsum("ij,ij->i", got, v) > 0)  # outward
 
 
 @pytest.mark.parametrize("n", LEVELS)

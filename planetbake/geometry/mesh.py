@@ -196,6 +196,24 @@ def _soup_rows(
                 corner_values[j, kv + c] = face_values[i, c]
 
 
+def _vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray) -> None:
+    # sums[k, v] += (b - a) x (c - a) of every face whose corner k is v, in face
+    # order from 0.0: what np.bincount(faces[:, k], weights) adds, bit for bit.
+    for k in range(3):
+        for i in range(faces.shape[0]):
+            a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+            ux = vertices[b, 0] - vertices[a, 0]
+            uy = vertices[b, 1] - vertices[a, 1]
+            uz = vertices[b, 2] - vertices[a, 2]
+            wx = vertices[c, 0] - vertices[a, 0]
+            wy = vertices[c, 1] - vertices[a, 1]
+            wz = vertices[c, 2] - vertices[a, 2]
+            v = faces[i, k]
+            sums[k, v, 0] += uy * wz - uz * wy
+            sums[k, v, 1] += uz * wx - ux * wz
+            sums[k, v, 2] += ux * wy - uy * wx
+
+
 # Compiled on first use (numba, cached on disk) for many float64 rows, the
 # bake's case; the numpy formulas serve small arrays (no numba start-up for
 # them) and other dtypes and shapes, with the same bits. Bounds checked: a bad
@@ -205,6 +223,7 @@ _normalize_kernel = LazyKernel(_normalize_rows, **_JIT)
 _face_normals_kernel = LazyKernel(_face_normals_rows, **_JIT)
 _corner_kernel = LazyKernel(_corner_rows, **_JIT)
 _soup_kernel = LazyKernel(_soup_rows, **_JIT)
+_vertex_normal_kernel = LazyKernel(_vertex_normal_sums, **_JIT)
 COMPILED_MIN_ROWS = 4096
 
 
@@ -248,6 +267,27 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         return out
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     return normalize(np.cross(b - a, c - a))
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals (n, 3) float64 of an indexed mesh.
+
+    vertices: (n, 3) float; faces: (m, 3) int. Each vertex sums the cross
+    products (b - a) x (c - a) (twice the area, along the normal) of its faces,
+    corner 0 of every face first, then corners 1 and 2, as three bincounts would.
+    """
+    if _compiled(vertices, len(faces)):
+        sums = np.zeros((3, len(vertices), 3), dtype=np.float64)
+        idx = np.ascontiguousarray(faces, dtype=np.int64)
+        _vertex_normal_kernel(np.ascontiguousarray(vertices), idx, sums)
+        return normalize((sums[0] + sums[1]) + sums[2])
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    weighted = np.cross(b - a, c - a)  # length = 2 * area
+    out = np.zeros_like(vertices)
+    for k in range(3):  # three corners, not a loop over vertices
+        for axis in range(3):
+            out[:, axis] += np.bincount(faces[:, k], weighted[:, axis], minlength=len(vertices))
+    return normalize(out)
 
 
 def flat_shade(
