@@ -7,14 +7,17 @@ temporary folder and leaves the previous good output as it was.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import shutil
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from queue import Empty, Queue
 
 from . import __version__
 from .errors import BakeError, ResourceError
@@ -35,33 +38,84 @@ class WriteResult:
     manifest: dict
 
 
-def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
-    """Every output file of ``scene`` as bytes, by relative path, sorted.
+Job = tuple[str, Scene, str]  # (format, scene, file stem)
+
+
+def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
+    """The writer calls that make every output file of ``scene``, in order.
 
     The main ``planet`` file holds the whole scene (glTF: LODs through MSFT_lod;
     USD: a 'lod' variant set). With ``output.lod_files`` the glTF formats also
     write each LOD as its own ``planet_LOD<i>`` file, for engines without MSFT_lod.
     """
-    files: dict[str, bytes] = {}
     planet = scene.node("planet")
     main = scene.subset(scene.nodes, scene.name, scene.instancers)  # not the standalone assets
+    jobs: list[Job] = []
     for fmt in preset.output.formats:
-        files.update(write(fmt, main, "planet"))
+        jobs.append((fmt, main, "planet"))
         if preset.output.lod_files and fmt in PER_LOD_FORMATS:
             for i in range(len(planet.chain)):
-                files.update(write(fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
+                jobs.append((fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
         for node in scene.standalone:
-            files.update(write(fmt, scene.subset((node,), node.name), node.name))
+            jobs.append((fmt, scene.subset((node,), node.name), node.name))
         if fmt in PER_LOD_FORMATS:
             # Each prototype on its own, LODs through MSFT_lod, for engines that
             # scatter themselves (USD already has a layer per asset in assets/).
             for proto in scene.prototypes():
-                files.update(write(fmt, scene.subset((proto,), proto.name), f"assets/{proto.name}"))
-    return dict(sorted(files.items()))
+                jobs.append((fmt, scene.subset((proto,), proto.name), f"assets/{proto.name}"))
+    return jobs
 
 
-def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -> dict:
-    """The manifest: files with sha256 and size, counts per LOD, seed, stage timings."""
+def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
+    """Every output file of ``scene`` as (relative path, bytes), as each is made.
+
+    The formats run side by side, one thread each (usd-core serialises in C++
+    without the GIL while the glTF files are encoded); every writer is a pure
+    function of its scene, so the bytes do not depend on which finishes first.
+    Files come out one writer call at a time, so a consumer that writes and
+    drops them holds a few files in memory rather than the whole bake.
+    """
+    jobs = render_jobs(scene, preset)
+    groups = list({fmt: [j for j in jobs if j[0] == fmt] for fmt, _, _ in jobs}.values())
+    if not groups:
+        return
+    done: Queue = Queue(maxsize=2)  # at most two rendered calls wait to be written
+
+    def run(group: list[Job]) -> None:
+        for job in group:
+            done.put(write(*job))
+
+    with ThreadPoolExecutor(max(1, min(len(groups) - 1, (os.cpu_count() or 1) - 1))) as pool:
+        others = [pool.submit(run, g) for g in groups[1:]]
+        try:
+            for job in groups[0]:  # the first format on this thread
+                yield from write(*job).items()
+                while not done.empty():
+                    yield from done.get().items()
+            while not all(f.done() for f in others) or not done.empty():
+                try:
+                    yield from done.get(timeout=0.05).items()
+                except Empty:
+                    for f in others:
+                        if f.done():
+                            f.result()  # a writer's error, raised here
+            for f in others:
+                f.result()
+        finally:
+            for f in others:  # let a blocked writer finish, then drop its files
+                while not f.done():
+                    with contextlib.suppress(Empty):
+                        done.get(timeout=0.05)
+
+
+def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
+    """Every output file of ``scene`` as bytes, by relative path, sorted."""
+    return dict(sorted(render_stream(scene, preset)))
+
+
+def manifest(scene: Scene, files: dict[str, tuple[int, str]], timings: dict[str, float]) -> dict:
+    """The manifest: files with size and sha256 (``files``: path -> (bytes, sha256
+    hex), listed sorted), counts per LOD, seed, stage timings."""
     planet = scene.node("planet")
     lods = [
         {"lod": i, "level": level, "vertices": m.vertex_count, "faces": m.face_count}
@@ -81,8 +135,8 @@ def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -
         "seed": scene.metadata.get("seed"),
         "instancers": instancers,
         "files": [
-            {"path": name, "bytes": len(data), "sha256": digest}
-            for (name, data), digest in zip(files.items(), _sha256_all(files), strict=True)
+            {"path": name, "bytes": size, "sha256": digest}
+            for name, (size, digest) in sorted(files.items())
         ],
         "lods": lods,
         "meshes": meshes,
@@ -90,23 +144,14 @@ def manifest(scene: Scene, files: dict[str, bytes], timings: dict[str, float]) -
     }
 
 
-def _workers(files: dict[str, bytes]) -> int:
-    """Threads for hashing and writing ``files``: hashlib and file writes release
-    the GIL, so large files go about twice as fast on two cores."""
-    return max(1, min(len(files), os.cpu_count() or 1, 4))
-
-
-def _sha256_all(files: dict[str, bytes]) -> list[str]:
-    """sha256 hex digests of the values of ``files``, in order (on threads)."""
-    with ThreadPoolExecutor(_workers(files)) as pool:
-        return list(pool.map(lambda data: hashlib.sha256(data).hexdigest(), files.values()))
-
-
-def _write_synced(path: Path, data: bytes) -> None:
+def _write_synced(path: Path, data: bytes) -> tuple[int, str]:
+    """Write, flush and fsync ``data`` to ``path``; its (size, sha256 hex)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
         f.write(data)
         f.flush()
         os.fsync(f.fileno())
+    return len(data), hashlib.sha256(data).hexdigest()
 
 
 def check_output_root(out_root: str | Path) -> Path:
@@ -127,8 +172,22 @@ def check_output_root(out_root: str | Path) -> Path:
     return root
 
 
-def commit_folder(files: dict[str, bytes], target: Path) -> None:
-    """Write ``files`` into ``target`` atomically (temporary folder, then renames)."""
+Finish = Callable[[dict[str, tuple[int, str]]], dict[str, bytes]]
+
+
+def commit_folder(
+    files: Iterable[tuple[str, bytes]] | dict[str, bytes],
+    target: Path,
+    finish: Finish | None = None,
+) -> dict[str, tuple[int, str]]:
+    """Write ``files`` into ``target`` atomically (temporary folder, then renames).
+
+    files: (relative path, bytes) pairs, or a dict of them; each is written,
+    synced and hashed on a thread as it arrives and then dropped, so a stream
+    of files never has to be in memory at once. finish: called with every
+    file's (size, sha256) once all are written, returns the last files (the
+    manifest). Returns (size, sha256) by path, the last files included.
+    """
     parent = target.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -139,18 +198,31 @@ def commit_folder(files: dict[str, bytes], target: Path) -> None:
     except OSError as exc:
         raise ResourceError(f"{parent}: cannot write output: {exc.strerror}") from None
     old: Path | None = None
+    records: dict[str, tuple[int, str]] = {}
     try:
-        for folder in sorted({(tmp / name).parent for name in files}):
-            folder.mkdir(parents=True, exist_ok=True)
-        # Written and synced on threads; the first failure (or interrupt) is
-        # raised here once every started write has ended.
-        with ThreadPoolExecutor(_workers(files)) as pool:
+        pairs = files.items() if isinstance(files, dict) else files
+        # Written on threads (file writes and hashlib release the GIL): about
+        # twice as fast on two cores. At most ``workers`` writes wait, so memory
+        # holds a few files; the first failure (or interrupt) is raised here.
+        workers = max(1, min(os.cpu_count() or 1, 4))
+        with ThreadPoolExecutor(workers) as pool:
+            pending: dict[str, Future] = {}
             try:
-                for _ in pool.map(lambda it: _write_synced(tmp / it[0], it[1]), files.items()):
-                    pass
+                for name, data in pairs:
+                    if name in records or name in pending:
+                        raise ValueError(f"{name}: written twice")
+                    pending[name] = pool.submit(_write_synced, tmp / name, data)
+                    del data
+                    while len(pending) > workers:
+                        first = next(iter(pending))
+                        records[first] = pending.pop(first).result()
+                for name, future in pending.items():
+                    records[name] = future.result()
             except BaseException:
                 pool.shutdown(cancel_futures=True)  # the files not started stay unwritten
                 raise
+        for name, data in (finish(dict(records)) if finish is not None else {}).items():
+            records[name] = _write_synced(tmp / name, data)
         if target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
             os.rename(target, old / "previous")
@@ -166,6 +238,7 @@ def commit_folder(files: dict[str, bytes], target: Path) -> None:
         raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+    return records
 
 
 def write_outputs(
@@ -174,12 +247,17 @@ def write_outputs(
     """Write every file of ``scene`` and its manifest to ``out_root/<preset name>/``."""
     import time
 
-    t0 = time.perf_counter()
-    files = render_files(scene, preset)
     timings = dict(timings or {})
-    timings["write"] = time.perf_counter() - t0
-    man = manifest(scene, files, timings)
-    files[MANIFEST] = json.dumps(man, indent=2).encode() + b"\n"
     target = check_output_root(out_root) / scene.name
-    commit_folder(files, target)
-    return WriteResult(target, tuple(files), man)
+    made: dict = {}
+
+    def finish(records: dict[str, tuple[int, str]]) -> dict[str, bytes]:
+        # Rendering and writing overlap: "write" is the time until the last file is on disk.
+        timings["write"] = time.perf_counter() - t0
+        made["manifest"] = manifest(scene, records, timings)
+        return {MANIFEST: json.dumps(made["manifest"], indent=2).encode() + b"\n"}
+
+    t0 = time.perf_counter()
+    records = commit_folder(render_stream(scene, preset), target, finish)
+    names = sorted(n for n in records if n != MANIFEST)
+    return WriteResult(target, (*names, MANIFEST), made["manifest"])

@@ -137,3 +137,41 @@ def test_gltf_format_writes_json_and_bin(tmp_path: Path) -> None:
     assert {"planet.gltf", "planet.bin", "planet_LOD0.gltf", "planet_LOD0.bin"} <= names
     doc = json.loads((tmp_path / "default" / "planet.gltf").read_text())
     assert doc["buffers"][0]["uri"] == "planet.bin"
+
+
+def test_a_writer_failing_mid_stream_keeps_previous_output(tmp_path: Path, monkeypatch) -> None:
+    # Files are written as they are rendered: a writer that fails after others
+    # have reached the temporary folder must still leave the old bake as it was.
+    folder = _bake(tmp_path)
+    before = tree(folder)
+    real = output.write
+
+    def usd_fails(fmt, scene, stem):
+        if fmt == "usdc" and stem.startswith("planet"):
+            raise RuntimeError("usd writer broke")
+        return real(fmt, scene, stem)
+
+    monkeypatch.setattr(output, "write", usd_fails)
+    result = run_cli("build", "--preset", "earthlike", "--lod", "3", "-o", str(tmp_path), "-q")
+    assert result.exit_code == 1
+    assert "usd writer broke" in result.stderr
+    assert tree(folder) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["earthlike"]
+
+
+def test_commit_folder_streams_and_records_every_file(tmp_path: Path) -> None:
+    files = [("a.bin", b"x" * 10), ("sub/b.bin", b"y" * 3), ("c.bin", b"")]
+    seen = {}
+
+    def finish(records):
+        seen.update(records)
+        return {"last.txt": json.dumps(sorted(records)).encode()}
+
+    records = output.commit_folder(iter(files), tmp_path / "out", finish)
+    want = {name: (len(data), hashlib.sha256(data).hexdigest()) for name, data in files}
+    assert seen == want
+    assert records == {**want, "last.txt": records["last.txt"]}
+    assert tree(tmp_path / "out") == {**dict(files), "last.txt": b'["a.bin", "c.bin", "sub/b.bin"]'}
+    with pytest.raises(ValueError, match="written twice"):
+        output.commit_folder(iter([("a", b"1"), ("a", b"2")]), tmp_path / "dup")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
