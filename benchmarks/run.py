@@ -33,8 +33,10 @@ once before anything is timed; section 7 reports what that costs.
    temporary folder, beside ``benchmarks/naive_planet.py`` (trimesh icosphere,
    pyfastnoiselite ridged noise, vertex colours, trimesh's glb export; one
    mesh, one file), and the default preset cut down to that scope (one smooth
-   LOD, no ocean or decorations, glb only). In this process (best of 3,
-   interleaved, with the default bake's stage seconds) and as fresh processes
+   LOD, no ocean or decorations, glb only), and beside writing the default
+   bake's files alone (rendered beforehand, then ``output.commit_folder``:
+   write, fsync, sha256), the floor under any bake of that output. In this
+   process (best of 3, interleaved, with the default bake's stage seconds) and as fresh processes
    (``planetbake build`` and ``python benchmarks/naive_planet.py``: wall time
    and peak resident memory).
 6. Memory per level (default 6, 7, 8, 9; ``--memory-levels 6 7 8 9 10`` adds
@@ -87,7 +89,7 @@ import planetbake
 from planetbake.geometry.icosphere import MAX_LEVEL, counts, icosphere_levels
 from planetbake.noise import FRACTALS, perlin3
 from planetbake.noise.fractal import FractalParams
-from planetbake.output import write_outputs
+from planetbake.output import commit_folder, render_files, write_outputs
 from planetbake.pipeline import bake, planet_mesh
 from planetbake.preset import Preset
 from planetbake.preset.loader import with_overrides
@@ -419,14 +421,24 @@ def bench_end_to_end(level: int = E2E_LEVEL) -> dict:
             (root / "naive.glb").write_bytes(data)
             return {"files": 1, "bytes": len(data)}
 
+        # The floor under any bake of this output: its files, already in
+        # memory, written, synced and hashed (commit_folder), nothing made.
+        files = render_files(bake(preset), preset)
+
+        def write_only() -> dict:
+            commit_folder(files, root / "write-only" / preset.name)
+            return {"files": len(files), "bytes": sum(len(d) for d in files.values())}
+
         times, parts = interleaved_best(
             {
                 "planetbake": run(preset, "default"),
                 "like_for_like": run(small, "like-for-like"),
                 "naive": naive,
+                "write_only": write_only,
             },
             E2E_REPEATS,
         )
+        files.clear()  # the bytes are no longer needed
         fresh = {
             "planetbake": probe(
                 planetbake_command("build", "--lod", str(level), "-o", str(root / "cli"), "-q")
@@ -451,6 +463,7 @@ def bench_end_to_end(level: int = E2E_LEVEL) -> dict:
             **{name: {"seconds": t, **parts[name]} for name, t in times.items()},
             "ratio_naive_over_planetbake": times["naive"] / times["planetbake"],
             "ratio_naive_over_like_for_like": times["naive"] / times["like_for_like"],
+            "ratio_naive_over_write_only": times["naive"] / times["write_only"],
         },
         "fresh_process": {
             **fresh,
@@ -799,6 +812,7 @@ def e2e_rows(e2e: dict) -> tuple[list[str], list[list[str]]]:
         f"(LODs {', '.join(map(str, e2e['lods']))}; " + " + ".join(e2e["formats"]) + ")",
         "like_for_like": "planetbake, like for like (one smooth LOD, glb only)",
         "naive": "naive_planet.py (trimesh + pyfastnoiselite, one glb)",
+        "write_only": "writing the default bake's files only (already in memory)",
     }
     inside, fresh = e2e["in_process"], e2e["fresh_process"]
     rows = []
