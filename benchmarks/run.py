@@ -113,6 +113,12 @@ POINT_SPREAD = 50.0  # points uniform in [-POINT_SPREAD, POINT_SPREAD]^3
 POINTS_SEED = 0  # numpy default_rng seed of the points
 NOISE_SEED = 1  # planetbake permutation seed and FastNoiseLite seed
 NOISE_REPEATS = 9
+# The thread scaling again on a terrain-sized call: LOD 8's fractal sum is
+# 655,362 vertices x 12 octaves, about 8 M evaluations per kernel call. At 1 M
+# points a call takes about 12 ms, and waking the second thread on this shared
+# VM costs anything from nothing to several ms. Measured into a reused output.
+LARGE_NOISE_POINTS = 8_000_000
+LARGE_NOISE_REPEATS = 3
 FRACTAL_OCTAVES = 8
 FRACTAL_REPEATS = 5
 E2E_REPEATS = 3
@@ -300,6 +306,16 @@ def bench_noise(points: np.ndarray, scalar_points: int = SCALAR_POINTS) -> dict:
 
     t_scalar, scalar_values = best_of(scalar_loop, 3)
 
+    large = noise_points(LARGE_NOISE_POINTS)
+    # Into one reused output: a fresh 64 MB array costs more in page faults
+    # (serialised across threads on this VM) than the noise does.
+    big = functools.partial(perlin3, large, perm, np.empty(LARGE_NOISE_POINTS))
+    t_large, _ = interleaved_best(
+        {"one": on_threads(1, big), "all": on_threads(cores, big)}, LARGE_NOISE_REPEATS
+    )
+    numba.set_num_threads(cores)
+    del large
+
     one = _throughput(n, times["one"], values["one"])
     one["threads"] = 1
     every = _throughput(n, times["all"], values["all"])
@@ -315,6 +331,12 @@ def bench_noise(points: np.ndarray, scalar_points: int = SCALAR_POINTS) -> dict:
         "pyfastnoiselite_perlin": fast,
         "noise_pnoise3_loop": scalar,
         "thread_scaling": times["one"] / times["all"],
+        "thread_scaling_large": {
+            "points": LARGE_NOISE_POINTS,
+            "one_thread_seconds": t_large["one"],
+            "all_threads_seconds": t_large["all"],
+            "scaling": t_large["one"] / t_large["all"],
+        },
         "all_cores_over_pyfastnoiselite": every["samples_per_second"] / fast["samples_per_second"],
     }
 
@@ -757,7 +779,9 @@ def noise_rows(noise: dict) -> tuple[list[str], list[list[str]]]:
 
 def noise_line(noise: dict) -> str:
     return (
-        f"All cores / one thread: x{noise['thread_scaling']:.2f}; all cores / pyfastnoiselite: "
+        f"All cores / one thread: x{noise['thread_scaling']:.2f} on 1 M points, "
+        f"x{noise['thread_scaling_large']['scaling']:.2f} on "
+        f"{noise['thread_scaling_large']['points'] / 1e6:.0f} M; all cores / pyfastnoiselite: "
         f"{noise['all_cores_over_pyfastnoiselite']:.2f} (load average {noise['load_average']})."
     )
 

@@ -721,3 +721,14 @@ def test_jit_survives_a_corrupt_cache(tmp_path):
     healed = jit(module.plus_one)
     assert healed(np.ones(1)).tolist() == [2.0]
     assert sum(healed.stats.cache_hits.values()) == 1  # the index was rewritten
+
+
+def test_perlin3_into_a_given_array_is_the_same_noise() -> None:
+    pts = np.random.default_rng(4).uniform(-20, 20, size=(5000, 3))
+    perm = rng.permutation(9, "out")
+    buf = np.full(5000, np.nan)
+    assert perlin3(pts, perm, buf) is buf
+    assert buf.tobytes() == perlin3(pts, perm).tobytes()
+    for bad in (np.empty(4999), np.empty(5000, np.float32), np.empty(10000)[::2]):
+        with pytest.raises(ValueError, match="out must be"):
+            perlin3(pts, perm, bad)

@@ -36,17 +36,23 @@ def as_points(points: np.ndarray) -> np.ndarray:
     return pts
 
 
-def perlin3(points: np.ndarray, perm: np.ndarray) -> np.ndarray:
+def perlin3(points: np.ndarray, perm: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Improved Perlin noise at ``points``.
 
     points: (n, 3) float64 (any units; the lattice has period 256).
     perm:   (256,) int permutation, for example ``rng.permutation(seed, name)``.
-    Returns (n,) float64 in about [-1, 1]. Large arrays use every core
-    (``numba.set_num_threads`` limits them) with the same result.
+    out:    optional (n,) float64 C-contiguous array to write into: a reused
+            buffer skips the page faults of a fresh one, which on a VM can
+            cost more than the noise itself.
+    Returns (n,) float64 in about [-1, 1] (``out`` if given). Large arrays use
+    every core (``numba.set_num_threads`` limits them) with the same result.
     """
     pts = as_points(points)
     p = doubled(perm)
-    out = np.empty(pts.shape[0], dtype=np.float64)
+    if out is None:
+        out = np.empty(pts.shape[0], dtype=np.float64)
+    elif out.shape != (pts.shape[0],) or out.dtype != np.float64 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a contiguous ({pts.shape[0]},) float64 array")
     from . import _kernels
 
     _kernels.perlin(pts, p, out)
