@@ -7,7 +7,6 @@ temporary folder and leaves the previous good output as it was.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import os
@@ -17,7 +16,6 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from queue import Empty, Queue
 
 from . import __version__
 from .errors import BakeError, ResourceError
@@ -69,43 +67,26 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
 def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
     """Every output file of ``scene`` as (relative path, bytes), as each is made.
 
-    The formats run side by side, one thread each (usd-core serialises in C++
-    without the GIL while the glTF files are encoded); every writer is a pure
-    function of its scene, so the bytes do not depend on which finishes first.
-    Files come out one writer call at a time, so a consumer that writes and
-    drops them holds a few files in memory rather than the whole bake.
+    The formats run side by side: the one with the most writer calls (glTF,
+    with its per-LOD and per-asset files) on this thread, file by file, the
+    others on their own threads (usd-core serialises in C++ without the GIL).
+    Every writer is a pure function of its scene, so the bytes do not depend
+    on which finishes first. A consumer that writes and drops each file holds
+    a few files in memory rather than the whole bake.
     """
     jobs = render_jobs(scene, preset)
     groups = list({fmt: [j for j in jobs if j[0] == fmt] for fmt, _, _ in jobs}.values())
+    groups.sort(key=len, reverse=True)  # stable: ties keep the preset's order
     if not groups:
         return
-    done: Queue = Queue(maxsize=2)  # at most two rendered calls wait to be written
-
-    def run(group: list[Job]) -> None:
-        for job in group:
-            done.put(write(*job))
-
-    with ThreadPoolExecutor(max(1, min(len(groups) - 1, (os.cpu_count() or 1) - 1))) as pool:
-        others = [pool.submit(run, g) for g in groups[1:]]
-        try:
-            for job in groups[0]:  # the first format on this thread
-                yield from write(*job).items()
-                while not done.empty():
-                    yield from done.get().items()
-            while not all(f.done() for f in others) or not done.empty():
-                try:
-                    yield from done.get(timeout=0.05).items()
-                except Empty:
-                    for f in others:
-                        if f.done():
-                            f.result()  # a writer's error, raised here
-            for f in others:
-                f.result()
-        finally:
-            for f in others:  # let a blocked writer finish, then drop its files
-                while not f.done():
-                    with contextlib.suppress(Empty):
-                        done.get(timeout=0.05)
+    workers = max(1, min(len(groups) - 1, (os.cpu_count() or 1) - 1))
+    with ThreadPoolExecutor(workers) as pool:
+        others = [pool.submit(lambda g=g: [write(*job) for job in g]) for g in groups[1:]]
+        for job in groups[0]:
+            yield from write(*job).items()
+        for future in others:
+            for files in future.result():
+                yield from files.items()
 
 
 def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
