@@ -511,7 +511,7 @@ def bench_decorations(level: int = 7, repeats: int = 3) -> dict:
     scene = bake(preset)
     surface = scene.node("planet").mesh.triangles().astype(np.float64)
     top = float(np.sqrt((surface**2).sum(-1)).max())
-    seconds, instancers = best_of(lambda: decorate(preset, surface, top), repeats)
+    seconds, instancers = best_of(lambda: decorate(preset, surface, top, level), repeats)
     return {
         "level": level,
         "faces": int(surface.shape[0]),
