@@ -132,27 +132,6 @@ def _face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray)
         out[i, 2] = nz / length
 
 
-def _corner_rows(
-    vertices: np.ndarray,
-    faces: np.ndarray,
-    normals: np.ndarray,
-    values: np.ndarray,
-    positions: np.ndarray,
-    corner_normals: np.ndarray,
-    corner_values: np.ndarray,
-) -> None:
-    # Row 3i + k: vertices[faces[i, k]], normals[i] and values[faces[i, k]].
-    for i in range(faces.shape[0]):
-        for k in range(3):
-            j = 3 * i + k
-            v = faces[i, k]
-            for c in range(3):
-                positions[j, c] = vertices[v, c]
-                corner_normals[j, c] = normals[i, c]
-            for c in range(values.shape[1]):
-                corner_values[j, c] = values[v, c]
-
-
 def _soup_rows(
     vertices: np.ndarray,
     faces: np.ndarray,
@@ -162,9 +141,10 @@ def _soup_rows(
     normals: np.ndarray,
     corner_values: np.ndarray,
 ) -> None:
-    # flat_shade and make_mesh in one pass, straight into the float32 arrays:
-    # row 3i + k gets vertices[faces[i, k]], face normal i (as _face_normals_rows
-    # computes it), then vertex_values[faces[i, k]] and face_values[i] side by side.
+    # Row 3i + k of the soup: vertices[faces[i, k]], face normal i (as
+    # _face_normals_rows computes it), then vertex_values[faces[i, k]] and
+    # face_values[i] side by side; the outputs are float64 (flat_shade) or
+    # float32 (flat_mesh, straight into the arrays make_mesh keeps).
     kv = vertex_values.shape[1]
     for i in range(faces.shape[0]):
         a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
@@ -221,7 +201,6 @@ def _vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarra
 _JIT = {"fastmath": False, "error_model": "numpy", "boundscheck": True}
 _normalize_kernel = LazyKernel(_normalize_rows, **_JIT)
 _face_normals_kernel = LazyKernel(_face_normals_rows, **_JIT)
-_corner_kernel = LazyKernel(_corner_rows, **_JIT)
 _soup_kernel = LazyKernel(_soup_rows, **_JIT)
 _vertex_normal_kernel = LazyKernel(_vertex_normal_sums, **_JIT)
 COMPILED_MIN_ROWS = 4096
@@ -309,7 +288,7 @@ def flat_shade(
         positions = np.empty((3 * m, 3), dtype=np.float64)
         normals = np.empty((3 * m, 3), dtype=np.float64)
         values = np.empty((3 * m, vals.shape[1]), dtype=np.float64)
-        _corner_kernel(v, idx, face_normals(v, idx), vals, positions, normals, values)
+        _soup_kernel(v, idx, vals, np.zeros((m, 0)), positions, normals, values)
         return positions, normals, None if vertex_values is None else values
     flat_idx = faces.reshape(-1)
     positions = vertices[flat_idx]
