@@ -12,8 +12,6 @@ from functools import cached_property
 
 import numpy as np
 
-from .._jit import LazyKernel
-
 
 @dataclass(frozen=True, eq=False)
 class TriMesh:
@@ -98,111 +96,9 @@ def make_mesh(
     return TriMesh(*arrays, welded=shared)
 
 
-def _normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
-    # x*x + z*z + y*y is the order numpy's einsum("ij,ij->i") sums three
-    # products in on x86-64 (AVX2 and AVX-512), so both paths give the same bits.
-    for i in range(v.shape[0]):
-        x, y, z = v[i, 0], v[i, 1], v[i, 2]
-        length = np.sqrt(x * x + z * z + y * y)
-        if length == 0.0:
-            length = 1.0
-        out[i, 0] = x / length
-        out[i, 1] = y / length
-        out[i, 2] = z / length
-
-
-def _face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
-    # normalize(np.cross(b - a, c - a)), the same operations in the same order.
-    for i in range(faces.shape[0]):
-        a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
-        ux = vertices[b, 0] - vertices[a, 0]
-        uy = vertices[b, 1] - vertices[a, 1]
-        uz = vertices[b, 2] - vertices[a, 2]
-        wx = vertices[c, 0] - vertices[a, 0]
-        wy = vertices[c, 1] - vertices[a, 1]
-        wz = vertices[c, 2] - vertices[a, 2]
-        nx = uy * wz - uz * wy
-        ny = uz * wx - ux * wz
-        nz = ux * wy - uy * wx
-        length = np.sqrt(nx * nx + nz * nz + ny * ny)
-        if length == 0.0:
-            length = 1.0
-        out[i, 0] = nx / length
-        out[i, 1] = ny / length
-        out[i, 2] = nz / length
-
-
-def _soup_rows(
-    vertices: np.ndarray,
-    faces: np.ndarray,
-    vertex_values: np.ndarray,
-    face_values: np.ndarray,
-    positions: np.ndarray,
-    normals: np.ndarray,
-    corner_values: np.ndarray,
-) -> None:
-    # Row 3i + k of the soup: vertices[faces[i, k]], face normal i (as
-    # _face_normals_rows computes it), then vertex_values[faces[i, k]] and
-    # face_values[i] side by side; the outputs are float64 (flat_shade) or
-    # float32 (flat_mesh, straight into the arrays make_mesh keeps).
-    kv = vertex_values.shape[1]
-    for i in range(faces.shape[0]):
-        a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
-        ux = vertices[b, 0] - vertices[a, 0]
-        uy = vertices[b, 1] - vertices[a, 1]
-        uz = vertices[b, 2] - vertices[a, 2]
-        wx = vertices[c, 0] - vertices[a, 0]
-        wy = vertices[c, 1] - vertices[a, 1]
-        wz = vertices[c, 2] - vertices[a, 2]
-        nx = uy * wz - uz * wy
-        ny = uz * wx - ux * wz
-        nz = ux * wy - uy * wx
-        length = np.sqrt(nx * nx + nz * nz + ny * ny)
-        if length == 0.0:
-            length = 1.0
-        nx, ny, nz = nx / length, ny / length, nz / length
-        for k in range(3):
-            j = 3 * i + k
-            v = faces[i, k]
-            positions[j, 0] = vertices[v, 0]
-            positions[j, 1] = vertices[v, 1]
-            positions[j, 2] = vertices[v, 2]
-            normals[j, 0] = nx
-            normals[j, 1] = ny
-            normals[j, 2] = nz
-            for c in range(kv):
-                corner_values[j, c] = vertex_values[v, c]
-            for c in range(face_values.shape[1]):
-                corner_values[j, kv + c] = face_values[i, c]
-
-
-def _vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray) -> None:
-    # sums[k, v] += (b - a) x (c - a) of every face whose corner k is v, in face
-    # order from 0.0: what np.bincount(faces[:, k], weights) adds, bit for bit.
-    for k in range(3):
-        for i in range(faces.shape[0]):
-            a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
-            ux = vertices[b, 0] - vertices[a, 0]
-            uy = vertices[b, 1] - vertices[a, 1]
-            uz = vertices[b, 2] - vertices[a, 2]
-            wx = vertices[c, 0] - vertices[a, 0]
-            wy = vertices[c, 1] - vertices[a, 1]
-            wz = vertices[c, 2] - vertices[a, 2]
-            v = faces[i, k]
-            sums[k, v, 0] += uy * wz - uz * wy
-            sums[k, v, 1] += uz * wx - ux * wz
-            sums[k, v, 2] += ux * wy - uy * wx
-
-
-# Compiled on first use (numba, cached on disk) for many float64 rows, the
-# bake's case; the numpy formulas serve small arrays (no numba start-up for
-# them) and other dtypes and shapes, with the same bits. Bounds checked: a bad
-# face index raises IndexError as numpy's indexing does.
-_JIT = {"fastmath": False, "error_model": "numpy", "boundscheck": True}
-_normalize_kernel = LazyKernel(_normalize_rows, **_JIT)
-_face_normals_kernel = LazyKernel(_face_normals_rows, **_JIT)
-_soup_kernel = LazyKernel(_soup_rows, **_JIT)
-_vertex_normal_kernel = LazyKernel(_vertex_normal_sums, **_JIT)
+# The compiled kernels (geometry/_kernels.py, numba, cached on disk) serve many
+# float64 rows, the bake's case; the numpy formulas below serve small arrays (no
+# numba start-up for them) and other dtypes and shapes, with the same bits.
 COMPILED_MIN_ROWS = 4096
 
 
@@ -227,7 +123,9 @@ def normalize(v: np.ndarray) -> np.ndarray:
     v = np.ascontiguousarray(v)
     if _compiled(v, len(v)):
         out = np.empty(v.shape, dtype=np.float64)
-        _normalize_kernel(v, out)
+        from . import _kernels
+
+        _kernels.normalize_rows(v, out)
         return out
     length = np.sqrt(np.einsum("ij,ij->i", v, v))
     length[length == 0] = 1.0
@@ -242,7 +140,9 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     if _compiled(vertices, len(faces)):
         out = np.empty((len(faces), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
-        _face_normals_kernel(np.ascontiguousarray(vertices), idx, out)
+        from . import _kernels
+
+        _kernels.face_normals_rows(np.ascontiguousarray(vertices), idx, out)
         return out
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     return normalize(np.cross(b - a, c - a))
@@ -258,7 +158,9 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     if _compiled(vertices, len(faces)):
         sums = np.zeros((3, len(vertices), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
-        _vertex_normal_kernel(np.ascontiguousarray(vertices), idx, sums)
+        from . import _kernels
+
+        _kernels.vertex_normal_sums(np.ascontiguousarray(vertices), idx, sums)
         return normalize((sums[0] + sums[1]) + sums[2])
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     weighted = np.cross(b - a, c - a)  # length = 2 * area
@@ -288,7 +190,9 @@ def flat_shade(
         positions = np.empty((3 * m, 3), dtype=np.float64)
         normals = np.empty((3 * m, 3), dtype=np.float64)
         values = np.empty((3 * m, vals.shape[1]), dtype=np.float64)
-        _soup_kernel(v, idx, vals, np.zeros((m, 0)), positions, normals, values)
+        from . import _kernels
+
+        _kernels.soup_rows(v, idx, vals, np.zeros((m, 0)), positions, normals, values)
         return positions, normals, None if vertex_values is None else values
     flat_idx = faces.reshape(-1)
     positions = vertices[flat_idx]
@@ -330,5 +234,7 @@ def flat_mesh(
     normals = np.empty((3 * m, 3), dtype=np.float32)
     colors = np.empty((3 * m, width), dtype=np.float32)
     idx = np.ascontiguousarray(faces, dtype=np.int64)
-    _soup_kernel(np.ascontiguousarray(vertices), idx, *values, positions, normals, colors)
+    from . import _kernels
+
+    _kernels.soup_rows(np.ascontiguousarray(vertices), idx, *values, positions, normals, colors)
     return make_mesh(positions, normals, colors if width else None, welded=(vertices, idx))

@@ -1,0 +1,92 @@
+"""Numba kernels behind ``geometry.mesh``'s normals and flat shading; imported on first use.
+
+Bit-identical to the numpy formulas in mesh.py, which serve small arrays and
+which the tests compare against: the same IEEE basic operations in the same
+order, compiled without fastmath. Bounds checked: a bad face index raises
+IndexError, as numpy's indexing does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import jit
+
+_OPTIONS = {"fastmath": False, "error_model": "numpy", "boundscheck": True}
+_INLINE = dict(_OPTIONS, inline="always")
+
+
+@jit(**_INLINE)
+def _unit(x, y, z):
+    # x*x + z*z + y*y is the order numpy's einsum("ij,ij->i") sums three
+    # products in on x86-64 (AVX2 and AVX-512), so both paths give the same
+    # bits. A zero row stays zero.
+    length = np.sqrt(x * x + z * z + y * y)
+    if length == 0.0:
+        length = 1.0
+    return x / length, y / length, z / length
+
+
+@jit(**_INLINE)
+def _area_vector(vertices, faces, i):
+    # np.cross(b - a, c - a) of face i: twice its area, along its normal.
+    a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+    ux = vertices[b, 0] - vertices[a, 0]
+    uy = vertices[b, 1] - vertices[a, 1]
+    uz = vertices[b, 2] - vertices[a, 2]
+    wx = vertices[c, 0] - vertices[a, 0]
+    wy = vertices[c, 1] - vertices[a, 1]
+    wz = vertices[c, 2] - vertices[a, 2]
+    return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+
+
+@jit(**_OPTIONS)
+def normalize_rows(v, out):
+    """out[i] = v[i] / |v[i]| for (n, 3) rows."""
+    for i in range(v.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2] = _unit(v[i, 0], v[i, 1], v[i, 2])
+
+
+@jit(**_OPTIONS)
+def face_normals_rows(vertices, faces, out):
+    """out[i] = normalize(np.cross(b - a, c - a)) of face i."""
+    for i in range(faces.shape[0]):
+        x, y, z = _area_vector(vertices, faces, i)
+        out[i, 0], out[i, 1], out[i, 2] = _unit(x, y, z)
+
+
+@jit(**_OPTIONS)
+def soup_rows(vertices, faces, vertex_values, face_values, positions, normals, corner_values):
+    """Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
+    vertex_values[faces[i, k]] and face_values[i] side by side. The outputs are
+    float64 (flat_shade) or float32 (flat_mesh, the arrays make_mesh keeps)."""
+    kv = vertex_values.shape[1]
+    for i in range(faces.shape[0]):
+        x, y, z = _area_vector(vertices, faces, i)
+        nx, ny, nz = _unit(x, y, z)
+        for k in range(3):
+            j = 3 * i + k
+            v = faces[i, k]
+            positions[j, 0] = vertices[v, 0]
+            positions[j, 1] = vertices[v, 1]
+            positions[j, 2] = vertices[v, 2]
+            normals[j, 0] = nx
+            normals[j, 1] = ny
+            normals[j, 2] = nz
+            for c in range(kv):
+                corner_values[j, c] = vertex_values[v, c]
+            for c in range(face_values.shape[1]):
+                corner_values[j, kv + c] = face_values[i, c]
+
+
+@jit(**_OPTIONS)
+def vertex_normal_sums(vertices, faces, sums):
+    """sums[k, v] += the area vector of every face whose corner k is v, in face
+    order from 0.0: what np.bincount(faces[:, k], weights) adds, bit for bit."""
+    for k in range(3):
+        for i in range(faces.shape[0]):
+            x, y, z = _area_vector(vertices, faces, i)
+            v = faces[i, k]
+            sums[k, v, 0] += x
+            sums[k, v, 1] += y
+            sums[k, v, 2] += z
