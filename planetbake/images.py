@@ -54,3 +54,60 @@ def encode_png(rgb: np.ndarray) -> bytes:
         + chunk(b"IDAT", zlib.compress(rows.tobytes(), 9))
         + chunk(b"IEND", b"")
     )
+
+
+MAX_PIXELS = 64 * 1024 * 1024  # 8192 x 8192: the largest albedo size, and 256 MiB as RGBA8
+
+
+def decode_image(data: bytes, *, max_pixels: int = MAX_PIXELS) -> tuple[str, int, int]:
+    """(mime type, width, height) of a PNG or JPEG after decoding every pixel of it.
+
+    Raises ValueError naming what is wrong: not a PNG or JPEG, a header whose
+    size exceeds ``max_pixels`` (checked before any pixel is decoded), or data
+    that is truncated or corrupt. Pillow does the decoding; it is imported
+    here so that commands that read no image never load it.
+    """
+    found = image_size(data)
+    if found is None:
+        raise ValueError("is not a PNG or JPEG image")
+    mime, w, h = found
+    if w * h > max_pixels:
+        raise ValueError(f"is {w} x {h} pixels, over the limit of {max_pixels:,} pixels")
+    if mime == "image/png":
+        _check_png_chunks(data)
+    import io
+    import warnings
+
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # Pillow warns, rather than fails, on some damage
+            with Image.open(io.BytesIO(data), formats=["PNG", "JPEG"]) as img:
+                if img.size != (w, h):
+                    raise ValueError("its header and its decoder disagree on its size")
+                img.load()
+    except ValueError:
+        raise
+    except (OSError, SyntaxError, Image.DecompressionBombError, Warning) as exc:
+        raise ValueError(f"does not decode: {exc}") from None
+    return mime, w, h
+
+
+def _check_png_chunks(data: bytes) -> None:
+    """ValueError unless ``data`` is PNG chunks with good CRCs, ending in IEND."""
+    offset = len(PNG_MAGIC)
+    while True:
+        if offset + 12 > len(data):
+            raise ValueError("is truncated (no IEND chunk)")
+        (length,) = struct.unpack_from(">I", data, offset)
+        tag = data[offset + 4 : offset + 8]
+        end = offset + 12 + length
+        if end > len(data):
+            raise ValueError(f"is truncated inside its {tag.decode('latin-1')!r} chunk")
+        (crc,) = struct.unpack_from(">I", data, end - 4)
+        if zlib.crc32(data[offset + 4 : end - 4]) & 0xFFFFFFFF != crc:
+            raise ValueError(f"has a bad checksum on its {tag.decode('latin-1')!r} chunk")
+        if tag == b"IEND":
+            return
+        offset = end
