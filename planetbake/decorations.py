@@ -23,7 +23,7 @@ from .assets.rings import RingParams, ring_instances
 from .assets.transforms import Instances
 from .preset.model import Preset, RockLayer, TreeLayer
 from .rng import generator
-from .scene import Instancer, MeshNode, make_instancer
+from .scene import Instancer, MeshNode, Role, make_instancer
 from .terrain.height import heights, sea_altitude
 
 
@@ -73,7 +73,8 @@ def _ground(
 
 
 def _instancer(name: str, protos: tuple[MeshNode, ...], parts: list[Instances],
-               offsets: list[int], scale: float = 1.0) -> Instancer | None:  # fmt: skip
+               offsets: list[int], scale: float = 1.0,
+               role: Role = Role.GROUND) -> Instancer | None:  # fmt: skip
     """One Instancer from several layers' Instances (prototype indices offset)."""
     if not parts or sum(p.count for p in parts) == 0:
         return None
@@ -84,6 +85,7 @@ def _instancer(name: str, protos: tuple[MeshNode, ...], parts: list[Instances],
         np.concatenate([p.positions for p in parts]) * scale,
         np.concatenate([p.rotations for p in parts]),
         np.concatenate([p.scales for p in parts]) * scale,
+        role,
     )
 
 
@@ -130,7 +132,7 @@ def decorate(
                                   size=c.size * r, clearance=0.04 * r,
                                   altitude_jitter=0.03 * r)  # fmt: skip
         placed = place_clouds(params, preset.seed, len(clouds), terrain_top)
-        if (inst := _instancer("clouds", clouds, [placed], [0])) is not None:
+        if (inst := _instancer("clouds", clouds, [placed], [0], role=Role.AIRBORNE)) is not None:
             out.append(inst)
 
     if preset.ring.enabled:
@@ -140,6 +142,8 @@ def decorate(
                             thickness=g.thickness, tilt=g.tilt, size_range=g.size_range,
                             size_exponent=g.size_exponent)  # fmt: skip
         placed = ring_instances(params, generator(preset.seed, "rings", 0), len(rocks))
-        if (inst := _instancer("ring", rocks, [placed], [0], preset.planet.radius)) is not None:
+        if (
+            inst := _instancer("ring", rocks, [placed], [0], preset.planet.radius, Role.RING)
+        ) is not None:
             out.append(inst)
     return tuple(out)

@@ -21,7 +21,7 @@ from .geometry.uv import with_uvs
 from .materials import Material, Texture, resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
-from .scene import Instancer, MeshNode, Scene
+from .scene import Instancer, MeshNode, Role, Scene
 from .terrain.height import altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
 from .texturing.albedo import bake_albedo
@@ -170,7 +170,9 @@ def _stage_albedo(preset: Preset, st: BakeState) -> None:
     mesh, png = bake_albedo(sphere.vertices * alt[:, None], sphere.faces, corner_rgb, cfg.size)
     material = albedo_material(st.materials[preset.assign.terrain], png)
     st.materials[material.name] = material
-    st.standalone.append(MeshNode("planet_albedo", mesh, material.name, levels=(level,)))
+    st.standalone.append(
+        MeshNode("planet_albedo", mesh, material.name, levels=(level,), role=Role.ALBEDO)
+    )
 
 
 def _stage_assemble(preset: Preset, st: BakeState) -> None:
@@ -181,10 +183,19 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         lods=tuple(st.planet_lods[1:]),
         coverage=screen_coverage(preset.planet.lods) if len(st.planet_lods) > 1 else (),
         levels=tuple(preset.planet.lods),
+        role=Role.PLANET,
     )
     nodes = [planet]
     if st.ocean is not None:
-        nodes.append(MeshNode("ocean", st.ocean, preset.assign.ocean, levels=(preset.ocean.level,)))
+        nodes.append(
+            MeshNode(
+                "ocean",
+                st.ocean,
+                preset.assign.ocean,
+                levels=(preset.ocean.level,),
+                role=Role.OCEAN,
+            )
+        )
     metadata = {
         "generator": f"planetbake {__version__}",
         "seed": preset.seed,

@@ -7,11 +7,27 @@ materials they name. Writers read a Scene and never generate geometry.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 
 import numpy as np
 
 from .geometry.mesh import TriMesh
 from .materials import Material
+
+
+class Role(StrEnum):
+    """What a node is for. Writers record it in the files (glTF ``extras``, USD
+    ``customData``) so that ``check``, ``preview`` and engines' import scripts
+    read roles, never node names (a species named "ringwood" is no ring)."""
+
+    PLANET = "planet"  # the terrain with its LOD chain
+    OCEAN = "ocean"  # the sea-level sphere
+    ALBEDO = "albedo"  # the UV-mapped, textured planet LOD
+    PROTOTYPE = "prototype"  # a mesh copied by an instancer
+    GROUND = "ground"  # instances standing on the surface (trees, rocks)
+    AIRBORNE = "airborne"  # instances floating above it (clouds)
+    RING = "ring"  # instances orbiting in the ring plane
+    COLLIDER = "collider"  # collision geometry, never drawn
 
 
 @dataclass(frozen=True, eq=False)
@@ -22,6 +38,7 @@ class MeshNode:
     ``mesh`` itself is LOD0. coverage: screen-coverage hint per level,
     len(lods) + 1 entries, decreasing (MSFT_lod's MSFT_screencoverage).
     levels: the subdivision level of each entry, LOD0 first (for reports).
+    role: what the node is for (a Role).
     """
 
     name: str
@@ -30,6 +47,7 @@ class MeshNode:
     lods: tuple[TriMesh, ...] = ()
     coverage: tuple[float, ...] = ()
     levels: tuple[int, ...] = ()
+    role: Role = Role.PROTOTYPE
 
     @property
     def chain(self) -> tuple[TriMesh, ...]:
@@ -44,7 +62,8 @@ class Instancer:
     prototypes: the meshes copied, each with its material (and LOD chain, which
     the standalone asset files carry); proto_indices: (n,) int32 prototype of
     each instance; positions: (n, 3) float32 in the parent's frame;
-    rotations: (n, 4) float32 unit quaternions (x, y, z, w); scales: (n, 3) float32.
+    rotations: (n, 4) float32 unit quaternions (x, y, z, w); scales: (n, 3) float32;
+    role: where the instances are (Role.GROUND, Role.AIRBORNE or Role.RING).
     """
 
     name: str
@@ -53,6 +72,7 @@ class Instancer:
     positions: np.ndarray
     rotations: np.ndarray
     scales: np.ndarray
+    role: Role = Role.GROUND
 
     @property
     def count(self) -> int:
@@ -66,6 +86,7 @@ def make_instancer(
     positions: np.ndarray,
     rotations: np.ndarray,
     scales: np.ndarray,
+    role: Role = Role.GROUND,
 ) -> Instancer:
     """An Instancer with canonical dtypes and read-only arrays."""
     arrays = [
@@ -76,7 +97,7 @@ def make_instancer(
     ]
     for a in arrays:
         a.setflags(write=False)
-    return Instancer(name, prototypes, *arrays)
+    return Instancer(name, prototypes, *arrays, role=role)
 
 
 @dataclass(frozen=True, eq=False)
