@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import __version__
-from .decorations import decorate
+from .decorations import decorate, needs_surface
 from .geometry.icosphere import Icosphere, icosphere_levels
 from .geometry.mesh import TriMesh, face_normals, flat_mesh, make_mesh, vertex_normals
 from .geometry.uv import with_uvs
@@ -126,7 +126,7 @@ def _stage_decorate(preset: Preset, st: BakeState) -> None:
     corners = (sphere.vertices * st.altitude[: len(sphere.vertices), None]).astype(np.float32)
     top = float(np.sqrt((corners.astype(np.float64) ** 2).sum(-1)).max())
     # Only ground layers stand on the surface (an indexed LOD's triangles are a copy).
-    ground = bool(preset.vegetation) or preset.rocks.enabled
+    ground = needs_surface(preset)
     surface = st.planet_lods[0].triangles() if ground else np.zeros((0, 3, 3), np.float32)
     st.instancers = list(decorate(preset, surface, top, level))
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planetbake.assets.rings import (
-    RingParams,
+    MAX_SIGMA,
     radial_cdf,
     ring_frame,
     ring_instances,
@@ -15,15 +15,26 @@ from planetbake.assets.rings import (
     sample_sizes,
 )
 from planetbake.assets.transforms import rotate
+from planetbake.layers.ring import RingLayer
 
-PARAMS = RingParams(count=20000, tilt=27.0, tilt_azimuth=40.0)
+# Saturn's main rings: C 1.24, B 1.53, Cassini Division 1.95..2.03, A to 2.27
+# with the Encke gap at 2.21 (planet radii).
+PARAMS = RingLayer(
+    edges=(1.24, 1.53, 1.95, 2.03, 2.2, 2.22, 2.27),
+    density=(0.25, 1.0, 0.0, 0.6, 0.0, 0.6),
+    count=20000,
+    tilt=27.0,
+)
+AZIMUTH = 40.0
 GAPS = [(1.95, 2.03), (2.2, 2.22)]  # Cassini Division, Encke gap
 
 
 @pytest.fixture(scope="module")
 def ring():
-    inst = ring_instances(PARAMS, 7, prototypes=4)
-    local = inst.positions.astype(np.float64) @ ring_frame(PARAMS)  # back to the ring frame
+    inst = ring_instances(PARAMS, 7, prototypes=4, tilt_azimuth=AZIMUTH)
+    local = inst.positions.astype(np.float64) @ ring_frame(
+        PARAMS.tilt, AZIMUTH
+    )  # back to the ring frame
     return inst, local
 
 
@@ -32,10 +43,10 @@ def test_dtypes_counts_deterministic(ring):
     assert inst.count == PARAMS.count
     assert inst.positions.dtype == np.float32 and inst.rotations.dtype == np.float32
     assert inst.scales.dtype == np.float32 and inst.prototypes.dtype == np.int32
-    again = ring_instances(PARAMS, 7, prototypes=4)
+    again = ring_instances(PARAMS, 7, prototypes=4, tilt_azimuth=AZIMUTH)
     assert np.array_equal(inst.positions, again.positions)
     assert np.array_equal(inst.rotations, again.rotations)
-    other = ring_instances(PARAMS, 8, prototypes=4)
+    other = ring_instances(PARAMS, 8, prototypes=4, tilt_azimuth=AZIMUTH)
     assert not np.array_equal(inst.positions, other.positions)
     assert set(np.unique(inst.prototypes)) == {0, 1, 2, 3}
 
@@ -52,17 +63,17 @@ def test_thickness_and_tilt(ring):
     _, local = ring
     z = local[:, 1]
     sigma = PARAMS.thickness
-    assert np.abs(z).max() <= PARAMS.max_sigma * sigma + 1e-6 < 5 * sigma
+    assert np.abs(z).max() <= MAX_SIGMA * sigma + 1e-6 < 5 * sigma
     assert abs(z.std() / sigma - 1.0) < 0.05
     assert abs(z.mean()) < 0.05 * sigma
     # The plane the rocks actually fill: its normal is the tilted axis.
     inst_pos = ring[0].positions.astype(np.float64)
     w, v = np.linalg.eigh(np.cov(inst_pos.T))
     normal = v[:, 0]
-    expect = ring_normal(PARAMS)
+    expect = ring_normal(PARAMS.tilt, AZIMUTH)
     assert np.degrees(np.arccos(min(1.0, abs(normal @ expect)))) < 0.2
     assert np.degrees(np.arccos(expect[1])) == pytest.approx(PARAMS.tilt, abs=1e-9)
-    frame = ring_frame(PARAMS)
+    frame = ring_frame(PARAMS.tilt, AZIMUTH)
     assert np.allclose(frame.T @ frame, np.eye(3)) and np.linalg.det(frame) == pytest.approx(1.0)
 
 
@@ -97,7 +108,7 @@ def test_radial_histogram_is_area_correct(ring):
 
 
 def test_single_annulus_is_sqrt_uniform():
-    p = RingParams(edges=(1.5, 2.5), density=(1.0,))
+    p = RingLayer(edges=(1.5, 2.5), density=(1.0,))
     r = sample_radii(p, 50000, np.random.default_rng(1))
     # Area-correct: r^2 is uniform on [r_in^2, r_out^2].
     u = (r**2 - 1.5**2) / (2.5**2 - 1.5**2)
@@ -118,7 +129,7 @@ def test_sizes_follow_the_power_law(ring):
     n = xs.size
     d = max(np.max(np.arange(1, n + 1) / n - cdf), np.max(cdf - np.arange(n) / n))
     assert d < 1.63 / np.sqrt(n) + 1e-4  # float32 scales
-    flat = sample_sizes(RingParams(size_exponent=1.0), 1000, np.random.default_rng(0))
+    flat = sample_sizes(RingLayer(size_exponent=1.0), 1000, np.random.default_rng(0))
     assert flat.min() >= lo and flat.max() <= hi
 
 
@@ -134,10 +145,10 @@ def test_rotations_unit_and_uniform(ring):
 
 def test_bad_params_raise():
     with pytest.raises(ValueError):
-        RingParams(edges=(2.0, 1.5), density=(1.0,))
+        RingLayer(edges=(2.0, 1.5), density=(1.0,))
     with pytest.raises(ValueError):
-        RingParams(edges=(1.5, 2.0, 2.5), density=(1.0,))
+        RingLayer(edges=(1.5, 2.0, 2.5), density=(1.0,))
     with pytest.raises(ValueError):
-        RingParams(density=(0.0,) * 6)
+        RingLayer(density=(0.0,) * 3)
     with pytest.raises(ValueError):
-        RingParams(size_range=(0.1, 0.01))
+        RingLayer(size_range=(0.1, 0.01))

@@ -16,23 +16,23 @@ from planetbake.assets.branching import (
     mesh_tubes,
     polyline_skeleton,
 )
-from planetbake.assets.trees import TREE_KINDS
+from planetbake.assets.trees import SPECIES
 from planetbake.assets.trees.cactus import CactusParams
 from planetbake.rng import generator
 from tests.test_assets_lod import assert_valid_mesh, mesh_hash
 
-KINDS = sorted(TREE_KINDS)
+KINDS = sorted(SPECIES)
 
 
 def test_registry_has_the_species():
-    assert {"conifer", "broadleaf", "palm", "bush", "cactus", "dead"} <= set(TREE_KINDS)
-    for name, kind in TREE_KINDS.items():
+    assert {"conifer", "broadleaf", "palm", "bush", "cactus", "dead"} <= set(SPECIES)
+    for name, kind in SPECIES.items():
         assert kind.name == name and ASSET_KINDS[name] is kind
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_deterministic_and_seed_dependent(kind):
-    fn = TREE_KINDS[kind]
+    fn = SPECIES[kind]
     a, b, c = fn(None, 7), fn(None, 7), fn(None, 8)
     assert mesh_hash(a) == mesh_hash(b)
     assert mesh_hash(a) != mesh_hash(c)
@@ -43,14 +43,14 @@ def test_deterministic_and_seed_dependent(kind):
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_valid_low_poly_and_standing_on_the_origin(kind, seed):
-    m = TREE_KINDS[kind](None, seed)
+    m = SPECIES[kind](None, seed)
     assert_valid_mesh(m)
     assert m.face_count <= 2000
     lo, hi = bounds(m)
     assert -0.02 < lo[1] <= 0.0, "base at the origin"
     assert 0.85 < hi[1] < 1.1, "height about 1"
     # The trunk's foot: on the origin, flat on y = 0 (a lean moves the crown only).
-    wood = TREE_KINDS[kind].build_skeleton(None, seed).wood
+    wood = SPECIES[kind].build_skeleton(None, seed).wood
     assert np.array_equal(wood.start[0], [0.0, 0.0, 0.0])
     ground = m.positions[m.positions[:, 1] == 0.0]
     foot = ground[np.linalg.norm(ground[:, [0, 2]], axis=1) < 0.15]
@@ -130,7 +130,7 @@ def test_tubes_are_closed_and_outward():
 
 
 def test_meshing_consumes_no_randomness_and_lods_share_the_skeleton():
-    kind = TREE_KINDS["broadleaf"]
+    kind = SPECIES["broadleaf"]
     skel = kind.build_skeleton(None, 5)
     p = kind.params()
     assert mesh_hash(kind.mesh(skel, p)) == mesh_hash(kind.mesh(skel, p))
@@ -144,7 +144,7 @@ def test_meshing_consumes_no_randomness_and_lods_share_the_skeleton():
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_lods_valid_and_same_silhouette(kind):
-    lods = TREE_KINDS[kind].lods(None, 4)
+    lods = SPECIES[kind].lods(None, 4)
     counts = [m.face_count for m in lods]
     assert counts[0] > counts[1] >= counts[2]
     b0 = bounds(lods[0])
@@ -160,16 +160,16 @@ def test_lods_valid_and_same_silhouette(kind):
 def test_cactus_arms_in_range():
     counts = set()
     for seed in range(12):
-        s = TREE_KINDS["cactus"].build_skeleton(None, seed)
+        s = SPECIES["cactus"].build_skeleton(None, seed)
         counts.add(np.unique(s.wood.branch[s.wood.level == 1]).size)
     assert counts <= {0, 1, 2, 3} and len(counts) >= 3
-    three = TREE_KINDS["cactus"].build_skeleton(CactusParams(arms=(3, 3)), 1)
+    three = SPECIES["cactus"].build_skeleton(CactusParams(arms=(3, 3)), 1)
     assert np.unique(three.wood.branch[three.wood.level == 1]).size == 3
 
 
 def test_conifer_tiers_in_range():
     for seed in range(6):
-        s = TREE_KINDS["conifer"].build_skeleton(None, seed)
+        s = SPECIES["conifer"].build_skeleton(None, seed)
         assert 3 <= np.unique(s.foliage.branch).size <= 5
         assert np.all(s.foliage.radius1 == 0)  # cones
 
@@ -182,4 +182,4 @@ def test_bad_params_raise():
     with pytest.raises(ValueError):
         CactusParams(arms=(3, 1))
     with pytest.raises(TypeError):
-        TREE_KINDS["palm"](None, "seed")
+        SPECIES["palm"](None, "seed")

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from planetbake.assets.placement import surface_point
-from planetbake.assets.rings import RingParams, ring_frame
 from planetbake.pipeline import bake
 from planetbake.preset import Preset, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
@@ -97,16 +96,19 @@ def test_ring_radii_gaps_thickness_and_tilt(default_scene) -> None:
     ring = next(i for i in scene.instancers if i.name == "ring")
     g = preset.ring
     assert ring.count == g.count
-    frame = ring_frame(RingParams(edges=g.edges, density=g.density, tilt=g.tilt))
-    local = ring.positions.astype(np.float64) @ frame  # ring plane coordinates, y = normal
-    r = np.hypot(local[:, 0], local[:, 2])
+    # The ring plane from the instances alone (their least-variance axis), not
+    # from ring_frame, so a wrong tilt in ring_frame cannot cancel out here.
+    p = ring.positions.astype(np.float64)
+    normal = np.linalg.svd(p - p.mean(axis=0), full_matrices=False)[2][-1]
+    height = p @ normal
+    r = np.sqrt(np.einsum("ij,ij->i", p, p) - height**2)
     assert r.min() >= g.edges[0] - 1e-5 and r.max() <= g.edges[-1] + 1e-5
     for lo, hi, d in zip(g.edges, g.edges[1:], g.density, strict=False):
         if d == 0:
             assert not ((r > lo + 1e-5) & (r < hi - 1e-5)).any()  # the gap stays empty
-    assert np.abs(local[:, 1]).max() <= 4.0 * g.thickness + 1e-6
-    normal = frame[:, 1]
-    assert np.degrees(np.arccos(abs(normal[1]))) == pytest.approx(g.tilt, abs=1e-6)
+    assert np.abs(height).max() <= 4.0 * g.thickness + 1e-6
+    # A fitted plane: within 0.1 degree (the rocks scatter about it by thickness).
+    assert np.degrees(np.arccos(abs(normal[1]))) == pytest.approx(g.tilt, abs=0.1)
     sizes = ring.scales[:, 0]
     assert sizes.min() >= g.size_range[0] * (1 - 1e-6) and sizes.max() <= g.size_range[1] * 1.0001
 

@@ -8,13 +8,14 @@ linear RGB colours per corner. Ground assets stand on the origin with up
 +Y and height about 1; placement scales them.
 
 Modules: ``branching`` (the one tree model), ``trees`` (species registry
-``TREE_KINDS``), ``rocks``, ``clouds``, ``lod`` (simplified levels of
+``SPECIES``), ``rocks``, ``clouds``, ``lod`` (simplified levels of
 detail), ``placement`` (blue noise, surface hits, rules, poses, clouds),
 ``rings`` (planetary ring instances), ``transforms`` (quaternions, Instances).
 """
 
 from __future__ import annotations
 
+from collections import ChainMap
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -23,18 +24,17 @@ from ..rng import generator
 from .clouds import CloudParams, cloud
 from .lod import DEFAULT_RATIOS, lod_chain
 from .rocks import RingRockParams, RockParams, ring_rock, rock
-from .trees import TREE_KINDS
+from .trees import SPECIES
 
 AssetGenerator = Callable[..., TriMesh]
 
-# Every mesh generator by kind name; trees first. A kind's name is also its
-# random stream name.
-ASSET_KINDS: dict[str, AssetGenerator] = {
-    **TREE_KINDS,
-    "rock": rock,
-    "cloud": cloud,
-    "ring_rock": ring_rock,
-}
+# Every mesh generator by kind name: a live view of the tree species registry
+# (a species registered later is an asset kind at once) and the other kinds.
+# A kind's name is also its random stream name.
+ASSET_KINDS: ChainMap[str, AssetGenerator] = ChainMap(
+    SPECIES,  # type: ignore[arg-type]
+    {"rock": rock, "cloud": cloud, "ring_rock": ring_rock},
+)
 
 # Kinds that stand on the ground keep their base's outline in every LOD.
 GROUND_BASE = 0.02
@@ -60,17 +60,17 @@ def asset_lods(
     """The LOD chain (LOD0 first) of variant ``variant`` of ``kind``.
 
     Every level is the full mesh simplified (``lod.lod_chain``); ground kinds
-    hold their base's outline, trees keep at least 48 faces (``TreeKind.lods``).
+    hold their base's outline, trees keep at least 48 faces (``Species.lods``).
     """
-    if kind in TREE_KINDS:
-        return TREE_KINDS[kind].lods(params, seed, variant, ratios)
+    if kind in SPECIES:
+        return SPECIES[kind].lods(params, seed, variant, ratios)
     mesh = ASSET_KINDS[kind](params, generator(seed, kind, variant))
     return lod_chain(mesh, ratios, keep_base=None if kind in _FLOATING else GROUND_BASE)
 
 
 __all__ = [
     "ASSET_KINDS",
-    "TREE_KINDS",
+    "SPECIES",
     "CloudParams",
     "asset_lods",
     "RingRockParams",

@@ -8,7 +8,7 @@ is exported (the terrain's own height function and the most detailed LOD):
    r / sqrt(3) cells, every active point of a batch at once.
 2. ``surface_point(triangles, dirs)``: where rays from the planet's centre
    along ``dirs`` meet a triangle mesh, exactly (Moller-Trumbore in float64).
-3. ``select(...)``: which candidates pass the rules (``PlacementRules``): above
+3. ``select(...)``: which candidates pass a ground layer's rules: above
    sea level, in an altitude band, under a slope limit, in a latitude band,
    in a moisture band, thinned by a density or cut to a count.
 4. ``instance_transforms(...)``: upright on the radial direction or aligned
@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Literal
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -35,7 +35,30 @@ from ._common import RngLike, as_rng, check_range
 from .branching import perpendicular
 from .transforms import Instances, make_instances, orient, pick_prototypes
 
+if TYPE_CHECKING:
+    from ..layers.clouds import CloudLayer
+    from ..layers.ground import Scatter
+
 MAX_GRID_CELLS = 1 << 26  # the Poisson grid's int32 cells: 256 MiB at most
+
+
+def grid_dim(min_distance: float) -> int:
+    """Cells per axis of ``poisson_sphere``'s grid for chord ``min_distance``."""
+    return int(math.ceil(2.0 / (min_distance / math.sqrt(3.0)))) + 1 + 2 * 2
+
+
+def _min_spacing() -> float:
+    """The least chord whose grid fits MAX_GRID_CELLS, rounded up to 5 decimals."""
+    d = round(MAX_GRID_CELLS ** (1 / 3))
+    while d**3 > MAX_GRID_CELLS:
+        d -= 1
+    # dim = ceil(2 sqrt(3) / r) + 5 <= d  <=>  r >= 2 sqrt(3) / (d - 5)
+    return math.ceil(2.0 * math.sqrt(3.0) / (d - 5) * 1e5) / 1e5
+
+
+# The schema's minimum for every Poisson spacing (about 0.00864), so that no
+# valid preset reaches the grid's bound: at most ~1e5 sites and 256 MiB of grid.
+MIN_SPACING = _min_spacing()
 
 # Neighbour cells of a grid of r / sqrt(3) cells that can hold a point closer
 # than r: offsets in -2..2 on each axis, minus the 8 corners (a corner cell's
@@ -51,6 +74,9 @@ _OFFSETS = np.array(
 )
 _OFFSETS = _OFFSETS[np.argsort(np.abs(_OFFSETS).max(axis=1), kind="stable")]
 _NEAR = 27
+
+# The clouds' coverage noise (frequency in cells per planet radius).
+CLOUD_NOISE = FractalParams(octaves=3, frequency=1.6)
 
 
 def spacing_for_count(n: int) -> float:
@@ -85,7 +111,7 @@ def poisson_sphere(
     g = as_rng(rng, "poisson")
     cell = r / math.sqrt(3.0)
     pad = 2
-    dim = int(math.ceil(2.0 / cell)) + 1 + 2 * pad
+    dim = grid_dim(r)
     if dim**3 > MAX_GRID_CELLS:
         raise ValueError(f"min_distance {r} is too small for the grid ({dim}^3 cells)")
     grid = np.full(dim**3, -1, dtype=np.int32)
@@ -334,38 +360,6 @@ def _sphere_point(
     return points, face, normals
 
 
-@dataclass(frozen=True)
-class PlacementRules:
-    """Where a layer of assets may stand. Heights are in the terrain's height
-    units (-1 deepest .. 1 highest, sea level ``sea_level``), angles in degrees.
-
-    height: band of height above sea level (h - sea_level); its low end is
-        also kept strictly above 0, so nothing stands under water.
-    max_slope: largest angle between the surface normal and the radial up.
-    latitude: band of |latitude| (0 equator, 90 poles) about the planet's axis.
-    moisture: band of the moisture field (a noise in [-1, 1]); the full
-        range (-1, 1) disables the test.
-    density: probability of keeping each candidate that passes (thinning).
-    count: at most this many survivors (a random subset), or None.
-    """
-
-    height: tuple[float, float] = (0.02, 2.0)
-    max_slope: float = 30.0
-    latitude: tuple[float, float] = (0.0, 90.0)
-    moisture: tuple[float, float] = (-1.0, 1.0)
-    density: float = 1.0
-    count: int | None = None
-
-    def __post_init__(self) -> None:
-        check_range("height", self.height, -2.0, 2.0)
-        check_range("latitude", self.latitude, 0.0, 90.0)
-        check_range("moisture", self.moisture, -1.0, 1.0)
-        if not 0.0 <= self.max_slope <= 180.0 or not 0.0 <= self.density <= 1.0:
-            raise ValueError("max_slope must lie in [0, 180] and density in [0, 1]")
-        if self.count is not None and self.count < 0:
-            raise ValueError("count must be >= 0")
-
-
 def slope_degrees(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Angle (n,) in degrees between surface normals (n, 3) and the radial up of points."""
     up = normalize(np.asarray(points, dtype=np.float64))
@@ -384,7 +378,7 @@ def select(
     points: np.ndarray,
     normals: np.ndarray,
     heights: np.ndarray,
-    rules: PlacementRules,
+    rules: Scatter,
     rng: np.random.Generator,
     *,
     sea_level: float = 0.0,
@@ -393,6 +387,17 @@ def select(
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
 ) -> np.ndarray:
     """Indices (m,) int64, ascending, of the candidates that pass ``rules``.
+
+    rules: a ground layer's section (``layers.ground.Scatter``, validated
+    there). Heights are in the terrain's height units (-1 deepest .. 1
+    highest, sea level ``sea_level``), angles in degrees: ``height`` is the
+    band of height above sea level (its low end kept strictly above 0, so
+    nothing stands under water); ``max_slope`` the largest angle between the
+    surface normal and the radial up; ``latitude`` the band of |latitude|
+    about ``axis``; ``moisture`` the band of the moisture field (the full
+    range (-1, 1) disables the test); ``density`` the probability of keeping
+    a candidate that passes; ``count`` at most this many survivors (a random
+    subset), or None.
 
     dirs: (n, 3) unit candidate directions. points, normals: (n, 3) their
     hits on the exported surface (``surface_point``; NaN rows are dropped).
@@ -504,7 +509,7 @@ def moisture_field(
 def scatter(
     triangles: np.ndarray,
     height_fn: Callable[[np.ndarray], np.ndarray],
-    rules: PlacementRules,
+    rules: Scatter,
     pose: InstanceRules,
     seed: int,
     name: str,
@@ -548,68 +553,51 @@ def scatter(
     )
 
 
-@dataclass(frozen=True)
-class CloudLayerParams:
-    """Clouds on a shell above the terrain (planet units; clouds: length 1 local).
-
-    spacing: least chord distance between cloud centres on the unit sphere.
-    coverage: fraction of the candidate sites that get a cloud: those where
-        the coverage noise is highest, so clouds gather in weather systems.
-    noise: the coverage fBm (frequency in cells per planet radius).
-    radius: shell radius; raised to ``terrain top + clearance`` if lower.
-    clearance: least gap between the highest terrain and a cloud's bottom.
-    altitude_jitter: clouds rise up to this much above the shell.
-    size: cloud length in planet units at scale factor 1.
-    scale_jitter: range of the random scale factor.
-    yaw_jitter: degrees a cloud's long axis strays from local east (wind).
-    prototype_weights: relative frequency of each cloud prototype, or None.
-    """
-
-    spacing: float = 0.3
-    coverage: float = 0.45
-    noise: FractalParams = field(default_factory=lambda: FractalParams(octaves=3, frequency=1.6))
-    radius: float = 1.2
-    clearance: float = 0.04
-    altitude_jitter: float = 0.03
-    size: float = 0.3
-    scale_jitter: tuple[float, float] = (0.7, 1.0)
-    yaw_jitter: float = 25.0
-    prototype_weights: tuple[float, ...] | None = None
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.coverage <= 1.0 or not 0.0 < self.spacing < 2.0:
-            raise ValueError("coverage must lie in [0, 1] and spacing in (0, 2)")
-        check_range("scale_jitter", self.scale_jitter, 0.0, 100.0)
-
-
 def place_clouds(
-    params: CloudLayerParams,
+    params: CloudLayer,
     seed: int,
     prototypes: int,
     terrain_top: float,
     *,
+    planet_radius: float = 1.0,
     name: str = "clouds",
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+    noise: FractalParams = CLOUD_NOISE,
+    clearance: float = 0.04,
+    altitude_jitter: float = 0.03,
+    scale_jitter: tuple[float, float] = (0.7, 1.0),
+    yaw_jitter: float = 25.0,
+    prototype_weights: tuple[float, ...] | None = None,
 ) -> Instances:
     """Cloud instances: bottoms on the shell, local up radial, long axis east-ish.
 
-    terrain_top: the highest altitude the terrain reaches (planet units), e.g.
-    ``terrain.height.altitude_range(...)[1]``. Streams: ``generator(seed, name,
+    params: the preset's clouds section (``layers.clouds.CloudLayer``, lengths
+    in planet radii): ``spacing`` least chord between cloud centres on the
+    unit sphere; ``coverage`` the share of sites that get a cloud, those where
+    the coverage noise ``noise`` is highest (weather systems); ``radius`` the
+    shell, raised to ``terrain_top + clearance`` if lower; ``size`` the cloud
+    length at scale factor 1. planet_radius: scene units per planet radius
+    (multiplies radius, size, clearance and altitude_jitter, the rise above
+    the shell). terrain_top: the highest altitude of the terrain, scene units.
+    scale_jitter: range of the random scale factor; yaw_jitter: degrees a
+    cloud's long axis strays from local east; prototype_weights: relative
+    frequency of each prototype, or None. Streams: ``generator(seed, name,
     "sites" | "pose")``; the coverage noise uses ``permutation(seed, name, "coverage")``.
     """
     p = params
+    r = planet_radius
     dirs = poisson_sphere(p.spacing, generator(seed, name, "sites"))
-    cover = fbm(dirs, permutation(seed, name, "coverage"), p.noise)
+    cover = fbm(dirs, permutation(seed, name, "coverage"), noise)
     m = int(round(p.coverage * dirs.shape[0]))
     keep = np.sort(np.argsort(-cover, kind="stable")[:m])
     dirs = dirs[keep]
     g = generator(seed, name, "pose")
     n = dirs.shape[0]
-    shell = max(p.radius, terrain_top + p.clearance)
-    radius = shell + p.altitude_jitter * g.uniform(size=n)
-    scale = p.size * g.uniform(p.scale_jitter[0], p.scale_jitter[1], size=n)
-    yaw = np.radians(p.yaw_jitter) * g.uniform(-1.0, 1.0, size=n)
-    protos = pick_prototypes(n, prototypes, g, p.prototype_weights)
+    shell = max(p.radius * r, terrain_top + clearance * r)
+    radius = shell + altitude_jitter * r * g.uniform(size=n)
+    scale = p.size * r * g.uniform(scale_jitter[0], scale_jitter[1], size=n)
+    yaw = np.radians(yaw_jitter) * g.uniform(-1.0, 1.0, size=n)
+    protos = pick_prototypes(n, prototypes, g, prototype_weights)
     return make_instances(
         dirs * radius[:, None],
         orient(dirs, yaw, np.asarray(axis, dtype=np.float64)),

@@ -15,7 +15,7 @@ tilted by ``tilt`` degrees about a horizontal axis at ``tilt_azimuth``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,54 +29,21 @@ from .transforms import (
     random_quaternions,
 )
 
+if TYPE_CHECKING:
+    from ..layers.ring import RingLayer
 
-@dataclass(frozen=True)
-class RingParams:
-    """A ring system, lengths in planet radii (defaults: Saturn's main rings).
-
-    edges: band boundaries, increasing (C 1.24, B 1.53, Cassini Division
-        1.95..2.03, A to 2.27 with the Encke gap at 2.21).
-    density: surface density per band, len(edges) - 1 entries; 0 = gap.
-    count: number of rocks.
-    thickness: standard deviation of the height above the ring plane.
-    max_sigma: heights are redrawn beyond this many standard deviations.
-    tilt: angle between the ring plane's normal and +Y, degrees.
-    tilt_azimuth: direction about +Y towards which the normal tilts, degrees.
-    size_range: (min, max) rock size (the local mesh is 1 across).
-    size_exponent: q of the power law dN/ds ~ s^-q (about 3 for Saturn).
-    prototype_weights: relative frequency of each rock variant, or None.
-    """
-
-    edges: tuple[float, ...] = (1.24, 1.53, 1.95, 2.03, 2.2, 2.22, 2.27)
-    density: tuple[float, ...] = (0.25, 1.0, 0.0, 0.6, 0.0, 0.6)
-    count: int = 3000
-    thickness: float = 0.01
-    max_sigma: float = 4.0
-    tilt: float = 20.0
-    tilt_azimuth: float = 0.0
-    size_range: tuple[float, float] = (0.004, 0.03)
-    size_exponent: float = 3.0
-    prototype_weights: tuple[float, ...] | None = None
-
-    def __post_init__(self) -> None:
-        e = np.asarray(self.edges, dtype=np.float64)
-        if e.size < 2 or (e <= 0).any() or (np.diff(e) <= 0).any():
-            raise ValueError(f"edges must be positive and increasing, got {self.edges}")
-        if len(self.density) != e.size - 1 or min(self.density) < 0 or max(self.density) <= 0:
-            raise ValueError("density needs len(edges) - 1 entries >= 0, not all zero")
-        lo, hi = self.size_range
-        if not 0 < lo <= hi:
-            raise ValueError(f"size_range must satisfy 0 < min <= max, got {self.size_range}")
-        if self.count < 0 or self.thickness < 0 or self.max_sigma <= 0:
-            raise ValueError("count and thickness must be >= 0, max_sigma > 0")
+# Heights are redrawn beyond this many standard deviations.
+MAX_SIGMA = 4.0
 
 
-def ring_frame(params: RingParams) -> np.ndarray:
+def ring_frame(tilt: float, tilt_azimuth: float = 0.0) -> np.ndarray:
     """Rotation (3, 3) float64 from the ring's frame (plane XZ, normal +Y) to the planet's.
 
-    Columns are the ring's x, y (normal) and z axes in planet coordinates.
+    tilt: angle between the ring plane's normal and +Y, degrees; tilt_azimuth:
+    direction about +Y towards which the normal tilts, degrees. Columns are
+    the ring's x, y (normal) and z axes in planet coordinates.
     """
-    t, az = math.radians(params.tilt), math.radians(params.tilt_azimuth)
+    t, az = math.radians(tilt), math.radians(tilt_azimuth)
     # Rodrigues about the horizontal axis h = (cos az, 0, -sin az): +Y tilts towards
     # (sin az, 0, cos az) * sin t, i.e. towards the tilt azimuth.
     h = np.array([math.cos(az), 0.0, -math.sin(az)])
@@ -84,16 +51,16 @@ def ring_frame(params: RingParams) -> np.ndarray:
     return np.eye(3) + math.sin(t) * k + (1.0 - math.cos(t)) * (k @ k)
 
 
-def ring_normal(params: RingParams) -> np.ndarray:
-    """Unit normal (3,) float64 of the tilted ring plane."""
-    return ring_frame(params)[:, 1].copy()
+def ring_normal(tilt: float, tilt_azimuth: float = 0.0) -> np.ndarray:
+    """Unit normal (3,) float64 of the tilted ring plane (``ring_frame``'s angles)."""
+    return ring_frame(tilt, tilt_azimuth)[:, 1].copy()
 
 
 def _frame_quaternion(m: np.ndarray) -> np.ndarray:
     return quat_from_frame(m[:, 0][None], m[:, 1][None])[0]
 
 
-def radial_cdf(params: RingParams, r: np.ndarray) -> np.ndarray:
+def radial_cdf(params: RingLayer, r: np.ndarray) -> np.ndarray:
     """The radial distribution function P(R <= r) (n,) for radii r (n,)."""
     e = np.asarray(params.edges, dtype=np.float64)
     rho = np.asarray(params.density, dtype=np.float64)
@@ -104,7 +71,7 @@ def radial_cdf(params: RingParams, r: np.ndarray) -> np.ndarray:
     return (cum[i] + rho[i] * (r * r - e[i] ** 2)) / cum[-1]
 
 
-def sample_radii(params: RingParams, n: int, rng: np.random.Generator) -> np.ndarray:
+def sample_radii(params: RingLayer, n: int, rng: np.random.Generator) -> np.ndarray:
     """Radii (n,) float64 from the area-correct piecewise density (two uniforms each)."""
     e = np.asarray(params.edges, dtype=np.float64)
     rho = np.asarray(params.density, dtype=np.float64)
@@ -116,7 +83,7 @@ def sample_radii(params: RingParams, n: int, rng: np.random.Generator) -> np.nda
     return np.sqrt(lo2 + rng.uniform(size=n) * (hi2 - lo2))
 
 
-def sample_sizes(params: RingParams, n: int, rng: np.random.Generator) -> np.ndarray:
+def sample_sizes(params: RingLayer, n: int, rng: np.random.Generator) -> np.ndarray:
     """Sizes (n,) from the power law dN/ds ~ s^-q truncated to size_range (inverse CDF)."""
     lo, hi = params.size_range
     q = params.size_exponent
@@ -129,19 +96,32 @@ def sample_sizes(params: RingParams, n: int, rng: np.random.Generator) -> np.nda
     return np.clip((a + u * (b - a)) ** (1.0 / (1.0 - q)), lo, hi)
 
 
-def sample_heights(params: RingParams, n: int, rng: np.random.Generator) -> np.ndarray:
+def sample_heights(
+    params: RingLayer, n: int, rng: np.random.Generator, max_sigma: float = MAX_SIGMA
+) -> np.ndarray:
     """Gaussian heights (n,) with sigma ``thickness``, redrawn beyond ``max_sigma``."""
     z = rng.normal(size=n)
-    bad = np.abs(z) > params.max_sigma
+    bad = np.abs(z) > max_sigma
     while bad.any():  # a handful of redraws: P(|z| > 4) = 6e-5
         z[bad] = rng.normal(size=int(bad.sum()))
-        bad = np.abs(z) > params.max_sigma
+        bad = np.abs(z) > max_sigma
     return z * params.thickness
 
 
-def ring_instances(params: RingParams, rng: RngLike, prototypes: int) -> Instances:
+def ring_instances(
+    params: RingLayer,
+    rng: RngLike,
+    prototypes: int,
+    *,
+    tilt_azimuth: float = 0.0,
+    prototype_weights: tuple[float, ...] | None = None,
+) -> Instances:
     """The ring's rock instances around a planet centred at the origin.
 
+    params: the preset's ring section (``layers.ring.RingLayer``: edges,
+    density, count, thickness, tilt, size_range, size_exponent, in planet
+    radii, validated there). tilt_azimuth: see ``ring_frame``.
+    prototype_weights: relative frequency of each rock variant, or None.
     rng: a Generator or an int seed (stream ``generator(seed, "rings", 0)``).
     Draws, in this order: radii, azimuths, heights, sizes, rotations, prototypes.
     Positions in planet radii; scales (n, 3) all equal to the size.
@@ -154,9 +134,9 @@ def ring_instances(params: RingParams, rng: RngLike, prototypes: int) -> Instanc
     y = sample_heights(p, n, g)
     size = sample_sizes(p, n, g)
     spin = random_quaternions(n, g)
-    protos = pick_prototypes(n, prototypes, g, p.prototype_weights)
+    protos = pick_prototypes(n, prototypes, g, prototype_weights)
     local = np.stack([r * np.cos(phi), y, r * np.sin(phi)], axis=1)
-    frame = ring_frame(p)
+    frame = ring_frame(p.tilt, tilt_azimuth)
     tilt_q = np.broadcast_to(_frame_quaternion(frame), (n, 4))
     return make_instances(
         local @ frame.T, quat_multiply(tilt_q, spin), np.repeat(size[:, None], 3, axis=1), protos

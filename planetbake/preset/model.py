@@ -9,26 +9,26 @@ from __future__ import annotations
 
 import difflib
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import (
-    BaseModel,
     BeforeValidator,
-    ConfigDict,
     Field,
     PrivateAttr,
-    Strict,
     WithJsonSchema,
+    create_model,
     field_validator,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
 
+from ..layers import LAYERS
+from ..layers import builtin as _builtin_layers  # noqa: F401  (registers the layer kinds)
+from ..layers.schema import Bool, Choice, Float, Int, MaterialName
+from ..layers.schema import Frozen as _Frozen
+from ..noise.fractal import FRACTALS
 from .colors import parse_color
 
-Float = Annotated[float, Strict(), Field(allow_inf_nan=False)]
-Int = Annotated[int, Strict()]
-Bool = Annotated[bool, Strict()]
 Color = Annotated[
     tuple[float, float, float],
     BeforeValidator(parse_color),
@@ -52,17 +52,14 @@ Shading = Literal["flat", "smooth"]
 MAX_SUBDIVISION = 14  # = geometry.icosphere.MAX_LEVEL
 
 
-class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-
 class NoiseLayer(_Frozen):
     """One fractal noise layer of the terrain height function."""
 
-    kind: Literal["fbm", "hetero", "ridged"] = Field(
+    kind: Annotated[str, Choice(lambda: FRACTALS)] = Field(
         "ridged",
-        description="fbm: plain fractal sum; hetero: Musgrave's heterogeneous multifractal "
-        "(smooth lowlands, jagged highlands); ridged: Musgrave's ridged multifractal",
+        description="A key of noise.fractal.FRACTALS. fbm: plain fractal sum; hetero: "
+        "Musgrave's heterogeneous multifractal (smooth lowlands, jagged highlands); "
+        "ridged: Musgrave's ridged multifractal",
     )
     weight: Float = Field(1.0, ge=-10, le=10, description="Weight of this layer in the sum")
     octaves: Int = Field(6, ge=1, le=16, description="Noise evaluations summed")
@@ -214,8 +211,6 @@ BUILTIN_MATERIALS: dict[str, PhongMaterial] = {
     "ring": PhongMaterial(specular=(0.1, 0.1, 0.1), shininess=6),
 }
 
-MaterialName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,63}$")]
-
 
 class MaterialDecl(_Frozen):
     """A material a preset declares: a base material, or an instance of ``base``.
@@ -246,120 +241,6 @@ class Assign(_Frozen):
     ocean: MaterialName = "ocean"
 
 
-TreeKind = Literal["conifer", "broadleaf", "palm", "bush", "cactus", "dead"]
-Range = tuple[Float, Float]
-
-
-def _ordered_range(lo: float, hi: float, name: str):
-    def check(r: tuple[float, float]) -> tuple[float, float]:
-        if not lo <= r[0] <= r[1] <= hi:
-            raise ValueError(f"{name} must satisfy {lo} <= low <= high <= {hi}, got {list(r)}")
-        return r
-
-    return check
-
-
-class _Scatter(_Frozen):
-    """Where a layer of ground assets may stand (Poisson-disk sites, then rules)."""
-
-    variants: Int = Field(3, ge=1, le=16, description="Different meshes generated for the layer")
-    size: Float = Field(0.03, gt=0, le=1, description="Instance height, in planet radii")
-    spacing: Float = Field(
-        0.05, gt=0.005, lt=2, description="Least distance between sites on the unit sphere"
-    )
-    count: Int | None = Field(
-        None, ge=0, le=200000, description="At most this many instances (None: all that pass)"
-    )
-    density: Float = Field(1.0, ge=0, le=1, description="Probability of keeping a site that passes")
-    height: Range = Field(
-        (0.02, 1.0), description="Band of height above sea level (terrain height units)"
-    )
-    max_slope: Float = Field(30.0, ge=0, le=90, description="Steepest ground, in degrees")
-    latitude: Range = Field((0.0, 90.0), description="Band of |latitude|, in degrees")
-    moisture: Range = Field((-1.0, 1.0), description="Band of the moisture noise (-1..1: any)")
-
-    _h = field_validator("height")(classmethod(lambda cls, v: _ordered_range(0, 2, "height")(v)))
-    _lat = field_validator("latitude")(
-        classmethod(lambda cls, v: _ordered_range(0, 90, "latitude")(v))
-    )
-    _m = field_validator("moisture")(
-        classmethod(lambda cls, v: _ordered_range(-1, 1, "moisture")(v))
-    )
-
-
-class TreeLayer(_Scatter):
-    """One species of tree or plant, placed by the geography."""
-
-    kind: TreeKind = Field(description="Tree kind: conifer, broadleaf, palm, bush, cactus, dead")
-    material: MaterialName = Field("foliage", description="Material (multiplies vertex colours)")
-
-
-class RockLayer(_Scatter):
-    """Rocks, aligned to the surface normal."""
-
-    enabled: Bool = True
-    size: Float = Field(0.015, gt=0, le=1, description="Rock height, in planet radii")
-    spacing: Float = Field(0.06, gt=0.005, lt=2, description="Least distance between rocks")
-    max_slope: Float = Field(60.0, ge=0, le=90, description="Steepest ground, in degrees")
-    height: Range = Field((0.0, 2.0), description="Band of height above sea level")
-    material: MaterialName = "rock"
-
-
-class CloudLayer(_Frozen):
-    """Clouds of icosphere puffs in a shell above the highest terrain."""
-
-    enabled: Bool = True
-    variants: Int = Field(4, ge=1, le=16)
-    spacing: Float = Field(0.3, gt=0.02, lt=2, description="Least distance between cloud centres")
-    coverage: Float = Field(0.45, ge=0, le=1, description="Share of sites with a cloud")
-    radius: Float = Field(1.22, gt=1, le=4, description="Shell radius, in planet radii")
-    size: Float = Field(0.16, gt=0, le=2, description="Cloud length, in planet radii")
-    material: MaterialName = "cloud"
-
-
-class RingLayer(_Frozen):
-    """A ring of instanced rocks: a piecewise radial density with gaps."""
-
-    enabled: Bool = False
-    variants: Int = Field(4, ge=1, le=16)
-    edges: tuple[Float, ...] = Field(
-        (1.5, 1.75, 1.82, 2.2), min_length=2, max_length=33,
-        description="Band edges in planet radii, increasing",
-    )  # fmt: skip
-    density: tuple[Float, ...] = Field(
-        (1.0, 0.0, 0.7), min_length=1, max_length=32,
-        description="Relative surface density per band (0: a gap), len(edges) - 1 entries",
-    )  # fmt: skip
-    count: Int = Field(3000, ge=1, le=200000, description="Number of ring rocks")
-    thickness: Float = Field(0.01, ge=0, le=1, description="Gaussian sigma, in planet radii")
-    tilt: Float = Field(20.0, ge=-90, le=90, description="Ring plane tilt, in degrees")
-    size_range: Range = Field((0.004, 0.03), description="Rock diameters, in planet radii")
-    size_exponent: Float = Field(3.0, gt=0, le=10, description="Power-law exponent of sizes")
-    material: MaterialName = "ring"
-
-    @model_validator(mode="after")
-    def _bands(self) -> RingLayer:
-        e = self.edges
-        if any(b <= a for a, b in zip(e, e[1:], strict=False)) or e[0] <= 0:
-            raise ValueError(f"edges must be positive and increasing, got {list(e)}")
-        if len(self.density) != len(e) - 1:
-            raise ValueError(f"density needs {len(e) - 1} entries (one per band)")
-        if not any(d > 0 for d in self.density) or any(d < 0 for d in self.density):
-            raise ValueError("density must be >= 0 with at least one band above 0")
-        if not 0 < self.size_range[0] <= self.size_range[1]:
-            raise ValueError("size_range must satisfy 0 < low <= high")
-        return self
-
-
-def _default_vegetation() -> tuple[TreeLayer, ...]:
-    return (
-        TreeLayer(kind="palm", height=(0.0, 0.12), latitude=(0, 35), size=0.035, spacing=0.08),
-        TreeLayer(kind="broadleaf", height=(0.05, 0.45), latitude=(0, 60), size=0.035),
-        TreeLayer(kind="conifer", height=(0.3, 0.75), latitude=(20, 80), size=0.04),
-        TreeLayer(kind="bush", height=(0.02, 0.6), size=0.018, spacing=0.07, moisture=(-1, 0.2)),
-    )
-
-
 class Albedo(_Frozen):
     """Optional albedo bake: one planet LOD UV-unwrapped (xatlas), its colours in a texture."""
 
@@ -368,10 +249,18 @@ class Albedo(_Frozen):
     size: Int = Field(512, ge=16, le=8192, description="Texture width and height in pixels")
 
 
+def _writer_names() -> list[str]:
+    # Imported when validating, not at import time: the writers import the scene,
+    # which imports the materials, which import this module.
+    from ..writers import WRITERS
+
+    return list(WRITERS)
+
+
 class Output(_Frozen):
     """What files a bake writes."""
 
-    formats: tuple[Literal["glb", "gltf", "usdc", "usda", "usdz"], ...] = Field(
+    formats: tuple[Annotated[str, Choice(_writer_names)], ...] = Field(
         ("glb", "usdc"),
         min_length=1,
         description="glb: binary glTF; gltf: JSON + .bin; usdc / usda: USD layers "
@@ -386,13 +275,15 @@ class Output(_Frozen):
         "each, for engines without the extension); USD always uses a PointInstancer",
     )
     asset_lods: tuple[Float, ...] = Field(
-        (1.0, 0.5, 0.25), min_length=1, max_length=6,
+        (1.0, 0.5, 0.25),
+        min_length=1,
+        max_length=6,
         description="Face ratio of each asset LOD (assets/<kind>_<variant> files)",
-    )  # fmt: skip
+    )
 
 
-class Preset(_Frozen):
-    """A complete, validated bake description."""
+class PresetCore(_Frozen):
+    """The sections of a preset before its decoration layers (see ``preset_model``)."""
 
     name: str = Field(
         "default",
@@ -411,11 +302,6 @@ class Preset(_Frozen):
     )
     assign: Assign = Field(default_factory=Assign)
     albedo: Albedo = Field(default_factory=Albedo)
-    vegetation: tuple[TreeLayer, ...] = Field(default_factory=_default_vegetation, max_length=16)
-    rocks: RockLayer = Field(default_factory=RockLayer)
-    clouds: CloudLayer = Field(default_factory=CloudLayer)
-    ring: RingLayer = Field(default_factory=lambda: RingLayer(enabled=True))
-    output: Output = Field(default_factory=Output)
 
     _source_dir: Path | None = PrivateAttr(default=None)
 
@@ -425,7 +311,7 @@ class Preset(_Frozen):
         return self._source_dir
 
     @model_validator(mode="after")
-    def _references(self) -> Preset:
+    def _references(self) -> PresetCore:
         for path, message in material_reference_problems(self):
             raise PydanticCustomError("reference", message, {"path": path})
         return self
@@ -435,7 +321,30 @@ class Preset(_Frozen):
         return self.model_dump(mode="json")
 
 
-def material_reference_problems(preset: Preset) -> list[tuple[tuple, str]]:
+def preset_model() -> type[PresetCore]:
+    """The Preset model: PresetCore, a key per registered layer kind (registry
+    order), then ``output``. Built once at import as ``Preset``; call it again
+    after registering a layer kind in-process (tests, plug-ins)."""
+    fields: dict[str, Any] = {}
+    for kind in LAYERS.values():
+        if kind.many:
+            ann: Any = tuple[kind.section, ...]  # type: ignore[name-defined]
+            spec = Field(default_factory=kind.default, max_length=kind.max_items,
+                         description=kind.description or None)  # fmt: skip
+        else:
+            ann = kind.section
+            spec = Field(default_factory=kind.default, description=kind.description or None)
+        fields[kind.key] = (ann, spec)
+    fields["output"] = (Output, Field(default_factory=Output))
+    model = create_model("Preset", __base__=PresetCore, __module__=__name__, **fields)
+    model.__doc__ = "A complete, validated bake description."
+    return model
+
+
+Preset = preset_model()
+
+
+def material_reference_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
     """(key path, message) for every unknown material name or instance cycle."""
     known = set(BUILTIN_MATERIALS) | set(preset.materials)
     problems: list[tuple[tuple, str]] = []
@@ -467,8 +376,13 @@ def material_reference_problems(preset: Preset) -> list[tuple[tuple, str]]:
         name = getattr(preset.assign, role)
         if name not in known:
             problems.append((("assign", role), unknown(name)))
-    layers = [(("vegetation", i, "material"), t.material) for i, t in enumerate(preset.vegetation)]
-    layers += [((k, "material"), getattr(preset, k).material) for k in ("rocks", "clouds", "ring")]
+    layers: list[tuple[tuple, str]] = []
+    for kind in LAYERS.values():
+        if kind.many:
+            items = getattr(preset, kind.key)
+            layers += [((kind.key, i, "material"), s.material) for i, s in enumerate(items)]
+        else:
+            layers.append(((kind.key, "material"), getattr(preset, kind.key).material))
     for path, name in layers:
         if name not in known:
             problems.append((path, unknown(name)))

@@ -6,11 +6,15 @@ positions, so a vertex shared by two levels gets bit-identical heights.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..noise.fractal import FractalParams, fractal
-from ..preset.model import Terrain
 from ..rng import permutation
+
+if TYPE_CHECKING:  # the preset model imports the layer kinds, which import this module
+    from ..preset.model import Terrain
 
 
 def heights(unit: np.ndarray, terrain: Terrain, seed: int) -> np.ndarray:

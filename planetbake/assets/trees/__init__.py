@@ -1,23 +1,21 @@
 """Tree species, all on the one branching model (``assets.branching``).
 
-``TREE_KINDS[name](params, rng) -> TriMesh``: adding a species is one
-module (params, ``skeleton``, ``mesh``) and one entry below.
+``SPECIES[name](params, rng) -> TriMesh``. A species is one module (frozen
+params, ``skeleton``, ``mesh``) that ends with ``register(Species(...))``,
+and one name in ``BUILTIN`` below (the order of ``SPECIES``). The preset's
+vegetation ``kind``, ``planetbake schema`` and the README's list read
+``SPECIES``.
 """
 
 from __future__ import annotations
 
-from . import broadleaf, bush, cactus, conifer, dead, palm
-from ._base import Blobs, TreeKind, TreeSkeleton
+from importlib import import_module
 
-TREE_KINDS: dict[str, TreeKind] = {
-    "conifer": TreeKind("conifer", conifer.ConiferParams, conifer.skeleton, conifer.mesh),
-    "broadleaf": TreeKind(
-        "broadleaf", broadleaf.BroadleafParams, broadleaf.skeleton, broadleaf.mesh
-    ),
-    "palm": TreeKind("palm", palm.PalmParams, palm.skeleton, palm.mesh),
-    "bush": TreeKind("bush", bush.BushParams, bush.skeleton, bush.mesh),
-    "cactus": TreeKind("cactus", cactus.CactusParams, cactus.skeleton, cactus.mesh),
-    "dead": TreeKind("dead", dead.DeadParams, dead.skeleton, dead.mesh),
-}
+from ._base import SPECIES, Blobs, Species, TreeSkeleton, register
 
-__all__ = ["TREE_KINDS", "Blobs", "TreeKind", "TreeSkeleton"]
+BUILTIN = ("conifer", "broadleaf", "palm", "bush", "cactus", "dead")
+
+for _name in BUILTIN:
+    import_module(f"{__package__}.{_name}")
+
+__all__ = ["SPECIES", "Blobs", "Species", "TreeSkeleton", "register"]

@@ -2,7 +2,7 @@
 
 A species is a module with a frozen params dataclass, ``skeleton(params,
 rng) -> TreeSkeleton`` (all the randomness) and ``mesh(skeleton, params) ->
-TriMesh`` (none), registered as one ``TreeKind`` in ``trees/__init__.py``.
+TriMesh`` (none), registered as one ``Species`` (``register`` below, the registry ``SPECIES``).
 Colour variation on trees comes from a noise field over the surface keyed by
 the skeleton's permutation, so it too is part of the shape, not of the
 tessellation.
@@ -190,8 +190,8 @@ def blob_part(
 
 
 @dataclass(frozen=True)
-class TreeKind:
-    """A registered species: call it as ``kind(params, rng) -> TriMesh``.
+class Species:
+    """A registered species: call it as ``species(params, rng) -> TriMesh``.
 
     name: registry key, also the random stream name for int seeds.
     params: the species' frozen params dataclass (its defaults are the species).
@@ -236,3 +236,14 @@ class TreeKind:
         LOD0's surface, since it thins the trunk as much as the twigs.)
         """
         return lod_chain(self(params, rng, variant), ratios, keep_base=BASE, min_faces=min_faces)
+
+
+SPECIES: dict[str, Species] = {}
+
+
+def register(species: Species) -> Species:
+    """Add ``species`` to ``SPECIES`` (its name must be new; it is also the asset kind)."""
+    if species.name in SPECIES:
+        raise ValueError(f"tree species {species.name!r} is already registered")
+    SPECIES[species.name] = species
+    return species

@@ -9,7 +9,7 @@ import numpy as np
 from ...geometry.mesh import TriMesh
 from .._common import soup, srgb
 from ..branching import BranchingParams, build_skeleton
-from ._base import TreeSkeleton, blob_part, make_blobs, tree_skeleton, wood_part
+from ._base import Species, TreeSkeleton, blob_part, make_blobs, register, tree_skeleton, wood_part
 
 
 def _branching() -> BranchingParams:
@@ -91,3 +91,6 @@ def mesh(skel: TreeSkeleton, params: BroadleafParams) -> TriMesh:
     parts = wood_part(skel, p.sides, p.bark)
     parts.append(blob_part(skel, p.blob_level, p.leaves, p.blob_noise, p.blob_frequency))
     return soup(parts)
+
+
+register(Species("broadleaf", BroadleafParams, skeleton, mesh))

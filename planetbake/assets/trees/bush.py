@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from .._common import srgb
 from ..branching import BranchingParams
 from . import broadleaf
+from ._base import Species, register
 
 
 def _branching() -> BranchingParams:
@@ -54,3 +55,6 @@ class BushParams:
 # and the same meshing, with its own parameters.
 skeleton = broadleaf.skeleton
 mesh = broadleaf.mesh
+
+
+register(Species("bush", BushParams, skeleton, mesh))

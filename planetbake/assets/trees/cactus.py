@@ -9,7 +9,7 @@ import numpy as np
 from ...geometry.mesh import TriMesh
 from .._common import check_range, soup, srgb
 from ..branching import BranchingParams, build_skeleton
-from ._base import TreeSkeleton, tree_skeleton, wood_part
+from ._base import Species, TreeSkeleton, register, tree_skeleton, wood_part
 
 
 def _branching() -> BranchingParams:
@@ -64,3 +64,6 @@ def skeleton(params: CactusParams, rng: np.random.Generator) -> TreeSkeleton:
 def mesh(skel: TreeSkeleton, params: CactusParams) -> TriMesh:
     p = params
     return soup(wood_part(skel, (p.sides,), p.skin, tint=0.05, ribs=p.ribs, dome=p.dome))
+
+
+register(Species("cactus", CactusParams, skeleton, mesh))

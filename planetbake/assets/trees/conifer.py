@@ -9,7 +9,7 @@ import numpy as np
 from ...geometry.mesh import TriMesh, normalize
 from .._common import check_range, part, soup, srgb
 from ..branching import BranchingParams, build_skeleton, mesh_tubes, polyline_skeleton
-from ._base import TreeSkeleton, noise_tint, tree_skeleton, wood_part
+from ._base import Species, TreeSkeleton, noise_tint, register, tree_skeleton, wood_part
 
 
 def _trunk() -> BranchingParams:
@@ -89,3 +89,6 @@ def mesh(skel: TreeSkeleton, params: ConiferParams) -> TriMesh:
     shade = tier_shade * noise_tint(v, f, skel.perm, 0.06, 6.0)
     parts.append(part(v, f, np.asarray(p.needles)[None] * shade[:, None]))
     return soup(parts)
+
+
+register(Species("conifer", ConiferParams, skeleton, mesh))

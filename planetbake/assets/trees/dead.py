@@ -9,7 +9,7 @@ import numpy as np
 from ...geometry.mesh import TriMesh
 from .._common import soup, srgb
 from ..branching import BranchingParams, build_skeleton
-from ._base import TreeSkeleton, tree_skeleton, wood_part
+from ._base import Species, TreeSkeleton, register, tree_skeleton, wood_part
 
 
 def _branching() -> BranchingParams:
@@ -49,3 +49,6 @@ def skeleton(params: DeadParams, rng: np.random.Generator) -> TreeSkeleton:
 
 def mesh(skel: TreeSkeleton, params: DeadParams) -> TriMesh:
     return soup(wood_part(skel, params.sides, params.bark, tint=0.12))
+
+
+register(Species("dead", DeadParams, skeleton, mesh))

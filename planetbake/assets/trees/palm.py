@@ -10,7 +10,16 @@ import numpy as np
 from ...geometry.mesh import TriMesh
 from .._common import part, soup, srgb
 from ..branching import UP, BranchingParams, Skeleton, build_skeleton, mesh_tubes
-from ._base import TreeSkeleton, blob_part, make_blobs, noise_tint, tree_skeleton, wood_part
+from ._base import (
+    Species,
+    TreeSkeleton,
+    blob_part,
+    make_blobs,
+    noise_tint,
+    register,
+    tree_skeleton,
+    wood_part,
+)
 
 
 def _branching() -> BranchingParams:
@@ -98,3 +107,6 @@ def mesh(skel: TreeSkeleton, params: PalmParams) -> TriMesh:
     if skel.blobs.count:
         parts.append(blob_part(skel, 0, p.nuts, amplitude=0.05))
     return soup(parts)
+
+
+register(Species("palm", PalmParams, skeleton, mesh))

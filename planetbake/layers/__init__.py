@@ -1,0 +1,109 @@
+"""Decoration layer kinds: the registry the preset, ``decorate`` and the docs read.
+
+A layer kind is one module in this package that defines its preset section (a
+frozen pydantic model), a ``place`` function and ends with one
+``register(LayerKind(...))``; ``builtin.py`` imports the built-in modules in
+preset order. From the registry come the preset's decoration keys
+(``preset.model.preset_model``), ``planetbake schema``, the material
+references checked at load time, and the Instancers of ``decorations.decorate``
+(one per kind, its Role from the kind's family).
+
+This module stays free of planetbake imports: the preset model is built from it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any, Literal
+
+Family = Literal["ground", "airborne", "ring"]  # = scene.Role values of instancers
+
+
+@dataclass(frozen=True, eq=False)
+class Ground:
+    """What the decorate stage knows of the planet when layers are placed.
+
+    surface: (F, 3, 3) float32 triangles of the most detailed exported planet
+    LOD (empty unless a ground layer is active); level: its icosphere level, or
+    None; terrain_top: highest altitude of that surface, scene units.
+    """
+
+    surface: Any
+    level: int | None
+    terrain_top: float
+
+
+@dataclass(frozen=True, eq=False)
+class Placed:
+    """What one layer section put down.
+
+    asset: the asset kind meshed for the prototypes (``assets.asset_lods``);
+    variants: prototypes of that kind; material: their material; instances:
+    ``assets.transforms.Instances`` with prototype indices in 0..variants-1;
+    scale: multiplies positions and scales (1 for scene units, the planet
+    radius for instances placed in planet radii).
+    """
+
+    asset: str
+    variants: int
+    material: str
+    instances: Any
+    scale: float = 1.0
+
+
+Place = Callable[[Any, Any, int, Ground], Placed]
+
+
+@dataclass(frozen=True, eq=False)
+class LayerKind:
+    """One registered decoration layer kind.
+
+    key: the preset key, also the Instancer's name; family: where the
+    instances are (ground layers need the planet surface); section: the
+    pydantic model of one section; many: the preset holds a list of sections
+    (``max_items`` at most) instead of one; default: the preset's value when the
+    key is absent (a section, or a tuple of them); place: (preset, section,
+    index in the list, Ground) -> Placed; a section with ``enabled: false``
+    is skipped; description: for the schema.
+    """
+
+    key: str
+    family: Family
+    section: type
+    place: Place
+    default: Callable[[], Any]
+    many: bool = False
+    max_items: int = 16
+    description: str = ""
+
+    def sections(self, preset: Any) -> list[tuple[int, Any]]:
+        """(index, section) of this kind's active sections in ``preset``, in order."""
+        value = getattr(preset, self.key)
+        items = value if self.many else (value,)
+        return [(i, s) for i, s in enumerate(items) if getattr(s, "enabled", True)]
+
+
+LAYERS: dict[str, LayerKind] = {}
+
+
+def register(kind: LayerKind) -> LayerKind:
+    """Add ``kind`` to the registry (its key must be new)."""
+    if kind.key in LAYERS:
+        raise ValueError(f"layer kind {kind.key!r} is already registered")
+    LAYERS[kind.key] = kind
+    return kind
+
+
+@contextmanager
+def registered(kind: LayerKind) -> Iterator[LayerKind]:
+    """``kind`` registered for the duration of a ``with`` block (tests, plug-ins)."""
+    register(kind)
+    try:
+        yield kind
+    finally:
+        del LAYERS[kind.key]
+
+
+__all__ = ["LAYERS", "Family", "Ground", "LayerKind", "Placed", "register", "registered"]

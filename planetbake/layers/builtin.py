@@ -1,0 +1,8 @@
+"""The built-in layer kinds, in preset and scene order (each module registers itself)."""
+
+from importlib import import_module
+
+BUILTIN = ("vegetation", "rocks", "clouds", "ring")
+
+for _name in BUILTIN:
+    import_module(f"{__package__}.{_name}")

@@ -1,0 +1,34 @@
+"""Clouds: icosphere puffs in a shell above the highest terrain."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import Field
+
+from ..assets.placement import place_clouds
+from . import Ground, LayerKind, Placed, register
+from .schema import Bool, Float, Frozen, Int, MaterialName
+
+
+class CloudLayer(Frozen):
+    """Clouds of icosphere puffs in a shell above the highest terrain."""
+
+    enabled: Bool = True
+    variants: Int = Field(4, ge=1, le=16)
+    spacing: Float = Field(0.3, gt=0.02, lt=2, description="Least distance between cloud centres")
+    coverage: Float = Field(0.45, ge=0, le=1, description="Share of sites with a cloud")
+    radius: Float = Field(1.22, gt=1, le=4, description="Shell radius, in planet radii")
+    size: Float = Field(0.16, gt=0, le=2, description="Cloud length, in planet radii")
+    material: MaterialName = "cloud"
+
+
+def place(preset: Any, layer: CloudLayer, index: int, ground: Ground) -> Placed:
+    """Clouds above ``ground.terrain_top``, from the streams ``clouds``."""
+    placed = place_clouds(
+        layer, preset.seed, layer.variants, ground.terrain_top, planet_radius=preset.planet.radius
+    )
+    return Placed("cloud", layer.variants, layer.material, placed)
+
+
+register(LayerKind("clouds", "airborne", CloudLayer, place, CloudLayer))

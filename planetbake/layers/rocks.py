@@ -1,0 +1,31 @@
+"""Rocks: one ground layer aligned to the surface normal."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import Field
+
+from . import Ground, LayerKind, Placed, register
+from .ground import MIN_SPACING, Scatter, place_on_ground
+from .schema import Bool, Float, MaterialName, Range
+
+
+class RockLayer(Scatter):
+    """Rocks, aligned to the surface normal."""
+
+    enabled: Bool = True
+    size: Float = Field(0.015, gt=0, le=1, description="Rock height, in planet radii")
+    spacing: Float = Field(0.06, ge=MIN_SPACING, lt=2, description="Least distance between rocks")
+    max_slope: Float = Field(60.0, ge=0, le=90, description="Steepest ground, in degrees")
+    height: Range = Field((0.0, 2.0), description="Band of height above sea level")
+    material: MaterialName = "rock"
+
+
+def place(preset: Any, layer: RockLayer, index: int, ground: Ground) -> Placed:
+    """Rocks on the face normal, from the streams ``rocks``."""
+    placed = place_on_ground(preset, layer, "rocks", layer.variants, "normal", ground)
+    return Placed("rock", layer.variants, layer.material, placed)
+
+
+register(LayerKind("rocks", "ground", RockLayer, place, RockLayer))

@@ -1,0 +1,51 @@
+"""Vegetation: a list of tree layers, one species each, placed by the geography."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import Field
+
+from ..assets.trees import SPECIES
+from . import Ground, LayerKind, Placed, register
+from .ground import Scatter, place_on_ground
+from .schema import Choice, MaterialName
+
+SpeciesName = Annotated[str, Choice(lambda: SPECIES)]
+
+
+class TreeLayer(Scatter):
+    """One species of tree or plant, placed by the geography."""
+
+    kind: SpeciesName = Field(description="Tree species (a key of assets.trees.SPECIES)")
+    material: MaterialName = Field("foliage", description="Material (multiplies vertex colours)")
+
+
+def _default() -> tuple[TreeLayer, ...]:
+    return (
+        TreeLayer(kind="palm", height=(0.0, 0.12), latitude=(0, 35), size=0.035, spacing=0.08),
+        TreeLayer(kind="broadleaf", height=(0.05, 0.45), latitude=(0, 60), size=0.035),
+        TreeLayer(kind="conifer", height=(0.3, 0.75), latitude=(20, 80), size=0.04),
+        TreeLayer(kind="bush", height=(0.02, 0.6), size=0.018, spacing=0.07, moisture=(-1, 0.2)),
+    )
+
+
+def place(preset: Any, layer: TreeLayer, index: int, ground: Ground) -> Placed:
+    """Upright trees; layer ``index`` draws from the streams ``vegetation/<index>/<kind>``."""
+    name = f"vegetation/{index}/{layer.kind}"
+    placed = place_on_ground(preset, layer, name, layer.variants, "radial", ground)
+    return Placed(layer.kind, layer.variants, layer.material, placed)
+
+
+register(
+    LayerKind(
+        "vegetation",
+        "ground",
+        TreeLayer,
+        place,
+        _default,
+        many=True,
+        max_items=16,
+        description="Tree layers, one species each",
+    )
+)
