@@ -15,6 +15,7 @@ from typing import Any
 import click
 
 from . import __version__
+from .choices import RegistryChoice
 
 debug_option = click.option("--debug", is_flag=True, help="Show tracebacks of internal errors.")
 quiet_option = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
@@ -72,7 +73,7 @@ def main() -> None:
     help="Accept texture paths outside the preset file's folder.",
 )  # fmt: skip
 @click.option(
-    "--format", "formats", multiple=True, type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
+    "--format", "formats", multiple=True, type=RegistryChoice("planetbake.writers", "WRITERS"),
     help="Output format (repeatable); default from the preset.",
 )  # fmt: skip
 @click.option(

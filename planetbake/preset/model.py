@@ -149,7 +149,12 @@ class Palette(_Frozen):
 class Planet(_Frozen):
     """The planet body and its level-of-detail chain."""
 
-    radius: Float = Field(1.0, gt=0, le=1e6, description="Radius at height 0, in scene units")
+    # Below a thousandth the instances' sizes lose their footing: the smallest
+    # (0.002 of a rock's 0.015 radii) meets the absolute tolerances of placement
+    # and check, and at about 1e-320 a size is 0 (an internal error before).
+    radius: Float = Field(
+        1.0, ge=1e-3, le=1e6, description="Radius at height 0, in scene units (0.001 to 1e6)"
+    )
     lods: tuple[Int, ...] = Field(
         (6, 5, 4, 3),
         min_length=1,
