@@ -13,6 +13,7 @@ from planetbake.pipeline import bake
 from planetbake.preset import Preset, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
 from planetbake.readers import gltf as reader
+from planetbake.scene import Role
 from planetbake.terrain.height import heights, sea_altitude
 from tests.conftest import run_cli
 
@@ -174,3 +175,53 @@ def test_builtin_vegetation_fits_the_world() -> None:
     defaults = Preset()
     assert len({layer.kind for layer in defaults.vegetation}) >= 3
     assert defaults.rocks.enabled and defaults.clouds.enabled and defaults.ring.enabled
+
+
+# --- hostile sizes (issue 11) -------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("yaml_text", "line", "key", "bound"),
+    [
+        ("vegetation:\n  - {kind: bush, spacing: 0.006}\n", 3, "vegetation[0].spacing", "0.00864"),
+        ("rocks:\n  spacing: 0.008\n", 3, "rocks.spacing", "0.00864"),
+        ("planet:\n  radius: 5.0e-324\n", 3, "planet.radius", "0.001"),
+    ],
+)
+def test_sizes_below_what_bakes_are_refused_at_their_line(
+    tmp_path, yaml_text, line, key, bound
+) -> None:
+    preset = tmp_path / "p.yaml"
+    preset.write_text("name: hostile\n" + yaml_text)
+    result = run_cli("build", str(preset), "-o", str(tmp_path / "out"), "-q", "--format", "glb")
+    assert result.exit_code == 2
+    assert result.stderr.count("\n") == 1
+    assert f"p.yaml:{line}: {key}:" in result.stderr and bound in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_spacing_bound_is_the_poisson_grid_bound() -> None:
+    from planetbake.assets.placement import MAX_GRID_CELLS, MIN_SPACING, grid_dim, poisson_sphere
+
+    assert grid_dim(MIN_SPACING) ** 3 <= MAX_GRID_CELLS < grid_dim(MIN_SPACING - 1e-5) ** 3
+    with pytest.raises(ValueError, match="too small for the grid"):
+        poisson_sphere(MIN_SPACING - 1e-5, 0)
+    # The grid counts the same cells poisson_sphere allocates.
+    pts = poisson_sphere(0.2, 0)
+    cell = 0.2 / np.sqrt(3.0)
+    assert grid_dim(0.2) >= np.ceil(2.0 / cell) + 1 and len(pts) > 100
+
+
+def test_the_smallest_planet_bakes_instances_on_its_surface(tmp_path) -> None:
+    preset = Preset.model_validate(
+        {"planet": {"radius": 0.001, "lods": [3]}, "ocean": {"level": 2}}
+    )
+    scene = bake(preset)
+    planet = scene.node("planet").mesh.triangles().astype(np.float64)
+    for inst in scene.instancers:
+        assert inst.count > 0 and np.all(inst.scales > 0)
+        if inst.role is Role.GROUND:
+            pos = inst.positions.astype(np.float64)
+            hit, _, _ = surface_point(planet, pos, level=3)
+            gap = np.linalg.norm(hit, axis=1) - np.linalg.norm(pos, axis=1)
+            assert np.all(gap >= -1e-9) and np.all(gap < 0.001 * 0.05)

@@ -1,0 +1,183 @@
+"""The registries are the one source of the choices: preset, schema, CLI and README
+read them, and a new tree species or layer kind is one module and one entry."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from pydantic import Field, ValidationError
+
+from planetbake.assets import asset_lods
+from planetbake.assets._common import soup
+from planetbake.assets.branching import BranchingParams, build_skeleton
+from planetbake.assets.placement import surface_point
+from planetbake.assets.trees import SPECIES, Species, TreeSkeleton, register
+from planetbake.assets.trees._base import tree_skeleton, wood_part
+from planetbake.cli import main
+from planetbake.layers import LAYERS, Ground, LayerKind, Placed, registered
+from planetbake.layers.ground import Scatter, place_on_ground
+from planetbake.layers.schema import Bool, MaterialName
+from planetbake.noise.fractal import FRACTALS
+from planetbake.pipeline import bake
+from planetbake.preset.model import Preset, preset_model
+from planetbake.scene import Role
+from planetbake.writers import WRITERS
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+SMALL = {"planet": {"lods": [3]}, "ocean": {"level": 2}}
+
+
+# --- a toy species: one module's worth of code ------------------------------------
+
+
+@dataclass(frozen=True)
+class StickParams:
+    """A bare stick with two twigs."""
+
+    branching: BranchingParams = field(
+        default_factory=lambda: BranchingParams(
+            levels=1, children=(2,), angle=(50.0,), length=1.0, length_ratio=(0.5,),
+            radius=0.06, radius_ratio=(0.6,), taper=0.5, sections=(2, 1), start=(0.4,),
+        )
+    )  # fmt: skip
+    sides: tuple[int, ...] = (5, 3)
+    bark: tuple[float, float, float] = (0.3, 0.2, 0.1)
+
+
+def _stick_skeleton(params: StickParams, rng: np.random.Generator) -> TreeSkeleton:
+    return tree_skeleton(build_skeleton(params.branching, rng), rng)
+
+
+def _stick_mesh(skel: TreeSkeleton, params: StickParams) -> Any:
+    return soup(wood_part(skel, params.sides, params.bark))
+
+
+@pytest.fixture
+def stick():
+    species = register(Species("stick", StickParams, _stick_skeleton, _stick_mesh))
+    try:
+        yield species
+    finally:
+        del SPECIES["stick"]
+
+
+def test_a_registered_species_is_a_preset_kind_and_bakes(stick) -> None:
+    preset = Preset.model_validate(
+        {**SMALL, "vegetation": [{"kind": "stick", "max_slope": 90, "height": [0, 2]}]}
+    )
+    assert "stick" in Preset.model_json_schema()["$defs"]["TreeLayer"]["properties"]["kind"]["enum"]
+    scene = bake(preset)
+    trees = next(i for i in scene.instancers if i.name == "vegetation")
+    assert [p.name for p in trees.prototypes] == ["stick_0", "stick_1", "stick_2"]
+    assert trees.role is Role.GROUND and trees.count > 20
+    # The prototypes are the species' own meshes, each variant from its own stream.
+    assert trees.prototypes[0].mesh.triangles().tobytes() == stick(None, 1, 0).triangles().tobytes()
+    assert trees.prototypes[0].mesh.triangles().tobytes() != stick(None, 1, 1).triangles().tobytes()
+    assert len(asset_lods("stick", 1)) == 3
+
+
+def test_an_unregistered_species_is_refused() -> None:
+    with pytest.raises(ValidationError, match="Input should be 'conifer'"):
+        Preset.model_validate({"vegetation": [{"kind": "stick"}]})
+
+
+# --- a toy ground layer kind: one module's worth of code ---------------------------
+
+
+class BoulderLayer(Scatter):
+    """Large boulders on the normal."""
+
+    enabled: Bool = True
+    size: float = Field(0.05, gt=0, le=1)
+    material: MaterialName = "rock"
+
+
+def _place_boulders(preset: Any, layer: BoulderLayer, index: int, ground: Ground) -> Placed:
+    placed = place_on_ground(preset, layer, "boulders", layer.variants, "normal", ground)
+    return Placed("rock", layer.variants, layer.material, placed)
+
+
+BOULDERS = LayerKind("boulders", "ground", BoulderLayer, _place_boulders, BoulderLayer)
+
+
+def test_a_registered_layer_kind_is_a_preset_key_and_bakes() -> None:
+    with registered(BOULDERS):
+        model = preset_model()
+        assert list(model.model_fields)[-2:] == ["boulders", "output"]
+        assert "boulders" in model.model_json_schema()["properties"]
+        off = {"vegetation": [], "rocks": {"enabled": False}, "clouds": {"enabled": False}}
+        preset = model.model_validate({**SMALL, **off, "boulders": {"max_slope": 90}})
+        scene = bake(preset)
+        with pytest.raises(ValidationError, match="unknown material 'granite'"):
+            model.model_validate({"boulders": {"material": "granite"}})
+    assert "boulders" not in LAYERS
+    names = [i.name for i in scene.instancers]
+    assert names == ["ring", "boulders"]  # registry order: a new kind comes last
+    boulders = scene.instancers[1]
+    assert boulders.role is Role.GROUND and boulders.count > 20
+    assert [p.name for p in boulders.prototypes] == ["rock_0", "rock_1", "rock_2"]
+    # Ground instances stand on the planet (the ground layer got the surface).
+    planet = scene.node("planet").mesh.triangles()
+    pos = boulders.positions.astype(np.float64)
+    hit, _, _ = surface_point(planet, pos, level=3)
+    gap = np.linalg.norm(hit, axis=1) - np.linalg.norm(pos, axis=1)
+    assert np.all(gap >= 0) and np.all(gap < 0.05 * 1.2 * 0.5)
+
+
+def test_a_layer_kind_key_is_registered_once() -> None:
+    with pytest.raises(ValueError, match="already registered"):
+        with registered(LayerKind("rocks", "ground", BoulderLayer, _place_boulders, BoulderLayer)):
+            pass
+    assert LAYERS["rocks"].section.__name__ == "RockLayer"
+
+
+# --- the choices everywhere are the registries' keys ------------------------------
+
+
+def test_schema_choices_are_the_registries() -> None:
+    schema = Preset.model_json_schema()
+    defs = schema["$defs"]
+    assert defs["TreeLayer"]["properties"]["kind"]["enum"] == list(SPECIES)
+    assert defs["NoiseLayer"]["properties"]["kind"]["enum"] == list(FRACTALS)
+    assert defs["Output"]["properties"]["formats"]["items"]["enum"] == list(WRITERS)
+    keys = list(schema["properties"])
+    assert keys[keys.index("albedo") + 1 : keys.index("output")] == list(LAYERS)
+
+
+def test_instancer_roles_come_from_the_layer_families() -> None:
+    scene = bake(Preset.model_validate(SMALL))
+    roles = {i.name: i.role for i in scene.instancers}
+    assert roles == {k.key: Role(k.family) for k in LAYERS.values()}
+    assert roles == {
+        "vegetation": Role.GROUND,
+        "rocks": Role.GROUND,
+        "clouds": Role.AIRBORNE,
+        "ring": Role.RING,
+    }
+
+
+def test_cli_format_choices_are_the_writers() -> None:
+    result = CliRunner().invoke(main, ["build", "--help"])
+    assert f"[{'|'.join(WRITERS)}]" in result.output
+    bad = CliRunner().invoke(main, ["build", "--format", "obj"])
+    assert bad.exit_code == 2 and ", ".join(repr(k) for k in WRITERS) in bad.output
+
+
+def _listed(after: str) -> list[str]:
+    """The backticked names in the parentheses that follow ``after`` in README."""
+    at = README.index(after) + len(after)
+    return re.findall(r"`([a-z_]+)`", README[at : README.index(")", at)])
+
+
+def test_readme_lists_are_the_registries() -> None:
+    assert _listed("a tree `kind` (") == list(SPECIES)
+    assert _listed("each `kind` (") == list(FRACTALS)
+    assert _listed("`output`: `formats` (") == list(WRITERS)
+    for key in LAYERS:
+        assert f"- `{key}`: " in README
