@@ -1,37 +1,112 @@
-# A custom preset: every key is optional; `planetbake schema` documents them all.
+# A custom preset showing every key of the format, each with a comment. Every key is
+# optional (leave one out for its default); `planetbake schema` prints them all with
+# their ranges. Lengths are in planet radii unless a comment says otherwise; colours
+# are sRGB ("#rrggbb", "#rgb" or [r, g, b] in 0..1).
 #   planetbake build examples/custom.yaml -o out
-name: custom
-description: A mossy world with two noise layers and blended bands
-seed: 2026
-planet:
-  radius: 1.0            # scene units at height 0
-  lods: [6, 5, 4, 3]     # LOD0 (most detailed) first
+name: custom             # output folder name: lower case, digits, '-' and '_'
+description: A mossy world with two noise layers and a thin ring   # free text, up to 500 characters
+seed: 2026               # every random stream derives from it and its own name
+planet:                  # the body and its level-of-detail chain
+  radius: 1.0            # scene units at height 0 (0.001 to 1e6)
+  lods: [5, 4, 3]        # subdivision level per LOD, LOD0 (most detailed) first
   shading: flat          # flat: one normal per face (low-poly); smooth: shared vertices
-terrain:
+terrain:                 # displacement of the icosphere along its radius
   max_deformation: 0.1   # largest displacement, in planet radii
   scale: 2.0             # multiplies the noise sum
   offset: -0.1           # added after scaling
   sea_level: 0.0         # -1 deepest .. 1 highest
-  layers:
-    - {kind: hetero, weight: 0.6, frequency: 1.3, octaves: 7}   # smooth lowlands, jagged peaks
-    - {kind: ridged, weight: 0.4, frequency: 2.4, octaves: 5, gain: 2.0}
-palette:
+  layers:                # fractal noise layers, summed with their weights
+    - kind: hetero       # fbm (plain sum), hetero (smooth lowlands, jagged peaks) or ridged
+      weight: 0.6        # weight of this layer in the sum
+      octaves: 7         # noise evaluations summed
+      frequency: 1.3     # noise cells per planet radius
+      lacunarity: 2.0    # frequency ratio between octaves
+      persistence: 0.5   # amplitude ratio between octaves
+      offset: 1.0        # hetero: detail starts at height offset - 1; ridged: ridge offset
+      gain: 2.0          # ridged: feedback of one octave on the next
+    - {kind: ridged, weight: 0.4, frequency: 2.4, octaves: 5, gain: 2.0}  # sharp ridges
+palette:                 # colour table indexed by altitude
   range: [-0.8, 0.8]     # heights at the bottom and top of the table
-  blend: 0.3             # 0: hard band edges
+  blend: 0.3             # 0: hard band edges .. 1: fully blended
   per_face: true         # one colour per triangle
-  bands:                 # lowest first; weight = share of the range
-    - {color: "#123456", weight: 5}
-    - {color: "#d9c98f", weight: 0.4}
-    - {color: "#6b8e23", weight: 2.6}
-    - {color: "#556b2f", weight: 1.2}
-    - {color: "#eeeeee", weight: 0.8}
-ocean:
-  enabled: true
-  level: 5
-  shading: smooth
-materials:
-  terrain: {specular: "#1a1a1a", shininess: 12}
-  ocean: {diffuse: "#2b65a8", specular: "#c0c0c0", shininess: 160, opacity: 0.6}
-output:
-  formats: [glb]         # glb and/or gltf (.gltf + .bin)
-  lod_files: true        # planet_LOD0.glb, planet_LOD1.glb, ...
+  bands:                 # lowest first
+    - color: "#123456"   # sRGB colour of the band
+      weight: 5          # share of the altitude range
+    - {color: "#d9c98f", weight: 0.4}   # beach
+    - {color: "#6b8e23", weight: 2.6}   # moss
+    - {color: "#556b2f", weight: 1.2}   # darker moss
+    - {color: "#eeeeee", weight: 0.8}   # snow
+ocean:                   # a translucent sphere at sea level
+  enabled: true          # false: no ocean
+  level: 5               # its subdivision level
+  shading: smooth        # flat or smooth
+materials:               # by name; built-ins: terrain, ocean, foliage, bark, rock, cloud, ring
+  terrain: {specular: "#1a1a1a", shininess: 12}   # changes only the keys given
+  ocean: {diffuse: "#2b65a8", specular: "#c0c0c0", shininess: 160, opacity: 0.6}  # bluer
+  mossy:                 # a material instance: every key not set comes from its base
+    base: terrain        # make this an instance of that material
+    diffuse: "#f0f8e8"   # diffuse colour (times the vertex colours)
+    ambient: "#000000"   # ambient colour (kept in extras)
+    specular: "#202020"  # specular colour
+    shininess: 10        # Phong specular power
+    emissive: "#000000"  # emissive colour
+    emissive_strength: 1.0  # multiplies emissive
+    opacity: 1.0         # 1 opaque; below 1 alpha-blended
+    texture: moss.png    # PNG or JPEG relative to this file (multiplies diffuse; UVs follow)
+assign:                  # which material each generated mesh uses
+  terrain: mossy         # the planet: the textured instance above
+  ocean: ocean           # the sea sphere
+albedo:                  # bake one LOD's colours into a UV-mapped texture (xatlas)
+  enabled: false         # off here: it adds planet_albedo.* files
+  lod: 1                 # which LOD of planet.lods (0 = most detailed)
+  size: 512              # texture width and height in pixels
+vegetation:              # tree layers, one species each; listed in their preset order
+  - kind: conifer        # conifer, broadleaf, palm, bush, cactus or dead
+    variants: 3          # different meshes generated for the layer
+    size: 0.04           # instance height, in planet radii
+    spacing: 0.05        # least distance between sites on the unit sphere (>= 0.00864)
+    count: 800           # at most this many instances (leave out: all that pass)
+    density: 1.0         # probability of keeping a site that passes
+    height: [0.3, 0.8]   # band of height above sea level (height units)
+    max_slope: 35        # steepest ground, in degrees
+    latitude: [20, 80]   # band of |latitude|, in degrees
+    moisture: [-1, 1]    # band of the moisture noise (-1..1: any)
+    material: foliage    # multiplies the vertex colours
+  - {kind: broadleaf, height: [0.05, 0.4], latitude: [0, 60], size: 0.035}  # lowland trees
+  - {kind: bush, height: [0.02, 0.6], size: 0.018, spacing: 0.07, moisture: [-1, 0.2]}  # dry scrub
+rocks:                   # one layer of rocks aligned to the ground
+  enabled: true          # false: no rocks
+  variants: 3            # different rock meshes
+  size: 0.015            # rock height, in planet radii
+  spacing: 0.06          # least distance between rocks on the unit sphere
+  count: 600             # at most this many
+  density: 0.8           # probability of keeping a site that passes
+  height: [0.0, 2.0]     # band of height above sea level
+  max_slope: 60          # steepest ground, in degrees
+  latitude: [0, 90]      # band of |latitude|, in degrees
+  moisture: [-1, 1]      # band of the moisture noise
+  material: rock         # the built-in rock material
+clouds:                  # puffs in a shell above the highest terrain
+  enabled: true          # false: no clouds
+  variants: 4            # different cloud meshes
+  spacing: 0.3           # least distance between cloud centres
+  coverage: 0.4          # share of sites with a cloud (gathered by a noise field)
+  radius: 1.22           # shell radius, in planet radii (raised above the terrain)
+  size: 0.16             # cloud length, in planet radii
+  material: cloud        # translucent white by default
+ring:                    # a ring of instanced rocks
+  enabled: true          # false: no ring
+  variants: 4            # different ring rock meshes
+  edges: [1.5, 1.75, 1.82, 2.2]  # band edges in planet radii, increasing
+  density: [1.0, 0.0, 0.7]       # relative density per band (0: a gap)
+  count: 2000            # number of ring rocks
+  thickness: 0.01        # Gaussian sigma, in planet radii
+  tilt: 15.0             # ring plane tilt, in degrees
+  size_range: [0.004, 0.03]  # rock diameters, in planet radii
+  size_exponent: 3.0     # power-law exponent of sizes
+  material: ring         # the built-in ring material
+output:                  # what files a bake writes
+  formats: [glb]         # glb, gltf, usda, usdc and/or usdz
+  lod_files: true        # glTF: also planet_LOD0.glb, planet_LOD1.glb, ...
+  instancing: gpu        # gpu (EXT_mesh_gpu_instancing) or nodes (one node per instance)
+  asset_lods: [1.0, 0.5, 0.25]  # face ratio of each asset LOD (assets/<kind>_<variant>)

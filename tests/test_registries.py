@@ -181,3 +181,90 @@ def test_readme_lists_are_the_registries() -> None:
     assert _listed("`output`: `formats` (") == list(WRITERS)
     for key in LAYERS:
         assert f"- `{key}`: " in README
+
+
+# --- the examples ---------------------------------------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def _schema_paths(schema: dict) -> list[tuple[str, ...]]:
+    """Every key path of the JSON schema; "[]" stands for any list item, "*" for any name."""
+    defs = schema["$defs"]
+
+    def resolve(node: dict) -> dict:
+        if "$ref" in node:
+            return defs[node["$ref"].rsplit("/", 1)[-1]]
+        for option in node.get("anyOf", ()):
+            r = resolve(option)
+            if r.get("type") in ("object", "array") and ("properties" in r or "items" in r):
+                return r
+        return node
+
+    out: list[tuple[str, ...]] = []
+
+    def walk(node: dict, path: tuple[str, ...]) -> None:
+        node = resolve(node)
+        for key, sub in node.get("properties", {}).items():
+            out.append((*path, key))
+            walk(sub, (*path, key))
+        for sub in node.get("patternProperties", {}).values():
+            walk(sub, (*path, "*"))
+        if node.get("type") == "array" and isinstance(node.get("items"), dict):
+            walk(node["items"], (*path, "[]"))
+
+    walk(schema, ())
+    return out
+
+
+def _key_lines(node: Any, path: tuple[str, ...], out: dict) -> None:
+    """(key path with "[]" and "*" as in _schema_paths) -> 1-based lines where it is a key."""
+    import yaml
+
+    if isinstance(node, yaml.MappingNode):
+        names = path[-1:] == ("materials",)
+        for k, v in node.value:
+            key = (*path, "*") if names else (*path, k.value)
+            out.setdefault(key, []).append(k.start_mark.line + 1)
+            _key_lines(v, key, out)
+    elif isinstance(node, yaml.SequenceNode):
+        for item in node.value:
+            _key_lines(item, (*path, "[]"), out)
+
+
+def test_custom_yaml_shows_every_schema_key_with_a_comment() -> None:
+    import yaml
+
+    from planetbake.preset import load_preset
+
+    text = (EXAMPLES / "custom.yaml").read_text()
+    lines: dict[tuple[str, ...], list[int]] = {}
+    _key_lines(yaml.compose(text), (), lines)
+    wanted = [p for p in _schema_paths(Preset.model_json_schema()) if p[-1] != "*"]
+    assert len(wanted) > 90
+    missing = [".".join(p) for p in wanted if p not in lines]
+    assert not missing, f"examples/custom.yaml lacks {missing}"
+    raw = text.splitlines()
+    bare = [n for p in wanted for n in lines[p] if "#" not in raw[n - 1]]
+    assert not bare, f"examples/custom.yaml lines without a comment: {bare}"
+    preset = load_preset(EXAMPLES / "custom.yaml")
+    assert preset.name == "custom" and preset.rocks.count == 600
+
+
+def test_bake_api_example_runs_without_arguments(tmp_path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(EXAMPLES.parent)}
+    script = str(EXAMPLES / "bake_api.py")
+    run = subprocess.run(
+        [sys.executable, script], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    assert "Traceback" not in run.stderr and "wrote out/custom" in run.stdout
+    assert (tmp_path / "out" / "custom" / "planet.glb").stat().st_size > 1000
+    usage = subprocess.run(
+        [sys.executable, script, "a", "b", "c"], cwd=tmp_path, env=env, capture_output=True
+    )
+    assert usage.returncode == 1 and b"usage:" in usage.stderr and b"Traceback" not in usage.stderr
