@@ -30,11 +30,28 @@ def test_registry_has_the_species():
         assert kind.name == name and ASSET_KINDS[name] is kind
 
 
+# sha256 prefixes of each species' mesh for seed 7 (planetbake 0.1.0, numpy as pinned in
+# requirements/runtime.lock): the same bytes in every process and on every machine.
+# A change of a species' shape updates its line here, and says why in the commit.
+SEED7 = {
+    "broadleaf": "c93b36c151234857",
+    "bush": "0fcd87b425ff6808",
+    "cactus": "e1416d15661bdb40",
+    "conifer": "b9a27e9eff266158",
+    "dead": "9765524bb4c853fd",
+    "palm": "a3e0d19c8de87044",
+}
+
+
+def test_every_species_has_a_stored_hash():
+    assert set(SEED7) == set(SPECIES)
+
+
 @pytest.mark.parametrize("kind", KINDS)
 def test_deterministic_and_seed_dependent(kind):
     fn = SPECIES[kind]
-    a, b, c = fn(None, 7), fn(None, 7), fn(None, 8)
-    assert mesh_hash(a) == mesh_hash(b)
+    a, c = fn(None, 7), fn(None, 8)
+    assert mesh_hash(a)[:16] == SEED7[kind]
     assert mesh_hash(a) != mesh_hash(c)
     # An int seed is the stream generator(seed, kind, variant).
     assert mesh_hash(fn(None, generator(7, kind, 0))) == mesh_hash(a)
@@ -133,7 +150,7 @@ def test_meshing_consumes_no_randomness_and_lods_share_the_skeleton():
     kind = SPECIES["broadleaf"]
     skel = kind.build_skeleton(None, 5)
     p = kind.params()
-    assert mesh_hash(kind.mesh(skel, p)) == mesh_hash(kind.mesh(skel, p))
+    # The skeleton holds all the randomness: meshing it gives the species' tree.
     assert mesh_hash(kind.mesh(skel, p)) == mesh_hash(kind(None, 5))
     # A coarser tessellation of one skeleton: fewer faces, the same outline.
     full = kind.mesh(skel, p)
@@ -147,12 +164,15 @@ def test_lods_valid_and_same_silhouette(kind):
     lods = SPECIES[kind].lods(None, 4)
     counts = [m.face_count for m in lods]
     assert counts[0] > counts[1] >= counts[2]
+    # LOD0 is the species' full mesh, the coarser levels simplify it.
+    assert mesh_hash(lods[0]) == mesh_hash(SPECIES[kind](None, 4))
+    assert_valid_mesh(lods[0])
     b0 = bounds(lods[0])
-    for i, m in enumerate(lods):
+    for m, tolerance in zip(lods[1:], (0.1, 0.2), strict=True):
         assert_valid_mesh(m)
         assert signed_volume(m) > 0
         # The silhouette bounds (height 1 units): close at LOD1, recognisable at LOD2.
-        assert np.abs(bounds(m) - b0).max() <= (0.0, 0.1, 0.2)[i]
+        assert np.abs(bounds(m) - b0).max() <= tolerance
         # The base stays where it was.
         assert abs(float(bounds(m)[0, 1] - b0[0, 1])) < 1e-6
 

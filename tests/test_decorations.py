@@ -225,3 +225,41 @@ def test_the_smallest_planet_bakes_instances_on_its_surface(tmp_path) -> None:
             hit, _, _ = surface_point(planet, pos, level=3)
             gap = np.linalg.norm(hit, axis=1) - np.linalg.norm(pos, axis=1)
             assert np.all(gap >= -1e-9) and np.all(gap < 0.001 * 0.05)
+
+
+# --- each layer and each variant its own -------------------------------------------
+
+
+def test_every_prototype_of_a_kind_is_its_own_variant(default_scene) -> None:
+    _, scene = default_scene
+    for inst in scene.instancers:
+        by_asset: dict[str, list[bytes]] = {}
+        for proto in inst.prototypes:
+            asset = proto.name.rsplit("_", 1)[0]
+            by_asset.setdefault(asset, []).append(proto.mesh.triangles().tobytes())
+        for asset, meshes in by_asset.items():
+            assert len(meshes) > 1 and len(set(meshes)) == len(meshes), (inst.name, asset)
+
+
+def test_every_vegetation_layer_draws_its_own_sites() -> None:
+    # Two layers with the same rules and spacing: on one random stream they would
+    # stand on the same sites.
+    rules = {"height": [0, 2], "max_slope": 90, "spacing": 0.1, "variants": 1}
+    preset = Preset.model_validate(
+        {
+            "planet": {"lods": [3]},
+            "ocean": {"enabled": False},
+            "vegetation": [{"kind": "conifer", **rules}, {"kind": "bush", **rules}],
+            "rocks": {"enabled": False},
+            "clouds": {"enabled": False},
+            "ring": {"enabled": False},
+        }
+    )
+    veg = bake(preset).instancers[0]
+    names = [p.name for p in veg.prototypes]
+    assert names == ["conifer_0", "bush_0"]
+    dirs = veg.positions / np.linalg.norm(veg.positions, axis=1)[:, None]
+    a, b = dirs[veg.proto_indices == 0], dirs[veg.proto_indices == 1]
+    assert len(a) > 100 and len(b) > 100
+    nearest = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)).min(axis=1)
+    assert np.mean(nearest < 1e-4) < 0.01  # about no site shared

@@ -7,7 +7,6 @@ import importlib.util
 import math
 import subprocess
 import sys
-import typing
 
 import numpy as np
 import pytest
@@ -17,7 +16,7 @@ from planetbake.geometry.icosphere import icosphere_levels
 from planetbake.noise import FRACTALS, perlin3
 from planetbake.noise.fractal import FractalParams, fbm, fractal, hetero, ridged
 from planetbake.noise.perlin import doubled
-from planetbake.preset.model import NoiseLayer, Preset
+from planetbake.preset.model import NoiseLayer, Preset, Terrain
 from planetbake.terrain.height import heights
 
 # Ken Perlin's own permutation from his Java reference (mrl.nyu.edu/~perlin/noise/).
@@ -267,8 +266,12 @@ PARAM_SETS = [
 
 
 def test_registry_matches_preset_kinds():
-    kinds = typing.get_args(NoiseLayer.model_fields["kind"].annotation)
-    assert set(FRACTALS) == set(kinds)
+    kinds = NoiseLayer.model_json_schema()["properties"]["kind"]["enum"]
+    assert kinds == list(FRACTALS)
+    for kind in kinds:
+        assert NoiseLayer(kind=kind).kind == kind
+    with pytest.raises(ValueError, match="Input should be 'fbm', 'hetero' or 'ridged'"):
+        NoiseLayer(kind="worley")
     assert FRACTALS["fbm"] is fbm and FRACTALS["hetero"] is hetero
     assert FRACTALS["ridged"] is ridged
 
@@ -451,6 +454,20 @@ def test_heights_default_terrain():
         assert np.mean(other != h5) > 0.95
 
 
+def test_each_terrain_layer_draws_its_own_permutation():
+    # Two identical layers sum to one layer's heights if they share a permutation.
+    dirs = icosphere_levels([4])[4].vertices
+    layer = NoiseLayer(kind="fbm", weight=1.0, octaves=3)
+    one = Terrain(layers=(layer,), scale=1.0, offset=0.0)
+    two = Terrain(layers=(layer, layer), scale=1.0, offset=0.0)
+    h1, h2 = heights(dirs, one, 5), heights(dirs, two, 5)
+    assert np.mean(np.abs(h2 - h1) > 1e-6) > 0.9
+    # Layer i is noise of the stream (seed, "terrain", i), whatever the other layers are.
+    params = FractalParams(octaves=3, frequency=layer.frequency)
+    parts = [fractal("fbm", dirs, rng.permutation(5, "terrain", i), params) for i in (0, 1)]
+    np.testing.assert_allclose(h2, np.clip((parts[0] + parts[1]) / 2.0, -1, 1), atol=1e-12)
+
+
 # --- the compiled kernels against the numpy formulation they replaced ------------------
 #
 # perlin.py and fractal.py were numpy until the numba kernels (planetbake 0.1.0); that
@@ -602,7 +619,8 @@ def test_block_edges(perm, n):
 
 
 def test_independent_of_thread_count(perm):
-    numba = pytest.importorskip("numba")
+    import numba
+
     pts = np.random.default_rng(61).uniform(-100, 100, (300_001, 3))
     params = FractalParams(octaves=4)
     before = numba.get_num_threads()
@@ -681,7 +699,8 @@ def test_importing_the_cli_and_the_core_does_not_import_numba():
 
 
 def test_jit_compiles_without_any_writable_cache(tmp_path, monkeypatch):
-    numba = pytest.importorskip("numba")
+    import numba
+
     from planetbake._jit import LazyKernel, jit
 
     src = tmp_path / "kernel_module.py"
@@ -705,7 +724,8 @@ def test_jit_compiles_without_any_writable_cache(tmp_path, monkeypatch):
 
 
 def test_jit_survives_a_corrupt_cache(tmp_path):
-    pytest.importorskip("numba")
+    import numba  # noqa: F401  (a hard dependency: fails, never skips)
+
     from planetbake._jit import jit
 
     src = tmp_path / "cached_module.py"

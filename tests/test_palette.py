@@ -301,3 +301,22 @@ def test_srgb_to_linear_monotone_continuous_and_shape():
     grid = srgb_to_linear(np.full((2, 4, 3), 0.5))
     assert grid.shape == (2, 4, 3)
     assert np.all(grid == srgb_to_linear(0.5))
+
+
+def test_each_preset_band_gets_its_own_weight_share():
+    # Distinct, unordered weights: a palette whose weights land on the wrong bands
+    # (reversed, shifted, sorted) gives some band another band's share.
+    weights = [1.0, 4.0, 0.5, 2.5, 2.0]
+    hexes = ["#ff0000", "#00ff00", "#0000ff", "#ffff00", "#ff00ff"]
+    palette = Palette(
+        bands=tuple(Band(color=c, weight=w) for c, w in zip(hexes, weights, strict=True)),
+        blend=0.0,
+    )
+    n = 100_000
+    altitude = 10.0 + 2.0 * (np.arange(n) + 0.5) / n
+    out = color_by_altitude(altitude, 10.0, 12.0, palette)
+    want = srgb_to_linear(np.array([parse_color(c) for c in hexes]))
+    band = np.argmax(np.all(np.isclose(out[:, None, :], want[None]), axis=2), axis=1)
+    assert np.allclose(out, want[band]) and np.all(np.diff(band) >= 0)
+    share = np.bincount(band, minlength=len(weights)) / n
+    np.testing.assert_allclose(share, np.array(weights) / sum(weights), atol=2.0 / n)
