@@ -11,6 +11,7 @@ from enum import StrEnum
 
 import numpy as np
 
+from .assets.transforms import Instances
 from .geometry.mesh import TriMesh
 from .materials import Material
 
@@ -60,23 +61,38 @@ class Instancer:
     """Copies of prototype meshes placed by transforms (GPU instancing in engines).
 
     prototypes: the meshes copied, each with its material (and LOD chain, which
-    the standalone asset files carry); proto_indices: (n,) int32 prototype of
-    each instance; positions: (n, 3) float32 in the parent's frame;
-    rotations: (n, 4) float32 unit quaternions (x, y, z, w); scales: (n, 3) float32;
-    role: where the instances are (Role.GROUND, Role.AIRBORNE or Role.RING).
+    the standalone asset files carry); instances: their placements, the one
+    container of placed copies (``assets.transforms.Instances``: positions
+    (n, 3) float32 in the parent's frame, rotations (n, 4) float32 unit
+    quaternions x y z w, scales (n, 3) float32, prototypes (n,) int32 index
+    into ``prototypes``); role: where the instances are (Role.GROUND,
+    Role.AIRBORNE or Role.RING).
     """
 
     name: str
     prototypes: tuple[MeshNode, ...]
-    proto_indices: np.ndarray
-    positions: np.ndarray
-    rotations: np.ndarray
-    scales: np.ndarray
+    instances: Instances
     role: Role = Role.GROUND
 
     @property
+    def proto_indices(self) -> np.ndarray:
+        return self.instances.prototypes
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self.instances.positions
+
+    @property
+    def rotations(self) -> np.ndarray:
+        return self.instances.rotations
+
+    @property
+    def scales(self) -> np.ndarray:
+        return self.instances.scales
+
+    @property
     def count(self) -> int:
-        return int(self.proto_indices.shape[0])
+        return self.instances.count
 
 
 def make_instancer(
@@ -88,16 +104,16 @@ def make_instancer(
     scales: np.ndarray,
     role: Role = Role.GROUND,
 ) -> Instancer:
-    """An Instancer with canonical dtypes and read-only arrays."""
+    """An Instancer with canonical dtypes and read-only arrays (rotations as given)."""
     arrays = [
-        np.ascontiguousarray(proto_indices, dtype=np.int32),
         np.ascontiguousarray(positions, dtype=np.float32).reshape(-1, 3),
         np.ascontiguousarray(rotations, dtype=np.float32).reshape(-1, 4),
         np.ascontiguousarray(scales, dtype=np.float32).reshape(-1, 3),
+        np.ascontiguousarray(proto_indices, dtype=np.int32),
     ]
     for a in arrays:
         a.setflags(write=False)
-    return Instancer(name, prototypes, *arrays, role=role)
+    return Instancer(name, prototypes, Instances(*arrays), role=role)
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,12 +163,19 @@ class Scene:
                 keep.add(m)
                 m = self.materials[m].base
         materials = {k: v for k, v in self.materials.items() if k in keep}
-        return Scene(name, nodes, materials, {**self.metadata, **metadata}, (), instancers,
-                     self.instancing)  # fmt: skip
+        return Scene(
+            name, nodes, materials, {**self.metadata, **metadata}, (), instancers, self.instancing
+        )
 
     def lod_scene(self, node_name: str, lod: int) -> Scene:
         """A scene holding only LOD ``lod`` of node ``node_name`` (for the per-LOD files)."""
         src = self.node(node_name)
-        single = replace(src, name=f"{src.name}_LOD{lod}", mesh=src.chain[lod], lods=(),
-                         coverage=(), levels=src.levels[lod : lod + 1])  # fmt: skip
+        single = replace(
+            src,
+            name=f"{src.name}_LOD{lod}",
+            mesh=src.chain[lod],
+            lods=(),
+            coverage=(),
+            levels=src.levels[lod : lod + 1],
+        )
         return self.subset((single,), single.name, lod=lod)

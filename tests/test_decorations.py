@@ -115,14 +115,23 @@ def test_ring_radii_gaps_thickness_and_tilt(default_scene) -> None:
 
 
 def test_counts_follow_the_preset() -> None:
-    preset = Preset.model_validate({
-        "planet": {"lods": [LOD]},
-        "vegetation": [{"kind": "conifer", "count": 40, "height": [0, 2], "latitude": [0, 90],
-                        "max_slope": 90}],
-        "rocks": {"count": 25},
-        "clouds": {"enabled": False},
-        "ring": {"enabled": True, "count": 500},
-    })  # fmt: skip
+    preset = Preset.model_validate(
+        {
+            "planet": {"lods": [LOD]},
+            "vegetation": [
+                {
+                    "kind": "conifer",
+                    "count": 40,
+                    "height": [0, 2],
+                    "latitude": [0, 90],
+                    "max_slope": 90,
+                }
+            ],
+            "rocks": {"count": 25},
+            "clouds": {"enabled": False},
+            "ring": {"enabled": True, "count": 500},
+        }
+    )
     scene = bake(preset)
     counts = {i.name: i.count for i in scene.instancers}
     assert counts == {"vegetation": 40, "rocks": 25, "ring": 500}

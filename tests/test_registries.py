@@ -42,10 +42,18 @@ class StickParams:
 
     branching: BranchingParams = field(
         default_factory=lambda: BranchingParams(
-            levels=1, children=(2,), angle=(50.0,), length=1.0, length_ratio=(0.5,),
-            radius=0.06, radius_ratio=(0.6,), taper=0.5, sections=(2, 1), start=(0.4,),
+            levels=1,
+            children=(2,),
+            angle=(50.0,),
+            length=1.0,
+            length_ratio=(0.5,),
+            radius=0.06,
+            radius_ratio=(0.6,),
+            taper=0.5,
+            sections=(2, 1),
+            start=(0.4,),
         )
-    )  # fmt: skip
+    )
     sides: tuple[int, ...] = (5, 3)
     bark: tuple[float, float, float] = (0.3, 0.2, 0.1)
 
@@ -268,3 +276,23 @@ def test_bake_api_example_runs_without_arguments(tmp_path) -> None:
         [sys.executable, script, "a", "b", "c"], cwd=tmp_path, env=env, capture_output=True
     )
     assert usage.returncode == 1 and b"usage:" in usage.stderr and b"Traceback" not in usage.stderr
+
+
+@pytest.mark.parametrize(
+    "first", ["planetbake.assets", "planetbake.layers.vegetation", "planetbake.scene"]
+)
+def test_the_preset_model_holds_every_layer_whatever_is_imported_first(first: str) -> None:
+    # The preset model is built from the layer registry while the layer modules
+    # import the assets: no import order may leave a kind out (or fail).
+    import subprocess
+    import sys
+
+    code = (
+        f"import {first}\n"
+        "from planetbake.preset.model import Preset\n"
+        "from planetbake.layers import LAYERS\n"
+        "keys = list(Preset.model_fields)\n"
+        "assert keys[keys.index('albedo') + 1 : -1] == list(LAYERS) != [], keys\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr

@@ -16,7 +16,8 @@ from ..geometry.mesh import normalize
 
 @dataclass(frozen=True, eq=False)
 class Instances:
-    """Placed copies of a few prototype meshes.
+    """Placed copies of a few prototype meshes: what placement returns and what
+    a ``scene.Instancer`` holds (with the prototype meshes and a role).
 
     positions:  (n, 3) float32, planet units.
     rotations:  (n, 4) float32 unit quaternions, x y z w.

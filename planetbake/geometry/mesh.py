@@ -84,8 +84,10 @@ def make_mesh(
     if welded is not None:
         if indices is not None:
             raise ValueError("only a triangle soup has a welded form")
-        shared = (np.ascontiguousarray(welded[0], dtype=np.float32),
-                  np.ascontiguousarray(welded[1], dtype=np.uint32))  # fmt: skip
+        shared = (
+            np.ascontiguousarray(welded[0], dtype=np.float32),
+            np.ascontiguousarray(welded[1], dtype=np.uint32),
+        )
         if shared[1].shape != (arrays[0].shape[0] // 3, 3):
             raise ValueError(
                 f"welded faces {shared[1].shape} do not fit {arrays[0].shape[0]} corners"

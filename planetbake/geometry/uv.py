@@ -48,6 +48,9 @@ def with_uvs(mesh: TriMesh) -> TriMesh:
         return None if a is None else np.concatenate([a, a[moved]])
 
     return make_mesh(
-        grow(mesh.positions), grow(mesh.normals), grow(mesh.colors), faces,
+        grow(mesh.positions),
+        grow(mesh.normals),
+        grow(mesh.colors),
+        faces,
         np.concatenate([uv, dup_uv]),
-    )  # fmt: skip
+    )

@@ -334,8 +334,11 @@ def preset_model() -> type[PresetCore]:
     for kind in LAYERS.values():
         if kind.many:
             ann: Any = tuple[kind.section, ...]  # type: ignore[name-defined]
-            spec = Field(default_factory=kind.default, max_length=kind.max_items,
-                         description=kind.description or None)  # fmt: skip
+            spec = Field(
+                default_factory=kind.default,
+                max_length=kind.max_items,
+                description=kind.description or None,
+            )
         else:
             ann = kind.section
             spec = Field(default_factory=kind.default, description=kind.description or None)
