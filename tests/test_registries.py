@@ -296,3 +296,19 @@ def test_the_preset_model_holds_every_layer_whatever_is_imported_first(first: st
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
+
+
+def test_the_static_preset_declaration_names_the_registered_layers() -> None:
+    import ast
+
+    import planetbake.preset.model as model
+
+    tree = ast.parse(Path(model.__file__).read_text())
+    stub = next(n for n in ast.walk(tree) if isinstance(n, ast.ClassDef) and n.name == "Preset")
+    declared = [s.target.id for s in stub.body if isinstance(s, ast.AnnAssign)]
+    assert declared == [*LAYERS, "output"]
+    for stmt in stub.body:
+        if isinstance(stmt, ast.AnnAssign) and stmt.target.id in LAYERS:
+            kind = LAYERS[stmt.target.id]
+            assert kind.section.__name__ in ast.unparse(stmt.annotation)
+            assert ast.unparse(stmt.annotation).startswith("tuple[") == kind.many

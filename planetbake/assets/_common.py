@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..color import srgb_to_linear
 from ..geometry.icosphere import icosphere
 from ..geometry.mesh import TriMesh, make_mesh
 from ..rng import generator
@@ -41,7 +42,7 @@ def as_rng(rng: RngLike, kind: str, variant: int = 0) -> np.random.Generator:
 def srgb(hex_color: str) -> tuple[float, float, float]:
     """'#rrggbb' (sRGB, as artists pick it) to a linear RGB triple in [0, 1]."""
     c = np.array([int(hex_color[i : i + 2], 16) / 255.0 for i in (1, 3, 5)])
-    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    lin = srgb_to_linear(c)
     return (float(lin[0]), float(lin[1]), float(lin[2]))
 
 

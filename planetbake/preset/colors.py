@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
+from ..color import srgb_to_linear  # noqa: F401  (the one sRGB decoding, re-exported)
 
 _HEX = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
 
@@ -33,9 +33,3 @@ def parse_color(value: object) -> tuple[float, float, float]:
             out.append(float(c))
         return tuple(out)  # type: ignore[return-value]
     raise ValueError(f"colour {value!r} is not '#rrggbb', '#rgb' or [r, g, b]")
-
-
-def srgb_to_linear(rgb: np.ndarray | tuple[float, ...]) -> np.ndarray:
-    """sRGB components in [0, 1] (any shape) to linear, float64."""
-    c = np.asarray(rgb, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)

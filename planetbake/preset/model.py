@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import difflib
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
     BeforeValidator,
@@ -349,7 +349,23 @@ def preset_model() -> type[PresetCore]:
     return model
 
 
-Preset = preset_model()
+if TYPE_CHECKING:
+    # For type checkers only (they cannot see a model built at run time); a test
+    # holds these names to the registry.
+    from ..layers.clouds import CloudLayer
+    from ..layers.ring import RingLayer
+    from ..layers.rocks import RockLayer
+    from ..layers.vegetation import TreeLayer
+
+    class Preset(PresetCore):
+        vegetation: tuple[TreeLayer, ...]
+        rocks: RockLayer
+        clouds: CloudLayer
+        ring: RingLayer
+        output: Output
+
+else:
+    Preset = preset_model()
 
 
 def material_reference_problems(preset: PresetCore) -> list[tuple[tuple, str]]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..preset.colors import srgb_to_linear
+from ..color import srgb_to_linear
 from ..preset.model import Palette
 
 
