@@ -138,6 +138,40 @@ def test_a_registered_layer_kind_is_a_preset_key_and_bakes() -> None:
     assert np.all(gap >= 0) and np.all(gap < 0.05 * 1.2 * 0.5)
 
 
+def _balloon(params: Any = None, rng: Any = 0, variant: int = 0) -> Any:
+    from planetbake.assets.clouds import cloud
+
+    return cloud(params, rng, variant)
+
+
+def _place_balloons(preset: Any, layer: Any, index: int, ground: Ground) -> Placed:
+    from planetbake.assets.placement import place_clouds
+
+    placed = place_clouds(layer, preset.seed, layer.variants, ground.terrain_top, name="balloons")
+    return Placed("balloon", layer.variants, layer.material, placed)
+
+
+def test_an_airborne_layer_kind_with_its_own_mesh_kind_bakes() -> None:
+    from planetbake.assets import FLOATING, MESH_KINDS, register_mesh
+    from planetbake.layers.clouds import CloudLayer
+
+    register_mesh("balloon", _balloon, floating=True)
+    try:
+        kind = LayerKind("balloons", "airborne", CloudLayer, _place_balloons, CloudLayer)
+        with registered(kind):
+            model = preset_model()
+            off = {"vegetation": [], "rocks": {"enabled": False}, "clouds": {"enabled": False}}
+            scene = bake(model.model_validate({**SMALL, **off, "balloons": {"variants": 2}}))
+    finally:
+        del MESH_KINDS["balloon"]
+        FLOATING.discard("balloon")
+    balloons = next(i for i in scene.instancers if i.name == "balloons")
+    assert balloons.role is Role.AIRBORNE and balloons.count > 5
+    assert [p.name for p in balloons.prototypes] == ["balloon_0", "balloon_1"]
+    top = np.linalg.norm(scene.node("planet").mesh.positions, axis=1).max()
+    assert (np.linalg.norm(balloons.positions, axis=1) > top).all()
+
+
 def test_a_layer_kind_key_is_registered_once() -> None:
     with pytest.raises(ValueError, match="already registered"):
         with registered(LayerKind("rocks", "ground", BoulderLayer, _place_boulders, BoulderLayer)):

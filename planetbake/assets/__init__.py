@@ -28,17 +28,30 @@ from .trees import SPECIES
 
 AssetGenerator = Callable[..., TriMesh]
 
-# Every mesh generator by kind name: a live view of the tree species registry
-# (a species registered later is an asset kind at once) and the other kinds.
-# A kind's name is also its random stream name.
-ASSET_KINDS: ChainMap[str, AssetGenerator] = ChainMap(
-    SPECIES,  # type: ignore[arg-type]
-    {"rock": rock, "cloud": cloud, "ring_rock": ring_rock},
-)
-
-# Kinds that stand on the ground keep their base's outline in every LOD.
+# The mesh kinds that are not tree species, and those of them that float (the
+# others stand on the ground and keep their base's outline in every LOD).
+MESH_KINDS: dict[str, AssetGenerator] = {}
+FLOATING: set[str] = set()
 GROUND_BASE = 0.02
-_FLOATING = frozenset({"cloud", "ring_rock"})
+
+# Every mesh generator by kind name: a live view of the tree species registry
+# and of MESH_KINDS (a kind registered later is an asset kind at once). A
+# kind's name is also its random stream name.
+ASSET_KINDS: ChainMap[str, AssetGenerator] = ChainMap(SPECIES, MESH_KINDS)  # type: ignore[arg-type]
+
+
+def register_mesh(name: str, fn: AssetGenerator, *, floating: bool = False) -> None:
+    """Make ``fn(params, rng) -> TriMesh`` the mesh kind ``name`` (a new name)."""
+    if name in ASSET_KINDS:
+        raise ValueError(f"asset kind {name!r} is already registered")
+    MESH_KINDS[name] = fn
+    if floating:
+        FLOATING.add(name)
+
+
+register_mesh("rock", rock)
+register_mesh("cloud", cloud, floating=True)
+register_mesh("ring_rock", ring_rock, floating=True)
 
 
 def variants(kind: str, seed: int, count: int, params: Any = None) -> tuple[TriMesh, ...]:
@@ -65,11 +78,13 @@ def asset_lods(
     if kind in SPECIES:
         return SPECIES[kind].lods(params, seed, variant, ratios)
     mesh = ASSET_KINDS[kind](params, generator(seed, kind, variant))
-    return lod_chain(mesh, ratios, keep_base=None if kind in _FLOATING else GROUND_BASE)
+    return lod_chain(mesh, ratios, keep_base=None if kind in FLOATING else GROUND_BASE)
 
 
 __all__ = [
     "ASSET_KINDS",
+    "FLOATING",
+    "MESH_KINDS",
     "SPECIES",
     "CloudParams",
     "asset_lods",
@@ -78,5 +93,6 @@ __all__ = [
     "cloud",
     "ring_rock",
     "rock",
+    "register_mesh",
     "variants",
 ]
