@@ -24,8 +24,12 @@ from pydantic_core import PydanticCustomError
 
 from ..layers import LAYERS
 from ..layers import builtin as _builtin_layers  # noqa: F401  (registers the layer kinds)
+from ..layers.clouds import CloudLayer
+from ..layers.ring import RingLayer
+from ..layers.rocks import RockLayer
 from ..layers.schema import Bool, Choice, Float, Int, MaterialName
 from ..layers.schema import Frozen as _Frozen
+from ..layers.vegetation import TreeLayer
 from ..noise.fractal import FRACTALS
 from .colors import parse_color
 
@@ -352,11 +356,6 @@ def preset_model() -> type[PresetCore]:
 if TYPE_CHECKING:
     # For type checkers only (they cannot see a model built at run time); a test
     # holds these names to the registry.
-    from ..layers.clouds import CloudLayer
-    from ..layers.ring import RingLayer
-    from ..layers.rocks import RockLayer
-    from ..layers.vegetation import TreeLayer
-
     class Preset(PresetCore):
         vegetation: tuple[TreeLayer, ...]
         rocks: RockLayer
