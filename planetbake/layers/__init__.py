@@ -8,7 +8,8 @@ preset order. From the registry come the preset's decoration keys
 references checked at load time, and the Instancers of ``decorations.decorate``
 (one per kind, its Role from the kind's family).
 
-This module stays free of planetbake imports: the preset model is built from it.
+This module imports nothing of planetbake at run time: the preset model is
+built from it.
 """
 
 from __future__ import annotations
@@ -16,7 +17,10 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
+
+if TYPE_CHECKING:
+    from ..assets.transforms import Instances
 
 Family = Literal["ground", "airborne", "ring"]  # = scene.Role values of instancers
 
@@ -49,7 +53,7 @@ class Placed:
     asset: str
     variants: int
     material: str
-    instances: Any
+    instances: Instances
     scale: float = 1.0
 
 
