@@ -10,6 +10,7 @@ import functools
 import json
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import click
@@ -289,6 +290,68 @@ def check(folder, junit_file, as_json, quiet) -> None:
             else "\n".join(f"FAIL {f.line()}" for f in report.findings)
         )
     sys.exit(0 if report.ok else 1)
+
+
+# --- live: view and watch (planetbake/live/) ---------------------------------------
+
+
+@main.command()
+@click.argument("path", type=click.Path())
+@click.option("-o", "--out", "out_root", metavar="DIR",
+              help="Where a preset's bakes go [default: a temporary folder].")  # fmt: skip
+@click.option("--lod", type=click.IntRange(0, 14), help="A preset's most detailed level.")
+@click.option("--size", default="1024x768", show_default=True, metavar="W[xH]",
+              help="Window size in pixels.")  # fmt: skip
+@click.option("--pin", type=click.IntRange(0, 14), help="Pin this LOD [default: switch].")
+@click.option("--script", "script_file", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Run the steps in FILE (camera, keys, frames, shots) and close.")  # fmt: skip
+@click.option("--max-fps", type=click.FloatRange(0), default=60.0, show_default=True,
+              help="Most frames a second (0: unlimited).")  # fmt: skip
+@click.option("--shots", default=".", show_default=True, metavar="DIR",
+              help="Folder for screenshots (key S).")  # fmt: skip
+@debug_option
+@handle_errors
+def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
+    """Open a window on PATH: a preset file (rebaked on every save), a bake folder or a .glb.
+
+    Mouse: left drag orbits, right drag pans, the wheel zooms. Keys: O ocean, C clouds,
+    R ring, V vegetation, K rocks, X colliders, W wireframe, L pin the next LOD,
+    A let it switch, S screenshot, F1 overlay, Home reset the camera, Esc quit.
+    Needs a display and OpenGL 3.3; without them it says so and exits with status 2.
+    """
+    from .commands import parse_size
+    from .live.script import load_script
+    from .live.window import ViewOptions
+    from .live.window import view as open_view
+
+    width, height = parse_size(size)
+    steps = load_script(script_file) if script_file else None
+    options = ViewOptions(width=width, height=height, pinned=pin, lod=lod, max_fps=max_fps,
+                          shots=Path(shots))  # fmt: skip
+    open_view(path, options, out_root=out_root, script=steps, say=click.echo)
+
+
+@main.command()
+@click.argument("preset_file", type=click.Path(dir_okay=False))
+@click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
+@click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
+@click.option("--format", "formats", multiple=True,
+              type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
+              help="Output format (repeatable) [default: glb].")  # fmt: skip
+@click.option("--no-preview", is_flag=True, help="Do not render preview.png.")
+@click.option("--max-bakes", type=click.IntRange(1), metavar="N",
+              help="Stop after N bakes [default: run until interrupted].")  # fmt: skip
+@debug_option
+@handle_errors
+def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
+    """Bake PRESET_FILE into OUT/<name>/ now and on every save of it or its textures,
+    with preview.png; one line per bake. A bad save prints its error and keeps going."""
+    from .live.rebake import watch_preset
+
+    failures = watch_preset(Path(preset_file), Path(out), click.echo, lod=lod,
+                            formats=formats or ("glb",), preview=not no_preview,
+                            max_bakes=max_bakes)  # fmt: skip
+    sys.exit(2 if max_bakes is not None and failures == max_bakes else 0)
 
 
 if __name__ == "__main__":

@@ -133,15 +133,18 @@ class Renderer:
     Raises GLUnavailableError (from the constructor) where there is no EGL.
     """
 
-    def __init__(self) -> None:
-        self.ctx = create_context()
+    def __init__(self, ctx=None) -> None:
+        # ctx: a moderngl context to draw with (a window's), else a headless EGL one.
+        self._owns_ctx = ctx is None
+        self.ctx = create_context() if ctx is None else ctx
         self.program = self.ctx.program(
             vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER
         )
 
     def close(self) -> None:
         self.program.release()
-        self.ctx.release()
+        if self._owns_ctx:
+            self.ctx.release()
 
     def __enter__(self) -> Renderer:
         return self
@@ -195,14 +198,51 @@ class Renderer:
             "centre": centre,
         }
 
-    def render(self, draws: list[Draw], views: list[View], style: FrameStyle) -> list[np.ndarray]:
-        """One (h, w, 4) uint8 image per view (sRGB, straight alpha), top row first."""
+    def upload(self, draws: list[Draw]) -> list[dict]:
+        """The GPU buffers of ``draws`` (empty ones skipped), for ``draw_frame``; free
+        them with ``release``."""
+        return [self._upload(d) for d in draws if d.positions.shape[0] > 0]
+
+    @staticmethod
+    def release(uploads: list[dict]) -> None:
+        for u in uploads:
+            u["vao"].release()
+            for obj in u["objects"]:
+                obj.release()
+
+    def draw_frame(self, uploads: list[dict], view: View, style: FrameStyle, fbo) -> None:
+        """Clear ``fbo`` (a moderngl framebuffer of style's size) and draw ``uploads``
+        into it: opaque first, then blended far to near without depth writes."""
         import moderngl
 
         ctx = self.ctx
+        fbo.use()
+        fbo.clear(*style.background, depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST)
+        opaque = [u for u in uploads if not u["draw"].material.blended]
+        blended = sorted(
+            (u for u in uploads if u["draw"].material.blended),
+            key=lambda u: -float(np.linalg.norm(u["centre"] - view.eye)),
+        )
+        ctx.disable(moderngl.BLEND)
+        fbo.depth_mask = True
+        for u in opaque:
+            self._draw(u, view, style)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
+                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)  # fmt: skip
+        fbo.depth_mask = False
+        for u in blended:
+            self._draw(u, view, style)
+        fbo.depth_mask = True
+        ctx.disable(moderngl.BLEND)
+
+    def render(self, draws: list[Draw], views: list[View], style: FrameStyle) -> list[np.ndarray]:
+        """One (h, w, 4) uint8 image per view (sRGB, straight alpha), top row first."""
+        ctx = self.ctx
         size = (style.width, style.height)
         samples = min(style.samples, ctx.max_samples)
-        uploads = [self._upload(d) for d in draws if d.positions.shape[0] > 0]
+        uploads = self.upload(draws)
         color = ctx.renderbuffer(size, 4, samples=samples, dtype="f4")
         depth = ctx.depth_renderbuffer(size, samples=samples)
         fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
@@ -212,26 +252,7 @@ class Renderer:
         images = []
         try:
             for view in views:
-                fbo.use()
-                fbo.clear(*style.background, depth=1.0)
-                ctx.enable(moderngl.DEPTH_TEST)
-                opaque = [u for u in uploads if not u["draw"].material.blended]
-                blended = sorted(
-                    (u for u in uploads if u["draw"].material.blended),
-                    key=lambda u: -float(np.linalg.norm(u["centre"] - view.eye)),
-                )
-                ctx.disable(moderngl.BLEND)
-                fbo.depth_mask = True
-                for u in opaque:
-                    self._draw(u, view, style)
-                ctx.enable(moderngl.BLEND)
-                ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
-                                  moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)  # fmt: skip
-                fbo.depth_mask = False
-                for u in blended:
-                    self._draw(u, view, style)
-                fbo.depth_mask = True
-                ctx.disable(moderngl.BLEND)
+                self.draw_frame(uploads, view, style, fbo)
                 ctx.copy_framebuffer(out_fbo, fbo)
                 raw = out_fbo.read(components=4, dtype="f4")
                 rgba = np.frombuffer(raw, np.float32).reshape(style.height, style.width, 4)
@@ -239,10 +260,7 @@ class Renderer:
         finally:
             for obj in (fbo, out_fbo, color, depth, resolved):
                 obj.release()
-            for u in uploads:
-                u["vao"].release()
-                for obj in u["objects"]:
-                    obj.release()
+            self.release(uploads)
         return images
 
     def _draw(self, u: dict, view: View, style: FrameStyle) -> None:

@@ -1,0 +1,147 @@
+"""Bake a preset into a folder, again on every save: for ``watch`` and the viewer.
+
+The watcher (watchfiles) watches the preset's folder, and reports a save of the
+preset file or of a texture the last good preset named; editors that save by
+writing a new file and renaming it are seen too. Bakes are atomic
+(planetbake.output.write_outputs), so a reader never sees half a folder.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import PlanetbakeError
+
+# Changes closer together than this are one save (editors write in steps).
+DEBOUNCE_MS = 150
+
+
+@dataclass(frozen=True)
+class BakeResult:
+    """One bake: the folder written (None when it failed), the seconds it took, the
+    one-line error (None when it worked), the preset's texture paths (to watch)."""
+
+    folder: Path | None
+    seconds: float
+    error: str | None
+    textures: tuple[Path, ...] = ()
+
+
+def preset_textures(preset, folder: Path) -> tuple[Path, ...]:
+    """Absolute paths of the textures ``preset`` names (relative to its folder)."""
+    return tuple(
+        (folder / m.texture).resolve()
+        for m in preset.materials.values()
+        if getattr(m, "texture", None)
+    )
+
+
+def bake_preset(
+    preset_path: Path, out_root: Path, *, lod: int | None = None, formats=("glb",)
+) -> BakeResult:
+    """Load, bake and write ``preset_path`` into ``out_root/<name>/``; a bad preset or
+    an unwritable folder comes back as ``error`` (its one line), not raised."""
+    from ..commands import check_output_root
+    from ..output import write_outputs
+    from ..pipeline import bake
+    from ..preset import load_preset
+    from ..preset.loader import with_overrides
+
+    t0 = time.perf_counter()
+    try:
+        preset = load_preset(preset_path)
+        textures = preset_textures(preset, preset_path.parent)
+        preset = with_overrides(preset, lod=lod, formats=tuple(formats) or None)
+        root = check_output_root(out_root)
+        timings: dict[str, float] = {}
+        scene = bake(preset, lambda name, s: timings.__setitem__(name, s))
+        result = write_outputs(scene, preset, root, timings)
+    except PlanetbakeError as exc:
+        return BakeResult(None, time.perf_counter() - t0, str(exc))
+    return BakeResult(result.folder, time.perf_counter() - t0, None, textures)
+
+
+def watched(preset_path: Path, textures: tuple[Path, ...]) -> set[Path]:
+    return {preset_path.resolve(), *textures}
+
+
+def saves(
+    preset_path: Path,
+    textures: Callable[[], tuple[Path, ...]],
+    stop: threading.Event,
+) -> Iterator[set[Path]]:
+    """Yield the set of watched files changed by each save, until ``stop`` is set.
+
+    textures: called after every save for the texture paths to watch now.
+    """
+    import watchfiles
+
+    folders = {preset_path.resolve().parent, *(t.parent for t in textures())}
+    for changes in watchfiles.watch(
+        *sorted(folders), stop_event=stop, debounce=DEBOUNCE_MS, step=50,
+        rust_timeout=500, yield_on_timeout=False,
+    ):  # fmt: skip
+        hit = {Path(p).resolve() for _, p in changes} & watched(preset_path, textures())
+        if hit:
+            yield hit
+
+
+def bake_line(result: BakeResult, preview: str | None = None) -> str:
+    """The one line ``watch`` prints for a bake."""
+    if result.error is not None:
+        return f"error: {result.error} (the last good bake stays)"
+    extra = f"; {preview}" if preview else ""
+    return f"baked {result.folder}/ in {result.seconds:.2f} s{extra}"
+
+
+def watch_preset(
+    preset_path: Path,
+    out_root: Path,
+    report: Callable[[str], None],
+    *,
+    lod: int | None = None,
+    formats=("glb",),
+    preview: bool = True,
+    max_bakes: int | None = None,
+    stop: threading.Event | None = None,
+) -> int:
+    """Bake now and on every save of the preset or its textures, writing preview.png
+    beside each good bake; ``report`` gets one line per bake. Returns the number
+    of bakes that failed, once ``max_bakes`` bakes ran or ``stop`` is set."""
+    from ..commands import preview_command
+
+    stop = stop or threading.Event()
+    textures: tuple[Path, ...] = ()
+    failures = bakes = 0
+
+    def once() -> None:
+        nonlocal textures, failures, bakes
+        result = bake_preset(preset_path, out_root, lod=lod, formats=formats)
+        bakes += 1
+        note = None
+        if result.error is None:
+            textures = result.textures
+            if preview:
+                t0 = time.perf_counter()
+                try:
+                    preview_command(str(result.folder), None)
+                    note = f"preview.png in {time.perf_counter() - t0:.2f} s"
+                except PlanetbakeError as exc:
+                    note = f"no preview: {exc}"
+        else:
+            failures += 1
+        report(bake_line(result, note))
+        if max_bakes is not None and bakes >= max_bakes:
+            stop.set()
+
+    once()
+    if not stop.is_set():
+        for _ in saves(preset_path, lambda: textures, stop):
+            once()
+            if stop.is_set():
+                break
+    return failures

@@ -1,0 +1,225 @@
+"""A bake folder as the viewer draws it: items that switch LOD, grouped for toggles.
+
+An item is one thing an engine would switch as a unit: a node with MSFT_lod
+(the planet) or the instances of one prototype, whose LOD chain is in
+``assets/<prototype>.glb`` (the scene file holds only each prototype's LOD0).
+Everything is read from the files written, like the preview's stills.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..readers.gltf import (
+    Draw,
+    GltfError,
+    GltfFile,
+    Instances,
+    draws,
+    load,
+    lod_ids,
+    scene_roots,
+    transform_points,
+)
+from ..scene import Role
+from .lodselect import chain_thresholds, screen_coverage, select_levels
+
+# Toggle groups: a root node's role (extras.role, where the writer records it) or,
+# for ground instancers and files without roles, the root node's own name.
+ROLE_GROUPS = {Role.PLANET: "planet", Role.ALBEDO: "planet", Role.OCEAN: "ocean",
+               Role.AIRBORNE: "clouds", Role.RING: "ring", Role.COLLIDER: "colliders"}  # fmt: skip
+GROUPS = ("planet", "ocean", "clouds", "ring", "vegetation", "rocks", "colliders")
+
+
+@dataclass(frozen=True, eq=False)
+class Item:
+    """One switchable thing: ``levels`` its draws per LOD (LOD0 first, one draw each,
+    sharing world matrix and instances); thresholds (n,) MSFT_screencoverage per
+    level (``written`` False where the file had none and the default rule
+    stands in); centre (3,) and radius of LOD0's bounding sphere in mesh space;
+    group: the toggle group."""
+
+    name: str
+    group: str
+    levels: tuple[Draw, ...]
+    thresholds: tuple[float, ...]
+    written: bool
+    centre: np.ndarray
+    radius: float
+
+    @property
+    def instances(self) -> Instances | None:
+        return self.levels[0].instances
+
+    def world_spheres(self) -> tuple[np.ndarray, np.ndarray]:
+        """(centres (k, 3), radii (k,)) in world units: one sphere, or one per instance."""
+        d = self.levels[0]
+        world_scale = float(np.abs(np.linalg.eigvals(d.world[:3, :3])).max())
+        if d.instances is None:
+            return transform_points(d.world, self.centre[None]), np.array(
+                [self.radius * world_scale]
+            )
+        mats = d.instances.matrices()
+        local = np.einsum("kij,j->ki", mats[:, :3, :3], self.centre) + mats[:, :3, 3]
+        radii = self.radius * np.abs(d.instances.scale).max(axis=1) * world_scale
+        return transform_points(d.world, local), radii
+
+
+@dataclass(frozen=True, eq=False)
+class LiveScene:
+    """The items of a bake (in file order) and the sphere that frames LOD0."""
+
+    source: str
+    items: tuple[Item, ...]
+    centre: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What one frame draws of an item: (level, instance rows) pairs, rows None for
+    a whole uninstanced item; coverage: the item's (largest) coverage."""
+
+    item: int
+    parts: tuple[tuple[int, np.ndarray | None], ...]
+    coverage: float
+
+
+def _sphere(d: Draw) -> tuple[np.ndarray, float]:
+    p = d.positions.astype(np.float64)
+    centre = (p.min(axis=0) + p.max(axis=0)) / 2.0
+    return centre, float(np.linalg.norm(p - centre, axis=1).max())
+
+
+def _owners(doc: dict) -> dict[int, int]:
+    """Root node of every node below a root (LOD alternates included)."""
+    nodes = doc.get("nodes") or []
+    owner: dict[int, int] = {}
+    for root in scene_roots(doc):
+        stack = [root]
+        while stack:
+            i = stack.pop()
+            if not 0 <= i < len(nodes) or i in owner:
+                continue
+            owner[i] = root
+            stack.extend(nodes[i].get("children", []))
+            stack.extend(lod_ids(nodes[i]))
+    return owner
+
+
+def _group(doc: dict, root: int) -> str:
+    node = doc["nodes"][root]
+    role = (node.get("extras") or {}).get("role")
+    if role in ROLE_GROUPS.values() or role in [r.value for r in ROLE_GROUPS]:
+        return ROLE_GROUPS.get(Role(role), str(role))
+    name = str(node.get("name", ""))
+    return name if name in GROUPS else "planet" if lod_ids(node) else name or f"node {root}"
+
+
+def _read(path: Path) -> GltfFile:
+    try:
+        return load(path)
+    except GltfError as exc:
+        raise InputError(f"{path}: {exc}") from None
+
+
+def _draws(gf: GltfFile, lod: int) -> list[Draw]:
+    try:
+        return draws(gf, lod)
+    except GltfError as exc:
+        raise InputError(f"{gf.name}: {exc}") from None
+
+
+def _asset_chain(folder: Path, d: Draw, mesh_name: str) -> tuple[tuple[Draw, ...], tuple, bool]:
+    """The LOD chain of an instanced draw's prototype from assets/<mesh name>.glb: each
+    level's geometry under the scene draw's placement; just LOD0 without the file."""
+    path = folder / "assets" / f"{mesh_name}.glb"
+    if not path.is_file():
+        return (d,), (0.0,), True
+    agf = _read(path)
+    roots = scene_roots(agf.doc)
+    node = agf.doc["nodes"][roots[0]] if roots else {}
+    n = 1 + len(lod_ids(node))
+    levels = [d]
+    for k in range(1, n):
+        (a,) = [x for x in _draws(agf, k) if x.instances is None][:1] or [d]
+        levels.append(replace(d, positions=a.positions, normals=a.normals, colors=a.colors,
+                              indices=a.indices))  # fmt: skip
+    thresholds, written = chain_thresholds(node, n)
+    return tuple(levels), thresholds, written
+
+
+def load_live_scene(scene_path: Path) -> LiveScene:
+    """The items of the glTF scene at ``scene_path`` (planet.glb of a bake folder; the
+    folder's assets/ give the instanced prototypes their LOD chains)."""
+    gf = _read(scene_path)
+    doc = gf.doc
+    nodes = doc.get("nodes") or []
+    owner = _owners(doc)
+    base = _draws(gf, 0)
+    items: list[Item] = []
+    for d in base:
+        node = nodes[d.node]
+        group = _group(doc, owner.get(d.node, d.node))
+        ids = lod_ids(node)
+        if ids:
+            chain = [d]
+            for k, alt in enumerate(ids, start=1):
+                chain += [x for x in _draws(gf, k) if x.node == alt and x.pointer != d.pointer][:1]
+            thresholds, written = chain_thresholds(node, len(chain))
+            levels: tuple[Draw, ...] = tuple(chain)
+        elif d.instances is not None:
+            mesh_name = str(doc["meshes"][node["mesh"]].get("name", ""))
+            levels, thresholds, written = _asset_chain(scene_path.parent, d, mesh_name)
+        else:
+            levels, thresholds, written = (d,), (0.0,), True
+        centre, radius = _sphere(d)
+        items.append(Item(d.name, group, levels, thresholds, written, centre, radius))
+    from ..preview.camera import bounding_sphere
+
+    centre, radius = bounding_sphere(base)
+    return LiveScene(gf.name, tuple(items), centre, radius)
+
+
+def choose(
+    scene: LiveScene,
+    eye: np.ndarray,
+    fov: float,
+    aspect: float,
+    *,
+    pinned: int | None = None,
+    hidden: frozenset[str] = frozenset(),
+) -> list[Choice]:
+    """What to draw this frame: per visible item, its levels by coverage (per instance
+    for instanced items) or the ``pinned`` level (clamped to each chain)."""
+    out = []
+    for i, item in enumerate(scene.items):
+        if item.group in hidden:
+            continue
+        centres, radii = item.world_spheres()
+        cov = screen_coverage(centres, radii, eye, fov, aspect)
+        n = len(item.levels)
+        if pinned is not None:
+            levels = np.full(cov.shape, min(pinned, n - 1), dtype=np.int64)
+        else:
+            levels = select_levels(cov, item.thresholds)
+        top = float(cov.max()) if cov.size else 0.0
+        if item.instances is None:
+            out.append(Choice(i, ((int(levels[0]), None),), top))
+            continue
+        parts = tuple(
+            (int(k), np.nonzero(levels == k)[0]) for k in np.unique(levels)
+        )  # fmt: skip
+        out.append(Choice(i, parts, top))
+    return out
+
+
+def subset(instances: Instances, rows: np.ndarray) -> Instances:
+    return Instances(instances.translation[rows], instances.rotation[rows], instances.scale[rows])
+
+
+__all__ = ["GROUPS", "Choice", "Item", "LiveScene", "choose", "load_live_scene", "subset"]
