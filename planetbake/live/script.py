@@ -4,11 +4,12 @@ One step a line; '#' starts a comment. Angles in degrees, distances in scene uni
 
     size W H              the window's size in pixels (first line only)
     frames N              draw N frames
-    camera YAW PITCH [D]  orbit to (yaw, pitch), at distance D (omitted: frame the scene)
+    camera YAW PITCH [D]  look at the scene's centre from (yaw, pitch), at distance D
+                          (omitted: frame the scene)
     orbit DYAW DPITCH     turn the camera as a mouse drag would
     zoom F                distance times F (> 1 moves away), as the mouse wheel does
     pan DX DY             move the target across the view, in scene radii
-    coverage C            move to the distance where the planet covers C of the view
+    coverage C            look at the planet from where it covers C of the view
     key NAME              press a key: o c r v k x w l a s escape (see the window's keys)
     lod N | auto          pin the LOD at N, or let it switch
     shot FILE [overlay]   save the picture (as a still renders it; with the overlay on top)

@@ -528,6 +528,7 @@ class Viewer:
         elif name == "camera":
             self.camera.yaw, self.camera.pitch = args[0], args[1]
             self.camera.distance = args[2] if len(args) == 3 else None
+            self.camera.pan = np.zeros(3)
         elif name == "orbit":
             self.orbit(*args)
         elif name == "zoom":
@@ -536,7 +537,10 @@ class Viewer:
             self.pan(*args)
         elif name == "coverage":
             planet = next((i for i in self.scene.items if i.group == "planet"), None)
-            radius = planet.world_spheres()[1][0] if planet else self.scene.radius
+            radius = self.scene.radius
+            if planet is not None:  # look at the planet's own centre, from the right distance
+                centres, radii = planet.world_spheres()
+                self.camera.pan, radius = centres[0] - self.scene.centre, float(radii[0])
             self.camera.distance = distance_for_coverage(args[0], radius, self.options.fov,
                                                          self.aspect())  # fmt: skip
         elif name == "key":

@@ -1,0 +1,153 @@
+"""planetbake/live without a window: LOD selection by screen coverage, scripts, and
+that no command but ``view`` imports the windowing library."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planetbake.errors import InputError
+from planetbake.live.lodselect import (
+    chain_thresholds,
+    default_thresholds,
+    distance_for_coverage,
+    screen_coverage,
+    select_levels,
+)
+from planetbake.live.overlay import FrameStats, composite, overlay_image
+from planetbake.live.script import parse_script
+from planetbake.pipeline import screen_coverage as written_thresholds
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_coverage_of_a_sphere_matches_its_projected_disc() -> None:
+    # fov 90: tan(fov/2) = 1, so a sphere at distance d with sin(t) = r/d projects to a
+    # disc of tan(t) half-heights; area over a square viewport of 2 x 2 half-heights.
+    d, r = 10.0, 2.0
+    tan_t = math.tan(math.asin(r / d))
+    cov = screen_coverage(np.array([[0.0, 0.0, 0.0]]), np.array([r]), np.array([0, 0, d]), 90, 1)
+    assert cov[0] == pytest.approx(math.pi * tan_t**2 / 4.0, rel=1e-12)
+    # Twice as far: about a quarter; a wider window: the same disc over more area.
+    far = screen_coverage(np.zeros((1, 3)), np.array([r]), np.array([0, 0, 2 * d]), 90, 1)
+    assert far[0] == pytest.approx(cov[0] / 4, rel=0.04)  # not exact: tan(asin(x)) > x
+    wide = screen_coverage(np.zeros((1, 3)), np.array([r]), np.array([0, 0, d]), 90, 2)
+    assert wide[0] == pytest.approx(cov[0] / 2, rel=1e-12)
+    # Inside the sphere the screen is covered; coverage never passes 1.
+    inside = screen_coverage(np.zeros((1, 3)), np.array([r]), np.array([0, 0, r / 2]), 30, 1)
+    assert inside[0] == 1.0
+    near = screen_coverage(np.zeros((1, 3)), np.array([r]), np.array([0, 0, r * 1.01]), 30, 1)
+    assert near[0] == 1.0
+
+
+def test_distance_for_coverage_inverts_screen_coverage() -> None:
+    for c in (0.9, 0.5, 0.1, 0.001):
+        d = distance_for_coverage(c, 1.3, 30.0, 4 / 3)
+        got = screen_coverage(np.zeros((1, 3)), np.array([1.3]), np.array([0, 0, d]), 30, 4 / 3)
+        assert got[0] == pytest.approx(c, rel=1e-9)
+
+
+def test_levels_step_down_at_the_written_thresholds() -> None:
+    thresholds = written_thresholds((6, 5, 4, 3))  # what the bake writes: 0.5, 0.25, 0.125, 0
+    assert thresholds == (0.5, 0.25, 0.125, 0.0)
+    cov = np.array([1.0, 0.5, 0.4999, 0.25, 0.2499, 0.125, 0.1249, 0.01, 0.0])
+    assert select_levels(cov, thresholds).tolist() == [0, 0, 1, 1, 2, 2, 3, 3, 3]
+    # Zooming out never steps the chain up.
+    sweep = np.geomspace(1.0, 1e-4, 200)
+    levels = select_levels(sweep, thresholds)
+    assert (np.diff(levels) >= 0).all() and set(levels.tolist()) == {0, 1, 2, 3}
+    # A single-level chain, or none, is always level 0.
+    assert select_levels(cov, (0.0,)).tolist() == [0] * len(cov)
+    assert select_levels(cov, ()).tolist() == [0] * len(cov)
+
+
+def test_thresholds_come_from_the_node_or_the_default_rule() -> None:
+    node = {"extras": {"MSFT_screencoverage": [0.6, 0.2, 0]}}
+    assert chain_thresholds(node, 3) == ((0.6, 0.2, 0.0), True)
+    # The asset files write an empty list today: the rule the planet's chain follows.
+    assert chain_thresholds({"extras": {"MSFT_screencoverage": []}}, 3) == ((0.5, 0.25, 0.0), False)
+    assert chain_thresholds({}, 1) == ((0.0,), False)
+    assert default_thresholds(4) == written_thresholds((6, 5, 4, 3))
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("frames 3\nzoom -1\n", "s.txt:2: zoom: the factor must be > 0"),
+        ("frames\n", "s.txt:1: frames: takes 1..1 arguments"),
+        ("fly 1\n", "s.txt:1: 'fly': not a step"),
+        ("camera 0 95\n", "s.txt:1: camera: pitch in -89..89 degrees"),
+        ("frames 1\nsize 64 64\n", "s.txt:2: size: only as the first step"),
+        ("key z\n", "s.txt:1: key: 'z' is not one of"),
+        ("shot a.jpg\n", "s.txt:1: shot: shot FILE.png [overlay]"),
+        ("replace 'a b\n", "s.txt:1: No closing quotation"),
+    ],
+)
+def test_bad_script_lines_are_named(text: str, message: str) -> None:
+    with pytest.raises(InputError) as err:
+        parse_script(text, "s.txt")
+    assert str(err.value).startswith(message)
+
+
+def test_script_steps_parse_with_their_lines() -> None:
+    steps = parse_script("size 64 48\n# a comment\n\nzoom 1.5  # out\nshot a.png overlay\n", "s")
+    assert [(s.name, s.args, s.line) for s in steps] == [
+        ("size", (64, 48), 1),
+        ("zoom", (1.5,), 4),
+        ("shot", ("a.png", "overlay"), 5),
+    ]
+
+
+def test_overlay_lines_and_composite() -> None:
+    stats = FrameStats(2, False, 0.1234, 12345, 678, (0, 600, 78), 16.25)
+    assert stats.lines() == [
+        "LOD 2 (AUTO)  COVERAGE 0.123",
+        "FACES 12,345  INSTANCES 678",
+        "ASSETS L1:600 L2:78",
+        "FRAME 16.2 MS",
+    ]
+    img = overlay_image(stats.lines(), ["ERROR: p.yaml:3: seed: bad"], 400)
+    assert img.shape[1] <= 400 and img.shape[2] == 4
+    reds = (img[..., 0] == 255) & (img[..., 1] == 120)
+    assert reds.any() and not reds[: img.shape[0] // 2].any()  # the error is the last line
+    base = np.zeros((100, 500, 3), np.uint8)
+    out = composite(base, img)
+    assert out[: img.shape[0], : img.shape[1]].any() and not out[img.shape[0] :].any()
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["--help"], ["presets"], ["schema"], ["preview", "--help"], ["watch", "--help"],
+     ["view", "--help"], ["check", "/nonexistent"]],
+)  # fmt: skip
+def test_no_other_command_imports_the_window_library(args: list[str]) -> None:
+    code = (
+        "import sys; from planetbake.cli import main\n"
+        "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+        "bad = [m for m in ('glfw', 'watchfiles') if m in sys.modules]\n"
+        "print('IMPORTED', bad) if bad else None; sys.exit(3 if bad else 0)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_view_without_a_display_says_so_and_exits_2(tmp_path: Path) -> None:
+    env = {k: v for k, v in __import__("os").environ.items()
+           if k not in ("DISPLAY", "WAYLAND_DISPLAY")}  # fmt: skip
+    env["PYTHONPATH"] = str(ROOT)
+    preset = tmp_path / "p.yaml"
+    preset.write_text("seed: 1\nplanet: {lods: [2]}\n")
+    proc = subprocess.run([sys.executable, "-m", "planetbake", "view", str(preset)],
+                          capture_output=True, text=True, env=env, timeout=120,
+                          check=False)  # fmt: skip
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no display" in lines[0] and "planetbake watch" in lines[0]
+    assert "apt-get install" in lines[0]
+    assert not list(tmp_path.glob("*/")), "nothing baked before the window failed"
