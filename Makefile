@@ -38,6 +38,19 @@ $(VENV)/.gl: $(VENV)/.runtime tools/gl_probe.py
 		$(GL_PROBE); }
 	@touch $@
 
+# planetbake view's tests: a virtual X display (Xvfb), Mesa's GLX for the window's
+# OpenGL and the X libraries glfw loads; installed only when Xvfb is missing.
+XVFB_PACKAGES := xvfb libglx-mesa0 libx11-6 libx11-xcb1 libxrandr2 libxinerama1 libxcursor1 libxi6
+XVFB_PROBE    := command -v Xvfb >/dev/null && /sbin/ldconfig -p | grep -q libGLX_mesa.so.0
+
+$(VENV)/.xvfb: $(VENV)/.gl
+	@{ $(XVFB_PROBE); } || { \
+		echo "no Xvfb or GLX: apt-get install $(XVFB_PACKAGES)"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+			apt-get install -y -qq --no-install-recommends $(XVFB_PACKAGES) >/dev/null && \
+		$(XVFB_PROBE); }
+	@touch $@
+
 node_modules/.installed: package.json package-lock.json
 	npm ci --no-audit --no-fund --silent
 	@touch $@
@@ -45,7 +58,7 @@ node_modules/.installed: package.json package-lock.json
 demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev $(VENV)/.gl node_modules/.installed ## install test tools from the lock files (and EGL + Mesa if missing), run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.gl $(VENV)/.xvfb node_modules/.installed ## install test tools from the lock files (EGL, Mesa, Xvfb if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest
