@@ -1072,6 +1072,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     results["startup"] = bench_startup(cold=not args.quick)
     print(startup_line(results["startup"]), end="\n\n", flush=True)
 
+    results["live"] = __import__("live").bench_live(args.quick)  # benchmarks/live.py
     results["total_seconds"] = time.perf_counter() - t_start
     save(results, args.output)
     print(f"results: {args.output} ({results['total_seconds']:.1f} s in all)\n")

@@ -197,7 +197,7 @@ def test_a_save_changes_the_picture_and_a_bad_one_keeps_it(run) -> None:
     assert len(errors) == 1 and re.search(r"q\.yaml:2: seed: ", errors[0]), lines
     assert "the last good planet stays" in errors[0]
     shot = next(line for line in lines if line.startswith("shot broken_overlay.png"))
-    assert shot.endswith("errors 1")
+    assert " errors 1 " in shot
     overlay = _png(folder / "broken_overlay.png")
     red = (overlay[..., 0] > 200) & (overlay[..., 1] < 160) & (overlay[..., 2] < 150)
     assert red.sum() > 20, "the error is not in the overlay"

@@ -193,6 +193,8 @@ class Viewer:
         self.frame = 0
         self.frame_ms = 0.0
         self.reloads = 0
+        self.saved_at = 0.0
+        self.edit_at: float | None = None
         self.shot_count = 0
         self.stats: FrameStats | None = None
         self._cache: dict = {}
@@ -415,6 +417,7 @@ class Viewer:
 
     def _take(self, saved: float, result: BakeResult, scene: LiveScene | None) -> None:
         self.reloads += 1
+        self.saved_at = saved
         if result.error is not None or scene is None:
             self.errors = [f"ERROR: {result.error}"[:160]]
             self.say(f"error: {result.error} (the last good planet stays)")
@@ -511,6 +514,7 @@ class Viewer:
     def run_script(self, steps: list[Step]) -> None:
         """Run ``steps`` (see planetbake.live.script); InputError naming the line of a
         step that cannot be done (a reload that does not come, a file not there)."""
+        self.say(f"gl {self.renderer.renderer_name}")
         for step in steps:
             if self.closing():
                 return
@@ -562,7 +566,12 @@ class Viewer:
                 took = self.poll_reload()
                 self.draw()
                 if took:
-                    self.say(f"reload after {k + 1} frames")
+                    # From the script's own save when it made one, else from the watcher's.
+                    since = self.saved_at if self.edit_at is None else self.edit_at
+                    self.edit_at = None
+                    shown = time.perf_counter() - since
+                    self.say(f"reload after {k + 1} frames, {shown:.2f} s from the save to the "
+                             "screen")  # fmt: skip
                     return
             raise InputError(f"{where}: no bake came in {args[0]} frames")
         elif name == "quit":
@@ -573,7 +582,8 @@ class Viewer:
         assert s is not None
         levels = ",".join(str(n) for n in s.asset_levels)
         return (f"lod {s.lod} coverage {s.coverage:.4f} faces {s.faces} instances "
-                f"{s.instances} asset_levels {levels} errors {len(self.errors)}")  # fmt: skip
+                f"{s.instances} asset_levels {levels} errors {len(self.errors)} "
+                f"ms {self.frame_ms:.2f}")  # fmt: skip
 
     def _replace(self, file: str, old: str, new: str, *, where: str) -> None:
         path = Path(file)
@@ -586,6 +596,7 @@ class Viewer:
         tmp = path.with_name(f".{path.name}.tmp")
         tmp.write_text(text.replace(old, new, 1), encoding="utf-8")
         os.replace(tmp, path)  # as editors save: a new file renamed over the old one
+        self.edit_at = time.perf_counter()
 
 
 def view(
