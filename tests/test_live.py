@@ -151,3 +151,56 @@ def test_view_without_a_display_says_so_and_exits_2(tmp_path: Path) -> None:
     assert len(lines) == 1 and "no display" in lines[0] and "planetbake watch" in lines[0]
     assert "apt-get install" in lines[0]
     assert not list(tmp_path.glob("*/")), "nothing baked before the window failed"
+
+
+def _item(name: str, group: str, instances=None):
+    from planetbake.live.scene import Item
+    from planetbake.readers.gltf import Draw, Phong
+
+    pos = np.array([[-1, -1, -1], [1, 1, 1], [1, -1, 1]], np.float32)
+    levels = tuple(
+        Draw(name, 0, "/meshes/0/primitives/0", pos, None, None, None, Phong("m"), np.eye(4),
+             instances)
+        for _ in range(3)
+    )  # fmt: skip
+    item = Item(name, group, levels, (0.5, 0.25, 0.0), True, np.zeros(3), math.sqrt(3))
+    return item
+
+
+def test_choose_switches_instances_one_by_one_and_honours_pins_and_toggles() -> None:
+    from dataclasses import replace
+
+    from planetbake.live.scene import LiveScene, choose
+    from planetbake.readers.gltf import Instances
+
+    fov, r = 30.0, math.sqrt(3) * 0.1
+    # Three copies (scale 0.1) at the distances where they cover 0.6, 0.3 and 0.01.
+    dist = [distance_for_coverage(c, r, fov, 1.0) for c in (0.6, 0.3, 0.01)]
+    t = np.array([[0, 0, -d] for d in dist], np.float32)
+    inst = Instances(t, np.tile(np.float32([0, 0, 0, 1]), (3, 1)), np.full((3, 3), 0.1, np.float32))
+    trees = _item("trees", "vegetation", inst)
+    trees = replace(trees, spheres=trees.world_spheres())
+    planet = _item("planet", "planet")
+    scene = LiveScene("s", (planet, trees), np.zeros(3), 2.0)
+    eye = np.zeros(3)
+    (p, v) = choose(scene, eye, fov, 1.0)
+    assert p.parts == ((0, None),) and p.coverage == 1.0  # the eye is inside the planet
+    assert [(k, rows.tolist()) for k, rows in v.parts] == [(0, [0]), (1, [1]), (2, [2])]
+    assert v.coverage == pytest.approx(0.6, rel=1e-6)
+    (pinned,) = choose(scene, eye, fov, 1.0, pinned=7, hidden=frozenset({"planet"}))
+    assert [(k, rows.tolist()) for k, rows in pinned.parts] == [(2, [0, 1, 2])]  # clamped
+
+
+def test_groups_come_from_roles_then_root_names() -> None:
+    from planetbake.live.scene import _group
+
+    doc = {"nodes": [
+        {"name": "terrain", "extensions": {"MSFT_lod": {"ids": [1]}}}, {"name": "terrain_LOD1"},
+        {"name": "rocks", "children": [3]}, {"name": "rocks_rock_0", "extras": {"role": "ground"}},
+        {"name": "ringwood", "extras": {"role": "airborne"}},
+        {"name": "hull", "extras": {"role": "collider"}},
+    ]}  # fmt: skip
+    assert _group(doc, 0, 0) == "planet"  # an MSFT_lod root without a role
+    assert _group(doc, 2, 3) == "rocks"  # ground: the instancer's name tells trees from rocks
+    assert _group(doc, 4, 4) == "clouds"  # the role, not the name
+    assert _group(doc, 5, 5) == "colliders"

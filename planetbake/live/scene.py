@@ -41,7 +41,7 @@ class Item:
     sharing world matrix and instances); thresholds (n,) MSFT_screencoverage per
     level (``written`` False where the file had none and the default rule
     stands in); centre (3,) and radius of LOD0's bounding sphere in mesh space;
-    group: the toggle group."""
+    group: the toggle group; spheres: ``world_spheres()``, computed once."""
 
     name: str
     group: str
@@ -50,6 +50,7 @@ class Item:
     written: bool
     centre: np.ndarray
     radius: float
+    spheres: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def instances(self) -> Instances | None:
@@ -57,8 +58,10 @@ class Item:
 
     def world_spheres(self) -> tuple[np.ndarray, np.ndarray]:
         """(centres (k, 3), radii (k,)) in world units: one sphere, or one per instance."""
+        if self.spheres is not None:
+            return self.spheres
         d = self.levels[0]
-        world_scale = float(np.abs(np.linalg.eigvals(d.world[:3, :3])).max())
+        world_scale = float(np.linalg.norm(d.world[:3, :3], axis=0).max())
         if d.instances is None:
             return transform_points(d.world, self.centre[None]), np.array(
                 [self.radius * world_scale]
@@ -111,13 +114,17 @@ def _owners(doc: dict) -> dict[int, int]:
     return owner
 
 
-def _group(doc: dict, root: int) -> str:
-    node = doc["nodes"][root]
-    role = (node.get("extras") or {}).get("role")
-    if role in ROLE_GROUPS.values() or role in [r.value for r in ROLE_GROUPS]:
-        return ROLE_GROUPS.get(Role(role), str(role))
-    name = str(node.get("name", ""))
-    return name if name in GROUPS else "planet" if lod_ids(node) else name or f"node {root}"
+def _group(doc: dict, root: int, index: int) -> str:
+    """The toggle group of node ``index`` under ``root``: the role the writer recorded
+    (on the node or its root), else, for ground instancers and files without roles,
+    the root's name."""
+    nodes = doc["nodes"]
+    for i in (index, root):
+        role = (nodes[i].get("extras") or {}).get("role")
+        if isinstance(role, str) and role in {r.value for r in ROLE_GROUPS}:
+            return ROLE_GROUPS[Role(role)]
+    name = str(nodes[root].get("name", ""))
+    return name if name in GROUPS else "planet" if lod_ids(nodes[root]) else name or f"node {root}"
 
 
 def _read(path: Path) -> GltfFile:
@@ -164,7 +171,7 @@ def load_live_scene(scene_path: Path) -> LiveScene:
     items: list[Item] = []
     for d in base:
         node = nodes[d.node]
-        group = _group(doc, owner.get(d.node, d.node))
+        group = _group(doc, owner.get(d.node, d.node), d.node)
         ids = lod_ids(node)
         if ids:
             chain = [d]
@@ -178,7 +185,8 @@ def load_live_scene(scene_path: Path) -> LiveScene:
         else:
             levels, thresholds, written = (d,), (0.0,), True
         centre, radius = _sphere(d)
-        items.append(Item(d.name, group, levels, thresholds, written, centre, radius))
+        item = Item(d.name, group, levels, thresholds, written, centre, radius)
+        items.append(replace(item, spheres=item.world_spheres()))
     from ..preview.camera import bounding_sphere
 
     centre, radius = bounding_sphere(base)

@@ -186,7 +186,7 @@ class Viewer:
         self.source, self.options, self.say = source, options, say
         self.camera = Camera()
         self.pinned = options.pinned
-        self.hidden: set[str] = set()
+        self.hidden: set[str] = {"colliders"}  # collision geometry: shown on request (X)
         self.wireframe = False
         self.show_overlay = options.overlay
         self.errors: list[str] = []
