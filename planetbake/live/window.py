@@ -7,8 +7,8 @@ that applies the sRGB encoding and lays the overlay on top. Screenshots read
 the resolved picture and encode it as the still renderer does, so a screenshot
 of the still's camera matches the still.
 
-Bakes run on a background thread; the window keeps drawing the last good
-planet and swaps the new one in when it is ready, the camera where it was.
+Bakes run in a worker process (the files read back on a background thread);
+the window keeps drawing the last good planet and swaps the new one in when it is ready, the camera where it was.
 """
 
 from __future__ import annotations
@@ -123,6 +123,14 @@ class Source:
         self.out_root = out_root
         self.results: queue.Queue = queue.Queue()
         self.stop = threading.Event()
+        # Bakes run in a worker process: the window's thread holds the GIL while GL
+        # draws, and a bake on a thread would crawl beside it (and slow every frame).
+        self._pool = None
+        if self.is_preset:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
         self._requests: queue.Queue = queue.Queue()
         self._textures: tuple[Path, ...] = ()
         self._threads: list[threading.Thread] = []
@@ -131,7 +139,7 @@ class Source:
         """The scene to open with; InputError if there is none."""
         if not self.is_preset:
             return load_live_scene(scene_file(self.path))
-        result = bake_preset(self.path, self.out_root, lod=self.lod)
+        result = self._run_bake()
         if result.error is not None:
             raise InputError(result.error)
         self._textures = result.textures
@@ -161,7 +169,10 @@ class Source:
                 continue
             while not self._requests.empty():  # saves during a bake: one more bake
                 saved = self._requests.get_nowait()
-            result = bake_preset(self.path, self.out_root, lod=self.lod)
+            try:
+                result = self._run_bake()
+            except Exception as exc:  # an internal error: reported, and the window goes on
+                result = BakeResult(None, 0.0, f"internal error: {type(exc).__name__}: {exc}")
             scene = None
             if result.error is None:
                 self._textures = result.textures
@@ -171,10 +182,16 @@ class Source:
                     result = replace(result, error=str(exc))
             self.results.put((saved, result, scene))
 
+    def _run_bake(self) -> BakeResult:
+        assert self._pool is not None
+        return self._pool.submit(bake_preset, self.path, self.out_root, lod=self.lod).result()
+
     def close(self) -> None:
         self.stop.set()
         for t in self._threads:
             t.join(timeout=5)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
         if self._tmp is not None:
             shutil.rmtree(self._tmp, ignore_errors=True)
 
