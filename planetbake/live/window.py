@@ -7,8 +7,8 @@ that applies the sRGB encoding and lays the overlay on top. Screenshots read
 the resolved picture and encode it as the still renderer does, so a screenshot
 of the still's camera matches the still.
 
-Bakes run in a worker process (the files read back on a background thread);
-the window keeps drawing the last good planet and swaps the new one in when it is ready, the camera where it was.
+Bakes run in a worker process, which also reads the files back; the window
+keeps drawing the last good planet and swaps the new one in when it is ready, the camera where it was.
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ class ViewOptions:
 
 class Source:
     """What the window shows: a bake (folder or .glb), or a preset baked (and rebaked
-    on every save) on a background thread into ``out_root``."""
+    on every save) in a worker process into ``out_root``."""
 
     def __init__(self, path: Path, out_root: Path | None, lod: int | None) -> None:
         self.path = path
@@ -139,11 +139,11 @@ class Source:
         """The scene to open with; InputError if there is none."""
         if not self.is_preset:
             return load_live_scene(scene_file(self.path))
-        result = self._run_bake()
-        if result.error is not None:
-            raise InputError(result.error)
+        result, scene = self._run_bake()
+        if result.error is not None or scene is None:
+            raise InputError(str(result.error))
         self._textures = result.textures
-        return load_live_scene(scene_file(result.folder))
+        return scene
 
     def start(self) -> None:
         """Start the watcher and the baking thread (presets only)."""
@@ -170,21 +170,17 @@ class Source:
             while not self._requests.empty():  # saves during a bake: one more bake
                 saved = self._requests.get_nowait()
             try:
-                result = self._run_bake()
+                result, scene = self._run_bake()
             except Exception as exc:  # an internal error: reported, and the window goes on
                 result = BakeResult(None, 0.0, f"internal error: {type(exc).__name__}: {exc}")
-            scene = None
+                scene = None
             if result.error is None:
                 self._textures = result.textures
-                try:
-                    scene = load_live_scene(scene_file(result.folder))
-                except PlanetbakeError as exc:
-                    result = replace(result, error=str(exc))
             self.results.put((saved, result, scene))
 
-    def _run_bake(self) -> BakeResult:
+    def _run_bake(self) -> tuple[BakeResult, LiveScene | None]:
         assert self._pool is not None
-        return self._pool.submit(bake_preset, self.path, self.out_root, lod=self.lod).result()
+        return self._pool.submit(bake_and_read, self.path, self.out_root, self.lod).result()
 
     def close(self) -> None:
         self.stop.set()
@@ -194,6 +190,20 @@ class Source:
             self._pool.shutdown(wait=True, cancel_futures=True)
         if self._tmp is not None:
             shutil.rmtree(self._tmp, ignore_errors=True)
+
+
+def bake_and_read(
+    preset: Path, out_root: Path, lod: int | None
+) -> tuple[BakeResult, LiveScene | None]:
+    """Bake ``preset`` and read the files back as a LiveScene (in the worker process,
+    so that neither competes with the window's thread for the GIL)."""
+    result = bake_preset(preset, out_root, lod=lod)
+    if result.error is not None:
+        return result, None
+    try:
+        return result, load_live_scene(scene_file(result.folder))
+    except PlanetbakeError as exc:
+        return replace(result, error=str(exc)), None
 
 
 class Viewer:
