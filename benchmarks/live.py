@@ -122,8 +122,8 @@ def save_latency(display: str, work: Path, lod: int) -> dict:
     """Seconds from a save of the preset to its new planet drawn, at ``lod``."""
     preset = work / "bench.yaml"
     preset.write_text("description: live bench (the default preset)\nseed: 1\n")
-    script = ('frames 3\nreplace bench.yaml "seed: 1" "seed: 2"\nreload 1000000\n'
-              'replace bench.yaml "seed: 2" "seed: 3"\nreload 1000000\n')  # fmt: skip
+    script = ('frames 3\nreplace bench.yaml "seed: 1" "seed: 2"\nreload 100000\n'
+              'replace bench.yaml "seed: 2" "seed: 3"\nreload 100000\n')  # fmt: skip
     lines = _view(display, ["bench.yaml", "--lod", str(lod), "-o", str(work / "bakes")],
                   script, work)  # fmt: skip
     shown = [float(line.split(", ")[1].split()[0]) for line in lines
