@@ -204,3 +204,58 @@ def test_groups_come_from_roles_then_root_names() -> None:
     assert _group(doc, 2, 3) == "rocks"  # ground: the instancer's name tells trees from rocks
     assert _group(doc, 4, 4) == "clouds"  # the role, not the name
     assert _group(doc, 5, 5) == "colliders"
+
+
+def test_saves_reports_the_preset_and_its_textures_not_other_files(tmp_path: Path) -> None:
+    import os
+    import queue
+    import threading
+    import time
+
+    from planetbake.live.rebake import saves
+
+    preset, texture, other = tmp_path / "p.yaml", tmp_path / "t.png", tmp_path / "notes.txt"
+    for f in (preset, texture, other):
+        f.write_bytes(b"0")
+    stop, seen = threading.Event(), queue.Queue()
+
+    def watch() -> None:
+        for hit in saves(preset, lambda: (texture.resolve(),), stop):
+            seen.put(hit)
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    try:
+        time.sleep(1.0)  # the watcher's inotify set-up
+        other.write_bytes(b"1")
+        texture.write_bytes(b"1")
+        assert seen.get(timeout=20) == {texture.resolve()}
+        tmp = tmp_path / ".p.yaml.tmp"
+        tmp.write_bytes(b"1")
+        os.replace(tmp, preset)  # an editor's save: a new file renamed over the old one
+        assert seen.get(timeout=20) == {preset.resolve()}
+        other.write_bytes(b"2")
+        with pytest.raises(queue.Empty):
+            seen.get(timeout=1.5)
+    finally:
+        stop.set()
+        thread.join(timeout=10)
+    assert not thread.is_alive()
+
+
+def test_a_save_before_the_watch_is_up_is_not_lost(tmp_path: Path) -> None:
+    import threading
+
+    from planetbake.live.rebake import saves, stamp
+
+    preset = tmp_path / "p.yaml"
+    preset.write_text("seed: 1\n")
+    baked = stamp([preset])
+    preset.write_text("seed: 22\n")  # saved while the first bake ran
+    stop = threading.Event()
+    gen = saves(preset, tuple, stop, lambda: stamp([preset]) != baked)
+    try:
+        assert next(gen) == {preset.resolve()}
+    finally:
+        stop.set()
+        gen.close()

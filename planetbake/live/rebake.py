@@ -69,22 +69,41 @@ def watched(preset_path: Path, textures: tuple[Path, ...]) -> set[Path]:
     return {preset_path.resolve(), *textures}
 
 
+def stamp(paths) -> tuple:
+    """(path, size, mtime_ns) of each file that exists: changes when one is saved."""
+    out = []
+    for p in sorted(paths):
+        try:
+            st = Path(p).stat()
+        except OSError:
+            continue
+        out.append((str(p), st.st_size, st.st_mtime_ns))
+    return tuple(out)
+
+
 def saves(
     preset_path: Path,
     textures: Callable[[], tuple[Path, ...]],
     stop: threading.Event,
+    ready: Callable[[], bool] | None = None,
 ) -> Iterator[set[Path]]:
     """Yield the set of watched files changed by each save, until ``stop`` is set.
 
-    textures: called after every save for the texture paths to watch now.
+    textures: called after every save for the texture paths to watch now;
+    ready: called once the watch is in place (saves before it are not seen: the
+    caller compares ``stamp`` with what it baked); True yields the preset as saved.
     """
     import watchfiles
 
     folders = {preset_path.resolve().parent, *(t.parent for t in textures())}
     for changes in watchfiles.watch(
         *sorted(folders), stop_event=stop, debounce=DEBOUNCE_MS, step=50,
-        rust_timeout=500, yield_on_timeout=False,
+        rust_timeout=200, yield_on_timeout=True,
     ):  # fmt: skip
+        if ready is not None:
+            missed, ready = ready(), None
+            if missed:
+                yield {preset_path.resolve()}
         hit = {Path(p).resolve() for _, p in changes} & watched(preset_path, textures())
         if hit:
             yield hit
@@ -118,9 +137,13 @@ def watch_preset(
     textures: tuple[Path, ...] = ()
     failures = bakes = 0
 
+    baked: tuple = ()
+
     def once() -> None:
-        nonlocal textures, failures, bakes
+        nonlocal textures, failures, bakes, baked
+        before = stamp(watched(preset_path, ()))
         result = bake_preset(preset_path, out_root, lod=lod, formats=formats)
+        baked = (before, stamp(result.textures))
         bakes += 1
         note = None
         if result.error is None:
@@ -138,9 +161,12 @@ def watch_preset(
         if max_bakes is not None and bakes >= max_bakes:
             stop.set()
 
+    def ready() -> bool:  # saved between the first bake and the watch: bake again
+        return (stamp(watched(preset_path, ())), stamp(textures)) != baked
+
     once()
     if not stop.is_set():
-        for _ in saves(preset_path, lambda: textures, stop):
+        for _ in saves(preset_path, lambda: textures, stop, ready):
             once()
             if stop.is_set():
                 break

@@ -13,6 +13,7 @@ keeps drawing the last good planet and swaps the new one in when it is ready, th
 
 from __future__ import annotations
 
+import math
 import os
 import queue
 import shutil
@@ -34,7 +35,7 @@ from ..preview.context import GLUnavailableError
 from ..preview.render import FrameStyle, Renderer, to_uint8
 from .lodselect import distance_for_coverage, framing_distance
 from .overlay import FrameStats, composite, overlay_image
-from .rebake import BakeResult, bake_preset, saves
+from .rebake import BakeResult, bake_preset, saves, stamp, watched
 from .scene import LiveScene, choose, load_live_scene, subset
 from .script import Step
 
@@ -133,16 +134,19 @@ class Source:
             self._pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
         self._requests: queue.Queue = queue.Queue()
         self._textures: tuple[Path, ...] = ()
+        self._baked: tuple = ()
         self._threads: list[threading.Thread] = []
 
     def first(self) -> LiveScene:
         """The scene to open with; InputError if there is none."""
         if not self.is_preset:
             return load_live_scene(scene_file(self.path))
+        before = stamp(watched(self.path, ()))
         result, scene = self._run_bake()
         if result.error is not None or scene is None:
             raise InputError(str(result.error))
         self._textures = result.textures
+        self._baked = (before, stamp(result.textures))
         return scene
 
     def start(self) -> None:
@@ -158,7 +162,10 @@ class Source:
         self._requests.put(time.perf_counter())
 
     def _watch(self) -> None:
-        for _ in saves(self.path, lambda: self._textures, self.stop):
+        def ready() -> bool:  # a save between the first bake and the watch: bake again
+            return (stamp(watched(self.path, ())), stamp(self._textures)) != self._baked
+
+        for _ in saves(self.path, lambda: self._textures, self.stop, ready):
             self.request()
 
     def _bake(self) -> None:
@@ -520,7 +527,9 @@ class Viewer:
         if button == self.glfw.MOUSE_BUTTON_LEFT:
             self.orbit(-dx * ORBIT_DEG_PER_PX, dy * ORBIT_DEG_PER_PX)
         else:
-            scale = 2.0 * self.distance() / self.scene.radius / self.size[1] * 0.27
+            # Scene radii per pixel at the target's depth: the target follows the cursor.
+            half = math.tan(math.radians(self.options.fov) / 2.0)
+            scale = 2.0 * self.distance() * half / self.scene.radius / self.size[1]
             self.pan(-dx * scale, dy * scale)
 
     def _on_scroll(self, window, dx, dy) -> None:
