@@ -20,6 +20,15 @@ $(VENV)/.runtime: pyproject.toml requirements/runtime.lock
 	$(PIP) install --no-deps -e .
 	@touch $@
 
+# numba's kernel cache, filled once by small in-memory bakes (planetbake/_warm.py), so the
+# first bake after `make demo` or `make test` loads its kernels instead of compiling them
+# (about 20 s on 2 cores). Again whenever a kernel's source changes (numba keys on it).
+KERNEL_SOURCES := $(wildcard planetbake/_jit.py planetbake/_warm.py planetbake/*/_kernels.py planetbake/geometry/icosphere.py)
+
+$(VENV)/.kernels: $(VENV)/.runtime $(KERNEL_SOURCES)
+	$(PY) -m planetbake._warm
+	@touch $@
+
 $(VENV)/.dev: $(VENV)/.runtime requirements/dev.lock
 	$(PIP) install -r requirements/dev.lock
 	@touch $@
@@ -42,10 +51,10 @@ node_modules/.installed: package.json package-lock.json
 	npm ci --no-audit --no-fund --silent
 	@touch $@
 
-demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into ./out
+demo: $(VENV)/.kernels ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev $(VENV)/.gl node_modules/.installed ## install test tools from the lock files (and EGL + Mesa if missing), run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl node_modules/.installed ## install test tools from the lock files (and EGL + Mesa if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest
@@ -58,13 +67,13 @@ format: $(VENV)/.dev ## reformat the code with ruff
 	$(VENV)/bin/ruff format planetbake tests benchmarks examples
 	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples
 
-bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
+bench: $(VENV)/.dev $(VENV)/.kernels ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
 
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
 	$(PY) tools/render_examples.py examples --size 320
 
-presets: $(VENV)/.runtime ## bake every built-in preset into ./out
+presets: $(VENV)/.kernels ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
 		$(VENV)/bin/planetbake build --preset $$p -o $(OUT) --quiet || exit 1; echo "baked $(OUT)/$$p"; done
 

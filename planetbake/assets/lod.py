@@ -104,16 +104,18 @@ def nearest_faces(points: np.ndarray, tri: np.ndarray, chunk: int = 1 << 21) -> 
     triangle). The exact distance runs on the survivors only. Ties go to the
     lower index.
     """
-    centroid = tri.mean(axis=1)
-    reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1)
+    from . import _kernels  # numba: imported where it is used
+
+    centroid = np.ascontiguousarray(tri.mean(axis=1), dtype=np.float64)
+    reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1).astype(np.float64)
+    points = np.ascontiguousarray(points, dtype=np.float64)
     out = np.empty(points.shape[0], dtype=np.int64)
     rows = max(1, chunk // max(tri.shape[0], 1))
     for s in range(0, points.shape[0], rows):  # blocks of rows, not one per point
         p = points[s : s + rows]
-        diff = p[:, None] - centroid[None]
-        dc = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        upper = dc.min(axis=1) + 1e-9
-        pi, ti = np.nonzero(dc - reach[None] <= upper[:, None])
+        # The pruning test in a kernel, without the (rows, m) matrices; the
+        # exact distances below stay numpy's, on the survivors only.
+        pi, ti = _kernels.candidate_pairs(p, centroid, reach, 1e-9)
         d = closest_on_triangles(p[pi], tri[ti])
         order = np.lexsort((ti, d, pi))  # by point, then distance, then index
         pi, ti = pi[order], ti[order]

@@ -99,19 +99,16 @@ def poisson_sphere(
         c = np.floor((p + 1.0) / cell).astype(np.int64) + pad
         return (c[:, 0] * dim + c[:, 1]) * dim + c[:, 2]
 
+    from . import _kernels  # numba: imported where it is used
+
+    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
+
     def free(q: np.ndarray) -> np.ndarray:
         """Mask (m,) of darts with no accepted point within r."""
-        k = keys(q)
-        ok = np.ones(q.shape[0], bool)
-        alive = np.arange(q.shape[0])
-        for group in (offsets[:_NEAR], offsets[_NEAR:]):
-            if alive.size == 0:
-                break
-            idx = grid[k[alive, None] + group[None]]
-            rows, cols = np.nonzero(idx >= 0)
-            diff = pts[idx[rows, cols]] - q[alive[rows]]
-            ok[alive[rows[np.einsum("ij,ij->i", diff, diff) < r2]]] = False
-            alive = alive[ok[alive]]
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        ok = np.empty(q.shape[0], bool)
+        # Nearest cells first, stopping at the first point within r.
+        _kernels.free_darts(keys(q), grid, offsets, pts, q, r2, ok)
         return ok
 
     def admit(q: np.ndarray) -> np.ndarray:

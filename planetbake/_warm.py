@@ -1,0 +1,60 @@
+"""Fill numba's kernel cache at install time: ``python -m planetbake._warm``.
+
+The Makefile's install step runs this once after ``pip install``, so the
+first bake after ``make demo`` or ``make test`` on a fresh machine loads
+every kernel from the cache (about 0.1 s each) instead of compiling it (about
+20 s in all on a 2-core machine).
+
+What it runs is small bakes, not a list of signatures: every built-in preset
+and the embedded default at a low level, and the default with smooth shading
+(the one path no built-in takes), so the kernels see exactly the argument
+types a real bake passes them, whatever the pipeline's code does. Nothing is
+written to disk but the cache itself. A cache that cannot be written (a
+read-only install) makes this a slow no-op, never an error.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Iterator
+
+WARM_LEVEL = 5  # finest planet level of the warm-ups: 20,480 faces, above COMPILED_MIN_ROWS
+
+
+def warm_presets() -> Iterator[tuple[str, object]]:
+    """(name, Preset) of every bake the warm-up runs, at ``WARM_LEVEL``."""
+    from .preset import Preset, builtin_names, builtin_path, load_preset
+    from .preset.loader import with_overrides
+
+    yield "default", with_overrides(Preset(), lod=WARM_LEVEL)
+    for name in builtin_names():
+        yield name, with_overrides(load_preset(builtin_path(name)), lod=WARM_LEVEL)
+    data = Preset().canonical()
+    data["planet"] = {**data["planet"], "shading": "smooth", "lods": [WARM_LEVEL]}
+    data["ocean"] = {**data["ocean"], "shading": "smooth"}
+    data["palette"] = {**data["palette"], "per_face": False}
+    yield "default-smooth", Preset.model_validate(data)
+
+
+def warm(verbose: bool = False) -> float:
+    """Bake every warm-up preset in memory (no files); returns the seconds taken."""
+    from .pipeline import bake
+
+    t0 = time.perf_counter()
+    for name, preset in warm_presets():
+        t = time.perf_counter()
+        bake(preset)  # type: ignore[arg-type]
+        if verbose:
+            print(f"  kernels for {name:<16} {time.perf_counter() - t:6.2f} s", file=sys.stderr)
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    seconds = warm(verbose="-v" in sys.argv[1:])
+    print(f"planetbake: numba kernel cache filled in {seconds:.1f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
