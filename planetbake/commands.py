@@ -5,12 +5,14 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import InputError, PresetError, ResourceError
-from .output import check_output_root, write_outputs
-from .pipeline import StageCallback, bake
-from .preset import Preset, builtin_names, builtin_path, load_preset
-from .preset.loader import with_overrides
+from .preset import builtin_names, builtin_path, load_preset, preset_description
+
+if TYPE_CHECKING:  # imported where used: `planetbake presets` needs neither numpy nor pydantic
+    from .pipeline import StageCallback
+    from .preset import Preset
 
 
 def resolve_preset(
@@ -23,6 +25,8 @@ def resolve_preset(
         return load_preset(preset_file, allow_external_textures=allow_external_textures)
     if preset_name:
         return load_preset(builtin_path(preset_name))
+    from .preset.model import Preset
+
     return Preset()
 
 
@@ -38,6 +42,10 @@ def bake_command(
     progress: StageCallback | None = None,
 ) -> dict:
     """Load, override, bake and write; returns the JSON summary."""
+    from .output import check_output_root, write_outputs
+    from .pipeline import bake
+    from .preset.loader import with_overrides
+
     preset = resolve_preset(
         preset_file, preset_name, allow_external_textures=allow_external_textures
     )
@@ -61,8 +69,7 @@ def list_presets() -> list[dict]:
     """Name and description of the embedded default and every built-in preset."""
     rows = [{"name": "default", "description": "the embedded default (planetbake build)"}]
     for name in builtin_names():
-        p = load_preset(builtin_path(name))
-        rows.append({"name": name, "description": p.description})
+        rows.append({"name": name, "description": preset_description(builtin_path(name))})
     return rows
 
 

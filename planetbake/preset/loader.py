@@ -12,14 +12,16 @@ import difflib
 import re
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
 
 from ..errors import PresetError
-from ..images import image_size
-from .model import Preset
+
+if TYPE_CHECKING:  # pydantic and the models are imported where used (`presets` needs neither)
+    from pydantic import BaseModel, ValidationError
+
+    from .model import Preset
 
 Path_ = tuple[str | int, ...]
 
@@ -54,6 +56,10 @@ def _dotted(path: Path_) -> str:
 
 def _model_at(path: Path_) -> type[BaseModel] | None:
     """The pydantic model that validates the mapping at ``path``, for key suggestions."""
+    from pydantic import BaseModel
+
+    from .model import Preset
+
     model: Any = Preset
     for part in path:
         if isinstance(part, int):
@@ -155,6 +161,10 @@ def load_preset_text(
         raise PresetError("a preset must be a mapping of keys to values", file=file, line=1)
     if default_name is not None and "name" not in data:
         data = {"name": default_name, **data}
+    from pydantic import ValidationError
+
+    from .model import Preset
+
     try:
         preset = Preset.model_validate(data)
     except ValidationError as exc:
@@ -169,6 +179,8 @@ def _check_textures(
     preset: Preset, folder: Path, allow_external: bool, lines: dict[Path_, int], file: str
 ) -> None:
     """PresetError for a texture that is missing, not an image, or outside ``folder``."""
+    from ..images import image_size
+
     for name, decl in preset.materials.items():
         if decl.texture is None:
             continue
@@ -227,6 +239,22 @@ def builtin_names() -> list[str]:
     return sorted(p.stem for p in _builtin_dir().glob("*.yaml"))
 
 
+def preset_description(path: str | Path) -> str:
+    """The ``description`` of the preset file at ``path``, read without validating it
+    (so that listing the presets needs no pydantic); "" without one, as the model's default."""
+    from ..guarded import LIMITS, read_bytes
+
+    try:
+        data = yaml.load(read_bytes(path, limit=LIMITS["preset"]), Loader=_FAST_LOADER)
+    except yaml.YAMLError as exc:
+        raise PresetError(f"YAML error: {exc}", file=str(path)) from None
+    text = data.get("description", "") if isinstance(data, dict) else ""
+    return text if isinstance(text, str) else str(text)
+
+
+_FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def builtin_path(name: str) -> Path:
     """The file of built-in preset ``name``; PresetError for an unknown name."""
     names = builtin_names()
@@ -251,6 +279,10 @@ def with_overrides(
     ``lod`` becomes the most detailed level; the coarser levels keep their
     distance below it, and levels that would fall below 0 are dropped.
     """
+    from pydantic import ValidationError
+
+    from .model import Preset
+
     data = preset.canonical()
     if seed is not None:
         data["seed"] = seed

@@ -1,0 +1,143 @@
+"""What a fresh process imports, and what the install step's kernel warm-up covers.
+
+Start-up time is what users feel on every call; it is decided by which heavy
+packages a command imports (numba about 0.3 s, pxr and pydantic about 0.2 s
+each, moderngl and its GL context more). These tests run each command in a
+fresh interpreter and assert on ``sys.modules`` afterwards, never on a time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("numpy", "numba", "llvmlite", "pydantic", "pxr", "moderngl", "PIL")
+
+# Runs the CLI in this interpreter with the given arguments, then prints which
+# of the heavy top-level packages were imported, as JSON on the last line.
+PROBE = f"HEAVY = {HEAVY!r}\n" + textwrap.dedent(
+    """
+    import json, sys
+    from planetbake.cli import main
+    try:
+        main(sys.argv[1:], standalone_mode=True)
+    except SystemExit as exc:
+        code = exc.code or 0
+    else:
+        code = 0
+    heavy = sorted({m.split(".")[0] for m in sys.modules} & set(HEAVY))
+    print(json.dumps({"code": code, "heavy": heavy}))
+    """
+)
+
+
+def imported(*args: str) -> set[str]:
+    """The heavy packages ``planetbake ARGS`` imports in a fresh process (it must succeed)."""
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE, *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["code"] == 0, out.stderr
+    return set(result["heavy"])
+
+
+@pytest.mark.parametrize("args", [("--help",), ("build", "--help"), ("--version",)])
+def test_help_imports_nothing_heavy(args: tuple[str, ...]) -> None:
+    assert imported(*args) == set()
+
+
+def test_presets_listing_imports_nothing_heavy() -> None:
+    # Descriptions are read from the YAML, not validated through pydantic.
+    assert imported("presets") == set()
+    assert imported("presets", "--json") == set()
+
+
+def test_presets_descriptions_match_the_validated_presets() -> None:
+    from planetbake.commands import list_presets
+    from planetbake.preset import builtin_names, builtin_path, load_preset
+
+    rows = {r["name"]: r["description"] for r in list_presets()}
+    for name in builtin_names():
+        assert rows[name] == load_preset(builtin_path(name)).description
+        assert rows[name]  # every built-in says what it is
+
+
+def test_glb_only_bake_never_imports_pxr_or_moderngl(tmp_path: Path) -> None:
+    heavy = imported("build", "--lod", "4", "--format", "glb", "-o", str(tmp_path), "-q")
+    assert "pxr" not in heavy
+    assert "moderngl" not in heavy
+    assert (tmp_path / "default" / "planet.glb").is_file()
+
+
+def test_bake_without_preview_never_imports_moderngl(tmp_path: Path) -> None:
+    heavy = imported("build", "--lod", "4", "--format", "glb", "--format", "usdc",
+                     "-o", str(tmp_path), "-q")  # fmt: skip
+    assert "pxr" in heavy  # the probe sees what a bake imports
+    assert "moderngl" not in heavy
+    assert (tmp_path / "default" / "planet.usdc").is_file()
+
+
+# Warm-up, then other bakes: prints the number of compiled signatures of every
+# kernel after each, so a bake that needs a specialisation the install step did
+# not compile (and would compile on a user's first bake) shows up as a change.
+COVERAGE = textwrap.dedent(
+    """
+    import json, sys
+    from planetbake import _warm
+    from planetbake.pipeline import bake
+    from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
+    from planetbake.preset.loader import with_overrides
+
+    def signatures():
+        from planetbake._jit import LazyKernel
+        from numba.core.registry import CPUDispatcher
+        out = {}
+        for name, mod in list(sys.modules.items()):
+            if not name.startswith("planetbake"):
+                continue
+            for attr, obj in list(vars(mod).items()):
+                if isinstance(obj, LazyKernel):
+                    obj = obj._dispatcher
+                if isinstance(obj, CPUDispatcher) and not obj.targetoptions.get("inline"):
+                    out[f"{name}.{attr}"] = len(obj.signatures)
+        return out
+
+    _warm.warm()
+    after_warm = signatures()
+    smooth = Preset().canonical()
+    smooth["planet"] = {**smooth["planet"], "shading": "smooth", "lods": [6]}
+    smooth["palette"] = {**smooth["palette"], "per_face": False}
+    bake(Preset.model_validate(smooth))
+    bake(with_overrides(Preset(), lod=6))
+    bake(with_overrides(load_preset(builtin_path(builtin_names()[0])), lod=6))
+    print(json.dumps({"warm": after_warm, "bakes": signatures()}))
+    """
+)
+
+
+def test_install_warm_up_compiles_every_kernel_a_bake_uses() -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", COVERAGE],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    warm, bakes = result["warm"], result["bakes"]
+    # noise (perlin and three fractals), icosphere, shading, normals, assets
+    assert sum(n > 0 for n in warm.values()) >= 9, warm
+    assert bakes == warm  # no kernel, and no signature of one, that the warm-up missed
