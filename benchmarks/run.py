@@ -179,13 +179,14 @@ PROBE = (
     "t0 = time.perf_counter()\n"
     "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL)\n"
     "wall = time.perf_counter() - t0\n"
-    "peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024\n"
-    "print(json.dumps({'wall_seconds': wall, 'peak_bytes': peak}))\n"
+    "use = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+    "print(json.dumps({'wall_seconds': wall, 'peak_bytes': use.ru_maxrss * 1024,\n"
+    "                  'cpu_seconds': use.ru_utime + use.ru_stime}))\n"
 )
 
 
 def probe(cmd: Sequence[str], env: dict[str, str] | None = None) -> dict:
-    """Wall time and peak resident bytes of ``cmd`` in a fresh process.
+    """Wall time, CPU seconds (user + system) and peak resident bytes of ``cmd``, a fresh process.
 
     A probe process runs ``cmd`` as its only child, so RUSAGE_CHILDREN's
     ru_maxrss (KiB on Linux) is that child's peak alone.
@@ -633,6 +634,99 @@ def bench_startup(cold: bool = True) -> dict:
     return out
 
 
+FRESH_REPEATS = 3  # median of 3 fresh processes per row, the rows taking turns
+STARTUP_REPEATS = 5
+
+
+def write_preset_file(preset: Preset, path: Path) -> Path:
+    """``preset`` as a YAML file that ``planetbake build`` reads back to the same Preset."""
+    import yaml
+
+    path.write_text(yaml.safe_dump(preset.canonical(), sort_keys=False), encoding="utf-8")
+    return path
+
+
+def median_probes(commands: dict[str, list[str]], repeats: int, env: dict | None = None) -> dict:
+    """Each command ``repeats`` times as a fresh process, taking turns; per name, the run
+    of median wall time, with every wall time listed."""
+    runs: dict[str, list[dict]] = {name: [] for name in commands}
+    for _ in range(repeats):
+        for name, cmd in commands.items():
+            runs[name].append(probe(cmd, env))
+    out = {}
+    for name, rs in runs.items():
+        rs = sorted(rs, key=lambda r: r["wall_seconds"])
+        out[name] = {**rs[len(rs) // 2], "all_wall_seconds": [r["wall_seconds"] for r in rs]}
+    return out
+
+
+def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
+    """Fresh processes side by side: the naive script, planetbake like for like, the default bake."""
+    with tempfile.TemporaryDirectory(prefix="planetbake-fresh-") as tmp:
+        root = Path(tmp)
+        small = write_preset_file(like_for_like_preset(level), root / "like-for-like.yaml")
+        naive = [sys.executable, str(HERE / "naive_planet.py"), "--level", str(level),
+                 "--out", str(root / "naive.glb")]  # fmt: skip
+        rows = median_probes(
+            {
+                "naive": naive,
+                "like_for_like": planetbake_command("build", str(small), "-o", str(root), "-q"),
+                "default": planetbake_command("build", "--lod", str(level), "-o", str(root), "-q"),
+            },
+            repeats,
+        )
+    naive_s = rows["naive"]["wall_seconds"]
+    return {
+        "level": level,
+        "repeats": repeats,
+        "load_average": load_average(),
+        **rows,
+        "like_for_like_over_naive": rows["like_for_like"]["wall_seconds"] / naive_s,
+        "default_over_naive": rows["default"]["wall_seconds"] / naive_s,
+        "cpu_like_for_like_over_naive": rows["like_for_like"]["cpu_seconds"]
+        / rows["naive"]["cpu_seconds"],
+        "cpu_default_over_naive": rows["default"]["cpu_seconds"] / rows["naive"]["cpu_seconds"],
+    }
+
+
+def bench_first_run(level: int = E2E_LEVEL, without_warm_up: bool = True) -> dict:
+    """The first bake after installation against a warm one, as fresh processes.
+
+    A fresh machine is an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
+    folder). The install step (``python -m planetbake._warm``, which the
+    Makefile runs) fills it; then the default bake at ``--lod level`` runs
+    twice: the first run after installation, and a warm run. With
+    ``without_warm_up``, the same first bake on a second empty cache: what a
+    first bake cost before the install step filled the cache.
+    """
+    out: dict = {"level": level, "load_average": load_average()}
+    with tempfile.TemporaryDirectory(prefix="planetbake-install-") as tmp:
+        root = Path(tmp)
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(root / "cache")}
+        bake_cmd = planetbake_command("build", "--lod", str(level), "-o", str(root / "out"), "-q")
+        out["install_warm_up"] = probe([sys.executable, "-m", "planetbake._warm"], env)
+        out["first"] = probe(bake_cmd, env)
+        out["warm"] = probe(bake_cmd, env)
+        out["first_over_warm"] = out["first"]["wall_seconds"] / out["warm"]["wall_seconds"]
+        if without_warm_up:
+            env = {**env, "NUMBA_CACHE_DIR": str(root / "cache-without-warm-up")}
+            out["first_without_warm_up"] = probe(bake_cmd, env)
+            out["without_warm_up_over_warm"] = (
+                out["first_without_warm_up"]["wall_seconds"] / out["warm"]["wall_seconds"]
+            )
+    return out
+
+
+def bench_commands(repeats: int = STARTUP_REPEATS) -> dict:
+    """``planetbake --help`` and ``planetbake presets`` as fresh processes, best of ``repeats``."""
+    rows = {}
+    for name, args in {"help": ("--help",), "presets": ("presets",)}.items():
+        runs = [probe(planetbake_command(*args)) for _ in range(repeats)]
+        best = min(runs, key=lambda r: r["wall_seconds"])
+        rows[name] = {**best, "all_wall_seconds": sorted(r["wall_seconds"] for r in runs)}
+    return rows
+
+
 # --------------------------------------------------------------------------- reporting
 
 
@@ -905,6 +999,74 @@ def startup_line(startup: dict) -> str:
     return line + "."
 
 
+def fresh_rows(results: dict) -> tuple[list[str], list[list[str]]]:
+    """The fresh-process targets of issue 13: each figure beside its target."""
+    headers = ["fresh processes", "wall s", "CPU s", "peak MiB", "ratio", "target"]
+    rows = []
+    fresh = results.get("fresh")
+    if fresh:
+        level = fresh["level"]
+        naive = fresh["naive"]
+        for key, label, ratio, target in (
+            ("naive", f"naive_planet.py --level {level}", None, ""),
+            ("like_for_like", f"planetbake, like for like at level {level} (one smooth LOD, glb)",
+             "like_for_like_over_naive", "<= 0.5 x naive"),
+            ("default", f"planetbake build --lod {level} (glb + usdc, every asset)",
+             "default_over_naive", "<= 1.5 x naive"),
+        ):  # fmt: skip
+            r = fresh[key]
+            rows.append([label, f"{r['wall_seconds']:.2f}", f"{r['cpu_seconds']:.2f}",
+                         _mib(r["peak_bytes"]),
+                         "1" if ratio is None else f"{fresh[ratio]:.2f} x naive", target])  # fmt: skip
+        del naive
+    first = results.get("first_run")
+    if first:
+        level = first["level"]
+        rows.append(["install step: `python -m planetbake._warm` (empty numba cache)",
+                     f"{first['install_warm_up']['wall_seconds']:.2f}",
+                     f"{first['install_warm_up']['cpu_seconds']:.2f}",
+                     _mib(first["install_warm_up"]["peak_bytes"]), "", ""])  # fmt: skip
+        rows.append([f"first `build --lod {level}` after installation",
+                     f"{first['first']['wall_seconds']:.2f}",
+                     f"{first['first']['cpu_seconds']:.2f}", _mib(first["first"]["peak_bytes"]),
+                     f"{first['first_over_warm']:.2f} x warm", "<= 2 x warm"])  # fmt: skip
+        rows.append([f"warm `build --lod {level}`", f"{first['warm']['wall_seconds']:.2f}",
+                     f"{first['warm']['cpu_seconds']:.2f}", _mib(first["warm"]["peak_bytes"]),
+                     "1", ""])  # fmt: skip
+        if "first_without_warm_up" in first:
+            r = first["first_without_warm_up"]
+            rows.append([f"first `build --lod {level}` without the install step (compiles)",
+                         f"{r['wall_seconds']:.2f}", f"{r['cpu_seconds']:.2f}",
+                         _mib(r["peak_bytes"]), f"{first['without_warm_up_over_warm']:.2f} x warm",
+                         ""])  # fmt: skip
+    commands = results.get("commands")
+    if commands:
+        for key, label in (("help", "planetbake --help"), ("presets", "planetbake presets")):
+            r = commands[key]
+            rows.append([label, f"{r['wall_seconds']:.3f}", f"{r['cpu_seconds']:.3f}",
+                         _mib(r["peak_bytes"]), "", "< 0.3 s"])  # fmt: skip
+    memory = results.get("memory")
+    if memory:
+        for g in memory["growth"]:
+            if g["to"] >= 8:
+                rows.append([f"growth, level {g['from']} -> {g['to']}", f"{g['time']:.2f} x",
+                             "", f"{g['memory']:.2f} x", "", "<= 4.4 x each"])  # fmt: skip
+    return headers, rows
+
+
+def load_line(results: dict) -> str:
+    """How busy the machine was: the load averages at the start and at the fresh rows."""
+    parts = [f"at the start {results['machine']['load_average_at_start']}"]
+    for key in ("fresh", "first_run"):
+        if key in results:
+            parts.append(f"at the {key.replace('_', ' ')} rows {results[key]['load_average']}")
+    return (
+        "Load average (1, 5, 15 min) "
+        + ", ".join(parts)
+        + f" on {results['machine']['cpu_count']} CPUs."
+    )
+
+
 def readme_block(results: dict) -> str:
     m = results["machine"]
     cpu = m["cpu_model"] or m["processor"] or m["machine"]
@@ -927,6 +1089,9 @@ def readme_block(results: dict) -> str:
         tables.append(markdown_table(*memory_rows(results["memory"])))
     if "startup" in results:
         tables.append(startup_line(results["startup"]))
+    if any(k in results for k in ("fresh", "first_run", "commands")):
+        tables.append(markdown_table(*fresh_rows(results)))
+        tables.append(load_line(results))
     return "\n\n".join([note, *tables])
 
 
@@ -1071,6 +1236,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("== start-up ==", flush=True)
     results["startup"] = bench_startup(cold=not args.quick)
     print(startup_line(results["startup"]), end="\n\n", flush=True)
+
+    print(f"== fresh processes: --lod {args.e2e_level} beside naive_planet.py, "
+          "first run after install, commands ==", flush=True)  # fmt: skip
+    results["fresh"] = bench_fresh(args.e2e_level)
+    results["first_run"] = bench_first_run(args.e2e_level, without_warm_up=not args.quick)
+    results["commands"] = bench_commands()
+    print(text_table(*fresh_rows(results)), flush=True)
+    print(load_line(results), end="\n\n", flush=True)
 
     results["total_seconds"] = time.perf_counter() - t_start
     save(results, args.output)
