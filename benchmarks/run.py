@@ -191,6 +191,10 @@ def probe(cmd: Sequence[str], env: dict[str, str] | None = None) -> dict:
     A probe process runs ``cmd`` as its only child, so RUSAGE_CHILDREN's
     ru_maxrss (KiB on Linux) is that child's peak alone.
     """
+    # As installed: Python writes and reuses the .pyc files (a shell with
+    # PYTHONDONTWRITEBYTECODE set would compile every module again per process).
+    env = {k: v for k, v in (os.environ if env is None else env).items()
+           if k != "PYTHONDONTWRITEBYTECODE"}  # fmt: skip
     out = subprocess.run(
         [sys.executable, "-c", PROBE, *cmd], check=True, capture_output=True, text=True, env=env
     )

@@ -36,6 +36,11 @@ def jit(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
         return functools.partial(jit, **options)
     import numba
 
+    if options.get("inline") == "always":
+        # Only ever compiled into its callers (whose cache entries hold it): a
+        # cache of its own would never be read, and setting one up costs about
+        # 1 ms per function in every process.
+        return numba.njit(**options)(fn)
     try:
         dispatcher = numba.njit(cache=True, **options)(fn)
     except RuntimeError:  # "cannot cache function ...: no locator available"
