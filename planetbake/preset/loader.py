@@ -118,24 +118,17 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
     )
 
 
-def load_preset_text(
-    text: str,
-    file: str = "<preset>",
-    *,
-    default_name: str | None = None,
-    source_dir: Path | None = None,
-    allow_external_textures: bool = False,
-) -> Preset:
-    """Parse and validate preset YAML ``text``; ``file`` names it in errors.
+def compose_yaml(text: str, file: str) -> tuple[Any, dict[Path_, int]]:
+    """The data of YAML ``text`` and the 1-based line of every key path in it.
 
-    Texture paths are relative to ``source_dir`` (the preset file's folder) and
-    must stay inside it unless ``allow_external_textures``.
+    PresetError (naming ``file`` and the line) for a syntax error or a duplicate key.
+    Also used by the catalogue loader, so both formats report errors alike.
     """
+    lines: dict[Path_, int] = {}
     try:
         loader = yaml.SafeLoader(text)
         try:
             node = loader.get_single_node()
-            lines: dict[Path_, int] = {}
             if node is not None:
                 _walk(node, (), lines, file)
             data = loader.construct_document(node) if node is not None else {}
@@ -149,6 +142,23 @@ def load_preset_text(
         ) from None
     except yaml.YAMLError as exc:
         raise PresetError(f"YAML error: {exc}", file=file) from None
+    return data, lines
+
+
+def load_preset_text(
+    text: str,
+    file: str = "<preset>",
+    *,
+    default_name: str | None = None,
+    source_dir: Path | None = None,
+    allow_external_textures: bool = False,
+) -> Preset:
+    """Parse and validate preset YAML ``text``; ``file`` names it in errors.
+
+    Texture paths are relative to ``source_dir`` (the preset file's folder) and
+    must stay inside it unless ``allow_external_textures``.
+    """
+    data, lines = compose_yaml(text, file)
     if data is None:
         data = {}
     if not isinstance(data, dict):

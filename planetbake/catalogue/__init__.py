@@ -1,0 +1,56 @@
+"""Catalogues: many presets x seeds x sweeps from one file, run on one machine or a
+Dask cluster, resumable; see run.py for what a run writes.
+
+    expand(path)                -> (Catalogue, [Job])   validated, keyed, nothing run
+    run_catalogue(path, out)    -> summary dict          (also OUT/catalogue.json)
+    emit_commands(path, out)    -> ['planetbake build ...', ...]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .executors import EXECUTORS, RunOptions
+from .expand import Job, code_hash, expand, job_key, load_catalogue
+from .jobs import JobResult
+from .run import emit_commands, junit_xml, run_catalogue
+
+
+def catalogue_command(
+    path: str, out: str, *, scheduler: str | None, emit: bool, junit_file: str | None,
+    show_progress: bool, **options,
+) -> dict:  # fmt: skip
+    """What ``planetbake catalogue`` does: the summary (with 'commands' for --emit-commands)."""
+    if emit:
+        return {"commands": emit_commands(path, out, lod=options.get("lod"),
+                                          formats=options.get("formats"))}  # fmt: skip
+    from .progress import ProgressBar
+
+    bar = ProgressBar() if show_progress else None
+    try:
+        summary = run_catalogue(path, out, executor="dask" if scheduler else "local",
+                                scheduler=scheduler, progress=bar, **options)  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    if junit_file:
+        from ..commands import _write_bytes
+
+        _write_bytes(Path(junit_file), junit_xml(summary))
+    return summary
+
+
+__all__ = [
+    "EXECUTORS",
+    "Job",
+    "JobResult",
+    "RunOptions",
+    "catalogue_command",
+    "code_hash",
+    "emit_commands",
+    "expand",
+    "job_key",
+    "junit_xml",
+    "load_catalogue",
+    "run_catalogue",
+]

@@ -1,0 +1,196 @@
+"""Running one job, and telling whether a job folder already holds its bake.
+
+A job folder ``OUT/<slug>-<key>/`` holds ``job.json`` (the key and what the job
+is), ``preset.yaml`` (the job's complete preset, which ``planetbake build``
+accepts as is) and the bake itself in ``<preset name>/``, committed atomically
+by ``planetbake.write_outputs``. The folder is complete when job.json names the
+same key and the bake's manifest verifies (every listed file present with its
+size and sha256).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..guarded import LIMITS, UnsafeInputError, parse_json, read_bytes
+from .expand import Job, code_hash
+
+JOB_FILE = "job.json"
+PRESET_FILE = "preset.yaml"
+MANIFEST = "manifest.json"
+
+
+@dataclass
+class JobResult:
+    """What became of one job: status 'ok', 'skipped' (a complete bake of the same
+    key was there) or 'failed' (with the message); files: (path, bytes) of the bake;
+    seconds: wall time of the bake and write; worker: where it ran."""
+
+    job: Job
+    status: str
+    message: str = ""
+    files: list[tuple[str, int]] = field(default_factory=list)
+    seconds: float = 0.0
+    worker: str = ""
+    attempts: int = 1
+
+    def to_json(self) -> dict:
+        return {
+            **self.job.describe(),
+            "status": self.status,
+            "message": self.message,
+            "files": [{"path": p, "bytes": n} for p, n in self.files],
+            "bytes": sum(n for _, n in self.files),
+            "seconds": round(self.seconds, 3),
+            "worker": self.worker,
+            "attempts": self.attempts,
+        }
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def job_preset_text(job: Job) -> str:
+    """The job's complete preset as YAML (JSON is YAML) for ``planetbake build``;
+    texture paths are made absolute so the file works from the job folder."""
+    data = json.loads(json.dumps(job.preset))
+    if job.source_dir:
+        for decl in data.get("materials", {}).values():
+            if decl.get("texture"):
+                decl["texture"] = str(Path(job.source_dir) / decl["texture"])
+    return json.dumps(data, indent=2, sort_keys=True) + "\n"
+
+
+def has_textures(job: Job) -> bool:
+    return any(d.get("texture") for d in job.preset.get("materials", {}).values())
+
+
+def prepare_folder(root: Path, job: Job) -> Path:
+    """Create ``root/<job folder>`` with job.json and preset.yaml (each atomically);
+    leftovers of an interrupted write (hidden temporary folders) are removed."""
+    folder = root / job.folder
+    folder.mkdir(parents=True, exist_ok=True)
+    for p in folder.glob(f".{job.name}.tmp-*"):
+        shutil.rmtree(p, ignore_errors=True)
+    record = {**job.describe(), "code": code_hash()}
+    _atomic_write(folder / JOB_FILE, json.dumps(record, indent=2).encode() + b"\n")
+    _atomic_write(folder / PRESET_FILE, job_preset_text(job).encode())
+    return folder
+
+
+def verified_files(bake: Path) -> list[tuple[str, int]] | None:
+    """(path, bytes) of every file of the bake in ``bake`` when its manifest lists
+    them all with matching sizes and sha256 (the manifest last), else None."""
+    try:
+        manifest = parse_json(read_bytes(bake / MANIFEST, limit=LIMITS["json"]))
+        entries = manifest["files"]
+        out = []
+        for entry in entries:
+            rel = str(entry["path"])
+            if rel.startswith("/") or ".." in Path(rel).parts:
+                return None
+            data = read_bytes(bake / rel, limit=LIMITS["gltf"], root=bake)
+            if len(data) != entry["bytes"] or hashlib.sha256(data).hexdigest() != entry["sha256"]:
+                return None
+            out.append((rel, len(data)))
+    except (UnsafeInputError, ValueError, KeyError, TypeError):
+        return None
+    return [*out, (MANIFEST, (bake / MANIFEST).stat().st_size)]
+
+
+def complete_files(root: Path, job: Job) -> list[tuple[str, int]] | None:
+    """The verified files of ``job``'s bake under ``root``, or None if it is not complete."""
+    folder = root / job.folder
+    try:
+        record = parse_json(read_bytes(folder / JOB_FILE, limit=LIMITS["json"]))
+    except (UnsafeInputError, ValueError):
+        return None
+    if not isinstance(record, dict) or record.get("key") != job.key:
+        return None
+    return verified_files(folder / job.name)
+
+
+def _bake(job: Job, root: Path) -> list[tuple[str, int]]:
+    """Bake and write ``job`` into ``root/<preset name>/``; (path, bytes) of each file."""
+    from .. import bake, write_outputs
+
+    preset = job.to_preset()
+    result = write_outputs(bake(preset), preset, root)
+    return [(f["path"], f["bytes"]) for f in result.manifest["files"]] + [
+        (MANIFEST, (result.folder / MANIFEST).stat().st_size)
+    ]
+
+
+def _check_code(job_code: str) -> None:
+    if code_hash() != job_code:
+        raise RuntimeError(
+            "this worker runs different planetbake code than the catalogue was keyed "
+            "with; install the same version on every worker"
+        )
+
+
+def run_job(job: Job, root: str, code: str) -> JobResult:
+    """Bake ``job`` into ``root/<job folder>/`` (in this process); never raises for a
+    failing bake: the result says 'failed' with a one-line message."""
+    t0 = time.perf_counter()
+    try:
+        _check_code(code)
+        folder = prepare_folder(Path(root), job)
+        files = _bake(job, folder)
+        return JobResult(job, "ok", files=files, seconds=time.perf_counter() - t0,
+                         worker=f"pid {os.getpid()}")  # fmt: skip
+    except Exception as exc:
+        return JobResult(job, "failed", message=_message(exc),
+                         seconds=time.perf_counter() - t0, worker=f"pid {os.getpid()}")  # fmt: skip
+
+
+def bake_to_bytes(job: Job, code: str) -> tuple[JobResult, dict[str, bytes]]:
+    """Bake ``job`` in a temporary folder of this machine and return its files as
+    bytes (for workers that share no file system with the client)."""
+    t0 = time.perf_counter()
+    tmp = Path(tempfile.mkdtemp(prefix="planetbake-job-"))
+    try:
+        _check_code(code)
+        files = _bake(job, tmp)
+        data = {rel: (tmp / job.name / rel).read_bytes() for rel, _ in files}
+        worker = _worker_name()
+        return JobResult(job, "ok", files=files, seconds=time.perf_counter() - t0,
+                         worker=worker), data  # fmt: skip
+    except Exception as exc:
+        return JobResult(job, "failed", message=_message(exc), seconds=time.perf_counter() - t0,
+                         worker=_worker_name()), {}  # fmt: skip
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"pid {os.getpid()}"
+
+
+def _message(exc: BaseException) -> str:
+    from ..errors import PlanetbakeError
+
+    if isinstance(exc, PlanetbakeError):
+        return str(exc)
+    last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
+    where = f" (at {Path(last[0].filename).name}:{last[0].lineno})" if last else ""
+    return f"internal error: {type(exc).__name__}: {exc}{where}"

@@ -1,0 +1,35 @@
+"""The catalogue's progress bar (tqdm): jobs done of total, running, failed, ETA."""
+
+from __future__ import annotations
+
+import sys
+
+from .jobs import JobResult
+
+
+class ProgressBar:
+    """A ``progress`` callback for ``run_catalogue`` drawing one bar on stderr; the
+    ETA counts only jobs run in this session (skipped ones are done at the start)."""
+
+    def __init__(self) -> None:
+        self.bar = None
+
+    def __call__(self, event: str, result: JobResult | None, state: dict) -> None:
+        from tqdm import tqdm
+
+        if self.bar is None:
+            tqdm.monitor_interval = 0  # no monitor thread beside the pool
+            self.bar = tqdm(total=state["total"], initial=state["done"], unit="job",
+                            file=sys.stderr, dynamic_ncols=True, smoothing=0.1)  # fmt: skip
+        if event == "done":
+            self.bar.update(1)
+            if result is not None and result.status == "failed":
+                self.bar.write(f"failed: {result.job.folder}: {result.message}", file=sys.stderr)
+        self.bar.set_postfix_str(
+            f"running {state['running']}, failed {state['failed']}, skipped {state['skipped']}",
+            refresh=True,
+        )
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -1,0 +1,165 @@
+"""Run a catalogue: expand, skip the complete jobs, execute the rest, report.
+
+    summary = run_catalogue("catalogue.yaml", "out/cat")
+
+writes ``OUT/<job folder>/`` per job, ``OUT/catalogue.json`` (every job: key,
+preset, seed, sweep values, status, message, files, sizes, seconds),
+``OUT/catalogue.png`` (a labelled contact sheet) and ``OUT/index.html``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import time
+from collections.abc import Callable
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from ..errors import InputError
+from ..output import check_output_root
+from .executors import EXECUTORS, RunOptions
+from .expand import Job, expand
+from .gallery import contact_sheet, index_html, render_thumbnails
+from .jobs import PRESET_FILE, JobResult, complete_files, has_textures, prepare_folder
+
+Progress = Callable[[str, JobResult | None, dict], None]
+
+
+def _write(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def emit_commands(path: str | Path, out: str | Path, **overrides) -> list[str]:
+    """One ``planetbake build`` line per job, for render farms; each job folder gets
+    its job.json and preset.yaml now, so the lines need nothing but that folder, and
+    a later ``planetbake catalogue`` run finds the farm's bakes complete."""
+    _, jobs = expand(path, **overrides)
+    root = check_output_root(out)
+    lines = []
+    for job in jobs:
+        folder = prepare_folder(root, job)
+        flags = " --allow-external-textures" if has_textures(job) else ""
+        lines.append(
+            f"planetbake build {shlex.quote(str(folder / PRESET_FILE))} "
+            f"-o {shlex.quote(str(folder))}{flags} --quiet"
+        )
+    return lines
+
+
+def junit_xml(summary: dict) -> bytes:
+    """JUnit XML of a run's summary: one testcase per job, a failure with its message;
+    jobs complete from an earlier run say so in their output."""
+    rows = summary["results"]
+    failed = sum(r["status"] == "failed" for r in rows)
+    cases = []
+    for r in rows:
+        attrs = (f"classname={quoteattr(summary['catalogue'])} name={quoteattr(r['folder'])} "
+                 f'time="{r["seconds"]:.3f}"')  # fmt: skip
+        body = {"failed": f"<failure message={quoteattr(r['message'])}/>",
+                "skipped": "<system-out>complete from an earlier run</system-out>"}  # fmt: skip
+        cases.append(f"  <testcase {attrs}>{body.get(r['status'], '')}</testcase>")
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<testsuite name={quoteattr("catalogue " + summary["catalogue"])} tests="{len(rows)}" '
+        f'failures="{failed}" errors="0" time="{summary["seconds"]:.3f}">\n'
+        + "\n".join(cases)
+        + "\n</testsuite>\n"
+    ).encode()
+
+
+def run_catalogue(
+    path: str | Path,
+    out: str | Path,
+    *,
+    executor: str = "local",
+    lod: int | None = None,
+    formats: tuple[str, ...] | None = None,
+    workers: int | None = None,
+    memory_limit: int | None = None,
+    scheduler: str | None = None,
+    retries: int = 2,
+    sheet_size: int = 160,
+    pictures: bool = True,
+    progress: Progress | None = None,
+) -> dict:
+    """Expand, validate, run and report the catalogue at ``path`` into ``out``.
+
+    Raises PresetError (bad catalogue, nothing started) or InputError. Returns the
+    summary: counts, the exit status (0 all ok, 1 some failed), peak jobs running,
+    seconds, and every job's record (as in catalogue.json).
+    """
+    if executor not in EXECUTORS:
+        raise InputError(f"no executor {executor!r}; known: {', '.join(EXECUTORS)}")
+    cat, jobs = expand(path, lod=lod, formats=formats)
+    root = check_output_root(out)
+    root.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    results: dict[str, JobResult] = {}
+    todo: list[Job] = []
+    for job in jobs:
+        files = complete_files(root, job)
+        if files is not None:
+            results[job.key] = JobResult(job, "skipped", files=files, attempts=0)
+        else:
+            todo.append(job)
+    state = {"total": len(jobs), "done": len(results), "running": 0, "failed": 0,
+             "skipped": len(results), "peak_running": 0}  # fmt: skip
+    if progress:
+        progress("start", None, state)
+
+    def on_start(job: Job) -> None:
+        state["running"] += 1
+        state["peak_running"] = max(state["peak_running"], state["running"])
+        if progress:
+            progress("running", None, state)
+
+    if todo:
+        options = RunOptions(root=root, workers=workers, memory_limit=memory_limit,
+                             scheduler=scheduler, retries=retries)  # fmt: skip
+        for result in EXECUTORS[executor](todo, options, on_start):
+            results[result.job.key] = result
+            state["running"] = max(0, state["running"] - 1)
+            state["done"] += 1
+            state["failed"] += result.status == "failed"
+            if progress:
+                progress("done", result, state)
+    ordered = [results[job.key] for job in jobs]
+    picture_note = ""
+    if pictures:
+        picture_note = _pictures(cat.name, ordered, root, sheet_size)
+    summary = {
+        "catalogue": cat.name,
+        "file": str(path),
+        "out": str(root),
+        "executor": executor,
+        "jobs": len(jobs),
+        "ok": sum(r.status == "ok" for r in ordered),
+        "skipped": sum(r.status == "skipped" for r in ordered),
+        "failed": sum(r.status == "failed" for r in ordered),
+        "peak_running": state["peak_running"],
+        "seconds": round(time.perf_counter() - t0, 3),
+        "pictures": picture_note or "catalogue.png, index.html",
+        "exit_status": 1 if any(r.status == "failed" for r in ordered) else 0,
+        "results": [r.to_json() for r in ordered],
+    }
+    _write(root / "catalogue.json", json.dumps(summary, indent=2).encode() + b"\n")
+    return summary
+
+
+def _pictures(name: str, results: list[JobResult], root: Path, size: int) -> str:
+    """Write catalogue.png and index.html; '' when done, else why the sheet is missing
+    (the page is always written; without OpenGL it has no pictures)."""
+    from ..preview import GLUnavailableError
+
+    note = ""
+    try:
+        images = render_thumbnails(results, root, size)
+        _write(root / "catalogue.png", contact_sheet(results, images, size))
+    except GLUnavailableError as exc:
+        note = f"no contact sheet: {exc}"
+    _write(root / "index.html", index_html(name, results, root))
+    return note
