@@ -298,26 +298,61 @@ def check(folder, junit_file, as_json, quiet) -> None:
 @click.argument("catalogue_file", type=click.Path(dir_okay=False))
 @click.option("-o", "--out", default="out/catalogue", show_default=True, help="Output folder.")
 @click.option("--lod", type=click.IntRange(0, 14), help="Most detailed level of every job.")
-@click.option("--format", "formats", multiple=True,
-              type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]), help="Format (repeatable).")
-@click.option("-j", "--jobs", "workers", type=click.IntRange(1, 1024), help="Most jobs at once [default: CPUs, within memory].")
+@click.option(
+    "--format",
+    "formats",
+    multiple=True,
+    type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
+    help="Format (repeatable).",
+)
+@click.option(
+    "-j",
+    "--jobs",
+    "workers",
+    type=click.IntRange(1, 1024),
+    help="Most jobs at once [default: CPUs, within memory].",
+)
 @click.option("--scheduler", metavar="tcp://HOST:PORT", help="Run the jobs on this Dask cluster.")
-@click.option("--emit-commands", "emit", is_flag=True, help="Print one 'planetbake build' line per job; bake nothing.")
-@click.option("--junit", "junit_file", type=click.Path(dir_okay=False), metavar="FILE", help="Also write JUnit XML.")
+@click.option(
+    "--emit-commands",
+    "emit",
+    is_flag=True,
+    help="Print one 'planetbake build' line per job; bake nothing.",
+)
+@click.option(
+    "--junit",
+    "junit_file",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="Also write JUnit XML.",
+)
 @quiet_option
 @json_option
 @debug_option
 @handle_errors
-def catalogue(catalogue_file, out, lod, formats, workers, scheduler, emit, junit_file, quiet, as_json) -> None:
+def catalogue(
+    catalogue_file, out, lod, formats, workers, scheduler, emit, junit_file, quiet, as_json
+) -> None:
     """Bake every job of CATALOGUE_FILE into OUT/ (resumable). Exit 0 all ok, 1 some failed, 2 bad catalogue."""
     from .catalogue import catalogue_command
 
-    summary = catalogue_command(catalogue_file, out, scheduler=scheduler, emit=emit, junit_file=junit_file,
-                                show_progress=not (quiet or as_json), lod=lod, formats=formats or None, workers=workers)
+    summary = catalogue_command(
+        catalogue_file,
+        out,
+        scheduler=scheduler,
+        emit=emit,
+        junit_file=junit_file,
+        show_progress=not (quiet or as_json),
+        lod=lod,
+        formats=formats or None,
+        workers=workers,
+    )
     if as_json or emit:
         click.echo(json.dumps(summary, indent=2) if as_json else "\n".join(summary["commands"]))
     elif not quiet:
-        click.echo(f"{summary['ok']} baked, {summary['skipped']} already complete, {summary['failed']} failed: {summary['out']}/index.html")
+        click.echo(
+            f"{summary['ok']} baked, {summary['skipped']} already complete, {summary['failed']} failed: {summary['out']}/index.html"
+        )
     sys.exit(0 if emit else summary["exit_status"])  # fmt: skip
 
 

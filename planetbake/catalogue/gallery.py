@@ -110,7 +110,7 @@ img, .none {{ width: 100%; aspect-ratio: 1; display: block; }}
 .none {{ display: grid; place-items: center; color: #666; }}
 a {{ color: #9cf; }} .msg {{ color: #f88; }} ul {{ padding-left: 1em; margin: .2em 0; }}
 </style></head>
-<body data-loaded="" data-images="{sum('<img ' in c for c in cards)}">
+<body data-loaded="" data-images="{sum("<img " in c for c in cards)}">
 <h1>{html.escape(name)}</h1>
 <p>{len(results)} jobs, {ok} baked, {len(results) - ok} failed.
 <a href="catalogue.png">contact sheet</a> &middot; <a href="catalogue.json">catalogue.json</a>
