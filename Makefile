@@ -38,6 +38,15 @@ $(VENV)/.gl: $(VENV)/.runtime tools/gl_probe.py
 		$(GL_PROBE); }
 	@touch $@
 
+# Headless Chromium loads a catalogue's index.html in the tests (tests/test_catalogue_gallery.py);
+# Debian's package, installed only when missing.
+$(VENV)/.chromium: $(VENV)/.runtime
+	@command -v chromium >/dev/null 2>&1 || { \
+		echo "no chromium: apt-get install chromium"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+			apt-get install -y -qq --no-install-recommends chromium >/dev/null; }
+	@touch $@
+
 node_modules/.installed: package.json package-lock.json
 	npm ci --no-audit --no-fund --silent
 	@touch $@
@@ -45,7 +54,7 @@ node_modules/.installed: package.json package-lock.json
 demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev $(VENV)/.gl node_modules/.installed ## install test tools from the lock files (and EGL + Mesa if missing), run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.gl $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Chromium if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest

@@ -178,9 +178,9 @@ def test_code_hash_sees_any_source_change(tmp_path):
 
 
 def test_texture_bytes_are_in_the_key(tmp_path):
-    from planetbake.images import encode_png
-
     import numpy as np
+
+    from planetbake.images import encode_png
 
     tex = tmp_path / "t.png"
     tex.write_bytes(encode_png(np.zeros((4, 4, 3), np.uint8)))

@@ -1,0 +1,61 @@
+"""A catalogue's pictures: the contact sheet, and index.html loaded in headless Chromium."""
+
+from __future__ import annotations
+
+import io
+import re
+import shutil
+import subprocess
+
+import numpy as np
+from PIL import Image
+
+from planetbake.catalogue import run_catalogue
+
+from .test_catalogue import write_catalogue
+
+CHROMIUM_FLAGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--allow-file-access-from-files", "--virtual-time-budget=10000",
+]  # fmt: skip
+
+
+def chromium() -> str:
+    found = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert found, "Chromium is missing: make test installs Debian's chromium"
+    return found
+
+
+def test_contact_sheet_and_gallery_show_every_planet(tmp_path):
+    path = write_catalogue(tmp_path, """\
+        rows:
+          - {preset: tiny.yaml, seed: 1, set: {planet.lods: [2]}}
+          - {preset: tiny.yaml, seed: 2, set: {planet.lods: [2], terrain.max_deformation: 0.2}}
+          - {preset: tiny.yaml, seed: 3, set: {planet.lods: [14]}}
+        """)  # fmt: skip
+    out = tmp_path / "out"
+    summary = run_catalogue(path, out, executor="serial", sheet_size=96)
+    assert [r["status"] for r in summary["results"]] == ["ok", "ok", "failed"]
+    sheet = np.asarray(Image.open(io.BytesIO((out / "catalogue.png").read_bytes())))
+    h, w = sheet.shape[:2]
+    assert w == 3 * 96 and h > 96  # one row of three cells, labels below the pictures
+    for i in range(3):
+        cell = sheet[:96, i * 96 : (i + 1) * 96, :3].astype(int)
+        lit = (np.abs(cell - (8, 9, 16)).sum(axis=2) > 30).mean()
+        assert (lit > 0.1) == (i < 2), f"cell {i}: {lit:.2f} of its pixels show a planet"
+    labels = sheet[96:, :96, :3]
+    assert (labels > 200).any()  # the label text is drawn in light ink
+
+    page = out / "index.html"
+    profile = tmp_path / "profile"
+    dom = subprocess.run(
+        [chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--dump-dom", page.as_uri()],
+        capture_output=True, text=True, timeout=180, check=True,
+    ).stdout  # fmt: skip
+    loaded = re.search(r'data-loaded="(\d+)"', dom)
+    images = re.search(r'data-images="(\d+)"', dom)
+    assert loaded and images, dom[:500]
+    assert int(images.group(1)) == 2  # the failed job has a card but no picture
+    assert int(loaded.group(1)) == 2, "every picture of the gallery loaded from disk"
+    assert "2 of 2 pictures loaded" in dom and "FAILED" in dom
