@@ -1068,6 +1068,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         print(flush=True)
 
+    results["catalogue"] = __import__("catalogue").section()  # benchmarks/catalogue.py
+
     print("== start-up ==", flush=True)
     results["startup"] = bench_startup(cold=not args.quick)
     print(startup_line(results["startup"]), end="\n\n", flush=True)

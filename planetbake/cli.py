@@ -312,7 +312,11 @@ def check(folder, junit_file, as_json, quiet) -> None:
     type=click.IntRange(1, 1024),
     help="Most jobs at once [default: CPUs, within memory].",
 )
-@click.option("--scheduler", metavar="tcp://HOST:PORT", help="Run the jobs on this Dask cluster.")
+@click.option(
+    "--scheduler",
+    metavar="tcp://HOST:PORT",
+    help="Run the jobs on this Dask cluster (auto: Dask's configured one).",
+)
 @click.option(
     "--emit-commands",
     "emit",

@@ -10,10 +10,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import PlanetbakeError
 from .executors import EXECUTORS, RunOptions
 from .expand import Job, code_hash, expand, job_key, load_catalogue
 from .jobs import JobResult
 from .run import emit_commands, junit_xml, run_catalogue
+
+
+class Interrupted(PlanetbakeError):
+    """Ctrl-C during a run (exit status 130, as a shell reports SIGINT)."""
+
+    exit_code = 130
 
 
 def catalogue_command(
@@ -30,6 +37,10 @@ def catalogue_command(
     try:
         summary = run_catalogue(path, out, executor="dask" if scheduler else "local",
                                 scheduler=scheduler, progress=bar, **options)  # fmt: skip
+    except KeyboardInterrupt:
+        raise Interrupted(
+            "interrupted; the finished jobs are kept, the same command continues the run"
+        ) from None
     finally:
         if bar is not None:
             bar.close()

@@ -68,7 +68,7 @@ def run_serial(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Itera
         yield run_job(job, str(options.root), code)
 
 
-def memory_plan(jobs: list[Job], limit: int) -> dict[str, int]:
+def memory_plan(jobs: list[Job]) -> dict[str, int]:
     """Estimated peak bytes of each job, by key (the local pool's admission figures)."""
     return {job.key: estimate_peak_bytes(job.to_preset()) for job in jobs}
 
@@ -76,7 +76,7 @@ def memory_plan(jobs: list[Job], limit: int) -> dict[str, int]:
 @register("local")
 def run_local(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterator[JobResult]:
     limit = options.memory_limit or available_bytes()
-    need = memory_plan(jobs, limit)
+    need = memory_plan(jobs)
     workers = max(1, min(options.workers or os.cpu_count() or 1, len(jobs)))
     code = code_hash()
     queue = deque(jobs)
@@ -135,12 +135,17 @@ def run_dask(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterato
         raise InputError(
             "--scheduler needs Dask distributed: pip install 'planetbake[dask]'"
         ) from None
-    from ..output import commit_folder
+    address = options.scheduler
+    if address == "auto":  # Dask's own configuration: DASK_SCHEDULER_ADDRESS or ~/.config/dask
+        import dask
 
+        address = dask.config.get("scheduler-address", None)
+        if not address:
+            raise InputError("--scheduler auto: Dask's configuration names no scheduler-address")
     try:
-        client = Client(options.scheduler, timeout="20s", set_as_default=False)
+        client = Client(address, timeout="20s", set_as_default=False)
     except (OSError, TimeoutError) as exc:
-        raise InputError(f"--scheduler {options.scheduler}: cannot connect: {exc}") from None
+        raise InputError(f"--scheduler {address}: cannot connect: {exc}") from None
     lost = _lost_worker_errors()
     code = code_hash()
     try:
@@ -153,29 +158,41 @@ def run_dask(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterato
             return f
 
         pending = as_completed([submit(job, 0) for job in jobs])
-        for job in jobs:
+        # The scheduler does not tell when a task starts: count as running as many
+        # jobs as the cluster has threads, one more as each ends.
+        slots = max(1, sum(client.nthreads().values()))
+        started = min(slots, len(jobs))
+        for job in jobs[:started]:
             on_start(job)
         for future in pending:
             job, attempt = futures.pop(future)
-            if future.status == "error":
-                exc = future.exception()
-                if isinstance(exc, lost) and attempt < options.retries:
-                    pending.add(submit(job, attempt + 1))
-                    continue
-                yield JobResult(job, "failed", message=f"{type(exc).__name__}: {exc}",
-                                attempts=attempt + 1)  # fmt: skip
+            exc = future.exception() if future.status == "error" else None
+            if isinstance(exc, lost) and attempt < options.retries:
+                pending.add(submit(job, attempt + 1))  # the worker died: bake it elsewhere
                 continue
-            result, data = future.result()
-            future.release()
-            result.attempts = attempt + 1
-            if result.status == "ok":
-                try:
-                    folder = prepare_folder(options.root, job)
-                    commit_folder(data, folder / job.name)
-                except Exception as exc:
-                    result = JobResult(job, "failed", message=f"writing failed: {exc}",
-                                       worker=result.worker, attempts=attempt + 1)  # fmt: skip
-            del data
-            yield result
+            yield _dask_result(future, exc, job, attempt, options.root)
+            if started < len(jobs):
+                on_start(jobs[started])
+                started += 1
     finally:
         client.close()
+
+
+def _dask_result(future, exc, job: Job, attempt: int, root: Path) -> JobResult:
+    """The JobResult of a finished Dask future; an ok bake's files committed under ``root``."""
+    from ..output import commit_folder
+
+    if exc is not None:
+        return JobResult(job, "failed", message=f"{type(exc).__name__}: {exc}",
+                         attempts=attempt + 1)  # fmt: skip
+    result, data = future.result()
+    future.release()
+    result.attempts = attempt + 1
+    if result.status == "ok":
+        try:
+            folder = prepare_folder(root, job)
+            commit_folder(data, folder / job.name)
+        except Exception as exc:
+            return JobResult(job, "failed", message=f"writing failed: {exc}",
+                             worker=result.worker, attempts=attempt + 1)  # fmt: skip
+    return result

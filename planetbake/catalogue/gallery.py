@@ -27,7 +27,7 @@ def labels(result: JobResult) -> list[str]:
     lines += [f"{k.rsplit('.', 1)[-1]}={json.dumps(v)}" for k, v in job.sweep]
     if result.status == "failed":
         lines.append("FAILED")
-    return lines
+    return [line.upper() for line in lines]  # the bitmap font's 'x' is a small glyph
 
 
 def render_thumbnails(results: list[JobResult], root: Path, size: int) -> dict[str, np.ndarray]:
