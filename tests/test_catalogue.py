@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import os
 import shutil
@@ -147,7 +148,7 @@ def test_keys_stable_across_processes(tmp_path):
     assert there.strip() == str(here)
 
 
-def test_keys_change_with_every_input(tmp_path):
+def test_keys_change_with_every_input(tmp_path, monkeypatch):
     path = write_catalogue(tmp_path, "presets: [tiny.yaml]\nseeds: [1]\nlod: 2\n")
     (job,) = expand(path)[1]
     base = job.to_preset()
@@ -162,6 +163,10 @@ def test_keys_change_with_every_input(tmp_path):
     }  # fmt: skip
     keys = {name: job_key(p) for name, p in variants.items()}
     keys["code"] = job_key(base, code="0" * 64)
+    expand_module = importlib.import_module("planetbake.catalogue.expand")
+    with monkeypatch.context() as m:
+        m.setattr(expand_module, "__version__", "99.0.0")
+        keys["version"] = job_key(base)
     assert job.key == job_key(base)
     assert len(set(keys.values()) | {job.key}) == len(keys) + 1, keys
 
