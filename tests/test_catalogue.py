@@ -195,6 +195,9 @@ def test_texture_bytes_are_in_the_key(tmp_path):
     first = expand(path)[1][0].key
     tex.write_bytes(encode_png(np.full((4, 4, 3), 200, np.uint8)))
     assert expand(path)[1][0].key != first
+    # The job bakes with its texture, found beside its preset file.
+    summary = run_catalogue(path, tmp_path / "out", executor="serial", pictures=False)
+    assert summary["results"][0]["status"] == "ok", summary["results"][0]["message"]
 
 
 # --- running, resuming, failures -----------------------------------------------------------

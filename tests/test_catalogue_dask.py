@@ -26,7 +26,7 @@ def test_worker_killed_mid_job_is_retried_on_another(tmp_path):
     with (
         LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                      dashboard_address=None, protocol="tcp") as cluster,
-        Client(cluster) as client,
+        Client(cluster, set_as_default=False) as client,  # run_dask must not lean on it
     ):  # fmt: skip
         pids = client.run(os.getpid)
 

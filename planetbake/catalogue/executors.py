@@ -157,7 +157,7 @@ def run_dask(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterato
             futures[f] = (job, attempt)
             return f
 
-        pending = as_completed([submit(job, 0) for job in jobs])
+        pending = as_completed([submit(job, 0) for job in jobs], loop=client.loop)
         # The scheduler does not tell when a task starts: count as running as many
         # jobs as the cluster has threads, one more as each ends.
         slots = max(1, sum(client.nthreads().values()))

@@ -23,7 +23,7 @@ from pydantic import ValidationError
 from .. import __version__
 from ..errors import PresetError
 from ..guarded import LIMITS, UnsafeInputError, clip, read_bytes
-from ..preset import Preset, builtin_names, builtin_path, load_preset
+from ..preset import Preset, builtin_names, builtin_path, load_preset, load_preset_text
 from ..preset.loader import (
     _dotted,
     _error_from_validation,
@@ -54,6 +54,7 @@ class Job:
     source_dir: str | None
     key: str
     folder: str
+    allow_external_textures: bool = False
 
     @property
     def name(self) -> str:
@@ -65,10 +66,13 @@ class Job:
         return tuple(self.preset["output"]["formats"])
 
     def to_preset(self) -> Preset:
-        """The job's Preset, validated, with its texture folder."""
-        preset = Preset.model_validate(self.preset)
-        preset._source_dir = Path(self.source_dir) if self.source_dir else None
-        return preset
+        """The job's Preset, through the same loader as a preset file (so it is
+        validated, and its textures read, exactly as ``planetbake build`` would)."""
+        return load_preset_text(
+            json.dumps(self.preset), f"{self.folder}/preset.yaml",
+            source_dir=Path(self.source_dir) if self.source_dir else None,
+            allow_external_textures=self.allow_external_textures,
+        )  # fmt: skip
 
     def describe(self) -> dict:
         """The job's identity as plain data (catalogue.json, job.json)."""
@@ -316,5 +320,6 @@ def expand(
             preset=preset.canonical(),
             source_dir=str(preset.source_dir) if preset.source_dir else None,
             key=key, folder=slug(preset.name, preset.seed, sweep, key),
+            allow_external_textures=allow,
         ))  # fmt: skip
     return cat, jobs
