@@ -69,6 +69,7 @@ def bench_catalogue() -> dict:
         wall, summary = _run(path, tmp / "sequential", "serial")
         own = sum(r["seconds"] for r in summary["results"])
         figures["sequential"] = {"seconds": round(wall, 2)}
+        print(f"sequential {wall:.1f} s", flush=True)
         figures["overhead_per_job_seconds"] = round((wall - own) / len(jobs), 4)
         figures["overhead_share"] = round((wall - own) / wall, 4)
         t0 = time.perf_counter()
@@ -77,6 +78,7 @@ def bench_catalogue() -> dict:
         figures["resume_check_per_job_seconds"] = round((time.perf_counter() - t0) / len(jobs), 4)
         wall, summary = _run(path, tmp / "pool", "local")
         figures["pool"] = {"seconds": round(wall, 2), "peak_running": summary["peak_running"]}
+        print(f"pool {wall:.1f} s", flush=True)
         from distributed import LocalCluster
 
         with LocalCluster(n_workers=cpus, threads_per_worker=1, processes=True,

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..images import encode_png
-from .jobs import JobResult
+from .jobs import JobResult, atomic_write
 
 THUMB = "thumb.png"
 
@@ -43,7 +43,7 @@ def render_thumbnails(results: list[JobResult], root: Path, size: int) -> dict[s
                 continue
             img = render_still(load_scene(root / r.job.folder / r.job.name), options, renderer)
             out[r.job.key] = img
-            (root / r.job.folder / THUMB).write_bytes(encode_png(img))
+            atomic_write(root / r.job.folder / THUMB, encode_png(img))
     return out
 
 

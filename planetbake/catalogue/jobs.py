@@ -55,7 +55,8 @@ class JobResult:
         }
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a synced temporary file and a rename."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     with open(tmp, "wb") as f:
         f.write(data)
@@ -87,8 +88,8 @@ def prepare_folder(root: Path, job: Job) -> Path:
     for p in folder.glob(f".{job.name}.tmp-*"):
         shutil.rmtree(p, ignore_errors=True)
     record = {**job.describe(), "code": code_hash()}
-    _atomic_write(folder / JOB_FILE, json.dumps(record, indent=2).encode() + b"\n")
-    _atomic_write(folder / PRESET_FILE, job_preset_text(job).encode())
+    atomic_write(folder / JOB_FILE, json.dumps(record, indent=2).encode() + b"\n")
+    atomic_write(folder / PRESET_FILE, job_preset_text(job).encode())
     return folder
 
 

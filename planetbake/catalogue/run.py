@@ -10,7 +10,6 @@ preset, seed, sweep values, status, message, files, sizes, seconds),
 from __future__ import annotations
 
 import json
-import os
 import shlex
 import time
 from collections.abc import Callable
@@ -22,15 +21,16 @@ from ..output import check_output_root
 from .executors import EXECUTORS, RunOptions
 from .expand import Job, expand
 from .gallery import contact_sheet, index_html, render_thumbnails
-from .jobs import PRESET_FILE, JobResult, complete_files, has_textures, prepare_folder
+from .jobs import (
+    PRESET_FILE,
+    JobResult,
+    atomic_write,
+    complete_files,
+    has_textures,
+    prepare_folder,
+)
 
 Progress = Callable[[str, JobResult | None, dict], None]
-
-
-def _write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
 
 
 def emit_commands(path: str | Path, out: str | Path, **overrides) -> list[str]:
@@ -146,7 +146,7 @@ def run_catalogue(
         "exit_status": 1 if any(r.status == "failed" for r in ordered) else 0,
         "results": [r.to_json() for r in ordered],
     }
-    _write(root / "catalogue.json", json.dumps(summary, indent=2).encode() + b"\n")
+    atomic_write(root / "catalogue.json", json.dumps(summary, indent=2).encode() + b"\n")
     return summary
 
 
@@ -158,8 +158,8 @@ def _pictures(name: str, results: list[JobResult], root: Path, size: int) -> str
     note = ""
     try:
         images = render_thumbnails(results, root, size)
-        _write(root / "catalogue.png", contact_sheet(results, images, size))
+        atomic_write(root / "catalogue.png", contact_sheet(results, images, size))
     except GLUnavailableError as exc:
         note = f"no contact sheet: {exc}"
-    _write(root / "index.html", index_html(name, results, root))
+    atomic_write(root / "index.html", index_html(name, results, root))
     return note
