@@ -95,8 +95,7 @@ def run_catalogue(
     if executor not in EXECUTORS:
         raise InputError(f"no executor {executor!r}; known: {', '.join(EXECUTORS)}")
     cat, jobs = expand(path, lod=lod, formats=formats)
-    root = check_output_root(out)
-    root.mkdir(parents=True, exist_ok=True)
+    root = check_output_root(out)  # created by the first job or the reports, not before
     t0 = time.perf_counter()
     results: dict[str, JobResult] = {}
     todo: list[Job] = []
@@ -128,6 +127,7 @@ def run_catalogue(
             if progress:
                 progress("done", result, state)
     ordered = [results[job.key] for job in jobs]
+    root.mkdir(parents=True, exist_ok=True)
     picture_note = ""
     if pictures:
         picture_note = _pictures(cat.name, ordered, root, sheet_size)
