@@ -322,3 +322,11 @@ def test_emitted_commands_make_the_same_bytes(tmp_path):
     assert farm["results"][0]["status"] == "skipped"  # the farm's bake counts as complete
     here = run_catalogue(path, tmp_path / "here", executor="serial", pictures=False)
     assert bake_hashes(tmp_path / "farm", farm) == bake_hashes(tmp_path / "here", here)
+
+
+def test_example_catalogue_expands():
+    example = Path(__file__).resolve().parent.parent / "examples" / "catalogue.yaml"
+    cat, jobs = expand(example)
+    assert len(jobs) == 3 * 4 * 2 + 2  # presets x seeds x sweep values, and two rows
+    assert {j.label for j in jobs} == {"earthlike", "desert", "custom.yaml", "ice", "volcanic"}
+    assert all(j.formats == ("glb", "usdc") for j in jobs)
