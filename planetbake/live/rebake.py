@@ -45,8 +45,7 @@ def bake_preset(
 ) -> BakeResult:
     """Load, bake and write ``preset_path`` into ``out_root/<name>/``; a bad preset or
     an unwritable folder comes back as ``error`` (its one line), not raised."""
-    from ..commands import check_output_root
-    from ..output import write_outputs
+    from ..output import check_output_root, write_outputs
     from ..pipeline import bake
     from ..preset import load_preset
     from ..preset.loader import with_overrides
