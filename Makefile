@@ -89,7 +89,7 @@ format: $(VENV)/.dev ## reformat the code with ruff
 	$(VENV)/bin/ruff format planetbake tests benchmarks examples
 	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples
 
-bench: $(VENV)/.dev $(VENV)/.kernels ## benchmarks beside the peer libraries; JSON into benchmarks/results/
+bench: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.xvfb ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
 
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
