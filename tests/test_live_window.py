@@ -72,6 +72,13 @@ reload 3000
 lod 0
 shot broken.png
 shot broken_overlay.png overlay
+camera 30 20 8
+stats
+drag left 100 -50
+wheel 2
+stats
+drag right 80 0
+stats
 """
 
 
@@ -122,6 +129,9 @@ def _stats(lines: list[str]) -> list[dict]:
             words = line.split()
             d = dict(zip(words[1::2], words[2::2], strict=True))
             out.append({"lod": int(d["lod"]), "coverage": float(d["coverage"]),
+                        "yaw": float(d["yaw"]), "pitch": float(d["pitch"]),
+                        "distance": float(d["distance"]),
+                        "pan": [float(v) for v in d["pan"].split(",")],
                         "faces": int(d["faces"]), "instances": int(d["instances"]),
                         "assets": [int(x) for x in d["asset_levels"].split(",")]})  # fmt: skip
     return out
@@ -201,3 +211,20 @@ def test_a_save_changes_the_picture_and_a_bad_one_keeps_it(run) -> None:
     overlay = _png(folder / "broken_overlay.png")
     red = (overlay[..., 0] > 200) & (overlay[..., 1] < 160) & (overlay[..., 2] < 150)
     assert red.sum() > 20, "the error is not in the overlay"
+
+
+def test_the_mouse_orbits_zooms_and_pans(run) -> None:
+    _, lines, code, _ = run
+    assert code == 0
+    start, turned, panned = _stats(lines)[-3:]
+    assert (start["yaw"], start["pitch"], start["distance"]) == (30.0, 20.0, 8.0)
+    # 0.3 degrees a pixel; dragging up (negative y) lowers the camera; 1.1 a wheel notch.
+    assert turned["yaw"] == pytest.approx(0.0) and turned["pitch"] == pytest.approx(5.0)
+    assert turned["distance"] == pytest.approx(8.0 / 1.1**2, rel=1e-4)
+    assert turned["pan"] == [0.0, 0.0, 0.0]
+    # A right drag moves the target sideways (perpendicular to the view, level).
+    pan = np.array(panned["pan"])
+    yaw = np.radians(turned["yaw"])
+    assert np.linalg.norm(pan) > 0 and abs(pan[1]) < 1e-4
+    assert abs(pan @ np.array([np.sin(yaw), 0.0, np.cos(yaw)])) < 1e-4
+    assert panned["distance"] == pytest.approx(turned["distance"], rel=1e-4)

@@ -10,6 +10,8 @@ One step a line; '#' starts a comment. Angles in degrees, distances in scene uni
     zoom F                distance times F (> 1 moves away), as the mouse wheel does
     pan DX DY             move the target across the view, in scene radii
     coverage C            look at the planet from where it covers C of the view
+    drag left|right DX DY a mouse drag of (DX, DY) pixels (left orbits, right pans)
+    wheel N               N notches of the mouse wheel (> 0 zooms in)
     key NAME              press a key: o c r v k x w l a s escape (see the window's keys)
     lod N | auto          pin the LOD at N, or let it switch
     shot FILE [overlay]   save the picture (as a still renders it; with the overlay on top)
@@ -33,7 +35,7 @@ STEPS = {
     "size": (2, 2, "ii"), "frames": (1, 1, "i"), "camera": (2, 3, "fff"), "orbit": (2, 2, "ff"),
     "zoom": (1, 1, "f"), "pan": (2, 2, "ff"), "coverage": (1, 1, "f"), "key": (1, 1, "s"),
     "lod": (1, 1, "s"), "shot": (1, 2, "ss"), "stats": (0, 0, ""), "replace": (3, 3, "sss"),
-    "reload": (1, 1, "i"), "quit": (0, 0, ""),
+    "reload": (1, 1, "i"), "quit": (0, 0, ""), "drag": (3, 3, "sff"), "wheel": (1, 1, "f"),
 }  # fmt: skip
 KEYS = ("o", "c", "r", "v", "k", "x", "w", "l", "a", "s", "escape")
 MAX_FRAMES = 100_000
@@ -91,6 +93,8 @@ def _check(name: str, args: list, where: str) -> None:
         raise InputError(f"{where}: the distance must be > 0")
     if name == "camera" and not -89 <= args[1] <= 89:
         raise InputError(f"{where}: pitch in -89..89 degrees")
+    if name == "drag" and args[0] not in ("left", "right"):
+        raise InputError(f"{where}: drag left|right DX DY")
     if name == "key" and args[0].lower() not in KEYS:
         raise InputError(f"{where}: {clip(args[0])} is not one of {' '.join(KEYS)}")
     if name == "lod" and args[0] != "auto" and not (args[0].isdigit() and int(args[0]) <= 14):

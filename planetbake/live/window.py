@@ -583,6 +583,15 @@ class Viewer:
                 self.camera.pan, radius = centres[0] - self.scene.centre, float(radii[0])
             self.camera.distance = distance_for_coverage(args[0], radius, self.options.fov,
                                                          self.aspect())  # fmt: skip
+        elif name == "drag":  # through the window's own mouse callbacks
+            glfw = self.glfw
+            button = glfw.MOUSE_BUTTON_LEFT if args[0] == "left" else glfw.MOUSE_BUTTON_RIGHT
+            x0, y0 = self.size[0] / 2.0, self.size[1] / 2.0
+            self._drag = (button, x0, y0)
+            self._on_cursor(self.window, x0 + args[1], y0 + args[2])
+            self._drag = None
+        elif name == "wheel":
+            self._on_scroll(self.window, 0.0, args[0])
         elif name == "key":
             self.press(args[0])
         elif name == "lod":
@@ -619,7 +628,8 @@ class Viewer:
         levels = ",".join(str(n) for n in s.asset_levels)
         return (f"lod {s.lod} coverage {s.coverage:.4f} faces {s.faces} instances "
                 f"{s.instances} asset_levels {levels} errors {len(self.errors)} "
-                f"ms {self.frame_ms:.2f}")  # fmt: skip
+                f"ms {self.frame_ms:.2f} yaw {self.camera.yaw:.3f} pitch {self.camera.pitch:.3f} "
+                f"distance {self.distance():.5f} pan {','.join(f'{v:.5f}' for v in self.camera.pan)}")  # fmt: skip
 
     def _replace(self, file: str, old: str, new: str, *, where: str) -> None:
         path = Path(file)
