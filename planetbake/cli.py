@@ -337,7 +337,7 @@ def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
 @click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
 @click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
 @click.option("--format", "formats", multiple=True,
-              type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
+              type=RegistryChoice("planetbake.writers", "WRITERS"),
               help="Output format (repeatable) [default: glb].")  # fmt: skip
 @click.option("--no-preview", is_flag=True, help="Do not render preview.png.")
 @click.option("--max-bakes", type=click.IntRange(1), metavar="N",
@@ -366,7 +366,7 @@ def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
     "--format",
     "formats",
     multiple=True,
-    type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
+    type=RegistryChoice("planetbake.writers", "WRITERS"),
     help="Format (repeatable).",
 )
 @click.option(
