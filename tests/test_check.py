@@ -17,7 +17,7 @@ from planetbake.assets.clouds import cloud
 from planetbake.assets.rocks import rock
 from planetbake.check import check_folder
 from planetbake.check import geometry as geo
-from planetbake.check.schema import validate
+from planetbake.gltf.schema import validate
 from planetbake.materials import Material
 from planetbake.output import write_outputs
 from planetbake.pipeline import bake

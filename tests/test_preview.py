@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from planetbake.gltf import draws
 from planetbake.images import PNG_MAGIC, encode_png
 from planetbake.preset import builtin_names
 from planetbake.preview import (
@@ -34,7 +35,6 @@ from planetbake.preview import (
 )
 from planetbake.preview.anim import encode_gif, gif_frames, lzw_encode, png_frames
 from planetbake.preview.font import GLYPH_H, draw_text, text_mask
-from planetbake.readers.gltf import draws
 from planetbake.writers import write
 from tests.conftest import ROOT, run_cli
 from tests.test_check import instanced_scene

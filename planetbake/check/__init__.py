@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..readers.gltf import GltfFile, draws
+from ..gltf.reader import GltfFile
+from ..gltf.walk import draws
 from .gltf import Facts, check_gltf
-from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest
+from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest, safe_relative
 from .report import CheckRun, Finding, Report
 from .runner import Emit, run_check
 from .usd import check_usd
@@ -34,7 +35,8 @@ LOD_FILE = re.compile(r"(?P<stem>.+)_LOD(?P<lod>\d+)(?P<ext>\.glb|\.gltf)")
 def _files(folder: Path, listed: list[str], suffixes: tuple[str, ...], sub: str = "") -> list[str]:
     base = folder / sub if sub else folder
     found = {str(p.relative_to(folder)) for p in base.glob("*") if p.suffix in suffixes}
-    wanted = {f for f in listed if Path(f).suffix in suffixes and (folder / f).is_file()}
+    wanted = {f for f in listed if safe_relative(f) and Path(f).suffix in suffixes
+              and ((folder / f).exists() or (folder / f).is_symlink())}  # fmt: skip
     return sorted(found | wanted)
 
 
@@ -59,10 +61,10 @@ def check_lod_file(rel: str, gf: GltfFile, main: GltfFile, lod: int, emit: Emit)
     if not mine:
         emit("/nodes", "holds no mesh; expected one LOD of the main file")
         return
-    base = mine[0].name.rsplit("_LOD", 1)[0]
-    theirs = [d for d in draws(main, lod) if d.name.rsplit("_LOD", 1)[0] == base]
+    role = mine[0].role  # matched by role, never by name
+    theirs = [d for d in draws(main, lod) if d.role == role and d.instances is None]
     if not theirs:
-        emit("/nodes/0", f"{main.name} has no node {base!r} at LOD{lod}")
+        emit("/nodes/0", f"{main.name} has no {role or 'unlabelled'} node at LOD{lod}")
         return
     a, b = mine[0].positions, theirs[0].positions
     if a.shape != b.shape or not np.array_equal(a, b):

@@ -13,37 +13,29 @@ the sea. Elements are named by JSON pointer.
 from __future__ import annotations
 
 import hashlib
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..readers.gltf import (
-    COMPONENT_DTYPES,
-    TRIANGLES,
-    TYPE_WIDTHS,
-    GltfError,
-    GltfFile,
-    Instances,
-    instances,
-    load,
-    lod_count,
-    lod_ids,
-    primitive_arrays,
-    read_accessor,
-    transform_points,
-    walk,
-)
+from ..gltf import reader
+from ..gltf.constants import TRIANGLES
+from ..gltf.extensions import msft_lod
+from ..gltf.reader import GltfError, GltfFile, accessor_usage, load, read_accessor
+from ..gltf.transforms import transform_points
+from ..gltf.walk import Draw, draws
+from ..guarded import clip
+from ..scene import Role
 from . import geometry as geo
+from .images import check_images
 from .report import CheckRun
 from .runner import Emit, fmt_list, fmt_point, run_check
-from .schema import validate
 
-PLANET = re.compile(r"planet(_\w+)?")
-OCEAN = re.compile(r"ocean(_\w+)?")
-# Instanced meshes placed in the air or in orbit, not on the ground (by node or mesh name).
-AIRBORNE = ("cloud", "ring")
+# Roles whose meshes are closed spheres: the planet (its LOD chain, the albedo-baked
+# copy) and the ocean. Instances on the ground, and those above it.
+PLANETS = (Role.PLANET, Role.ALBEDO)
+CLOSED = (*PLANETS, Role.OCEAN)
+ABOVE_GROUND = (Role.AIRBORNE, Role.RING)
 # How far an instance's base may sit from the LOD0 surface: a fraction of the planet
 # radius, plus fractions of the instance's own size (bases may sink a little).
 SURFACE_TOLERANCE = 0.005
@@ -51,45 +43,7 @@ SIZE_ABOVE, SIZE_BELOW = 0.1, 0.5
 UNIT_TOLERANCE = 0.0067  # |length - 1| of normals and quaternions (glTF-Validator's)
 RADIUS_TOLERANCE = 1e-5  # relative, float32 rounding of radii
 
-
-@dataclass(frozen=True, eq=False)
-class MeshItem:
-    """A triangle primitive as placed in the scene.
-
-    lod: (owner node index, level) when the node takes part in MSFT_lod, else None.
-    """
-
-    node: int
-    name: str
-    pointer: str
-    attributes: dict
-    arrays: dict
-    world: np.ndarray
-    instances: Instances | None
-    lod: tuple[int, int] | None
-
-    @property
-    def role(self) -> str:
-        if self.instances is not None:
-            return "instances"
-        if OCEAN.fullmatch(self.name):
-            return "ocean"
-        if PLANET.fullmatch(self.name):
-            return "planet"
-        return "mesh"
-
-    def label(self) -> str:
-        return self.name if self.lod is None else f"{self.name} (LOD{self.lod[1]})"
-
-    def triangles(self) -> np.ndarray:
-        p, idx = self.arrays["positions"], self.arrays["indices"]
-        return p[: len(p) // 3 * 3].reshape(-1, 3, 3) if idx is None else p[idx]
-
-    def corner_normals(self) -> np.ndarray | None:
-        n, idx = self.arrays["normals"], self.arrays["indices"]
-        if n is None:
-            return None
-        return n[: len(n) // 3 * 3].reshape(-1, 3, 3) if idx is None else n[idx]
+MeshItem = Draw  # a placed triangle primitive (gltf/walk.py), as the checks see it
 
 
 @dataclass
@@ -98,11 +52,10 @@ class Facts:
 
     cache: dict = field(default_factory=dict)
 
-    def get(self, kind: str, item: MeshItem, compute):
+    def get(self, kind: str, item: Draw, compute):
         h = hashlib.sha1(kind.encode())
         h.update(np.ascontiguousarray(item.world).tobytes())
-        for key in ("positions", "indices", "normals"):
-            a = item.arrays.get(key)
+        for a in (item.positions, item.indices, item.normals):
             h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
         key = h.hexdigest()
         if key not in self.cache:
@@ -110,44 +63,9 @@ class Facts:
         return self.cache[key]
 
 
-def mesh_items(gf: GltfFile) -> list[MeshItem]:
+def mesh_items(gf: GltfFile) -> list[Draw]:
     """Every triangle primitive of every node drawn at some LOD, once each."""
-    doc = gf.doc
-    nodes = doc.get("nodes") or []
-    owner: dict[int, tuple[int, int]] = {}
-    for i, node in enumerate(nodes):
-        ids = lod_ids(node)
-        if ids:
-            owner[i] = (i, 0)
-            for level, alt in enumerate(ids, start=1):
-                owner.setdefault(alt, (i, level))
-    placed: dict[int, np.ndarray] = {}
-    for lod in range(lod_count(doc)):
-        for index, world, _ in walk(doc, lod):
-            placed.setdefault(index, world)
-    items = []
-    for index, world in sorted(placed.items()):
-        node = nodes[index]
-        if "mesh" not in node:
-            continue
-        mesh = doc["meshes"][node["mesh"]]
-        inst = instances(gf, index)
-        for p, prim in enumerate(mesh.get("primitives", [])):
-            if prim.get("mode", TRIANGLES) != TRIANGLES:
-                continue
-            items.append(
-                MeshItem(
-                    node=index,
-                    name=str(node.get("name", f"node {index}")),
-                    pointer=f"/meshes/{node['mesh']}/primitives/{p}",
-                    attributes=dict(prim.get("attributes") or {}),
-                    arrays=primitive_arrays(gf, node["mesh"], p),
-                    world=world,
-                    instances=inst,
-                    lod=owner.get(index),
-                )
-            )
-    return items
+    return draws(gf, None)
 
 
 # --- structure --------------------------------------------------------------------
@@ -169,102 +87,41 @@ def check_extensions(gf: GltfFile, emit: Emit) -> None:
     """Every extension present is declared in extensionsUsed; required ones are used."""
     sites: dict[str, str] = {}
     _extension_sites(gf.doc, "", sites)
-    used = gf.doc.get("extensionsUsed") or []
-    required = gf.doc.get("extensionsRequired") or []
+    used = gf.doc.get("extensionsUsed")
+    required = gf.doc.get("extensionsRequired")
+    used = set(x for x in used if isinstance(x, str)) if isinstance(used, list) else set()
     for name, pointer in sorted(sites.items()):
         if name not in used:
-            emit(pointer, f"extension {name} is present but not declared; expected it in "
-                          "extensionsUsed")  # fmt: skip
-    for i, name in enumerate(required):
-        if name not in used:
-            emit(f"/extensionsRequired/{i}", f"{name} is required but not in extensionsUsed")
-
-
-def _attribute_accessors(doc: dict) -> dict[int, str]:
-    """Accessor index -> how a primitive or an instancing node uses it."""
-    out: dict[int, str] = {}
-    for mesh in doc.get("meshes") or []:
-        for prim in mesh.get("primitives") or []:
-            for semantic, acc in (prim.get("attributes") or {}).items():
-                out.setdefault(acc, semantic)
-            if "indices" in prim:
-                out.setdefault(prim["indices"], "indices")
-    for node in doc.get("nodes") or []:
-        ext = (node.get("extensions") or {}).get("EXT_mesh_gpu_instancing") or {}
-        for semantic, acc in (ext.get("attributes") or {}).items():
-            out.setdefault(acc, f"instance {semantic}")
-    return out
+            emit(pointer, f"extension {clip(name)} is present but not declared; expected it "
+                          "in extensionsUsed")  # fmt: skip
+    for i, name in enumerate(required if isinstance(required, list) else []):
+        if not isinstance(name, str) or name not in used:
+            emit(f"/extensionsRequired/{i}", f"{clip(name)} is required but not in "
+                                              "extensionsUsed")  # fmt: skip
 
 
 def check_buffers(gf: GltfFile, emit: Emit) -> None:
     """Buffer lengths against the bytes there, views inside buffers, accessors inside
     views, offsets aligned (4 bytes for views and vertex data, the component size
-    for every accessor)."""
-    doc = gf.doc
-    buffers = doc.get("buffers") or []
-    for i, buf in enumerate(buffers):
-        data = gf.buffers[i] if i < len(gf.buffers) else None
-        declared = buf.get("byteLength")
-        if data is None or not isinstance(declared, int):
-            continue  # reported by the container or the schema check
-        if "uri" not in buf:
-            if len(data) < declared:
-                emit(f"/buffers/{i}/byteLength",
-                     f"declares {declared} bytes, the BIN chunk holds {len(data)}")  # fmt: skip
-            elif len(data) > declared + 3:
-                emit(f"/buffers/{i}/byteLength", f"declares {declared} bytes, the BIN chunk "
-                     f"holds {len(data)}; expected at most 3 bytes of padding")  # fmt: skip
-        elif len(data) != declared:
-            emit(f"/buffers/{i}/byteLength",
-                 f"declares {declared} bytes, {buf['uri']} has {len(data)}")  # fmt: skip
-    usage = _attribute_accessors(doc)
-    views = doc.get("bufferViews") or []
-    accessor_views = {a.get("bufferView") for a in doc.get("accessors") or []}
-    for j, view in enumerate(views):
-        b, off, length = view.get("buffer"), view.get("byteOffset", 0), view.get("byteLength", 0)
-        if isinstance(b, int) and 0 <= b < len(buffers):
-            size = buffers[b].get("byteLength", 0)
-            if off + length > size:
-                emit(f"/bufferViews/{j}", f"bytes {off}..{off + length} run past the end of "
-                     f"buffer {b} ({size} bytes)")  # fmt: skip
-        if j in accessor_views and off % 4:
-            emit(f"/bufferViews/{j}/byteOffset", f"{off} is not a multiple of 4")
-    for k, acc in enumerate(doc.get("accessors") or []):
-        if "bufferView" not in acc or not isinstance(acc.get("bufferView"), int):
-            continue
-        if not 0 <= acc["bufferView"] < len(views):
-            continue  # a reference problem
-        dtype = COMPONENT_DTYPES.get(acc.get("componentType"))
-        width = TYPE_WIDTHS.get(acc.get("type"))
-        if dtype is None or width is None:
-            continue  # a schema problem
-        view = views[acc["bufferView"]]
-        element = dtype.itemsize * width
-        stride = view.get("byteStride") or element
-        start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
-        count = acc.get("count", 0)
-        end = acc.get("byteOffset", 0) + (stride * (count - 1) + element if count else 0)
-        if end > view.get("byteLength", 0):
-            emit(f"/accessors/{k}", f"{count} elements need {end} bytes of bufferView "
-                 f"{acc['bufferView']}, which has {view.get('byteLength', 0)}")  # fmt: skip
-        if start % dtype.itemsize:
-            emit(f"/accessors/{k}/byteOffset", f"data starts at byte {start} of the buffer, "
-                 f"not a multiple of the component size {dtype.itemsize}")  # fmt: skip
-        if k in usage and usage[k] != "indices" and (start % 4 or stride % 4):
-            emit(f"/accessors/{k}", f"{usage[k]} data at byte {start} with stride {stride}; "
-                 "expected both multiples of 4")  # fmt: skip
-        if stride < element:
-            emit(
-                f"/bufferViews/{acc['bufferView']}/byteStride",
-                f"{stride} is smaller than the {element}-byte elements of accessor {k}",
-            )
+    for every accessor): the reader's layout rules (gltf/reader.py)."""
+    for pointer, message in reader.layout_problems(gf):
+        emit(pointer, message)
+
+
+def check_reader(gf: GltfFile, emit: Emit) -> None:
+    """What the reader refuses beyond the schema and the layout: MSFT_lod id lists it
+    cannot follow, instancing attributes of the wrong type or count, primitives
+    whose attributes disagree, a scene over the memory budget."""
+    for kind, pointer, message in reader.problems(gf):
+        if kind in ("lod", "instancing", "counts", "budget"):
+            emit(pointer, message)
 
 
 def check_accessors(gf: GltfFile, emit: Emit) -> None:
     """Exact min/max from the data, finite floats, unit normals and quaternions,
     colours in [0, 1], indices below the vertex count."""
     doc = gf.doc
-    usage = _attribute_accessors(doc)
+    usage = accessor_usage(doc)
     data: dict[int, np.ndarray] = {}
     for k, acc in enumerate(doc.get("accessors") or []):
         pointer = f"/accessors/{k}"
@@ -342,7 +199,7 @@ def check_triangles(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
     """No NaN or infinite corners, no zero-area triangles."""
     for it in items:
         tri = it.triangles()
-        pos_ptr = f"/accessors/{it.attributes.get('POSITION')}"
+        pos_ptr = f"/accessors/{(it.attributes or {}).get('POSITION')}"
         bad = facts.get("nonfinite", it, lambda tri=tri: geo.non_finite_rows(tri.reshape(-1, 9)))
         if len(bad):
             emit(pos_ptr, f"{it.label()}: {len(bad)} of {len(tri)} triangles have a NaN or "
@@ -358,7 +215,7 @@ def check_triangles(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
 
 
 def _closed_surfaces(items: list[MeshItem]) -> list[MeshItem]:
-    return [it for it in items if it.role in ("planet", "ocean")]
+    return [it for it in items if it.role in CLOSED and it.instances is None]
 
 
 def check_manifold(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
@@ -411,11 +268,11 @@ def check_orientation(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
         if normals is None:
             continue
         # A soup carries face normals; an indexed mesh smooth ones (averaged over faces).
-        smooth = it.arrays["indices"] is not None
+        smooth = it.indices is not None
         test = geo.smooth_normals_against if smooth else geo.normals_against_winding
         against = facts.get("against", it, lambda t=test, tri=tri, n=normals: t(tri, n))
         if len(against):
-            emit(f"/accessors/{it.attributes.get('NORMAL')}", f"{name}: NORMAL points against "
+            emit(f"/accessors/{(it.attributes or {}).get('NORMAL')}", f"{name}: NORMAL points against "
                  f"the winding in {len(against)} of {len(tri)} triangles, first triangle "
                  f"{against[0]}; expected normals on the outer side")  # fmt: skip
 
@@ -426,20 +283,21 @@ def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
     Only the planet's chain nests; asset LODs are simplified, which moves vertices.
     """
     by_node = {it.node: it for it in items if it.lod is not None}
+    owners = {it.lod[0] for it in items if it.lod is not None and it.role in PLANETS}
     nodes = gf.doc.get("nodes") or []
-    for owner, node in enumerate(nodes):
-        chain = [owner, *lod_ids(node)]
-        if len(chain) < 2 or node.get("name") != "planet":
+    for owner in sorted(owners):
+        chain = [owner, *msft_lod.ids(nodes[owner])]
+        if len(chain) < 2:
             continue
         for level in range(len(chain) - 1):
             fine, coarse = by_node.get(chain[level]), by_node.get(chain[level + 1])
             if fine is None or coarse is None:
                 continue
-            missing = geo.missing_vertices(coarse.arrays["positions"], fine.arrays["positions"])
+            missing = geo.missing_vertices(coarse.positions, fine.positions)
             if len(missing):
-                p = coarse.arrays["positions"][missing[0]]
+                p = coarse.positions[missing[0]]
                 emit(f"/nodes/{chain[level + 1]}", f"{coarse.name} (LOD{level + 1}): "
-                     f"{len(missing)} of {len(coarse.arrays['positions'])} vertices are not "
+                     f"{len(missing)} of {len(coarse.positions)} vertices are not "
                      f"vertices of LOD{level}, first {fmt_point(p)}; expected every coarser "
                      "vertex among the finer level's")  # fmt: skip
 
@@ -470,8 +328,8 @@ def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
     radius, deform, sea, _ = shape
     tol = RADIUS_TOLERANCE * radius
     for it in surfaces:
-        r = geo.radii(transform_points(it.world, it.arrays["positions"]))
-        if it.role == "planet":
+        r = geo.radii(transform_points(it.world, it.positions))
+        if it.role in PLANETS:
             lo, hi = radius * (1 - deform) - tol, radius * (1 + deform) + tol
             what = f"radius {radius:g} * (1 +- max_deformation {deform:g})"
         else:
@@ -479,26 +337,24 @@ def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
             what = f"the sea level radius {sea:.6g}"
         bad = np.flatnonzero(np.isfinite(r) & ((r < lo) | (r > hi)))
         if len(bad):
-            emit(f"/accessors/{it.attributes.get('POSITION')}", f"{it.label()}: {len(bad)} "
+            emit(f"/accessors/{(it.attributes or {}).get('POSITION')}", f"{it.label()}: {len(bad)} "
                  f"vertices outside {lo:.6g}..{hi:.6g}, first vertex {bad[0]} at radius "
                  f"{r[bad[0]]:.6g}; expected {what}")  # fmt: skip
 
 
 def _instance_size(it: MeshItem) -> np.ndarray:
     """(k,) how far each instance reaches from its base, in scene units."""
-    reach = (
-        float(np.nanmax(geo.radii(it.arrays["positions"]))) if len(it.arrays["positions"]) else 0
-    )
+    reach = float(np.nanmax(geo.radii(it.positions))) if len(it.positions) else 0
     grow = float(np.linalg.svd(it.world[:3, :3], compute_uv=False).max())
     assert it.instances is not None
     return np.abs(it.instances.scale).max(axis=1).astype(np.float64) * reach * grow
 
 
 def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emit) -> None:
-    """Ground instances stand on the LOD0 surface and above the sea; airborne ones
-    (clouds, rings) are above the ground."""
+    """Ground instances (role ground, or none recorded) stand on the LOD0 surface and
+    above the sea; airborne and ring ones (clouds, ring rocks) are above the ground."""
     placed = [it for it in items if it.instances is not None and it.instances.count]
-    planet = next((it for it in items if it.role == "planet" and (it.lod or (0, 0))[1] == 0),
+    planet = next((it for it in items if it.role in PLANETS and (it.lod or (0, 0))[1] == 0),
                   None)  # fmt: skip
     if not placed or planet is None:
         return
@@ -506,7 +362,7 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
     verts, faces = facts.get("weld-world", planet, lambda: geo.weld(tri))
     shape = preset_shape(gf)
     radius = shape[0] if shape else float(np.nanmax(geo.radii(verts)))
-    ocean = any(it.role == "ocean" for it in items) or bool(shape and shape[3])
+    ocean = any(it.role == Role.OCEAN for it in items) or bool(shape and shape[3])
     sea = shape[2] if shape else None
     for it in placed:
         assert it.instances is not None
@@ -515,9 +371,7 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
         surface = geo.surface_radius(verts, faces, base)
         size = _instance_size(it)
         attrs = f"/nodes/{it.node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
-        mesh_name = str(gf.doc["nodes"][it.node].get("name") or "").lower()
-        airborne = any(word in mesh_name for word in AIRBORNE)
-        if airborne:
+        if it.role in ABOVE_GROUND:  # by the role written, never the name
             bad = np.flatnonzero(np.isfinite(surface) & (r <= surface))
             if len(bad):
                 i = bad[0]
@@ -558,7 +412,7 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
     holder: dict = {}
 
     def container(emit: Emit) -> None:
-        gf = load(folder / rel, rel)
+        gf = load(folder / rel, rel, root=folder)
         holder["gf"] = gf
         for element, message in gf.problems:
             emit(element, message)
@@ -567,7 +421,7 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
     gf = holder.get("gf")
     if gf is None:
         return runs, None
-    problems = validate(gf.doc)
+    problems = reader.problems(gf)
 
     def schema_of(kind: str):
         def fn(emit: Emit) -> None:
@@ -581,7 +435,13 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
     runs.append(run_check("gltf.references", rel, schema_of("reference")))
     runs.append(run_check("gltf.extensions", rel, lambda e: check_extensions(gf, e)))
     runs.append(run_check("gltf.buffers", rel, lambda e: check_buffers(gf, e)))
+    runs.append(run_check("gltf.reader", rel, lambda e: check_reader(gf, e)))
     runs.append(run_check("gltf.accessors", rel, lambda e: check_accessors(gf, e)))
+    runs.append(run_check("gltf.images", rel, lambda e: check_images(gf, folder, e)))
+    try:
+        reader.readable(gf)
+    except GltfError:
+        return runs, gf  # the findings above say why; no geometry is read from it
 
     def gather(emit: Emit) -> None:
         holder["items"] = mesh_items(gf)

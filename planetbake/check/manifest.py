@@ -1,13 +1,19 @@
 """The manifest: every listed file present, with the size and sha256 listed; its
-per-LOD counts equal to what the main glTF file holds."""
+per-LOD counts equal to what the main glTF file holds.
+
+Everything is read through guarded.read_bytes inside the bake folder: a listed
+file that is a symlink out of it, a FIFO or a device is a finding, never read.
+"""
 
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path, PurePosixPath
 
-from ..readers.gltf import GltfFile, draws, lod_count
+from ..gltf.reader import GltfFile
+from ..gltf.walk import draws, lod_count
+from ..guarded import LIMITS, UnsafeInputError, clip, parse_json, read_bytes
+from ..scene import Role
 from .runner import Emit
 
 MANIFEST = "manifest.json"
@@ -16,13 +22,16 @@ MANIFEST = "manifest.json"
 def load_manifest(folder: Path, emit: Emit) -> dict | None:
     """The parsed manifest, or None after emitting why it cannot be had."""
     path = folder / MANIFEST
-    if not path.is_file():
+    if not path.exists() and not path.is_symlink():
         emit("", "missing; expected the manifest.json every bake writes")
         return None
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        emit("", f"does not parse as JSON: {exc}")
+        manifest = parse_json(read_bytes(path, limit=LIMITS["json"], root=folder))
+    except UnsafeInputError as exc:
+        emit("", f"{exc.reason}; expected the manifest.json every bake writes")
+        return None
+    except ValueError as exc:  # bad JSON, bad UTF-8, nesting too deep
+        emit("", f"does not parse as JSON: {clip(str(exc), 200)}")
         return None
     if not isinstance(manifest, dict) or not isinstance(manifest.get("files"), list):
         emit("/files", "missing or not a list; expected one entry per file written")
@@ -33,7 +42,15 @@ def load_manifest(folder: Path, emit: Emit) -> dict | None:
 def listed_files(manifest: dict | None) -> list[str]:
     if manifest is None:
         return []
-    return [str(f.get("path")) for f in manifest["files"] if isinstance(f, dict) and "path" in f]
+    return [f["path"] for f in manifest["files"]
+            if isinstance(f, dict) and isinstance(f.get("path"), str)]  # fmt: skip
+
+
+def safe_relative(rel: str) -> bool:
+    """Whether ``rel`` is a relative path that stays inside the folder, of sane length."""
+    parts = PurePosixPath(rel).parts
+    return bool(parts) and not rel.startswith("/") and ".." not in parts and "\x00" not in rel \
+        and len(rel) <= 4096 and all(len(p.encode()) <= 255 for p in parts)  # fmt: skip
 
 
 def check_files(folder: Path, manifest: dict | None, emit_file) -> None:
@@ -48,18 +65,21 @@ def check_files(folder: Path, manifest: dict | None, emit_file) -> None:
         if not isinstance(entry, dict) or not {"path", "bytes", "sha256"} <= set(entry):
             emit_file(MANIFEST, f"/files/{i}", "expected an object with path, bytes and sha256")
             continue
-        rel = str(entry["path"])
-        parts = PurePosixPath(rel).parts
-        if rel.startswith("/") or ".." in parts or not parts:
-            emit_file(MANIFEST, f"/files/{i}/path", f"{rel!r} is not a path inside the folder")
+        rel = entry["path"]
+        if not isinstance(rel, str) or not safe_relative(rel):
+            emit_file(MANIFEST, f"/files/{i}/path", f"{clip(rel)} is not a path inside the folder")
             continue
         path = folder / rel
-        if not path.is_file():
+        if not path.exists() and not path.is_symlink():
             emit_file(rel, element, "listed in the manifest but missing from the folder")
             continue
-        data = path.read_bytes()
+        try:
+            data = read_bytes(path, limit=LIMITS["gltf"], root=folder)
+        except UnsafeInputError as exc:
+            emit_file(rel, element, f"{exc.reason}; expected a file of the bake")
+            continue
         if len(data) != entry["bytes"]:
-            emit_file(rel, element, f"is {len(data)} bytes, expected {entry['bytes']} "
+            emit_file(rel, element, f"is {len(data)} bytes, expected {clip(entry['bytes'])} "
                       "(the manifest's)")  # fmt: skip
         digest = hashlib.sha256(data).hexdigest()
         if digest != entry["sha256"]:
@@ -77,10 +97,11 @@ def check_lods(manifest: dict | None, main: GltfFile | None, emit: Emit) -> None
         emit("/lods", f"lists {len(manifest['lods'])} LODs, {main.name} has {n}")
         return
     for i, entry in enumerate(manifest["lods"]):
-        planet = [d for d in draws(main, i) if d.name.startswith("planet")]
+        planet = [d for d in draws(main, i) if d.role == Role.PLANET]
         if not planet or not isinstance(entry, dict):
             continue
         vertices, faces = int(planet[0].positions.shape[0]), planet[0].face_count
         for key, actual in (("vertices", vertices), ("faces", faces)):
             if entry.get(key) != actual:
-                emit(f"/lods/{i}/{key}", f"is {entry.get(key)}, {main.name} LOD{i} has {actual}")
+                emit(f"/lods/{i}/{key}", f"is {clip(entry.get(key))}, {main.name} LOD{i} has "
+                     f"{actual}")  # fmt: skip

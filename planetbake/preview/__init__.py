@@ -18,8 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..gltf.reader import GltfError, GltfFile, load, readable
+from ..gltf.walk import Draw, draws, lod_count
+from ..guarded import clip
 from ..images import encode_png
-from ..readers.gltf import Draw, GltfError, GltfFile, draws, load, lod_count, lod_ids
 from .anim import encode_apng, encode_gif
 from .camera import bounding_sphere, make_view
 from .context import INSTALL_HINT, GLUnavailableError
@@ -74,13 +76,16 @@ def parse_color(text: str) -> tuple[float, float, float, float]:
 def scene_file(path: str | Path) -> Path:
     """The glTF file to preview: ``path`` itself, or planet.glb / planet.gltf in a folder."""
     p = Path(path)
-    if p.is_dir():
-        for name in SCENE_FILES:
-            if (p / name).is_file():
-                return p / name
-        raise InputError(f"{p}: no {' or '.join(SCENE_FILES)} in this folder")
-    if not p.is_file():
-        raise InputError(f"{p}: no such file or folder")
+    try:
+        if p.is_dir():
+            for name in SCENE_FILES:
+                if (p / name).exists():
+                    return p / name
+            raise InputError(f"{clip(str(p))}: no {' or '.join(SCENE_FILES)} in this folder")
+        if not p.exists():
+            raise InputError(f"{clip(str(p))}: no such file or folder")
+    except (OSError, ValueError) as exc:  # a name over 255 bytes, a NUL character
+        raise InputError(f"{clip(str(p))}: cannot be opened: {exc}") from None
     if p.suffix.lower() not in (".glb", ".gltf"):
         raise InputError(f"{p}: not a .glb or .gltf file")
     return p
@@ -90,16 +95,18 @@ def load_scene(path: str | Path) -> GltfFile:
     """The glTF file at ``path`` (a file or a bake folder); InputError if unreadable."""
     file = scene_file(path)
     try:
-        return load(file)
+        gf = load(file)
+        readable(gf)  # every problem the reader refuses, before anything is drawn
     except GltfError as exc:
-        raise InputError(f"{file}: {exc}") from None
+        raise InputError(f"{file}: {clip(str(exc), 300)}") from None
+    return gf
 
 
 def _draws(gf: GltfFile, lod: int) -> list[Draw]:
     try:
         return draws(gf, lod)
     except GltfError as exc:
-        raise InputError(f"{gf.name}: {exc}") from None
+        raise InputError(f"{gf.name}: {clip(str(exc), 300)}") from None
 
 
 def _views(gf_draws: list[Draw], options: PreviewOptions, yaws: list[float]):
@@ -136,12 +143,7 @@ def render_turntable(gf: GltfFile, options: PreviewOptions, renderer: Renderer) 
 
 def lod_faces(gf: GltfFile, ds: list[Draw]) -> int:
     """Faces drawn by the MSFT_lod nodes (the planet), or by everything without MSFT_lod."""
-    nodes = gf.doc.get("nodes") or []
-    switching = set()
-    for i, node in enumerate(nodes):
-        if lod_ids(node):
-            switching.update([i, *lod_ids(node)])
-    chosen = [d for d in ds if d.node in switching] or ds
+    chosen = [d for d in ds if d.lod is not None] or ds
     return sum(d.face_count * (d.instances.count if d.instances else 1) for d in chosen)
 
 

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..readers.gltf import Draw, transform_points
+from ..gltf.transforms import transform_points
+from ..gltf.walk import Draw
 
 # Distance to the bounding sphere: a little air around the planet.
 FRAME_MARGIN = 1.08

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..readers.gltf import Draw, transform_points
+from ..gltf.transforms import transform_points
+from ..gltf.walk import Draw
 from .camera import View
 from .context import create_context
 

@@ -10,57 +10,34 @@ Returns (kind, JSON pointer, message) with kind 'schema' or 'reference'.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
-COMPONENT_TYPES = (5120, 5121, 5122, 5123, 5125, 5126)
-ACCESSOR_TYPES = ("SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4")
-TARGETS = (34962, 34963)
-MODES = (0, 1, 2, 3, 4, 5, 6)
-MAG_FILTERS = (9728, 9729)
-MIN_FILTERS = (9728, 9729, 9984, 9985, 9986, 9987)
-WRAPS = (33071, 33648, 10497)
+from ..guarded import clip
+from .constants import (
+    ACCESSOR_TYPES,
+    COMPONENT_TYPES,
+    INDEX_COMPONENT_TYPES,
+    MAG_FILTERS,
+    MIN_FILTERS,
+    MODES,
+    TARGETS,
+    WRAPS,
+)
+from .extensions import EXTENSIONS
+from .spec import TEXTURE_INFO, P
+from .spec import nums as _nums
+from .spec import ref as _id
 
-
-@dataclass(frozen=True)
-class P:
-    """A property: kind ('int', 'num', 'str', 'bool', 'obj', 'arr', 'id', 'map', 'any'),
-    whether required, and its constraints. ``ref``: the object spec (obj), the
-    collection ids point into (id, and map values), or the item spec (arr)."""
-
-    kind: str
-    required: bool = False
-    enum: tuple = ()
-    lo: float | None = None
-    hi: float | None = None
-    ref: str | P | None = None
-    n_min: int = 0
-    n_max: int | None = None
-    unique: bool = False
-    multiple_of: int | None = None
-
-    def kind_name(self) -> str:
-        return _KIND_NAMES.get(self.kind, self.kind)
-
-
-_KIND_NAMES = {"id": "index (integer)", "map": "object of indices", "obj": "object",
-               "arr": "array", "num": "number", "int": "integer", "str": "string",
-               "bool": "boolean"}  # fmt: skip
-
-
-def _id(collection: str, required: bool = False) -> P:
-    return P("id", required, ref=collection)
-
-
-def _nums(n: int, lo: float | None = None, hi: float | None = None, n_max: int | None = None):
-    return P("arr", ref=P("num", lo=lo, hi=hi), n_min=n, n_max=n if n_max is None else n_max)
+# The largest integer a reader takes for an offset, length or count (2^53, the
+# largest a JSON number holds exactly); the byte ranges are checked against the
+# bytes present by the reader.
+MAX_INT = 2**53
 
 
 def _list(item: str | P, required: bool = False) -> P:
     inner = item if isinstance(item, P) else P("obj", ref=item)
     return P("arr", required, ref=inner, n_min=1)
 
-
-TEXTURE_INFO = {"index": _id("textures", True), "texCoord": P("int", lo=0)}
 
 SPECS: dict[str, dict[str, P]] = {
     "root": {
@@ -90,10 +67,10 @@ SPECS: dict[str, dict[str, P]] = {
     },
     "accessor": {
         "bufferView": _id("bufferViews"),
-        "byteOffset": P("int", lo=0),
+        "byteOffset": P("int", lo=0, hi=MAX_INT),
         "componentType": P("int", True, enum=COMPONENT_TYPES),
         "normalized": P("bool"),
-        "count": P("int", True, lo=1),
+        "count": P("int", True, lo=1, hi=MAX_INT),
         "type": P("str", True, enum=ACCESSOR_TYPES),
         "max": _nums(1, n_max=16),
         "min": _nums(1, n_max=16),
@@ -101,21 +78,24 @@ SPECS: dict[str, dict[str, P]] = {
         "name": P("str"),
     },
     "sparse": {
-        "count": P("int", True, lo=1),
+        "count": P("int", True, lo=1, hi=MAX_INT),
         "indices": P("obj", True, ref="sparseIndices"),
         "values": P("obj", True, ref="sparseValues"),
     },
     "sparseIndices": {
         "bufferView": _id("bufferViews", True),
-        "byteOffset": P("int", lo=0),
-        "componentType": P("int", True, enum=(5121, 5123, 5125)),
+        "byteOffset": P("int", lo=0, hi=MAX_INT),
+        "componentType": P("int", True, enum=INDEX_COMPONENT_TYPES),
     },
-    "sparseValues": {"bufferView": _id("bufferViews", True), "byteOffset": P("int", lo=0)},
-    "buffer": {"uri": P("str"), "byteLength": P("int", True, lo=1), "name": P("str")},
+    "sparseValues": {
+        "bufferView": _id("bufferViews", True),
+        "byteOffset": P("int", lo=0, hi=MAX_INT),
+    },
+    "buffer": {"uri": P("str"), "byteLength": P("int", True, lo=1, hi=MAX_INT), "name": P("str")},
     "bufferView": {
         "buffer": _id("buffers", True),
-        "byteOffset": P("int", lo=0),
-        "byteLength": P("int", True, lo=1),
+        "byteOffset": P("int", lo=0, hi=MAX_INT),
+        "byteLength": P("int", True, lo=1, hi=MAX_INT),
         "byteStride": P("int", lo=4, hi=252, multiple_of=4),
         "target": P("int", enum=TARGETS),
         "name": P("str"),
@@ -187,15 +167,7 @@ SPECS: dict[str, dict[str, P]] = {
     "scene": {"nodes": P("arr", ref=_id("nodes"), n_min=1, unique=True), "name": P("str")},
     "texture": {"sampler": _id("samplers"), "source": _id("images"), "name": P("str")},
     # Extensions planetbake writes (others are only checked for being declared).
-    "MSFT_lod": {"ids": P("arr", True, ref=_id("nodes"), n_min=1, unique=True)},
-    "EXT_mesh_gpu_instancing": {"attributes": P("map", True, ref="accessors")},
-    "KHR_materials_specular": {
-        "specularFactor": P("num", lo=0.0, hi=1.0),
-        "specularTexture": P("obj", ref="textureInfo"),
-        "specularColorFactor": _nums(3, 0.0),
-        "specularColorTexture": P("obj", ref="textureInfo"),
-    },
-    "KHR_materials_emissive_strength": {"emissiveStrength": P("num", lo=0.0)},
+    **{name: module.SCHEMA for name, module in EXTENSIONS.items()},
 }
 ALWAYS_ALLOWED = ("extensions", "extras")
 _TYPES = {"int": int, "num": (int, float), "str": str, "bool": bool, "obj": dict, "arr": list,
@@ -208,7 +180,9 @@ def _type_ok(value, kind: str) -> bool:
     if isinstance(value, bool) and kind not in ("bool",):
         return False
     if kind == "int" or kind == "id":
-        return isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        return isinstance(value, int)  # 3.0 is not an index a reader can follow
+    if kind == "num":  # 1e999 parses as infinity: no number a reader can use
+        return isinstance(value, int) or (isinstance(value, float) and math.isfinite(value))
     return isinstance(value, _TYPES[kind])
 
 
@@ -228,17 +202,19 @@ class _Validator:
             self.problem("schema", pointer, f"{_show(value)} is not one of {list(p.enum)}")
         if p.kind in ("int", "num"):
             if p.lo is not None and value < p.lo:
-                self.problem("schema", pointer, f"{value} is below the minimum {p.lo}")
+                self.problem("schema", pointer, f"{_show(value)} is below the minimum {p.lo}")
             if p.hi is not None and value > p.hi:
-                self.problem("schema", pointer, f"{value} is above the maximum {p.hi}")
+                self.problem("schema", pointer, f"{_show(value)} is above the maximum {p.hi}")
             if p.multiple_of and value % p.multiple_of:
-                self.problem("schema", pointer, f"{value} is not a multiple of {p.multiple_of}")
+                self.problem(
+                    "schema", pointer, f"{_show(value)} is not a multiple of {p.multiple_of}"
+                )
         elif p.kind == "id":
             items = self.doc.get(str(p.ref))
             if value < 0 or not isinstance(items, list) or value >= len(items):
                 have = len(items) if isinstance(items, list) else 0
                 self.problem("reference", pointer,
-                             f"refers to {p.ref}[{value}], but there are {have}")  # fmt: skip
+                             f"refers to {p.ref}[{_show(value)}], but there are {have}")  # fmt: skip
         elif p.kind == "arr":
             if len(value) < p.n_min or (p.n_max is not None and len(value) > p.n_max):
                 want = f"{p.n_min}" if p.n_max == p.n_min else f"{p.n_min}..{p.n_max or 'any'}"
@@ -273,7 +249,7 @@ class _Validator:
                 return
             for name, ext in extensions.items():
                 where = f"{pointer}/extensions/{_escape(name)}"
-                if name in SPECS:
+                if name in EXTENSIONS:
                     if isinstance(ext, dict):
                         self.object(ext, name, where)
                     else:
@@ -285,8 +261,7 @@ def _escape(key: str) -> str:
 
 
 def _show(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return clip(value, 40)
 
 
 def _node_graph(doc: dict, v: _Validator) -> None:
@@ -307,14 +282,20 @@ def _node_graph(doc: dict, v: _Validator) -> None:
                 v.problem("schema", f"/nodes/{i}/children", "a node cannot be its own child")
             else:
                 parent[child] = i
+    # Each node has one parent at most, so following parents from every node once,
+    # marking what is settled, finds every cycle in linear time.
+    state: dict[int, int] = {}  # 1: on the current path, 2: settled
     for start in parent:
-        seen, cur = {start}, start
-        while cur in parent:
+        path, cur = [], start
+        while cur in parent and cur not in state:
+            state[cur] = 1
+            path.append(cur)
             cur = parent[cur]
-            if cur in seen:
-                v.problem("schema", f"/nodes/{start}", "is part of a cycle of children")
-                break
-            seen.add(cur)
+        if state.get(cur) == 1:  # came back onto this path: a cycle from cur
+            for node in path[path.index(cur) :]:
+                v.problem("schema", f"/nodes/{node}", "is part of a cycle of children")
+        for node in path:
+            state[node] = 2
     for s, scene in enumerate(doc.get("scenes") or []):
         for r in (scene.get("nodes") or []) if isinstance(scene, dict) else []:
             if isinstance(r, int) and r in parent:

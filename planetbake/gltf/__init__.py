@@ -1,0 +1,36 @@
+"""Everything planetbake knows of glTF 2.0, in one package.
+
+    constants.py   component types, accessor types, targets, modes, sampler enums, once
+    extensions/    one module per extension written: MSFT_lod (with
+                   MSFT_screencoverage), EXT_mesh_gpu_instancing,
+                   KHR_materials_specular, KHR_materials_emissive_strength;
+                   each with its write, read and schema knowledge
+    writer.py      Scene -> .glb / .gltf + .bin bytes (registered in planetbake.writers)
+    reader.py      bytes -> GltfFile, validated before anything is allocated
+    walk.py        the one walk: nodes placed per LOD with their roles, and their draws
+    schema.py      the compact JSON-schema check
+    spec.py        the schema's property record
+
+Roles: every node a planetbake writer makes carries ``extras.role``, one of
+planetbake.scene.Role's values; ``check`` and ``preview`` read it, never names.
+"""
+
+from __future__ import annotations
+
+from .reader import GltfError, GltfFile, load, problems, read_accessor, readable
+from .walk import Draw, Placement, draws, lod_count, node_role, placements
+
+__all__ = [
+    "Draw",
+    "GltfError",
+    "GltfFile",
+    "Placement",
+    "draws",
+    "load",
+    "lod_count",
+    "node_role",
+    "placements",
+    "problems",
+    "read_accessor",
+    "readable",
+]

@@ -1,0 +1,19 @@
+"""One module per glTF extension planetbake writes, each with its write, read
+and schema knowledge (glTF-Transform's one class per extension).
+
+Each module defines ``NAME`` and ``SCHEMA`` (the extension object's properties,
+for gltf/schema.py) and its own write and read functions. ``EXTENSIONS`` maps
+names to modules; the schema check takes every spec from it.
+"""
+
+from __future__ import annotations
+
+from types import ModuleType
+
+from . import emissive_strength, gpu_instancing, msft_lod, specular
+
+EXTENSIONS: dict[str, ModuleType] = {
+    m.NAME: m for m in (msft_lod, gpu_instancing, specular, emissive_strength)
+}
+
+__all__ = ["EXTENSIONS", "emissive_strength", "gpu_instancing", "msft_lod", "specular"]

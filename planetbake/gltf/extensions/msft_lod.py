@@ -1,0 +1,66 @@
+"""MSFT_lod with MSFT_screencoverage: a node's coarser levels as alternate nodes.
+
+The most detailed mesh is the node's own; ``ids`` lists the coarser nodes,
+LOD1 first; ``extras.MSFT_screencoverage`` holds one screen-coverage threshold
+per level, LOD0 first, decreasing. The coarser nodes stay out of
+``scene.nodes`` (the validator reports them as unused, Info only).
+"""
+
+from __future__ import annotations
+
+from ..spec import P, ref
+
+NAME = "MSFT_lod"
+COVERAGE_KEY = "MSFT_screencoverage"
+SCHEMA = {"ids": P("arr", True, ref=ref("nodes"), n_min=1, unique=True)}
+# A reader's bound on levels per node: a bake has at most about a dozen; a file
+# listing more is refused before anything is drawn per level.
+MAX_LEVELS = 64
+
+
+def write(top: dict, lod_nodes: list[int], coverage: tuple[float, ...]) -> None:
+    """Make node ``top`` switch to ``lod_nodes`` (coarser first), with ``coverage``
+    thresholds (LOD0 first), in place."""
+    top["extensions"] = {NAME: {"ids": lod_nodes}}
+    top.setdefault("extras", {})[COVERAGE_KEY] = [float(c) for c in coverage]
+
+
+def ids(node: dict) -> list[int]:
+    """The MSFT_lod alternates of a (validated) node, coarser first, or []."""
+    ext = (node.get("extensions") or {}).get(NAME) or {}
+    return list(ext.get("ids") or ())
+
+
+def coverage(node: dict) -> list[float]:
+    """The node's MSFT_screencoverage thresholds, LOD0 first, or []."""
+    return list((node.get("extras") or {}).get(COVERAGE_KEY) or ())
+
+
+def problems(doc: dict) -> list[tuple[str, str]]:
+    """(pointer, message) for id lists a reader cannot follow: an id that is the node
+    itself or another node's alternate, or more than MAX_LEVELS of them. Linear in
+    the total number of ids; the schema check has already seen types and ranges."""
+    out: list[tuple[str, str]] = []
+    nodes = doc.get("nodes") if isinstance(doc.get("nodes"), list) else []
+    claimed: dict[int, int] = {}
+    for i, node in enumerate(nodes):
+        ext = ((node.get("extensions") or {}) if isinstance(node, dict) else {}).get(NAME)
+        if not isinstance(ext, dict) or not isinstance(ext.get("ids"), list):
+            continue
+        listed = ext["ids"]
+        where = f"/nodes/{i}/extensions/{NAME}/ids"
+        if len(listed) > MAX_LEVELS:
+            out.append((where, f"lists {len(listed):,} levels, over the reader's limit of "
+                               f"{MAX_LEVELS}"))  # fmt: skip
+            continue
+        for j, alt in enumerate(listed):
+            if not isinstance(alt, int) or isinstance(alt, bool):
+                continue  # a schema problem
+            if alt == i:
+                out.append((f"{where}/{j}", "names the node itself as its own coarser level"))
+            elif alt in claimed:
+                out.append((f"{where}/{j}", f"node {alt} is already a level of node "
+                                            f"{claimed[alt]}"))  # fmt: skip
+            else:
+                claimed[alt] = i
+    return out

@@ -1,0 +1,226 @@
+"""The one walk over a glTF scene: where each node is drawn, at which LOD, in
+which role, and the triangle primitives it draws.
+
+``check`` and the preview both use it, so what is checked is what is drawn.
+:func:`placements` reads the JSON alone (every node placed at some level, each
+once, in linear time); :func:`draws` reads the arrays of a file that passed
+``reader.problems``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene import Role
+from .constants import ROLE_KEY, TRIANGLES
+from .extensions import gpu_instancing, msft_lod
+from .extensions.gpu_instancing import Instances
+from .reader import GltfError, GltfFile, Phong, material, read_accessor, readable
+from .transforms import local_matrix, transform_points
+
+__all__ = ["Draw", "Placement", "draws", "lod_count", "placements", "transform_points"]
+ROLES = {r.value: r for r in Role}
+
+
+def node_role(node: dict) -> Role | None:
+    """The Role a planetbake writer recorded in the node's ``extras``, or None."""
+    extras = node.get("extras")
+    value = extras.get(ROLE_KEY) if isinstance(extras, dict) else None
+    return ROLES.get(value) if isinstance(value, str) else None
+
+
+@dataclass(frozen=True, eq=False)
+class Placement:
+    """A node drawn at some level: node index, (4, 4) float64 world matrix, role
+    (its own, else inherited from its parent or LOD owner), and ``lod``: (owner
+    node index, level) when the node takes part in MSFT_lod, else None."""
+
+    node: int
+    world: np.ndarray
+    role: Role | None
+    lod: tuple[int, int] | None
+
+
+def _roots(doc: dict) -> list[int]:
+    scenes = doc.get("scenes") or []
+    if not scenes:
+        return []
+    chosen = doc.get("scene", 0)
+    scene = scenes[chosen] if isinstance(chosen, int) and 0 <= chosen < len(scenes) else scenes[0]
+    nodes = doc.get("nodes") or []
+    return [n for n in scene.get("nodes", []) if isinstance(n, int) and 0 <= n < len(nodes)]
+
+
+def placements(doc: dict, lod: int | None = None) -> Iterator[Placement]:
+    """Every node drawn at level ``lod`` (None: at any level, each node once) of a
+    document that passed the schema check, depth first in node order.
+
+    A node with MSFT_lod is replaced at level i by its alternate i (clamped to
+    the coarsest); the alternate takes the place of the node it replaces, with
+    its own children. Linear in nodes plus LOD ids: nothing is visited twice.
+    """
+    nodes = doc.get("nodes") or []
+    seen: set[int] = set()
+    stack: list[tuple[int, np.ndarray, Role | None, tuple[int, int] | None]] = [
+        (i, np.eye(4), None, None) for i in reversed(_roots(doc))
+    ]
+    while stack:
+        index, parent, inherited, owner = stack.pop()
+        if index in seen:
+            continue  # a second parent or a cycle: reported by the schema check
+        node = nodes[index]
+        alternates = [a for a in msft_lod.ids(node) if 0 <= a < len(nodes)] if owner is None else []
+        if alternates and lod is None:
+            # Every level takes the owner's place; push them so the owner comes first.
+            for level in range(len(alternates), 0, -1):
+                stack.append((alternates[level - 1], parent, inherited, (index, level)))
+            owner = (index, 0)
+        elif alternates and lod:
+            level = min(lod, len(alternates))
+            stack.append((alternates[level - 1], parent, inherited, (index, level)))
+            continue
+        elif alternates:
+            owner = (index, 0)
+        seen.add(index)
+        world = parent @ local_matrix(node)
+        role = node_role(node) or inherited
+        yield Placement(index, world, role, owner)
+        for child in reversed(node.get("children", [])):
+            if 0 <= child < len(nodes):
+                stack.append((child, world, role, None))
+
+
+def lod_count(doc: dict) -> int:
+    """How many LOD levels the default scene offers (1 without MSFT_lod)."""
+    nodes = doc.get("nodes") or []
+    counts = [1 + len(msft_lod.ids(nodes[i])) for i in _roots(doc)]
+    return max(counts, default=1)
+
+
+@dataclass(frozen=True, eq=False)
+class Draw:
+    """One triangle primitive to draw, with everything needed to place and shade it.
+
+    positions, normals (n, 3) float32 (normals None when absent); colors (n, 3)
+    float32 linear RGB or None; indices (m, 3) uint32 or None (a soup), every
+    index below n; world: (4, 4) float64 node-to-scene matrix; instances: None
+    or the node's EXT_mesh_gpu_instancing transforms (applied before ``world``).
+    node: node index; pointer: the primitive's JSON pointer; attributes: semantic
+    -> accessor index; role: the node's Role (None in files without roles);
+    lod: (owner node, level) for nodes in a MSFT_lod chain, else None.
+    """
+
+    name: str
+    node: int
+    pointer: str
+    positions: np.ndarray
+    normals: np.ndarray | None
+    colors: np.ndarray | None
+    indices: np.ndarray | None
+    material: Phong
+    world: np.ndarray
+    instances: Instances | None = None
+    role: Role | None = None
+    lod: tuple[int, int] | None = None
+    attributes: dict | None = None
+
+    @property
+    def face_count(self) -> int:
+        if self.indices is None:
+            return int(self.positions.shape[0]) // 3
+        return int(self.indices.shape[0])
+
+    def label(self) -> str:
+        return self.name if self.lod is None else f"{self.name} (LOD{self.lod[1]})"
+
+    def triangles(self) -> np.ndarray:
+        """(m, 3, 3) float32 corners in the mesh's own space."""
+        if self.indices is None:
+            n = self.positions.shape[0] // 3 * 3
+            return self.positions[:n].reshape(-1, 3, 3)
+        return self.positions[self.indices]
+
+    def corner_normals(self) -> np.ndarray | None:
+        """(m, 3, 3) float32 normals at the corners, or None."""
+        n, idx = self.normals, self.indices
+        if n is None:
+            return None
+        return n[: len(n) // 3 * 3].reshape(-1, 3, 3) if idx is None else n[idx]
+
+
+def primitive_arrays(gf: GltfFile, mesh_index: int, prim_index: int) -> dict:
+    """POSITION, NORMAL, COLOR_0 (rgb) and indices (m, 3) of a primitive of a readable
+    file; GltfError for an index past the vertices."""
+    pointer = f"/meshes/{mesh_index}/primitives/{prim_index}"
+    prim = gf.doc["meshes"][mesh_index]["primitives"][prim_index]
+    attrs = prim.get("attributes") or {}
+    if "POSITION" not in attrs:
+        raise GltfError("has no POSITION attribute", pointer + "/attributes")
+    positions = np.asarray(read_accessor(gf, attrs["POSITION"]), np.float32)
+    out: dict = {"positions": positions, "normals": None, "colors": None, "indices": None}
+    if "NORMAL" in attrs:
+        out["normals"] = np.asarray(read_accessor(gf, attrs["NORMAL"]), np.float32)
+    if "COLOR_0" in attrs:
+        out["colors"] = np.ascontiguousarray(read_accessor(gf, attrs["COLOR_0"])[:, :3],
+                                             dtype=np.float32)  # fmt: skip
+    if "indices" in prim:
+        flat = read_accessor(gf, prim["indices"], normalize=False).reshape(-1)
+        if flat.size and int(flat.max()) >= len(positions):
+            first = int(np.flatnonzero(flat >= len(positions))[0])
+            raise GltfError(f"index {int(flat[first])} at position {first} is past the "
+                            f"{len(positions)} vertices", pointer + "/indices")  # fmt: skip
+        out["indices"] = flat[: flat.size // 3 * 3].astype(np.uint32).reshape(-1, 3)
+    return out
+
+
+def instances(gf: GltfFile, node_index: int) -> Instances | None:
+    """The node's EXT_mesh_gpu_instancing transforms (float32), or None."""
+    return gpu_instancing.read(
+        gf.doc["nodes"][node_index], lambda a: read_accessor(gf, a).astype(np.float32)
+    )
+
+
+def draws(gf: GltfFile, lod: int | None = 0) -> list[Draw]:
+    """Every triangle primitive of the default scene at level ``lod`` (None: every
+    node at any level, once), in walk order.
+
+    Raises GltfError, naming the element, for a file with problems
+    (``reader.problems``) or a primitive that cannot be read.
+    """
+    readable(gf)
+    out: list[Draw] = []
+    doc = gf.doc
+    for place in placements(doc, lod):
+        node = doc["nodes"][place.node]
+        if "mesh" not in node:
+            continue
+        mesh_index = node["mesh"]
+        inst = instances(gf, place.node)
+        for p, prim in enumerate(doc["meshes"][mesh_index]["primitives"]):
+            if prim.get("mode", TRIANGLES) != TRIANGLES:
+                continue
+            out.append(
+                Draw(
+                    name=str(node.get("name", f"node {place.node}")),
+                    node=place.node,
+                    pointer=f"/meshes/{mesh_index}/primitives/{p}",
+                    material=material(doc, prim.get("material")),
+                    world=place.world,
+                    instances=inst,
+                    role=place.role,
+                    lod=place.lod,
+                    attributes=dict(prim.get("attributes") or {}),
+                    **_cached_arrays(gf, mesh_index, p),
+                )
+            )
+    return out
+
+
+def _cached_arrays(gf: GltfFile, mesh_index: int, prim_index: int) -> dict:
+    key = ("primitive", mesh_index, prim_index)
+    if key not in gf._cache:
+        gf._cache[key] = primitive_arrays(gf, mesh_index, prim_index)
+    return gf._cache[key]
