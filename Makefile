@@ -9,7 +9,7 @@ PIP    := $(PY) -m pip --disable-pip-version-check -q
 OUT    ?= out
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test lint format bench examples presets clean
+.PHONY: help demo test lint format bench examples golden presets clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
@@ -63,6 +63,9 @@ bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmark
 
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
 	$(PY) tools/render_examples.py examples --size 320
+
+golden: $(VENV)/.dev $(VENV)/.gl ## re-render tests/golden/*.png (the preview tests only compare); look before committing
+	$(PY) tools/golden.py
 
 presets: $(VENV)/.runtime ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \

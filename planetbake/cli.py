@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -143,6 +144,17 @@ def schema() -> None:
 # --- preview and check --------------------------------------------------------------
 
 
+class FiniteRange(click.FloatRange):
+    """click.FloatRange that also refuses NaN (which compares false with both bounds,
+    so FloatRange lets it through) and infinities."""
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number
+
+
 @main.command()
 @click.argument("path", type=click.Path())
 @click.option(
@@ -164,26 +176,26 @@ def schema() -> None:
 )
 @click.option(
     "--yaw",
-    type=float,
+    type=FiniteRange(-360.0, 360.0),
     default=30.0,
     show_default=True,
     help="Camera degrees around +Y (0 looks from +Z).",
 )
 @click.option(
     "--pitch",
-    type=click.FloatRange(-89.0, 89.0),
+    type=FiniteRange(-89.0, 89.0),
     default=20.0,
     show_default=True,
     help="Camera degrees above the equator.",
 )
 @click.option(
     "--distance",
-    type=click.FloatRange(0, min_open=True),
-    help="Camera distance from the centre [default: frame the scene].",
+    type=FiniteRange(0, 1e9, min_open=True),
+    help="Camera distance from the centre, in scene units [default: frame the scene].",
 )
 @click.option(
     "--fov",
-    type=click.FloatRange(5.0, 120.0),
+    type=FiniteRange(5.0, 120.0),
     default=30.0,
     show_default=True,
     help="Vertical field of view in degrees.",
@@ -208,7 +220,7 @@ def schema() -> None:
 )
 @click.option(
     "--fps",
-    type=click.FloatRange(1.0, 100.0),
+    type=FiniteRange(1.0, 100.0),
     default=12.0,
     show_default=True,
     help="Frames per second of --turntable.",

@@ -23,7 +23,7 @@ from planetbake.output import write_outputs
 from planetbake.pipeline import bake
 from planetbake.preset import builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
-from planetbake.scene import MeshNode, Scene, make_instancer
+from planetbake.scene import MeshNode, Role, Scene, make_instancer
 from planetbake.terrain.height import sea_altitude
 from tests.conftest import run_cli
 from tests.test_gltf import read_glb
@@ -37,8 +37,16 @@ def up_quaternions(n: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def instanced_scene(preset_name: str = "earthlike", lod: int = 4) -> tuple[Scene, object]:
-    """A real bake plus rocks standing on land triangles of LOD0 and clouds at 1.25 radii."""
+def instanced_scene(
+    preset_name: str = "earthlike",
+    lod: int = 4,
+    names: tuple[str, str] = ("rocks", "clouds"),
+    airborne: Role = Role.AIRBORNE,
+) -> tuple[Scene, object]:
+    """A real bake plus rocks standing on land triangles of LOD0 and clouds at 1.25 radii.
+
+    names: of the rock and cloud instancers; airborne: the clouds' role (AIRBORNE or RING).
+    """
     preset = with_overrides(load_preset(builtin_path(preset_name)), lod=lod)
     scene = bake(preset)
     tri = scene.node("planet").mesh.triangles().astype(np.float64)
@@ -47,14 +55,14 @@ def instanced_scene(preset_name: str = "earthlike", lod: int = 4) -> tuple[Scene
     land = np.flatnonzero(np.linalg.norm(centres, axis=1) > sea * 1.01)[::7][:40]
     pos = centres[land]
     up = pos / np.linalg.norm(pos, axis=1, keepdims=True)
-    rocks = make_instancer("rocks", (MeshNode("rock_0", rock(rng=1), "rock"),),
+    rocks = make_instancer(names[0], (MeshNode("rock_0", rock(rng=1), "rock"),),
                            np.zeros(len(pos)), pos, up_quaternions(up),
-                           np.full((len(pos), 3), ROCK_SCALE))  # fmt: skip
+                           np.full((len(pos), 3), ROCK_SCALE), role=Role.GROUND)  # fmt: skip
     d = np.random.default_rng(2).normal(size=(12, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    clouds = make_instancer("clouds", (MeshNode("cloud_0", cloud(rng=1), "cloud"),),
+    clouds = make_instancer(names[1], (MeshNode("cloud_0", cloud(rng=1), "cloud"),),
                             np.zeros(12), d * CLOUD_RADIUS, up_quaternions(d),
-                            np.full((12, 3), 0.08))  # fmt: skip
+                            np.full((12, 3), 0.08), role=airborne)  # fmt: skip
     materials = {**scene.materials, "rock": Material("rock", diffuse=(0.3, 0.28, 0.25)),
                  "cloud": Material("cloud", diffuse=(1.0, 1.0, 1.0), opacity=0.85)}  # fmt: skip
     return replace(scene, instancers=(rocks, clouds), materials=materials), preset
@@ -361,6 +369,77 @@ def test_instance_under_the_sea(instanced: Path, tmp_path: Path) -> None:
     tamper_glb(folder, "planet.glb", sink)
     (message,) = failing(check_folder(folder))[("geometry.instances", "planet.glb")]
     assert "1 of 40 instances stand under the sea, first instance 0" in message
+
+
+@pytest.fixture(scope="module")
+def tricky(tmp_path_factory) -> Path:
+    """Names that lie: the ground rocks are called "ring", the ring rocks "planet_belt"."""
+    scene, preset = instanced_scene(names=("ring", "planet_belt"), airborne=Role.RING)
+    preset = with_overrides(preset, formats=("glb",))  # check/usd.py is not yet by role
+    return write_outputs(scene, preset, tmp_path_factory.mktemp("tricky")).folder
+
+
+def _instance_node(doc: dict, name: str) -> tuple[int, int]:
+    """(node index, TRANSLATION accessor) of the instancing node ``name``."""
+    node = next(i for i, n in enumerate(doc["nodes"]) if n["name"] == name)
+    return node, doc["nodes"][node]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"][
+        "TRANSLATION"
+    ]
+
+
+def _move_instance(folder: Path, name: str, index: int, factor: float) -> int:
+    """Scale instance ``index`` of node ``name``'s distance from the centre by ``factor``."""
+    doc, _ = read_glb((folder / "planet.glb").read_bytes())
+    node, translation = _instance_node(doc, name)
+
+    def fn(a):
+        a[index] *= factor
+        return a
+
+    tamper_glb(folder, "planet.glb", lambda d, b: edit_accessor(d, b, translation, fn))
+    return node
+
+
+def test_roles_not_names_decide_the_checks(tricky: Path, tmp_path: Path) -> None:
+    doc, _ = read_glb((tricky / "planet.glb").read_bytes())
+    roles = {n["name"]: n["extras"]["role"] for n in doc["nodes"]}
+    assert roles["ring"] == roles["ring_rock_0"] == "ground"
+    assert roles["planet_belt"] == roles["planet_belt_cloud_0"] == "ring"
+    assert roles["planet"] == "planet" and roles["ocean"] == "ocean"
+    assert check_folder(tricky).ok  # the "planet_belt" rocks in orbit are no planet
+    folder = copy(tricky, tmp_path)
+    _move_instance(folder, "ring_rock_0", 5, 0.8)  # the ground rock named "ring" sinks
+    (message,) = failing(check_folder(folder))[("geometry.instances", "planet.glb")]
+    assert "ring_rock_0: 1 of 40 instances are sunk below the surface, first instance 5" in message
+
+
+def test_instance_sunk_below_the_surface(instanced: Path, tmp_path: Path) -> None:
+    folder = copy(instanced, tmp_path)
+    node = _move_instance(folder, "rocks_rock_0", 2, 0.85)
+    found = failing(check_folder(folder))
+    assert list(found) == [("geometry.instances", "planet.glb")]
+    (message,) = found[("geometry.instances", "planet.glb")]
+    pointer = f"/nodes/{node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
+    assert message.startswith(f"{pointer}: rocks_rock_0: 1 of 40 instances are sunk below "
+                              "the surface, first instance 2 at (")  # fmt: skip
+    assert " below it (radius " in message
+
+
+def test_cloud_inside_the_planet(instanced: Path, tmp_path: Path) -> None:
+    folder = copy(instanced, tmp_path)
+    _move_instance(folder, "clouds_cloud_0", 4, 0.5)  # 1.25 radii down to 0.625
+    (message,) = failing(check_folder(folder))[("geometry.instances", "planet.glb")]
+    assert message.endswith("expected above the ground")
+    assert "clouds_cloud_0: 1 of 12 instances are inside the planet, first instance 4 at " \
+        "radius 0.625" in message  # fmt: skip
+
+
+def test_ring_rock_inside_the_planet(tricky: Path, tmp_path: Path) -> None:
+    folder = copy(tricky, tmp_path)
+    _move_instance(folder, "planet_belt_cloud_0", 7, 0.4)
+    (message,) = failing(check_folder(folder))[("geometry.instances", "planet.glb")]
+    assert "planet_belt_cloud_0: 1 of 12 instances are inside the planet, first instance 7" \
+        in message  # fmt: skip
 
 
 def test_undeclared_extension_and_schema(fresh: Path, tmp_path: Path) -> None:

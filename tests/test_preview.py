@@ -2,8 +2,8 @@
 the LOD contact sheet, turntables (APNG and GIF), GPU instances, and life without GL.
 
 Render tests never skip: CI installs EGL and Mesa (make test) and renders for real.
-Regenerate the golden images with ``PLANETBAKE_REGEN_GOLDEN=1 pytest tests/test_preview.py``;
-on a mismatch the actual, expected and diff images go to ``$PLANETBAKE_ARTIFACTS``
+Regenerate the golden images with ``make golden`` (tools/golden.py), never inside a
+test run: the tests only compare. On a mismatch the actual, expected and diff images go to ``$PLANETBAKE_ARTIFACTS``
 (default: pytest's temporary folder), named in the failure message.
 """
 
@@ -42,7 +42,6 @@ from tests.test_check import instanced_scene
 PRESETS = ["default", *builtin_names()]
 GOLDEN = Path(__file__).parent / "golden"
 SIZE = 160
-REGEN = os.environ.get("PLANETBAKE_REGEN_GOLDEN") == "1"
 # A pixel differs when a channel moves by more than this; the image fails when more
 # than BAD_FRACTION of its pixels differ or the mean difference exceeds MEAN_LIMIT.
 PIXEL_TOLERANCE, BAD_FRACTION, MEAN_LIMIT = 24, 0.005, 1.0
@@ -178,11 +177,7 @@ def artifacts(tmp_path_factory) -> Path:
 
 def compare_golden(name: str, actual: np.ndarray, artifacts: Path) -> None:
     path = GOLDEN / f"{name}.png"
-    if REGEN:
-        GOLDEN.mkdir(exist_ok=True)
-        path.write_bytes(encode_png(actual))
-        return
-    assert path.is_file(), f"{path} is missing: run PLANETBAKE_REGEN_GOLDEN=1 pytest {__file__}"
+    assert path.is_file(), f"{path} is missing: run make golden"
     expected = read_png(path.read_bytes())
     assert actual.shape == expected.shape, (actual.shape, expected.shape)
     diff = np.abs(actual.astype(np.int16) - expected.astype(np.int16))
@@ -398,6 +393,41 @@ def test_preview_bad_input(small, tmp_path: Path, args: list[str], message: str)
     result = run_cli("preview", *args)
     assert result.exit_code == 2
     assert result.output.startswith("planetbake: error: ") and message in result.output
+
+
+def test_golden_images_are_never_rewritten_by_a_test_run(tmp_path, monkeypatch) -> None:
+    # The old switch must not turn a comparison into a rewrite: a wrong picture fails.
+    monkeypatch.setenv("PLANETBAKE_REGEN_GOLDEN", "1")
+    before = (GOLDEN / "ice.png").read_bytes()
+    blank = np.zeros((SIZE, SIZE, 3), np.uint8)
+    with pytest.raises(pytest.fail.Exception, match="of pixels differ"):
+        compare_golden("ice", blank, tmp_path)
+    assert (GOLDEN / "ice.png").read_bytes() == before
+
+
+@pytest.mark.parametrize(
+    "args",
+    [["--yaw", "nan"], ["--yaw", "inf"], ["--yaw", "-inf"], ["--pitch", "nan"],
+     ["--fov", "nan"], ["--distance", "nan"], ["--distance", "inf"], ["--fps", "nan"],
+     ["--fps", "inf"], ["--yaw", "1e400"]],
+)  # fmt: skip
+def test_preview_options_must_be_finite(small, tmp_path: Path, args: list[str]) -> None:
+    out = tmp_path / "x.png"
+    result = run_cli("preview", str(small["ice"]), "-o", str(out), "--turntable", *args)
+    assert result.exit_code == 2, result.output
+    assert f"Invalid value for '{args[0]}'" in result.output
+    assert "Traceback" not in result.output and not out.exists()
+
+
+@pytest.mark.parametrize(
+    "field", ["yaw", "pitch", "fov", "distance", "fps", "width", "frames", "samples"]
+)
+def test_preview_options_refuse_non_finite_values(field: str) -> None:
+    from planetbake.errors import InputError
+
+    for bad in (float("nan"), float("inf"), -1e12):
+        with pytest.raises(InputError, match=f"--{field}: "):
+            PreviewOptions(**{field: bad})
 
 
 def test_other_commands_never_import_moderngl(tmp_path: Path) -> None:

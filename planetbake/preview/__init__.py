@@ -31,6 +31,14 @@ from .render import FrameStyle, Renderer, srgb_decode
 SCENE_FILES = ("planet.glb", "planet.gltf")
 
 
+# Documented ranges of the options (the CLI declares the same): angles in degrees,
+# distance in scene units, sizes in pixels.
+OPTION_RANGES = (("width", 16, 4096), ("height", 16, 4096), ("yaw", -360.0, 360.0),
+                 ("pitch", -89.0, 89.0), ("distance", 0.0, 1e9), ("fov", 5.0, 120.0),
+                 ("fill", 0.0, 1.0), ("samples", 1, 16), ("frames", 1, 720),
+                 ("fps", 1.0, 100.0))  # fmt: skip
+
+
 @dataclass(frozen=True)
 class PreviewOptions:
     """How to render. Sizes in pixels; angles in degrees (yaw around +Y, 0 looking
@@ -53,6 +61,17 @@ class PreviewOptions:
     frames: int = 36
     fps: float = 12.0
 
+    def __post_init__(self) -> None:
+        for name, lo, hi in OPTION_RANGES:
+            value = getattr(self, name)
+            if value is None and name == "distance":
+                continue
+            if not isinstance(value, int | float) or not math.isfinite(value) \
+                    or not lo <= value <= hi or (name == "distance" and value <= 0):  # fmt: skip
+                raise InputError(
+                    f"--{name}: {clip(value)} is not a finite number in {lo:g}..{hi:g}"
+                )
+
     def style(self) -> FrameStyle:
         lin = srgb_decode(self.background[:3])
         bg = (*(float(c) for c in lin), float(self.background[3]))
@@ -73,6 +92,12 @@ def parse_color(text: str) -> tuple[float, float, float, float]:
     return (values[0], values[1], values[2], values[3] if len(values) == 4 else 1.0)
 
 
+def _shown(path: Path) -> str:
+    """A path for a message, cut to a readable length."""
+    text = str(path)
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
 def scene_file(path: str | Path) -> Path:
     """The glTF file to preview: ``path`` itself, or planet.glb / planet.gltf in a folder."""
     p = Path(path)
@@ -81,11 +106,11 @@ def scene_file(path: str | Path) -> Path:
             for name in SCENE_FILES:
                 if (p / name).exists():
                     return p / name
-            raise InputError(f"{clip(str(p))}: no {' or '.join(SCENE_FILES)} in this folder")
+            raise InputError(f"{_shown(p)}: no {' or '.join(SCENE_FILES)} in this folder")
         if not p.exists():
-            raise InputError(f"{clip(str(p))}: no such file or folder")
+            raise InputError(f"{_shown(p)}: no such file or folder")
     except (OSError, ValueError) as exc:  # a name over 255 bytes, a NUL character
-        raise InputError(f"{clip(str(p))}: cannot be opened: {exc}") from None
+        raise InputError(f"{_shown(p)}: cannot be opened: {exc}") from None
     if p.suffix.lower() not in (".glb", ".gltf"):
         raise InputError(f"{p}: not a .glb or .gltf file")
     return p
