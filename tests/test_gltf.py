@@ -11,6 +11,7 @@ import pytest
 
 from planetbake.pipeline import bake
 from planetbake.preset import Preset, builtin_names
+from planetbake.scene import Role
 from planetbake.writers import write
 from tests.conftest import run_cli
 
@@ -76,7 +77,13 @@ def test_structure(baked: dict[str, Path], name: str) -> None:
     assert len(ids) == len(manifest["lods"]) - 1
     assert not set(ids) & set(roots)  # coarser LODs kept out of scene.nodes
     coverage = planet["extras"]["MSFT_screencoverage"]
-    assert len(coverage) == len(ids) + 1 and coverage == sorted(coverage, reverse=True)
+    # Pinned: LOD i is shown while the planet covers more than 2^-(levels below the top
+    # + 1) of the screen; LOD0 at 0.5 (not 1.0, which would never show it), the last 0.
+    levels = [lod["level"] for lod in manifest["lods"]]
+    expected = [0.5 ** (levels[0] - level + 1) for level in levels[:-1]] + [0.0]
+    assert coverage == expected
+    assert planet["extras"]["role"] == "planet"
+    assert all(nodes[i]["extras"]["role"] == "planet" for i in ids)
     assert "MSFT_lod" in doc["extensionsUsed"]
     assert "extensionsRequired" not in doc
     for lod, node_index in enumerate([roots[0], *ids]):
@@ -129,3 +136,36 @@ def test_desert_has_no_ocean(baked: dict[str, Path]) -> None:
     doc, _ = read_glb((baked["desert"] / "planet.glb").read_bytes())
     names = {n["name"] for n in doc["nodes"]}
     assert "planet" in names and "ocean" not in names
+
+
+def test_default_screen_coverage_values(baked: dict[str, Path]) -> None:
+    doc, _ = read_glb((baked["default"] / "planet.glb").read_bytes())
+    planet = next(n for n in doc["nodes"] if n["name"] == "planet")
+    assert planet["extras"]["MSFT_screencoverage"] == [0.5, 0.25, 0.125, 0.0]
+
+
+def test_every_node_records_its_role(baked: dict[str, Path]) -> None:
+    doc, _ = read_glb((baked["earthlike"] / "planet.glb").read_bytes())
+    roles = {n["name"]: n["extras"]["role"] for n in doc["nodes"]}
+    assert set(roles.values()) <= {r.value for r in Role}
+    assert roles["planet"] == "planet" and roles["ocean"] == "ocean"
+    assert [k for k, v in roles.items() if v == "airborne"]  # the clouds
+    assert [k for k, v in roles.items() if v == "ground"]  # the trees and rocks
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_gltf_format_passes_check_and_the_validator(tmp_path: Path, validate_gltf, name) -> None:
+    args = [] if name == "default" else ["--preset", name]
+    result = run_cli("build", *args, "--lod", "3", "--format", "gltf", "-o", str(tmp_path), "-q")
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / name
+    assets = sorted((folder / "assets").glob("*.gltf"))
+    assert assets and all(
+        json.loads(f.read_text())["buffers"][0]["uri"] == f.with_suffix(".bin").name
+        for f in assets
+    )
+    check = run_cli("check", str(folder), "-q")
+    assert check.exit_code == 0, check.output
+    files = sorted(folder.glob("*.gltf")) + assets
+    for report in validate_gltf(files):
+        assert report["numErrors"] == 0, report["messages"]

@@ -83,6 +83,10 @@ def _extension_sites(value, pointer: str, out: dict[str, str]) -> None:
             _extension_sites(child, f"{pointer}/{i}", out)
 
 
+def _shown(name: object) -> str:
+    return name if isinstance(name, str) and len(name) <= 80 else clip(name)
+
+
 def check_extensions(gf: GltfFile, emit: Emit) -> None:
     """Every extension present is declared in extensionsUsed; required ones are used."""
     sites: dict[str, str] = {}
@@ -92,12 +96,27 @@ def check_extensions(gf: GltfFile, emit: Emit) -> None:
     used = set(x for x in used if isinstance(x, str)) if isinstance(used, list) else set()
     for name, pointer in sorted(sites.items()):
         if name not in used:
-            emit(pointer, f"extension {clip(name)} is present but not declared; expected it "
-                          "in extensionsUsed")  # fmt: skip
+            emit(pointer, f"extension {_shown(name)} is present but not declared; expected "
+                          "it in extensionsUsed")  # fmt: skip
     for i, name in enumerate(required if isinstance(required, list) else []):
         if not isinstance(name, str) or name not in used:
-            emit(f"/extensionsRequired/{i}", f"{clip(name)} is required but not in "
+            emit(f"/extensionsRequired/{i}", f"{_shown(name)} is required but not in "
                                               "extensionsUsed")  # fmt: skip
+
+
+def check_nodes(gf: GltfFile, emit: Emit) -> None:
+    """Node rotations are unit quaternions (the schema checks only their range)."""
+    nodes = gf.doc.get("nodes")
+    for i, node in enumerate(nodes if isinstance(nodes, list) else []):
+        q = node.get("rotation") if isinstance(node, dict) else None
+        if not isinstance(q, list) or len(q) != 4:
+            continue
+        if not all(isinstance(x, int | float) and not isinstance(x, bool) for x in q):
+            continue  # a schema problem
+        length = float(np.sqrt(sum(float(x) * float(x) for x in q)))
+        if abs(length - 1.0) > UNIT_TOLERANCE:
+            emit(f"/nodes/{i}/rotation", f"quaternion of length {length:.6g}; expected a "
+                                         f"unit quaternion (within {UNIT_TOLERANCE})")  # fmt: skip
 
 
 def check_buffers(gf: GltfFile, emit: Emit) -> None:
@@ -121,6 +140,10 @@ def check_accessors(gf: GltfFile, emit: Emit) -> None:
     """Exact min/max from the data, finite floats, unit normals and quaternions,
     colours in [0, 1], indices below the vertex count."""
     doc = gf.doc
+    try:
+        reader.readable(gf)
+    except GltfError:
+        return  # the structure checks name why no data is read from this file
     usage = accessor_usage(doc)
     data: dict[int, np.ndarray] = {}
     for k, acc in enumerate(doc.get("accessors") or []):
@@ -304,13 +327,15 @@ def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
 
 def preset_shape(gf: GltfFile) -> tuple[float, float, float, bool] | None:
     """(radius, max_deformation, sea radius, ocean enabled) from asset.extras.preset."""
-    preset = ((gf.doc.get("asset") or {}).get("extras") or {}).get("preset")
     try:
+        preset = gf.doc["asset"]["extras"]["preset"]
         radius = float(preset["planet"]["radius"])
         deform = float(preset["terrain"]["max_deformation"])
         sea = radius * (1.0 + float(preset["terrain"]["sea_level"]) * deform)
         ocean = bool(preset.get("ocean", {}).get("enabled", True))
-    except (TypeError, KeyError, ValueError):
+    except (TypeError, KeyError, ValueError, AttributeError):
+        return None
+    if not all(np.isfinite((radius, deform, sea))) or radius <= 0:
         return None
     return radius, deform, sea, ocean
 
@@ -434,6 +459,7 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
     runs.append(run_check("gltf.schema", rel, schema_of("schema")))
     runs.append(run_check("gltf.references", rel, schema_of("reference")))
     runs.append(run_check("gltf.extensions", rel, lambda e: check_extensions(gf, e)))
+    runs.append(run_check("gltf.nodes", rel, lambda e: check_nodes(gf, e)))
     runs.append(run_check("gltf.buffers", rel, lambda e: check_buffers(gf, e)))
     runs.append(run_check("gltf.reader", rel, lambda e: check_reader(gf, e)))
     runs.append(run_check("gltf.accessors", rel, lambda e: check_accessors(gf, e)))

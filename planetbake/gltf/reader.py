@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import re
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
@@ -227,7 +228,8 @@ def _attribute_accessors(doc: dict) -> dict[int, str]:
     """Accessor index -> how a primitive or an instancing node uses it."""
     out: dict[int, str] = {}
     for mesh in _items(doc, "meshes"):
-        for prim in (mesh.get("primitives") or []) if isinstance(mesh, dict) else []:
+        prims = mesh.get("primitives") if isinstance(mesh, dict) else None
+        for prim in prims if isinstance(prims, list) else []:
             if not isinstance(prim, dict):
                 continue
             attrs = prim.get("attributes")
@@ -277,7 +279,10 @@ def layout_problems(gf: GltfFile) -> list[tuple[str, str]]:
             out.append((where, f"declares {declared} bytes, {clip(buf['uri'])} has {len(data)}"))
     views = _items(doc, "bufferViews")
     view_ok: list[bool] = []
-    accessor_views = {a.get("bufferView") for a in _items(doc, "accessors") if isinstance(a, dict)}
+    accessor_views = {
+        a.get("bufferView") for a in _items(doc, "accessors")
+        if isinstance(a, dict) and isinstance(a.get("bufferView"), int)
+    }  # fmt: skip
     for j, view in enumerate(views):
         ok = False
         if isinstance(view, dict):
@@ -311,9 +316,16 @@ def layout_problems(gf: GltfFile) -> list[tuple[str, str]]:
     return out
 
 
+def _dtype(component_type) -> np.dtype | None:
+    """The numpy dtype of a componentType value of any JSON type, or None."""
+    if not isinstance(component_type, int) or isinstance(component_type, bool):
+        return None
+    return COMPONENT_DTYPES.get(component_type)
+
+
 def _accessor_shape(acc: dict) -> tuple[np.dtype, int, int] | None:
     """(dtype, components, count) of a well-typed accessor, else None."""
-    dtype = COMPONENT_DTYPES.get(acc.get("componentType"))  # type: ignore[arg-type]
+    dtype = _dtype(acc.get("componentType"))
     width = TYPE_WIDTHS.get(acc.get("type")) if isinstance(acc.get("type"), str) else None
     count = _int(acc, "count")
     if dtype is None or width is None or count is None or count < 0:
@@ -373,7 +385,7 @@ def _sparse_problems(sparse: dict, pointer: str, count: int, dtype, width, views
         return out  # a schema problem
     if n > count:
         out.append((f"{pointer}/count", f"{n:,} sparse elements in an accessor of {count:,}"))
-    idx_dtype = COMPONENT_DTYPES.get(idx.get("componentType"))  # type: ignore[arg-type]
+    idx_dtype = _dtype(idx.get("componentType"))
     for part, spec, size in (("indices", idx, idx_dtype.itemsize if idx_dtype else None),
                              ("values", val, dtype.itemsize * width)):  # fmt: skip
         view = _view_span(views, view_ok, spec.get("bufferView"))
@@ -448,9 +460,17 @@ def problems(gf: GltfFile) -> list[tuple[str, str, str]]:
     return out
 
 
+_MATERIAL_REF = re.compile(r"/meshes/\d+/primitives/\d+/material")
+
+
 def _blocks(problem: tuple[str, str, str]) -> bool:
-    """Whether a problem stops the reader (an unexpected property does not)."""
-    return problem[2] != "unexpected property"
+    """Whether a problem stops the reader. An unexpected property does not, nor a
+    primitive's dangling material (drawn with glTF's default material), so the
+    geometry of such a file is still checked."""
+    kind, pointer, message = problem
+    if message == "unexpected property":
+        return False
+    return not (kind == "reference" and _MATERIAL_REF.fullmatch(pointer))
 
 
 def _primitive_problems(doc: dict) -> list[tuple[str, str]]:
@@ -591,9 +611,10 @@ def material(doc: dict, index: int | None) -> Phong:
     """The Phong parameters of material ``index`` of a readable file: ``extras.phong``
     when written by planetbake, else derived from metallic-roughness (the inverse
     of the writer's mapping: n = 2 / roughness^4 - 2, Ks = 0.04 * specularColorFactor)."""
-    if index is None:
+    materials = doc.get("materials") or []
+    if index is None or not 0 <= index < len(materials):  # a dangling one is reported
         return Phong("default", specular=(0.04, 0.04, 0.04), shininess=2.0)
-    m = doc["materials"][index]
+    m = materials[index]
     pbr = m.get("pbrMetallicRoughness") or {}
     base = pbr.get("baseColorFactor") or [1.0, 1.0, 1.0, 1.0]
     rough = float(pbr.get("roughnessFactor", 1.0))

@@ -256,6 +256,10 @@ class _Validator:
                         self.problem("schema", where, f"expected object, found {_show(ext)}")
 
 
+def _arr(value) -> list:
+    return value if isinstance(value, list) else []
+
+
 def _escape(key: str) -> str:
     return str(key).replace("~", "~0").replace("/", "~1")
 
@@ -296,8 +300,8 @@ def _node_graph(doc: dict, v: _Validator) -> None:
                 v.problem("schema", f"/nodes/{node}", "is part of a cycle of children")
         for node in path:
             state[node] = 2
-    for s, scene in enumerate(doc.get("scenes") or []):
-        for r in (scene.get("nodes") or []) if isinstance(scene, dict) else []:
+    for s, scene in enumerate(_arr(doc.get("scenes"))):
+        for r in _arr(scene.get("nodes")) if isinstance(scene, dict) else []:
             if isinstance(r, int) and r in parent:
                 v.problem("schema", f"/scenes/{s}/nodes",
                           f"node {r} is a child of node {parent[r]}, not a root")  # fmt: skip
@@ -312,12 +316,12 @@ def _node_graph(doc: dict, v: _Validator) -> None:
 
 def _dependencies(doc: dict, v: _Validator) -> None:
     """Cross-property rules of the schema (dependencies and oneOf)."""
-    for i, acc in enumerate(doc.get("accessors") or []):
+    for i, acc in enumerate(_arr(doc.get("accessors"))):
         if isinstance(acc, dict) and "byteOffset" in acc and "bufferView" not in acc:
             v.problem("schema", f"/accessors/{i}/byteOffset", "requires bufferView")
         if isinstance(acc, dict) and ("min" in acc) != ("max" in acc):
             v.problem("schema", f"/accessors/{i}", "has only one of min and max")
-    for i, img in enumerate(doc.get("images") or []):
+    for i, img in enumerate(_arr(doc.get("images"))):
         if not isinstance(img, dict):
             continue
         if ("uri" in img) == ("bufferView" in img):

@@ -61,7 +61,8 @@ def write(add: Callable[[np.ndarray, dict], int], translation, rotation, scale) 
 
 def extension(node: dict) -> dict | None:
     """The node's extension object, or None."""
-    ext = (node.get("extensions") or {}).get(NAME)
+    extensions = node.get("extensions")
+    ext = extensions.get(NAME) if isinstance(extensions, dict) else None
     return ext if isinstance(ext, dict) else None
 
 

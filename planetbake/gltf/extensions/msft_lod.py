@@ -44,7 +44,8 @@ def problems(doc: dict) -> list[tuple[str, str]]:
     nodes = doc.get("nodes") if isinstance(doc.get("nodes"), list) else []
     claimed: dict[int, int] = {}
     for i, node in enumerate(nodes):
-        ext = ((node.get("extensions") or {}) if isinstance(node, dict) else {}).get(NAME)
+        extensions = node.get("extensions") if isinstance(node, dict) else None
+        ext = extensions.get(NAME) if isinstance(extensions, dict) else None
         if not isinstance(ext, dict) or not isinstance(ext.get("ids"), list):
             continue
         listed = ext["ids"]
