@@ -413,26 +413,29 @@ def budget_problems(doc: dict, budget: int = READ_BUDGET) -> list[tuple[str, str
         shape = _accessor_shape(accessors[index]) if isinstance(accessors[index], dict) else None
         return 0 if shape is None else shape[2] * shape[1] * 8
 
+    mesh_bytes: dict[int, int] = {}  # each mesh's arrays counted once, drawn many times
+
+    def cost(mesh_index: int) -> int:
+        if mesh_index not in mesh_bytes:
+            prims = meshes[mesh_index].get("primitives") or []
+            mesh_bytes[mesh_index] = sum(
+                sum(size(a) for a in (prim.get("attributes") or {}).values())
+                + size(prim.get("indices"))
+                for prim in prims
+            )
+        return mesh_bytes[mesh_index]
+
     total = 0
-    for place in placements(doc):
+    for place in placements(doc, worlds=False):
         node = doc["nodes"][place.node]
-        mesh = meshes[node["mesh"]] if isinstance(node.get("mesh"), int) else None
-        if not isinstance(mesh, dict):
+        if not isinstance(node.get("mesh"), int):
             continue
         ext = gpu_instancing.extension(node)
         instances = 0
         for acc in ((ext or {}).get("attributes") or {}).values():
-            shape = (
-                _accessor_shape(accessors[acc])
-                if isinstance(acc, int) and 0 <= acc < len(accessors)
-                else None
-            )
+            shape = _accessor_shape(accessors[acc])
             instances = max(instances, shape[2] if shape else 0)
-        total += instances * 128
-        for prim in mesh.get("primitives") or []:
-            if isinstance(prim, dict):
-                total += sum(size(a) for a in (prim.get("attributes") or {}).values())
-                total += size(prim.get("indices"))
+        total += instances * 128 + cost(node["mesh"])
         if total > budget:
             return [(f"/nodes/{place.node}", f"drawing the scene up to this node needs about "
                      f"{total / GiB:,.1f} GiB of arrays, over the reader's budget of "

@@ -54,13 +54,19 @@ def _roots(doc: dict) -> list[int]:
     return [n for n in scene.get("nodes", []) if isinstance(n, int) and 0 <= n < len(nodes)]
 
 
-def placements(doc: dict, lod: int | None = None) -> Iterator[Placement]:
+_TRANSFORM_KEYS = ("matrix", "translation", "rotation", "scale")
+
+
+def placements(
+    doc: dict, lod: int | None = None, *, worlds: bool = True
+) -> Iterator[Placement]:
     """Every node drawn at level ``lod`` (None: at any level, each node once) of a
     document that passed the schema check, depth first in node order.
 
     A node with MSFT_lod is replaced at level i by its alternate i (clamped to
     the coarsest); the alternate takes the place of the node it replaces, with
     its own children. Linear in nodes plus LOD ids: nothing is visited twice.
+    worlds: False leaves every ``world`` the identity (for counting, not drawing).
     """
     nodes = doc.get("nodes") or []
     seen: set[int] = set()
@@ -85,7 +91,8 @@ def placements(doc: dict, lod: int | None = None) -> Iterator[Placement]:
         elif alternates:
             owner = (index, 0)
         seen.add(index)
-        world = parent @ local_matrix(node)
+        moved = worlds and any(key in node for key in _TRANSFORM_KEYS)
+        world = parent @ local_matrix(node) if moved else parent
         role = node_role(node) or inherited
         yield Placement(index, world, role, owner)
         for child in reversed(node.get("children", [])):
