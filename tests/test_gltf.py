@@ -161,8 +161,7 @@ def test_gltf_format_passes_check_and_the_validator(tmp_path: Path, validate_glt
     folder = tmp_path / name
     assets = sorted((folder / "assets").glob("*.gltf"))
     assert assets and all(
-        json.loads(f.read_text())["buffers"][0]["uri"] == f.with_suffix(".bin").name
-        for f in assets
+        json.loads(f.read_text())["buffers"][0]["uri"] == f.with_suffix(".bin").name for f in assets
     )
     check = run_cli("check", str(folder), "-q")
     assert check.exit_code == 0, check.output

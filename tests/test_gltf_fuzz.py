@@ -460,6 +460,7 @@ def test_manifest_entry_symlink_and_fifo(base, tmp_path) -> None:
     (folder / "planet_LOD1.glb").unlink()
     (folder / "planet_LOD1.glb").symlink_to("/etc/passwd")
     os.mkfifo(folder / "stray.glb")  # not listed: found by the folder scan
+    os.mkfifo(folder / "stray.usdc")  # usd-core is never handed a FIFO
     manifest = json.loads((folder / "manifest.json").read_text())
     os.mkfifo(folder / "pipe.bin")
     manifest["files"].append({"path": "pipe.bin", "bytes": 0, "sha256": "0" * 64})
@@ -473,7 +474,7 @@ def test_manifest_entry_symlink_and_fifo(base, tmp_path) -> None:
     out = proc.stdout
     assert "FAIL planet_LOD1.glb: manifest.json#/files/" in out and "resolves outside" in out
     assert "root:x:0:0" not in out
-    assert "FAIL stray.glb: " in out and "FAIL pipe.bin: " in out
+    assert "FAIL stray.glb: " in out and "FAIL pipe.bin: " in out and "FAIL stray.usdc: " in out
     assert "not a regular file" in out
     assert "is not a path inside the folder" in out
     assert "Traceback" not in proc.stderr

@@ -12,7 +12,9 @@ only for a folder that does not exist; everything wrong inside it is a finding.
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 import time
 from pathlib import Path
 
@@ -21,6 +23,7 @@ import numpy as np
 from ..errors import InputError
 from ..gltf.reader import GltfFile
 from ..gltf.walk import draws
+from ..guarded import clip, inside
 from .gltf import Facts, check_gltf
 from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest, safe_relative
 from .report import CheckRun, Finding, Report
@@ -72,13 +75,32 @@ def check_lod_file(rel: str, gf: GltfFile, main: GltfFile, lod: int, emit: Emit)
              f"{main.name}'s LOD{lod} ({len(b)} vertices); expected the same mesh")  # fmt: skip
 
 
+def _unsafe(root: Path, rel: str) -> str | None:
+    """Why ``root / rel`` must not be handed to a reader outside the guard (usd-core), or None."""
+    path = root / rel
+    if not inside(path, root):
+        return f"resolves outside {str(root)!r}; expected a file of the bake"
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        return f"cannot be read: {exc.strerror}"
+    if not stat.S_ISREG(mode):
+        return "is not a regular file (a device, FIFO or socket); expected a file of the bake"
+    return None
+
+
 def check_folder(folder: str | Path) -> Report:
     """Every check on the bake in ``folder``; InputError if it is not a folder."""
     root = Path(folder)
-    if not root.exists():
-        raise InputError(f"{folder}: no such folder")
-    if not root.is_dir():
-        raise InputError(f"{folder}: not a folder (give the bake's output folder)")
+    shown = clip(str(folder), 200)
+    try:
+        exists, is_dir = root.exists(), root.is_dir()
+    except (OSError, ValueError) as exc:  # a name over 255 bytes, a NUL character
+        raise InputError(f"{shown}: cannot be opened: {exc}") from None
+    if not exists:
+        raise InputError(f"{shown}: no such folder")
+    if not is_dir:
+        raise InputError(f"{shown}: not a folder (give the bake's output folder)")
     report = Report(str(folder))
     manifest_run, manifest = _manifest_run(root)
     report.runs.append(manifest_run)
@@ -105,6 +127,10 @@ def check_folder(folder: str | Path) -> Report:
                                      lambda e: check_lods(manifest, main, e)))  # fmt: skip
     usd = _files(root, listed, USD_SUFFIXES) + _files(root, listed, USD_SUFFIXES, "assets")
     for rel in sorted(set(usd)):
+        refused = _unsafe(root, rel)
+        if refused is not None:  # usd-core would open a FIFO and wait, or follow a symlink out
+            report.runs.append(CheckRun("usd.open", rel, (Finding("usd.open", rel, "", refused),)))
+            continue
         report.runs.extend(check_usd(root, rel))
     return report
 

@@ -57,9 +57,7 @@ def _roots(doc: dict) -> list[int]:
 _TRANSFORM_KEYS = ("matrix", "translation", "rotation", "scale")
 
 
-def placements(
-    doc: dict, lod: int | None = None, *, worlds: bool = True
-) -> Iterator[Placement]:
+def placements(doc: dict, lod: int | None = None, *, worlds: bool = True) -> Iterator[Placement]:
     """Every node drawn at level ``lod`` (None: at any level, each node once) of a
     document that passed the schema check, depth first in node order.
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from ..gltf.writer import to_glb, to_gltf
+from ..gltf.writer import material_json, to_glb, to_gltf
 from . import register
 
 register("glb", to_glb)
 register("gltf", to_gltf)
+
+__all__ = ["material_json", "to_glb", "to_gltf"]
