@@ -313,6 +313,11 @@ def _huge_accessor(doc: dict, binary: bytes) -> tuple[dict, bytes]:
     return doc, binary
 
 
+def _unused_accessor(doc: dict, binary: bytes) -> tuple[dict, bytes]:
+    doc["accessors"].append({"componentType": 5126, "count": 2**28, "type": "MAT4"})
+    return doc, binary
+
+
 def _huge_instances(doc: dict, binary: bytes) -> tuple[dict, bytes]:
     for acc in _instancing(doc).values():
         doc["accessors"][acc].pop("bufferView")
@@ -345,7 +350,7 @@ def _sparse(doc: dict, binary: bytes) -> tuple[dict, bytes]:
     return doc, binary
 
 
-WORST = {"accessor_2e28": _huge_accessor, "instances_2e27": _huge_instances,
+WORST = {"accessor_2e28": _huge_accessor, "unused_accessor_2e28": _unused_accessor, "instances_2e27": _huge_instances,
          "msft_lod_100k": _many_lods, "lod_chains_100k": _lod_chains,
          "sparse_2e31": _sparse}  # fmt: skip
 

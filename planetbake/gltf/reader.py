@@ -413,6 +413,17 @@ def budget_problems(doc: dict, budget: int = READ_BUDGET) -> list[tuple[str, str
         shape = _accessor_shape(accessors[index]) if isinstance(accessors[index], dict) else None
         return 0 if shape is None else shape[2] * shape[1] * 8
 
+    # check reads every accessor once, used or not: an unused one claiming 2^28
+    # elements without a bufferView would be a zero-filled array of gigabytes.
+    total = 0
+    for k, acc in enumerate(accessors):
+        shape = _accessor_shape(acc)
+        total += shape[0].itemsize * shape[1] * shape[2] if shape else 0
+        if total > budget:
+            return [(f"/accessors/{k}", f"reading the accessors up to this one needs "
+                     f"{total / GiB:,.1f} GiB, over the reader's budget of "
+                     f"{budget / GiB:,.1f} GiB")]  # fmt: skip
+
     mesh_bytes: dict[int, int] = {}  # each mesh's arrays counted once, drawn many times
 
     def cost(mesh_index: int) -> int:
