@@ -183,10 +183,20 @@ def t_instance_count(doc, b):
     doc["accessors"][_instancing(doc)["SCALE"]]["count"] -= 1
 
 
+def t_sparse(doc, b):
+    # Indices read from float colour bytes: garbage, far outside the accessor.
+    colors = _attr(doc, "planet", "COLOR_0")
+    doc["accessors"][_attr(doc, "ocean", "POSITION")]["sparse"] = {
+        "count": 4,
+        "indices": {"bufferView": doc["accessors"][colors]["bufferView"], "componentType": 5125},
+        "values": {"bufferView": doc["accessors"][_attr(doc, "ocean", "POSITION")]["bufferView"]},
+    }
+
+
 TAMPERS = {f.__name__[2:]: f for f in (t_min, t_max, t_index, t_quaternion,
            t_instance_quaternion, t_misaligned, t_undeclared, t_truncated, t_nan, t_normal,
            t_view_past_buffer, t_count, t_stride, t_reference, t_cycle, t_component,
-           t_instance_count)}  # fmt: skip
+           t_instance_count, t_sparse)}  # fmt: skip
 
 
 def tampered_glb(doc: dict, binary: bytes, fn) -> bytes:

@@ -150,8 +150,9 @@ def check_accessors(gf: GltfFile, emit: Emit) -> None:
         pointer = f"/accessors/{k}"
         try:
             raw = read_accessor(gf, k, normalize=False)
-        except GltfError:
-            continue  # unreadable: the buffers check names why
+        except GltfError as exc:  # a sparse index outside the accessor
+            emit(exc.pointer or pointer, exc.detail)
+            continue
         data[k] = raw
         floats = raw.dtype == np.float32
         if floats:
