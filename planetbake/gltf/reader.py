@@ -326,7 +326,8 @@ def _dtype(component_type) -> np.dtype | None:
 def _accessor_shape(acc: dict) -> tuple[np.dtype, int, int] | None:
     """(dtype, components, count) of a well-typed accessor, else None."""
     dtype = _dtype(acc.get("componentType"))
-    width = TYPE_WIDTHS.get(acc.get("type")) if isinstance(acc.get("type"), str) else None
+    kind = acc.get("type")
+    width = TYPE_WIDTHS.get(kind) if isinstance(kind, str) else None
     count = _int(acc, "count")
     if dtype is None or width is None or count is None or count < 0:
         return None

@@ -231,14 +231,14 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
                 continue
             prim = _primitive(buf, proto.mesh, material_index[proto.material])
             meshes.append({"name": proto.name, "primitives": [prim]})
-            mesh = len(meshes) - 1
+            mesh_id = len(meshes) - 1
             if scene.instancing == "gpu":
                 parent["children"].append(len(nodes))
-                nodes.append(_gpu_instances(buf, f"{inst.name}_{proto.name}", mesh, inst, sel))
+                nodes.append(_gpu_instances(buf, f"{inst.name}_{proto.name}", mesh_id, inst, sel))
                 used.add(gpu_instancing.NAME)
             else:
                 first = len(nodes)
-                nodes.extend(_plain_instances(proto.name, mesh, inst, sel))
+                nodes.extend(_plain_instances(proto.name, mesh_id, inst, sel))
                 parent["children"].extend(range(first, len(nodes)))
 
     doc: dict = {

@@ -41,7 +41,8 @@ def problems(doc: dict) -> list[tuple[str, str]]:
     itself or another node's alternate, or more than MAX_LEVELS of them. Linear in
     the total number of ids; the schema check has already seen types and ranges."""
     out: list[tuple[str, str]] = []
-    nodes = doc.get("nodes") if isinstance(doc.get("nodes"), list) else []
+    found = doc.get("nodes")
+    nodes: list = found if isinstance(found, list) else []
     claimed: dict[int, int] = {}
     for i, node in enumerate(nodes):
         extensions = node.get("extensions") if isinstance(node, dict) else None
