@@ -47,6 +47,19 @@ $(VENV)/.gl: $(VENV)/.runtime tools/gl_probe.py
 		$(GL_PROBE); }
 	@touch $@
 
+# planetbake view's tests: a virtual X display (Xvfb), Mesa's GLX for the window's
+# OpenGL and the X libraries glfw loads; installed only when Xvfb is missing.
+XVFB_PACKAGES := xvfb libglx-mesa0 libx11-6 libx11-xcb1 libxrandr2 libxinerama1 libxcursor1 libxi6
+XVFB_PROBE    := command -v Xvfb >/dev/null && /sbin/ldconfig -p | grep -q libGLX_mesa.so.0
+
+$(VENV)/.xvfb: $(VENV)/.gl
+	@{ $(XVFB_PROBE); } || { \
+		echo "no Xvfb or GLX: apt-get install $(XVFB_PACKAGES)"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+			apt-get install -y -qq --no-install-recommends $(XVFB_PACKAGES) >/dev/null && \
+		$(XVFB_PROBE); }
+	@touch $@
+
 # Headless Chromium loads a catalogue's index.html in the tests (tests/test_catalogue_gallery.py);
 # Debian's package, installed only when missing.
 $(VENV)/.chromium: $(VENV)/.runtime
@@ -63,7 +76,7 @@ node_modules/.installed: package.json package-lock.json
 demo: $(VENV)/.kernels ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Chromium if missing), run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl $(VENV)/.xvfb $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Xvfb, Chromium if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest
@@ -76,7 +89,7 @@ format: $(VENV)/.dev ## reformat the code with ruff
 	$(VENV)/bin/ruff format planetbake tests benchmarks examples
 	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples
 
-bench: $(VENV)/.dev $(VENV)/.kernels ## benchmarks beside the peer libraries; JSON into benchmarks/results/
+bench: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.xvfb ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
 
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)

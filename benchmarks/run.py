@@ -1251,6 +1251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(text_table(*fresh_rows(results)), flush=True)
     print(load_line(results), end="\n\n", flush=True)
 
+    results["live"] = __import__("live").bench_live(args.quick)  # benchmarks/live.py
     results["total_seconds"] = time.perf_counter() - t_start
     save(results, args.output)
     print(f"results: {args.output} ({results['total_seconds']:.1f} s in all)\n")
