@@ -45,6 +45,7 @@ class Placement:
 
 
 def _roots(doc: dict) -> list[int]:
+    """Root node indices of the default scene (``scene``, else scene 0), valid ones only."""
     scenes = doc.get("scenes") or []
     if not scenes:
         return []
