@@ -14,8 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import PresetError
+from .guarded import LIMITS, UnsafeInputError, clip, read_bytes
+from .images import PNG_MAGIC, decode_image
 from .preset.colors import srgb_to_linear
-from .preset.model import BUILTIN_MATERIALS, PhongMaterial, Preset
+from .preset.model import BUILTIN_MATERIALS, PhongMaterial, Preset, instance_chain
 
 F0_DIELECTRIC = 0.04
 
@@ -94,22 +97,46 @@ def effective_phong(preset: Preset, name: str) -> PhongMaterial:
     """Every Phong parameter of material ``name``: its base's, then its own keys.
 
     A declaration without ``base`` starts from the built-in of the same name
-    (or the PhongMaterial defaults). References were checked at load time.
+    (or the PhongMaterial defaults). References were checked at load time
+    (no cycle, chains at most MAX_INSTANCE_DEPTH deep); the chain is walked
+    iteratively, root first.
     """
-    decl = preset.materials.get(name)
-    if decl is not None and decl.base is not None:
-        start = effective_phong(preset, decl.base)
-    else:
-        start = BUILTIN_MATERIALS.get(name, PhongMaterial())
-    return start.model_copy(update=decl.overrides() if decl is not None else {})
+    chain = instance_chain(preset.materials, name)
+    phong = BUILTIN_MATERIALS.get(chain[-1], PhongMaterial())
+    for link in reversed(chain):
+        decl = preset.materials.get(link)
+        if decl is not None:
+            phong = phong.model_copy(update=decl.overrides())
+    return phong
 
 
-def read_texture(source_dir: Path | None, rel: str) -> Texture:
-    """The texture file ``rel`` (checked when the preset was loaded) as a Texture."""
-    path = Path(source_dir or ".") / rel
-    data = path.read_bytes()
-    mime = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else "image/jpeg"
+def read_texture(preset: Preset, rel: str) -> Texture:
+    """The texture ``rel`` as a Texture, from the bytes read and decoded at load time.
+
+    A preset loaded from a file carries those bytes (``Preset.textures``), so
+    nothing re-opens the path: a file swapped after loading is never embedded.
+    A preset built in code (``Preset.model_validate``) has none; its texture is
+    read here once, through the same guards as at load time (inside the
+    preset's folder, a regular file, bounded, fully decoded): PresetError if
+    that fails.
+    """
+    data = preset.textures.get(rel)
+    if data is None:
+        data = _read_unloaded(preset.source_dir or Path.cwd(), rel)
+    mime = "image/png" if data[:8] == PNG_MAGIC else "image/jpeg"
     return Texture(Path(rel).name, data, mime)
+
+
+def _read_unloaded(folder: Path, rel: str) -> bytes:
+    where = f"texture {clip(rel)}"
+    try:
+        data = read_bytes(folder / rel, limit=LIMITS["texture"], root=folder)
+        decode_image(data)
+    except UnsafeInputError as exc:
+        raise PresetError(f"{where} {exc.reason}", file="<preset>") from None
+    except ValueError as exc:
+        raise PresetError(f"{where} {exc}", file="<preset>") from None
+    return data
 
 
 def resolve_materials(
@@ -119,17 +146,12 @@ def resolve_materials(
 
     used: material name -> whether a mesh with vertex colours uses it.
     Returned in dependency order (every base before its instances), then by name.
+    ``source_dir`` is unused (kept for callers): textures come from the preset.
     """
     names: dict[str, int] = {}
-
-    def visit(name: str, depth: int) -> None:
-        decl = preset.materials.get(name)
-        names[name] = min(names.get(name, 0), depth)  # bases sort first
-        if decl is not None and decl.base is not None:
-            visit(decl.base, depth - 1)
-
     for name in used:
-        visit(name, 0)
+        for depth, link in enumerate(instance_chain(preset.materials, name)):
+            names[link] = min(names.get(link, 0), -depth)  # bases sort first
     out: dict[str, Material] = {}
     for name in sorted(names, key=lambda n: (names[n], n)):
         decl = preset.materials.get(name)
@@ -138,7 +160,7 @@ def resolve_materials(
         overrides = ()
         if base is not None and decl is not None:
             overrides = tuple(sorted({_FIELD_OF_KEY.get(k, k) for k in decl.overrides()}))
-        texture = read_texture(source_dir, phong.texture) if phong.texture else None
+        texture = read_texture(preset, phong.texture) if phong.texture else None
         out[name] = from_preset(name, phong, vertex_colors=used.get(name, False), base=base,
                                 overrides=overrides, texture=texture)  # fmt: skip
     return out

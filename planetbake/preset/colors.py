@@ -11,6 +11,8 @@ import re
 
 import numpy as np
 
+from ..guarded import clip
+
 _HEX = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
 
 
@@ -18,7 +20,7 @@ def parse_color(value: object) -> tuple[float, float, float]:
     """An sRGB colour as three floats in [0, 1]; raises ValueError with the reason."""
     if isinstance(value, str):
         if not _HEX.fullmatch(value):
-            raise ValueError(f"colour {value!r} is not '#rrggbb', '#rgb' or [r, g, b]")
+            raise ValueError(f"colour {clip(value)} is not '#rrggbb', '#rgb' or [r, g, b]")
         digits = value[1:]
         if len(digits) == 3:
             digits = "".join(c * 2 for c in digits)
@@ -27,12 +29,12 @@ def parse_color(value: object) -> tuple[float, float, float]:
         out = []
         for c in value:
             if isinstance(c, bool) or not isinstance(c, (int, float)):
-                raise ValueError(f"colour component {c!r} is not a number")
+                raise ValueError(f"colour component {clip(c)} is not a number")
             if not (0.0 <= float(c) <= 1.0):
-                raise ValueError(f"colour component {c!r} is outside [0, 1]")
+                raise ValueError(f"colour component {clip(c)} is outside [0, 1]")
             out.append(float(c))
         return tuple(out)  # type: ignore[return-value]
-    raise ValueError(f"colour {value!r} is not '#rrggbb', '#rgb' or [r, g, b]")
+    raise ValueError(f"colour {clip(value)} is not '#rrggbb', '#rgb' or [r, g, b]")
 
 
 def srgb_to_linear(rgb: np.ndarray | tuple[float, ...]) -> np.ndarray:

@@ -418,11 +418,17 @@ class Preset(_Frozen):
     output: Output = Field(default_factory=Output)
 
     _source_dir: Path | None = PrivateAttr(default=None)
+    _textures: dict[str, bytes] = PrivateAttr(default_factory=dict)
 
     @property
     def source_dir(self) -> Path | None:
         """The folder of the preset file (textures are relative to it), if loaded from one."""
         return self._source_dir
+
+    @property
+    def textures(self) -> dict[str, bytes]:
+        """Texture path as written -> the file's bytes, read and decoded once at load time."""
+        return dict(self._textures)
 
     @model_validator(mode="after")
     def _references(self) -> Preset:
@@ -435,31 +441,87 @@ class Preset(_Frozen):
         return self.model_dump(mode="json")
 
 
+MAX_INSTANCE_DEPTH = 32  # instances of instances; deeper chains are refused at their line
+
+
+def instance_chain(materials: dict[str, MaterialDecl], name: str) -> list[str]:
+    """``name`` and the bases it derives from, nearest first, ending at a non-instance.
+
+    Iterative; assumes the references were checked (no cycle, depth bounded).
+    """
+    chain = [name]
+    decl = materials.get(name)
+    while decl is not None and decl.base is not None:
+        chain.append(decl.base)
+        decl = materials.get(decl.base)
+    return chain
+
+
+def _chain_problems(materials: dict[str, MaterialDecl], unknown) -> list[tuple[tuple, str]]:
+    """(key path, message) for unknown bases, cycles and over-deep chains, in declaration order.
+
+    Linear in the number of declarations: each material's depth (instance hops
+    to a non-instance) is found once, walking iteratively and memoising.
+    """
+    known = set(BUILTIN_MATERIALS) | set(materials)
+    depth: dict[str, int] = {}  # resolved: hops below a non-instance
+    loops: dict[str, str] = {}  # in or leading into a cycle: the cycle, as text
+    for start in materials:
+        path: list[str] = []
+        on_path: dict[str, int] = {}
+        cur: str | None = start
+        while cur is not None and cur not in depth and cur not in loops:
+            decl = materials.get(cur)
+            if decl is None or decl.base is None or decl.base not in known:
+                depth[cur] = 0
+                break
+            if cur in on_path:
+                cycle = [*path[on_path[cur] :], cur]
+                loop = " -> ".join(cycle)
+                if len(cycle) > 8:
+                    loop = " -> ".join([*cycle[:3], f"... ({len(cycle) - 4} more)", *cycle[-1:]])
+                loops.update(dict.fromkeys(path, loop))
+                break
+            on_path[cur] = len(path)
+            path.append(cur)
+            cur = decl.base
+        if cur is not None and cur in loops:
+            loops.update({n: loops[cur] for n in path if n not in loops})
+        else:
+            base = depth.get(cur, 0) if cur is not None else 0
+            for n in reversed(path):
+                if n != cur:
+                    base += 1
+                    depth[n] = base
+    problems: list[tuple[tuple, str]] = []
+    for name, decl in materials.items():
+        if decl.base is None:
+            continue
+        where = ("materials", name, "base")
+        if decl.base not in known:
+            problems.append((where, unknown(decl.base)))
+        elif name in loops:
+            problems.append((where, f"instances form a cycle: {loops[name]}"))
+        elif depth[name] > MAX_INSTANCE_DEPTH:
+            problems.append((where, f"an instance chain {depth[name]:,} materials deep, over "
+                             f"the limit of {MAX_INSTANCE_DEPTH}"))  # fmt: skip
+    return problems
+
+
 def material_reference_problems(preset: Preset) -> list[tuple[tuple, str]]:
     """(key path, message) for every unknown material name or instance cycle."""
     known = set(BUILTIN_MATERIALS) | set(preset.materials)
     problems: list[tuple[tuple, str]] = []
 
     def unknown(name: str) -> str:
-        close = difflib.get_close_matches(name, sorted(known), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else f"; known: {', '.join(sorted(known))}"
+        names = sorted(known)
+        # difflib is quadratic in effect over thousands of names: suggest only among few
+        close = difflib.get_close_matches(name, names, n=1) if len(names) <= 256 else []
+        listed = ", ".join(names) if len(names) <= 16 else ", ".join(names[:16]) + ", ..."
+        hint = f" (did you mean {close[0]!r}?)" if close else f"; known: {listed}"
         return f"unknown material {name!r}{hint}"
 
-    for name, decl in preset.materials.items():
-        if decl.base is None:
-            continue
-        if decl.base not in known:
-            problems.append((("materials", name, "base"), unknown(decl.base)))
-            continue
-        chain, cur = [name], decl.base
-        while cur is not None:
-            if cur in chain:
-                loop = " -> ".join([*chain[chain.index(cur) :], cur])
-                problems.append((("materials", name, "base"), f"instances form a cycle: {loop}"))
-                break
-            chain.append(cur)
-            nxt = preset.materials.get(cur)
-            cur = nxt.base if nxt is not None else None
+    problems += _chain_problems(preset.materials, unknown)
     if preset.albedo.enabled and preset.albedo.lod >= len(preset.planet.lods):
         problems.append((("albedo", "lod"), f"LOD {preset.albedo.lod} is not in planet.lods "
                          f"(LOD0..LOD{len(preset.planet.lods) - 1})"))  # fmt: skip
