@@ -52,7 +52,43 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _OneLineUsageError(click.ClickException):
+    """A click usage error shown as planetbake shows every error: one line on stderr."""
+
+    def __init__(self, exc: click.ClickException) -> None:
+        super().__init__(exc.format_message())
+        self.exit_code = exc.exit_code
+        ctx = getattr(exc, "ctx", None)
+        self.hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+
+    def show(self, file: Any = None) -> None:
+        text = " ".join(self.message.split())  # a value with newlines stays on one line
+        if len(text) > 200:
+            text = text[:197] + "..."
+        click.echo(f"planetbake: error: {text}{self.hint}", err=True)
+
+
+class _Group(click.Group):
+    """The command group; click's own usage errors (any command) become one line, exit 2."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> click.Context:
+        try:
+            return super().make_context(*args, **kwargs)
+        except click.exceptions.NoArgsIsHelpError:
+            raise  # bare `planetbake`: the help text is the answer
+        except click.ClickException as exc:
+            raise _OneLineUsageError(exc) from None
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except (_OneLineUsageError, click.exceptions.NoArgsIsHelpError):
+            raise
+        except click.ClickException as exc:
+            raise _OneLineUsageError(exc) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="planetbake")
 def main() -> None:
     """Bake stylized procedural planets into game-ready glTF.
@@ -90,6 +126,8 @@ def build(
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
 
+    if preset_name == "default" and not preset_file:
+        preset_name = None  # the embedded default, as `planetbake presets` lists it
     report = bake_command(
         preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
         allow_external_textures=allow_external_textures,
