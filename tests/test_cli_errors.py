@@ -174,3 +174,180 @@ def test_error_message_names_file_for_builtin(tmp_path: Path) -> None:
     result = _invoke(["build", str(preset), "-o", str(tmp_path / "o")])
     assert result.exit_code == 2
     assert f"{preset}:2: palette.blend:" in result.stderr
+
+
+# --- hostile and careless input (issue 11): presets ------------------------------------
+
+
+def _one_line_error(result, exit_code: int = 2) -> str:
+    """The single stderr line of a refused command; asserts the exit status and the shape."""
+    assert result.exit_code == exit_code, result.output
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("planetbake: error: "), lines[0]
+    assert "Traceback" not in result.output
+    return lines[0]
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
+def test_device_as_preset_is_refused_without_reading(tmp_path: Path, device: str) -> None:
+    message = _one_line_error(_invoke(["build", device, "-o", str(tmp_path / "out")]))
+    assert f"{device}: is not a regular file" in message
+    assert not (tmp_path / "out").exists()
+
+
+def test_fifo_as_preset_does_not_hang(tmp_path: Path) -> None:
+    import os
+
+    fifo = tmp_path / "p.yaml"
+    os.mkfifo(fifo)  # nobody writes to it: opening it for reading would block forever
+    message = _one_line_error(_invoke(["build", str(fifo), "-o", str(tmp_path / "out")]))
+    assert f"{fifo}: is not a regular file" in message
+
+
+def test_folder_as_preset(tmp_path: Path) -> None:
+    folder = tmp_path / "p.yaml"
+    folder.mkdir()
+    message = _one_line_error(_invoke(["build", str(folder), "-o", str(tmp_path / "out")]))
+    assert "p.yaml" in message and "directory" in message
+
+
+def test_preset_over_the_size_limit(tmp_path: Path) -> None:
+    preset = tmp_path / "big.yaml"
+    preset.write_text("description: x\n" + "# padding\n" * 120_000)  # 1.2 MB > 1 MiB
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    assert "over the 1.0 MiB limit" in message
+
+
+def test_preset_that_is_not_utf8(tmp_path: Path) -> None:
+    preset = tmp_path / "latin1.yaml"
+    preset.write_bytes("seed: 2\ndescription: caf\xe9\n".encode("latin-1"))
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    assert f"{preset}:2: is not UTF-8 text (byte 0xe9" in message
+
+
+def _bomb(kind: str, levels: int = 9) -> str:
+    """A "billion laughs": each level refers nine times to the one before (9**levels leaves)."""
+    if kind == "list":
+        rows = ["l0: &l0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
+        rows += [f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]" for i in range(1, levels)]
+    else:
+        rows = ["l0: &l0 {a: lol, b: lol, c: lol}"]
+        rows += [
+            f"l{i}: &l{i} {{{', '.join(f'k{j}: *l{i - 1}' for j in range(9))}}}"
+            for i in range(1, levels)
+        ]
+    return "description:\n" + "".join(f"  {row}\n" for row in rows)
+
+
+@pytest.mark.parametrize("kind", ["list", "map"])
+def test_alias_bomb_is_refused_while_composing(tmp_path: Path, kind: str) -> None:
+    preset = tmp_path / "bomb.yaml"
+    preset.write_text(_bomb(kind))
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    # Refused at the first level whose expansion passes 50,000 nodes: l4, on line 6.
+    assert f"{preset}:6: stands for " in message and "over the limit of 50,000" in message
+    assert len(message) < 300 + len(str(preset))
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "key", "needle"),
+    [
+        ("seed: 1:30\n", 1, "seed", "valid integer (got '1:30')"),  # YAML 1.1 read 90
+        ("description: !!binary aGVsbG8=\n", 1, "description", "tag '!!binary' is not allowed"),
+        ("description: !!timestamp 2001-12-14\n", 1, "description", "!!timestamp"),
+        ("description: !!set {a, b}\n", 1, "description", "!!set"),
+        ("description: !!omap [a: 1]\n", 1, "description", "!!omap"),
+        ("description: !python/name:os.system x\n", 1, "description", "is not allowed"),
+        ('seed: 2\ndescription: "a\\0b"\n', 2, "description", "control character U+0000"),
+        ('description: "bell\\a"\n', 1, "description", "control character U+0007"),
+        ("ocean:\n  enabled: no\n", 2, "ocean.enabled", "write true or false"),
+        ("seed: " + "7" * 5000 + "\n", 1, "seed", "5,000 digits, over the limit of 32"),
+        ("? [a, b]\n: 1\n", 1, None, "a key must be a name, got a list"),
+        ("planet:\n  ? {a: 1}\n  : 2\n", 2, "planet", "got a mapping"),
+    ],
+)  # fmt: skip
+def test_yaml_outside_the_core_schema_is_refused(tmp_path: Path, text, line, key, needle) -> None:
+    preset = tmp_path / "p.yaml"
+    preset.write_text(text)
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    assert f"{preset}:{line}: " + (f"{key}: " if key else "") in message
+    assert needle in message
+    assert not (tmp_path / "out").exists()
+
+
+def test_raw_control_character_in_the_file(tmp_path: Path) -> None:
+    preset = tmp_path / "p.yaml"
+    preset.write_bytes(b"seed: 2\n\ndescription: a\x00b\n")
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    assert f"{preset}:3: holds the control character U+0000" in message
+
+
+@pytest.mark.parametrize("opener", ["[", "{a: "])
+def test_nesting_deeper_than_recursion_is_bad_input(tmp_path: Path, opener: str) -> None:
+    closer = "]" if opener == "[" else "}"
+    preset = tmp_path / "deep.yaml"
+    preset.write_text("seed: 1\ndescription: " + opener * 50_000 + "1" + closer * 50_000 + "\n")
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    assert f"{preset}:2: nests deeper than 64 levels" in message
+
+
+def test_huge_string_is_not_echoed(tmp_path: Path) -> None:
+    preset = tmp_path / "p.yaml"
+    preset.write_text('seed: "' + "x" * 900_000 + '"\n')
+    message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
+    assert f"{preset}:1: seed: " in message and "valid integer" in message
+    assert len(message) < 200 + len(str(preset))
+
+
+def test_builtin_name_is_clipped(tmp_path: Path) -> None:
+    message = _one_line_error(_invoke(["build", "--preset", "z" * 100_000, "-o", str(tmp_path)]))
+    assert "no built-in preset 'zzz" in message and len(message) < 300
+
+
+def test_preset_default_is_the_embedded_default(tmp_path: Path) -> None:
+    named = _invoke(["build", "--preset", "default", "--lod", "2", "--json", "-o", str(tmp_path)])
+    assert named.exit_code == 0, named.stderr
+    first = (tmp_path / "default" / "planet.glb").read_bytes()
+    plain = _invoke(["build", "--lod", "2", "-q", "-o", str(tmp_path / "b")])
+    assert plain.exit_code == 0
+    assert (tmp_path / "b" / "default" / "planet.glb").read_bytes() == first
+    both = _invoke(["build", str(tmp_path / "x.yaml"), "--preset", "default", "-o", str(tmp_path)])
+    assert "not both" in _one_line_error(both)
+
+
+# --- click's own usage errors: one line, exit 2, for every command -------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["build", "--bogus"], "No such option"),
+        (["build", "--seed", "-5"], "Invalid value for '--seed'"),
+        (["build", "--lod", "many"], "Invalid value for '--lod'"),
+        (["build", "--format", "png"], "Invalid value for '--format'"),
+        (["build", "a.yaml", "b.yaml"], "unexpected extra argument"),
+        (["presets", "--bogus"], "No such option"),
+        (["schema", "extra"], "unexpected extra argument"),
+        (["preview"], "Missing argument 'PATH'"),
+        (["preview", "x", "--pitch", "100"], "Invalid value for '--pitch'"),
+        (["preview", "x", "--yaw"], "requires an argument"),
+        (["check"], "Missing argument 'FOLDER'"),
+        (["check", "x", "--junit"], "requires an argument"),
+        (["no-such-command"], "No such command"),
+        (["--bogus"], "No such option"),
+    ],
+)
+def test_usage_errors_are_one_line(args: list[str], needle: str) -> None:
+    message = _one_line_error(_invoke(args))
+    assert needle in message
+
+
+def test_usage_error_value_with_newlines_stays_one_line() -> None:
+    message = _one_line_error(_invoke(["build", "--seed", "1\n2\n" + "9" * 10_000]))
+    assert "Invalid value for '--seed'" in message and len(message) < 300
+
+
+def test_bare_command_still_shows_help() -> None:
+    result = CliRunner().invoke(main, [])
+    assert "Usage:" in result.output and "build" in result.output

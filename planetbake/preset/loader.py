@@ -163,13 +163,14 @@ class _Loader(yaml.SafeLoader):
         raise _refuse(f"the tag {_tag(node.tag)} is not allowed (YAML 1.2 core schema only)", node)
 
 
-for _tag, _regexp, _first in [
+for _kind, _regexp, _first in [
     (_BOOL, r"true|True|TRUE|false|False|FALSE", "tTfF"),
     (_INT, _CORE_INT.pattern, "-+0123456789"),
     (_FLOAT, _CORE_FLOAT.pattern, "-+.0123456789"),
     (_NULL, _CORE_NULL.pattern, ["~", "n", "N", ""]),
 ]:
-    _Loader.add_implicit_resolver(_tag, re.compile(rf"^(?:{_regexp})$"), list(_first))
+    _Loader.add_implicit_resolver(_kind, re.compile(rf"^(?:{_regexp})$"), list(_first))
+del _kind, _regexp, _first
 _Loader.add_constructor(_STR, yaml.SafeLoader.construct_yaml_str)
 _Loader.add_constructor(_CORE + "seq", yaml.SafeLoader.construct_yaml_seq)
 _Loader.add_constructor(_CORE + "map", yaml.SafeLoader.construct_yaml_map)
