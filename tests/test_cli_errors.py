@@ -245,8 +245,8 @@ def test_alias_bomb_is_refused_while_composing(tmp_path: Path, kind: str) -> Non
     preset = tmp_path / "bomb.yaml"
     preset.write_text(_bomb(kind))
     message = _one_line_error(_invoke(["build", str(preset), "-o", str(tmp_path / "out")]))
-    # Refused at the first level whose expansion passes 50,000 nodes: l4, on line 6.
-    assert f"{preset}:6: stands for " in message and "over the limit of 50,000" in message
+    # Refused at the alias that takes the expanded count past 20,000 nodes: in l4, on line 6.
+    assert f"{preset}:6: the document stands for more than 20,000 nodes" in message
     assert len(message) < 300 + len(str(preset))
 
 

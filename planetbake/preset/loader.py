@@ -39,7 +39,7 @@ Path_ = tuple[str | int, ...]
 class YamlLimits:
     """Bounds on a preset's YAML, checked while it is composed."""
 
-    max_nodes: int = 50_000  # nodes as aliases would expand them; a built-in has about 200
+    max_nodes: int = 20_000  # nodes as aliases would expand them; a built-in has about 200
     max_aliases: int = 1_000  # alias references (``*name``) in one document
     max_depth: int = 64  # nesting of mappings and lists; the preset format needs 5
     max_int_digits: int = 32  # digits of one integer (the largest seed has 19)
@@ -82,9 +82,11 @@ def _tag(tag: str) -> str:
 class _Loader(yaml.SafeLoader):
     """SafeLoader with YAML 1.2 core-schema scalars and bounded composition.
 
-    Composition counts, for every node, how many nodes it stands for once
-    aliases are expanded, and refuses a document above ``max_nodes`` (a
-    "billion laughs" is refused at its few kilobytes), more than
+    Composition counts the nodes of the document as they would be once aliases
+    are expanded (each alias adds the size of the node it names), and refuses
+    the document as soon as the count passes ``max_nodes`` (a "billion laughs"
+    is refused within its few kilobytes, a huge flat list within its first
+    ``max_nodes`` items), more than
     ``max_aliases`` alias references, an alias to a node that contains it, or
     nesting deeper than ``max_depth`` (so no recursion limit is ever reached).
     """
@@ -98,20 +100,25 @@ class _Loader(yaml.SafeLoader):
         self.limits = limits
         self._depth = 0
         self._aliases = 0
+        self._total = 0  # nodes composed so far, each alias counted as the nodes it stands for
         self._sizes: dict[int, int] = {}
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             target = self.anchors.get(event.anchor)
-            if target is not None and id(target) not in self._sizes:
-                raise _refuse(f"alias *{clip(event.anchor)[1:-1]} refers to a node that "
-                              "contains it", event.start_mark)  # fmt: skip
-            self._aliases += 1
-            if self._aliases > self.limits.max_aliases:
-                raise _refuse(f"more than {self.limits.max_aliases:,} alias references",
-                              event.start_mark)  # fmt: skip
+            if target is not None:
+                size = self._sizes.get(id(target))
+                if size is None:
+                    raise _refuse(f"alias *{clip(event.anchor)[1:-1]} refers to a node that "
+                                  "contains it", event.start_mark)  # fmt: skip
+                self._aliases += 1
+                if self._aliases > self.limits.max_aliases:
+                    raise _refuse(f"more than {self.limits.max_aliases:,} alias references",
+                                  event.start_mark)  # fmt: skip
+                self._count(size, event.start_mark)
             return super().compose_node(parent, index)
+        self._count(1, self.peek_event().start_mark)
         self._depth += 1
         if self._depth > self.limits.max_depth:
             raise _refuse(f"nests deeper than {self.limits.max_depth} levels",
@@ -126,11 +133,15 @@ class _Loader(yaml.SafeLoader):
             size = 1 + sum(self._sizes[id(item)] for item in node.value)
         else:
             size = 1
-        if size > self.limits.max_nodes:
-            raise _refuse(f"stands for {size:,} nodes once its aliases are expanded, over "
-                          f"the limit of {self.limits.max_nodes:,}", node)  # fmt: skip
         self._sizes[id(node)] = size
         return node
+
+    def _count(self, nodes: int, mark: yaml.Mark) -> None:
+        """Add ``nodes`` to the document's expanded size; refuse it past the limit, here."""
+        self._total += nodes
+        if self._total > self.limits.max_nodes:
+            raise _refuse(f"the document stands for more than {self.limits.max_nodes:,} nodes "
+                          "once its aliases are expanded", mark)  # fmt: skip
 
     def construct_core_int(self, node: yaml.ScalarNode) -> int:
         text = node.value
