@@ -88,16 +88,20 @@ def _png(path: Path, size: int = 8) -> Path:
 @pytest.mark.parametrize(
     ("texture", "needle"),
     [
-        ("missing.png", "not found"),
-        ("notes.txt", "not a readable PNG or JPEG"),
+        ("missing.png", "texture 'missing.png' is not found"),
+        ("notes.txt", "texture 'notes.txt' is not a PNG or JPEG image"),
         ("../outside.png", "outside the preset's folder"),
+        ("sub", "texture 'sub' is a folder, not a file"),
+        ("link.png", "texture 'link.png' is outside the preset's folder"),
     ],
 )
 def test_texture_path_rules(tmp_path: Path, texture: str, needle: str) -> None:
     folder = tmp_path / "presets"
     folder.mkdir()
     (folder / "notes.txt").write_text("hello")
+    (folder / "sub").mkdir()
     _png(tmp_path / "outside.png")
+    (folder / "link.png").symlink_to(tmp_path / "outside.png")  # resolved before the rule
     preset = folder / "p.yaml"
     preset.write_text(f"materials:\n  terrain:\n    texture: {texture}\n")
     result = run_cli("build", str(preset), "-o", str(tmp_path / "out"))
@@ -236,8 +240,143 @@ def test_textured_usd_is_validator_clean(tmp_path: Path) -> None:
         for main in ("planet", "planet_albedo"):
             stage = Usd.Stage.Open(str(out / "tex" / f"{main}.{fmt}"))
             assert validation_errors(stage) == []
+            textured = 0
             for prim in stage.Traverse():
                 if prim.GetTypeName() == "Shader" and prim.GetName() == "DiffuseTexture":
                     file = UsdShade.Shader(prim).GetInput("file").Get()
                     # Resolves to the file, or inside the package: x.usdz[assets/textures/y.png]
                     assert file.resolvedPath.rstrip("]").endswith(".png"), file
+                    textured += 1
+            assert textured >= 1, (
+                f"no textured shader in {main}.{fmt}"
+            )  # else the loop checked nothing
+
+
+# --- textures as untrusted input (issue 11) ----------------------------------------------
+
+
+def _png_chunk(tag: bytes, payload: bytes) -> bytes:
+    crc = zlib.crc32(tag + payload) & 0xFFFFFFFF
+    return struct.pack(">I", len(payload)) + tag + payload + struct.pack(">I", crc)
+
+
+def _jpeg(size: int = 16) -> bytes:
+    import io
+
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.new("RGB", (size, size), (200, 30, 40)).save(buf, format="JPEG", quality=90)
+    return buf.getvalue()
+
+
+def _bad_images() -> dict[str, tuple[bytes, str]]:
+    good = encode_png(np.full((32, 32, 3), 120, np.uint8))
+    header = struct.pack(">IIBBBBB", 100_000, 100_000, 8, 2, 0, 0, 0)
+    huge = (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
+            + _png_chunk(b"IDAT", zlib.compress(b"\0" * 64)) + _png_chunk(b"IEND", b""))  # fmt: skip
+    signature_garbage = b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8
+    return {
+        "truncated.png": (good[: len(good) // 2], "is truncated"),
+        "huge.png": (huge, "is 100000 x 100000 pixels, over the limit of 67,108,864 pixels"),
+        "garbage.png": (signature_garbage, "is not a PNG or JPEG image"),
+        "truncated.jpg": (_jpeg()[:200], "does not decode"),
+    }
+
+
+@pytest.mark.parametrize("name", ["truncated.png", "huge.png", "garbage.png", "truncated.jpg"])
+def test_broken_image_is_refused_at_its_line(tmp_path: Path, name: str) -> None:
+    data, needle = _bad_images()[name]
+    (tmp_path / name).write_bytes(data)
+    preset = tmp_path / "p.yaml"
+    preset.write_text(f"seed: 2\nmaterials:\n  sand:\n    base: rock\n    texture: {name}\n")
+    result = run_cli("build", str(preset), "-o", str(tmp_path / "out"))
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.output
+    assert lines[0].startswith(f"planetbake: error: {preset}:5: materials.sand.texture: ")
+    assert f"texture {name!r} {needle}" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_good_jpeg_is_accepted(tmp_path: Path) -> None:
+    from planetbake.preset.loader import load_preset
+
+    (tmp_path / "ok.jpg").write_bytes(_jpeg())
+    (tmp_path / "p.yaml").write_text("materials:\n  terrain: {texture: ok.jpg}\n")
+    preset = load_preset(tmp_path / "p.yaml")
+    assert preset.textures == {"ok.jpg": (tmp_path / "ok.jpg").read_bytes()}
+
+
+@pytest.mark.parametrize(
+    ("texture", "needle"),
+    [('"a\\0b.png"', "control character U+0000"), ('"a\\nb.png"', "holds a control character")],
+)
+def test_texture_path_with_nul_or_newline(tmp_path: Path, texture: str, needle: str) -> None:
+    preset = tmp_path / "p.yaml"
+    preset.write_text(f"seed: 2\nmaterials:\n  terrain:\n    texture: {texture}\n")
+    result = run_cli("build", str(preset), "-o", str(tmp_path / "out"))
+    assert result.exit_code == 2 and len(result.stderr.splitlines()) == 1, result.output
+    assert f"{preset}:4: materials.terrain.texture: " in result.stderr and needle in result.stderr
+
+
+def test_fifo_or_device_as_texture_does_not_hang(tmp_path: Path) -> None:
+    import os
+
+    os.mkfifo(tmp_path / "pipe.png")
+    preset = tmp_path / "p.yaml"
+    for texture, flags in (("pipe.png", []), ("/dev/zero", ["--allow-external-textures"])):
+        preset.write_text(f"materials:\n  terrain:\n    texture: {texture}\n")
+        result = run_cli("build", str(preset), "-o", str(tmp_path / "out"), *flags)
+        assert result.exit_code == 2, result.output
+        expected = f"{preset}:3: materials.terrain.texture: texture {texture!r} is not a regular"
+        assert expected in result.stderr
+
+
+def test_texture_over_the_size_limit(tmp_path: Path, monkeypatch) -> None:
+    from planetbake import guarded
+
+    monkeypatch.setitem(guarded.LIMITS, "texture", 1000)
+    rng = np.random.default_rng(1)
+    (tmp_path / "big.png").write_bytes(encode_png(rng.integers(0, 255, (32, 32, 3), np.uint8)))
+    preset = tmp_path / "p.yaml"
+    preset.write_text("materials:\n  terrain:\n    texture: big.png\n")
+    result = run_cli("build", str(preset), "-o", str(tmp_path / "out"))
+    assert result.exit_code == 2 and "over the 1,000 bytes limit" in result.stderr, result.stderr
+
+
+def test_texture_swapped_after_load_is_not_embedded(tmp_path: Path) -> None:
+    from planetbake.pipeline import bake
+    from planetbake.preset.loader import load_preset, with_overrides
+
+    original = _png(tmp_path / "stripes.png").read_bytes()
+    (tmp_path / "p.yaml").write_text(
+        "planet:\n  lods: [2]\n" + NO_DECORATIONS + "ocean: {enabled: false}\n"
+        "materials:\n  sand: {base: rock, texture: stripes.png}\nassign:\n  terrain: sand\n"
+    )
+    preset = with_overrides(load_preset(tmp_path / "p.yaml"), seed=5)  # the bytes carry over
+    (tmp_path / "stripes.png").unlink()
+    (tmp_path / "stripes.png").symlink_to("/etc/passwd")  # swapped between load and bake
+    scene = bake(preset)
+    textures = {m.texture.data for m in scene.materials.values() if m.texture is not None}
+    assert textures == {original}
+    doc, binary = read_glb(write("glb", scene, "t")["t.glb"])
+    view = doc["bufferViews"][doc["images"][0]["bufferView"]]
+    offset = view.get("byteOffset", 0)
+    assert binary[offset : offset + view["byteLength"]] == original
+
+
+def test_texture_of_a_preset_built_in_code_is_read_through_the_guards(tmp_path: Path) -> None:
+    from planetbake.errors import PresetError
+    from planetbake.materials import read_texture
+    from planetbake.preset.model import Preset
+
+    data = _png(tmp_path / "ok.png").read_bytes()
+    preset = Preset.model_validate({"materials": {"terrain": {"texture": "ok.png"}}})
+    preset._source_dir = tmp_path
+    assert read_texture(preset, "ok.png").data == data
+    (tmp_path / "bad.png").write_bytes(data[:40])
+    with pytest.raises(PresetError, match="texture 'bad.png' is truncated"):
+        read_texture(preset, "bad.png")
+    with pytest.raises(PresetError, match="resolves outside"):
+        read_texture(preset, "../../../etc/passwd")
