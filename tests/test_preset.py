@@ -198,3 +198,14 @@ def test_long_cycle_message_is_short() -> None:
     rows = "".join(f"  m{i}: {{base: m{(i + 1) % 2000}}}\n" for i in range(2000))
     err = _error("materials:\n" + rows)
     assert "instances form a cycle: m0 -> m1 -> m2 -> ... (1997 more) -> m0" in str(err)
+
+
+def test_error_text_is_cut_whatever_a_validator_wrote() -> None:
+    from planetbake.preset.loader import MAX_MESSAGE, _short
+
+    err = _short(PresetError("m" * 10_000, file="p.yaml", line=3, key="k." * 500))
+    assert (err.file, err.line) == ("p.yaml", 3)
+    assert len(err.detail) == MAX_MESSAGE and len(err.key) == 200
+    assert str(err).startswith("p.yaml:3: k.k.") and len(str(err)) < MAX_MESSAGE + 220
+    kept = PresetError("short", file="p.yaml", line=1, key="seed")
+    assert _short(kept) is kept

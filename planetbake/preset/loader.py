@@ -315,11 +315,13 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
 
 
 def _short(exc: PresetError) -> PresetError:
-    """``exc`` with its detail cut to MAX_MESSAGE characters (a last guard on message size)."""
-    if len(exc.detail) <= MAX_MESSAGE and len(exc.key) <= 4 * MAX_MESSAGE:
+    """``exc`` with its detail cut to MAX_MESSAGE characters and its key path to 200
+    (a last guard on message size, whatever a validator put in its message)."""
+    if len(exc.detail) <= MAX_MESSAGE and len(exc.key) <= 200:
         return exc
     detail = exc.detail[: MAX_MESSAGE - 3] + "..." if len(exc.detail) > MAX_MESSAGE else exc.detail
-    return PresetError(detail, file=exc.file, line=exc.line, key=clip(exc.key, MAX_MESSAGE)[1:-1])
+    key = exc.key[:197] + "..." if len(exc.key) > 200 else exc.key
+    return PresetError(detail, file=exc.file, line=exc.line, key=key)
 
 
 def load_preset_text(
