@@ -265,6 +265,8 @@ def test_alias_bomb_is_refused_while_composing(tmp_path: Path, kind: str) -> Non
         ("seed: " + "7" * 5000 + "\n", 1, "seed", "5,000 digits, over the limit of 32"),
         ("? [a, b]\n: 1\n", 1, None, "a key must be a name, got a list"),
         ("planet:\n  ? {a: 1}\n  : 2\n", 2, "planet", "got a mapping"),
+        ("description: !!int {a: 1}\n", 1, "description", "tag '!!int' does not fit a mapping"),
+        ("description: !!map [1]\n", 1, "description", "tag '!!map' does not fit a list"),
     ],
 )  # fmt: skip
 def test_yaml_outside_the_core_schema_is_refused(tmp_path: Path, text, line, key, needle) -> None:

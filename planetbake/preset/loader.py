@@ -51,6 +51,12 @@ MAX_MESSAGE = 300  # characters of a preset error's detail; values inside are cl
 _CORE = "tag:yaml.org,2002:"
 _STR, _INT, _FLOAT, _BOOL, _NULL = (_CORE + t for t in ("str", "int", "float", "bool", "null"))
 _CORE_TAGS = frozenset({_STR, _INT, _FLOAT, _BOOL, _NULL, _CORE + "seq", _CORE + "map"})
+_NODE_OF_TAG = {_CORE + "seq": yaml.SequenceNode, _CORE + "map": yaml.MappingNode}
+_KIND_NAME = {
+    yaml.ScalarNode: "a scalar",
+    yaml.SequenceNode: "a list",
+    yaml.MappingNode: "a mapping",
+}
 # YAML 1.2.2 core schema, section 10.3.2; int before float, since "12" matches both.
 _CORE_INT = re.compile(r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+")
 _CORE_FLOAT = re.compile(
@@ -208,14 +214,17 @@ def _walk(node: yaml.Node, path: Path_, lines: dict[Path_, int], file: str) -> N
     if node.tag not in _CORE_TAGS:
         raise fail(f"the tag {_tag(node.tag)} is not allowed (YAML 1.2 core schema only)",
                    node, path)  # fmt: skip
+    kind = _NODE_OF_TAG.get(node.tag, yaml.ScalarNode)
+    if not isinstance(node, kind):
+        raise fail(f"the tag {_tag(node.tag)} does not fit {_KIND_NAME[type(node)]}", node, path)
     if isinstance(node, yaml.MappingNode):
         seen: set[str] = set()
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode) or key_node.tag != _STR:
-                kind = {yaml.MappingNode: "a mapping", yaml.SequenceNode: "a list"}.get(
+                got = {yaml.MappingNode: "a mapping", yaml.SequenceNode: "a list"}.get(
                     type(key_node), f"{clip(key_node.value)} (not text)"
                 )
-                raise fail(f"a key must be a name, got {kind}", key_node, path)
+                raise fail(f"a key must be a name, got {got}", key_node, path)
             _walk(key_node, path, {}, file)  # the key's own characters and tag
             key = key_node.value
             if key in seen:
