@@ -135,7 +135,7 @@ YAML_ALPHABET = st.sampled_from(
 @contextmanager
 def _load_only():
     """``build`` stops with exit 0 once the preset loaded, validated and the output root passed."""
-    with mock.patch("planetbake.commands.bake", side_effect=lambda *a, **k: sys.exit(0)):
+    with mock.patch("planetbake.pipeline.bake", side_effect=lambda *a, **k: sys.exit(0)):
         yield
 
 

@@ -22,15 +22,17 @@ import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
-from pydantic import BaseModel, ValidationError
 
 from ..errors import PresetError
 from ..guarded import LIMITS, UnsafeInputError, clip, inside, read_bytes
-from ..images import decode_image
-from .model import Preset
+
+if TYPE_CHECKING:  # pydantic and the models are imported where used (`presets` needs neither)
+    from pydantic import BaseModel, ValidationError
+
+    from .model import Preset
 
 Path_ = tuple[str | int, ...]
 
@@ -256,6 +258,10 @@ def _dotted(path: Path_) -> str:
 
 def _model_at(path: Path_) -> type[BaseModel] | None:
     """The pydantic model that validates the mapping at ``path``, for key suggestions."""
+    from pydantic import BaseModel
+
+    from .model import Preset
+
     model: Any = Preset
     for part in path:
         if isinstance(part, int):
@@ -333,30 +339,15 @@ def _short(exc: PresetError) -> PresetError:
     return PresetError(detail, file=exc.file, line=exc.line, key=key)
 
 
-def load_preset_text(
-    text: str,
-    file: str = "<preset>",
-    *,
-    default_name: str | None = None,
-    source_dir: Path | None = None,
-    allow_external_textures: bool = False,
-) -> Preset:
-    """Parse and validate preset YAML ``text``; ``file`` names it in errors.
+def compose_yaml(text: str, file: str) -> tuple[Any, dict[Path_, int]]:
+    """The data of YAML ``text`` and the 1-based line of every key path in it.
 
-    Texture paths are relative to ``source_dir`` (the preset file's folder) and
-    must stay inside it unless ``allow_external_textures``. Each texture is
-    read once and fully decoded here; its bytes stay with the returned preset
-    (``Preset.textures``) and are what a bake embeds.
+    The hardened loader of this module (YAML 1.2 core schema, bounded
+    composition, see the module docstring). PresetError (naming ``file`` and
+    the line) for a syntax error, a duplicate key, a refused tag, character or
+    key, or a limit passed. Also used by the catalogue loader, so both formats
+    are read and report errors alike.
     """
-    try:
-        return _load(text, file, default_name, source_dir, allow_external_textures)
-    except PresetError as exc:
-        raise _short(exc) from None
-
-
-def _load(
-    text: str, file: str, default_name: str | None, source_dir: Path | None, allow_external: bool
-) -> Preset:
     lines: dict[Path_, int] = {}
     try:
         loader = _Loader(text, YAML_LIMITS)
@@ -383,6 +374,34 @@ def _load(
         ) from None
     except yaml.YAMLError as exc:
         raise PresetError(f"YAML error: {clip(str(exc), 200)[1:-1]}", file=file) from None
+    return data, lines
+
+
+def load_preset_text(
+    text: str,
+    file: str = "<preset>",
+    *,
+    default_name: str | None = None,
+    source_dir: Path | None = None,
+    allow_external_textures: bool = False,
+) -> Preset:
+    """Parse and validate preset YAML ``text``; ``file`` names it in errors.
+
+    Texture paths are relative to ``source_dir`` (the preset file's folder) and
+    must stay inside it unless ``allow_external_textures``. Each texture is
+    read once and fully decoded here; its bytes stay with the returned preset
+    (``Preset.textures``) and are what a bake embeds.
+    """
+    try:
+        return _load(text, file, default_name, source_dir, allow_external_textures)
+    except PresetError as exc:
+        raise _short(exc) from None
+
+
+def _load(
+    text: str, file: str, default_name: str | None, source_dir: Path | None, allow_external: bool
+) -> Preset:
+    data, lines = compose_yaml(text, file)
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -390,6 +409,10 @@ def _load(
                           line=lines.get((), 1))  # fmt: skip
     if default_name is not None and "name" not in data:
         data = {"name": default_name, **data}
+    from pydantic import ValidationError
+
+    from .model import Preset
+
     try:
         preset = Preset.model_validate(data)
     except ValidationError as exc:
@@ -410,6 +433,8 @@ def _read_textures(
     a regular file or over LIMITS["texture"], or an image that does not fully
     decode within the pixel limit.
     """
+    from ..images import decode_image
+
     out: dict[str, bytes] = {}
     for name, decl in preset.materials.items():
         if decl.texture is None:
@@ -487,6 +512,22 @@ def builtin_names() -> list[str]:
     return sorted(p.stem for p in _builtin_dir().glob("*.yaml"))
 
 
+def preset_description(path: str | Path) -> str:
+    """The ``description`` of the preset file at ``path``, read without validating it
+    (so that listing the presets needs no pydantic); "" without one, as the model's default."""
+    from ..guarded import LIMITS, read_bytes
+
+    try:
+        data = yaml.load(read_bytes(path, limit=LIMITS["preset"]), Loader=_FAST_LOADER)
+    except yaml.YAMLError as exc:
+        raise PresetError(f"YAML error: {exc}", file=str(path)) from None
+    text = data.get("description", "") if isinstance(data, dict) else ""
+    return text if isinstance(text, str) else str(text)
+
+
+_FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def builtin_path(name: str) -> Path:
     """The file of built-in preset ``name``; PresetError for an unknown name."""
     names = builtin_names()
@@ -512,6 +553,10 @@ def with_overrides(
     distance below it, and levels that would fall below 0 are dropped. The
     texture bytes read at load time carry over.
     """
+    from pydantic import ValidationError
+
+    from .model import Preset
+
     data = preset.canonical()
     if seed is not None:
         data["seed"] = seed
