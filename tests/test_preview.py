@@ -416,6 +416,7 @@ def test_preview_options_must_be_finite(small, tmp_path: Path, args: list[str]) 
     result = run_cli("preview", str(small["ice"]), "-o", str(out), "--turntable", *args)
     assert result.exit_code == 2, result.output
     assert f"Invalid value for '{args[0]}'" in result.output
+    assert len(result.output.strip().splitlines()) == 1, result.output
     assert "Traceback" not in result.output and not out.exists()
 
 
