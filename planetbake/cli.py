@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -54,7 +55,43 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _OneLineUsageError(click.ClickException):
+    """A click usage error shown as planetbake shows every error: one line on stderr."""
+
+    def __init__(self, exc: click.ClickException) -> None:
+        super().__init__(exc.format_message())
+        self.exit_code = exc.exit_code
+        ctx = getattr(exc, "ctx", None)
+        self.hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+
+    def show(self, file: Any = None) -> None:
+        text = " ".join(self.message.split())  # a value with newlines stays on one line
+        if len(text) > 200:
+            text = text[:197] + "..."
+        click.echo(f"planetbake: error: {text}{self.hint}", err=True)
+
+
+class _Group(click.Group):
+    """The command group; click's own usage errors (any command) become one line, exit 2."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> click.Context:
+        try:
+            return super().make_context(*args, **kwargs)
+        except click.exceptions.NoArgsIsHelpError:
+            raise  # bare `planetbake`: the help text is the answer
+        except click.ClickException as exc:
+            raise _OneLineUsageError(exc) from None
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except (_OneLineUsageError, click.exceptions.NoArgsIsHelpError):
+            raise
+        except click.ClickException as exc:
+            raise _OneLineUsageError(exc) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="planetbake")
 def main() -> None:
     """Bake stylized procedural planets into game-ready glTF.
@@ -92,6 +129,8 @@ def build(
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
 
+    if preset_name == "default" and not preset_file:
+        preset_name = None  # the embedded default, as `planetbake presets` lists it
     report = bake_command(
         preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
         allow_external_textures=allow_external_textures,
@@ -145,6 +184,17 @@ def schema() -> None:
 # --- preview and check --------------------------------------------------------------
 
 
+class FiniteRange(click.FloatRange):
+    """click.FloatRange that also refuses NaN (which compares false with both bounds,
+    so FloatRange lets it through) and infinities."""
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number
+
+
 @main.command()
 @click.argument("path", type=click.Path())
 @click.option(
@@ -166,26 +216,26 @@ def schema() -> None:
 )
 @click.option(
     "--yaw",
-    type=float,
+    type=FiniteRange(-360.0, 360.0),
     default=30.0,
     show_default=True,
     help="Camera degrees around +Y (0 looks from +Z).",
 )
 @click.option(
     "--pitch",
-    type=click.FloatRange(-89.0, 89.0),
+    type=FiniteRange(-89.0, 89.0),
     default=20.0,
     show_default=True,
     help="Camera degrees above the equator.",
 )
 @click.option(
     "--distance",
-    type=click.FloatRange(0, min_open=True),
-    help="Camera distance from the centre [default: frame the scene].",
+    type=FiniteRange(0, 1e9, min_open=True),
+    help="Camera distance from the centre, in scene units [default: frame the scene].",
 )
 @click.option(
     "--fov",
-    type=click.FloatRange(5.0, 120.0),
+    type=FiniteRange(5.0, 120.0),
     default=30.0,
     show_default=True,
     help="Vertical field of view in degrees.",
@@ -210,7 +260,7 @@ def schema() -> None:
 )
 @click.option(
     "--fps",
-    type=click.FloatRange(1.0, 100.0),
+    type=FiniteRange(1.0, 100.0),
     default=12.0,
     show_default=True,
     help="Frames per second of --turntable.",

@@ -12,16 +12,20 @@ only for a folder that does not exist; everything wrong inside it is a finding.
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 import time
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from ..readers.gltf import GltfFile, draws
+from ..gltf.reader import GltfFile
+from ..gltf.walk import draws
+from ..guarded import clip, inside
 from .gltf import Facts, check_gltf
-from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest
+from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest, safe_relative
 from .report import CheckRun, Finding, Report
 from .runner import Emit, run_check
 from .usd import check_usd
@@ -34,7 +38,8 @@ LOD_FILE = re.compile(r"(?P<stem>.+)_LOD(?P<lod>\d+)(?P<ext>\.glb|\.gltf)")
 def _files(folder: Path, listed: list[str], suffixes: tuple[str, ...], sub: str = "") -> list[str]:
     base = folder / sub if sub else folder
     found = {str(p.relative_to(folder)) for p in base.glob("*") if p.suffix in suffixes}
-    wanted = {f for f in listed if Path(f).suffix in suffixes and (folder / f).is_file()}
+    wanted = {f for f in listed if safe_relative(f) and Path(f).suffix in suffixes
+              and ((folder / f).exists() or (folder / f).is_symlink())}  # fmt: skip
     return sorted(found | wanted)
 
 
@@ -59,10 +64,10 @@ def check_lod_file(rel: str, gf: GltfFile, main: GltfFile, lod: int, emit: Emit)
     if not mine:
         emit("/nodes", "holds no mesh; expected one LOD of the main file")
         return
-    base = mine[0].name.rsplit("_LOD", 1)[0]
-    theirs = [d for d in draws(main, lod) if d.name.rsplit("_LOD", 1)[0] == base]
+    role = mine[0].role  # matched by role, never by name
+    theirs = [d for d in draws(main, lod) if d.role == role and d.instances is None]
     if not theirs:
-        emit("/nodes/0", f"{main.name} has no node {base!r} at LOD{lod}")
+        emit("/nodes/0", f"{main.name} has no {role or 'unlabelled'} node at LOD{lod}")
         return
     a, b = mine[0].positions, theirs[0].positions
     if a.shape != b.shape or not np.array_equal(a, b):
@@ -70,13 +75,32 @@ def check_lod_file(rel: str, gf: GltfFile, main: GltfFile, lod: int, emit: Emit)
              f"{main.name}'s LOD{lod} ({len(b)} vertices); expected the same mesh")  # fmt: skip
 
 
+def _unsafe(root: Path, rel: str) -> str | None:
+    """Why ``root / rel`` must not be handed to a reader outside the guard (usd-core), or None."""
+    path = root / rel
+    if not inside(path, root):
+        return f"resolves outside {str(root)!r}; expected a file of the bake"
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        return f"cannot be read: {exc.strerror}"
+    if not stat.S_ISREG(mode):
+        return "is not a regular file (a device, FIFO or socket); expected a file of the bake"
+    return None
+
+
 def check_folder(folder: str | Path) -> Report:
     """Every check on the bake in ``folder``; InputError if it is not a folder."""
     root = Path(folder)
-    if not root.exists():
-        raise InputError(f"{folder}: no such folder")
-    if not root.is_dir():
-        raise InputError(f"{folder}: not a folder (give the bake's output folder)")
+    shown = clip(str(folder), 200)
+    try:
+        exists, is_dir = root.exists(), root.is_dir()
+    except (OSError, ValueError) as exc:  # a name over 255 bytes, a NUL character
+        raise InputError(f"{shown}: cannot be opened: {exc}") from None
+    if not exists:
+        raise InputError(f"{shown}: no such folder")
+    if not is_dir:
+        raise InputError(f"{shown}: not a folder (give the bake's output folder)")
     report = Report(str(folder))
     manifest_run, manifest = _manifest_run(root)
     report.runs.append(manifest_run)
@@ -103,6 +127,10 @@ def check_folder(folder: str | Path) -> Report:
                                      lambda e: check_lods(manifest, main, e)))  # fmt: skip
     usd = _files(root, listed, USD_SUFFIXES) + _files(root, listed, USD_SUFFIXES, "assets")
     for rel in sorted(set(usd)):
+        refused = _unsafe(root, rel)
+        if refused is not None:  # usd-core would open a FIFO and wait, or follow a symlink out
+            report.runs.append(CheckRun("usd.open", rel, (Finding("usd.open", rel, "", refused),)))
+            continue
         report.runs.extend(check_usd(root, rel))
     return report
 
