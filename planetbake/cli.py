@@ -1,7 +1,8 @@
 """The command line: parse, call the library, turn typed errors into exit codes.
 
 Exit codes: 0 ok, 1 internal error, 2 bad input (preset, flags, output path,
-a size the machine cannot hold). A traceback is shown only with --debug.
+a size the machine cannot hold), 130 interrupted (SIGINT or SIGTERM). A
+traceback is shown only with --debug.
 """
 
 from __future__ import annotations
@@ -24,12 +25,18 @@ json_option = click.option(
 
 
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Map planetbake's typed errors to one line on stderr and the exit status."""
+    """Map planetbake's typed errors to one line on stderr and the exit status.
+
+    SIGINT and SIGTERM are one interrupt (``interrupts.install``): exit 130 and
+    a line that says what is on disk (``Interrupted.on_disk``).
+    """
 
     @functools.wraps(fn)
     def wrapper(*args: Any, debug: bool = False, **kwargs: Any) -> Any:
         from .errors import PlanetbakeError
+        from .interrupts import install
 
+        install()
         try:
             return fn(*args, **kwargs)
         except PlanetbakeError as exc:
@@ -37,8 +44,9 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
                 raise
             click.echo(f"planetbake: error: {exc}", err=True)
             sys.exit(exc.exit_code)
-        except KeyboardInterrupt:
-            click.echo("planetbake: interrupted; nothing was written", err=True)
+        except KeyboardInterrupt as exc:
+            on_disk = getattr(exc, "on_disk", "") or "nothing was written"
+            click.echo(f"planetbake: interrupted; {on_disk}", err=True)
             sys.exit(130)
         except Exception as exc:  # an internal error: short message, code 1
             if debug:
@@ -57,7 +65,7 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
 def main() -> None:
     """Bake stylized procedural planets into game-ready glTF.
 
-    Exit status: 0 ok, 1 internal error, 2 bad input.
+    Exit status: 0 ok, 1 internal error, 2 bad input, 130 interrupted.
     """
 
 
@@ -89,12 +97,20 @@ def build(
 ) -> None:  # fmt: skip
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
+    from .interrupts import Interrupted
 
     report = bake_command(
         preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
         allow_external_textures=allow_external_textures,
-        progress=None if quiet or as_json else _progress,
+        progress=None if quiet or as_json else _progress, preview=with_preview,
     )  # fmt: skip
+    try:
+        _report_build(report, with_preview, quiet, as_json)
+    except KeyboardInterrupt:
+        raise Interrupted(f"the new bake is in place in {report['folder']}/") from None
+
+
+def _report_build(report: dict, with_preview: bool, quiet: bool, as_json: bool) -> None:
     if with_preview:
         from .commands import build_preview_command
 

@@ -7,10 +7,11 @@ import os
 from pathlib import Path
 
 from .errors import InputError, PresetError, ResourceError
-from .output import check_output_root, write_outputs
+from .output import prepare, write_outputs
 from .pipeline import StageCallback, bake
 from .preset import Preset, builtin_names, builtin_path, load_preset
 from .preset.loader import with_overrides
+from .resources import check_memory
 
 
 def resolve_preset(
@@ -26,6 +27,14 @@ def resolve_preset(
     return Preset()
 
 
+def preset_inputs(preset_file: str | None, preset: Preset) -> tuple[Path, ...]:
+    """The files a bake of ``preset`` reads: the preset file and its textures."""
+    paths = [Path(preset_file)] if preset_file else []
+    folder = preset.source_dir or Path.cwd()
+    paths += [folder / decl.texture for decl in preset.materials.values() if decl.texture]
+    return tuple(paths)
+
+
 def bake_command(
     preset_file: str | None,
     preset_name: str | None,
@@ -36,13 +45,21 @@ def bake_command(
     formats: tuple[str, ...] = (),
     allow_external_textures: bool = False,
     progress: StageCallback | None = None,
+    preview: bool = False,
 ) -> dict:
-    """Load, override, bake and write; returns the JSON summary."""
+    """Load, override, bake and write; returns the JSON summary (the manifest,
+    the folder and the stage timings in seconds).
+
+    The memory guard and the output checks (may ``out/<name>`` be replaced, can
+    ``out`` be written: the temporary folder is made first) run before the
+    bake's work. ``preview``: the caller renders preview.png afterwards (the
+    memory guard counts it).
+    """
     preset = resolve_preset(
         preset_file, preset_name, allow_external_textures=allow_external_textures
     )
     preset = with_overrides(preset, seed=seed, lod=lod, formats=formats or None)
-    root = check_output_root(out)
+    check_memory(preset, preview=preview)
     timings: dict[str, float] = {}
 
     def on_stage(name: str, seconds: float) -> None:
@@ -50,11 +67,17 @@ def bake_command(
         if progress is not None:
             progress(name, seconds)
 
-    scene = bake(preset, on_stage)
-    result = write_outputs(scene, preset, root, timings)
+    with prepare(out, preset.name, preset_inputs(preset_file, preset)) as staging:
+        scene = bake(preset, on_stage)
+        result = write_outputs(scene, preset, staging)
+    timings["write"] = result.write_seconds
     if progress is not None:
-        progress("write", result.manifest["timings"]["write"])
-    return {"folder": str(result.folder), **result.manifest}
+        progress("write", result.write_seconds)
+    return {"folder": str(result.folder), **result.manifest, "timings": _rounded(timings)}
+
+
+def _rounded(timings: dict[str, float]) -> dict[str, float]:
+    return {k: round(v, 4) for k, v in timings.items()}
 
 
 def list_presets() -> list[dict]:

@@ -3,14 +3,28 @@
 A bake's files are first written into a hidden temporary folder beside the
 target, then swapped in with renames; a failure or an interrupt removes the
 temporary folder and leaves the previous good output as it was.
+
+What may be replaced: ``OUT/<name>`` is replaced only when it is absent or is
+a previous planetbake bake (a folder whose manifest.json planetbake wrote,
+holding nothing but the files that manifest lists and preview images) that
+holds none of the bake's inputs. Anything else is refused (ResourceError,
+exit 2) and left as it is. The checks and the temporary folder come first
+(``prepare``), before any of the bake's work.
+
+Temporary folders (``.NAME.tmp-*`` for the new files, ``.NAME.old-*`` for the
+previous bake during the swap) carry an owner marker (pid, its start time,
+host); a later bake of the same name removes the ones whose owner is gone and
+puts back a previous bake that a killed swap left aside.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import shutil
+import socket
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -18,12 +32,23 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import __version__
-from .errors import BakeError, ResourceError
+from .errors import BakeError, PlanetbakeError, ResourceError
+from .guarded import UnsafeInputError, clip, parse_json, read_bytes
+from .interrupts import Interrupted, critical
 from .preset.model import Preset
 from .scene import Scene
 from .writers import write
 
 MANIFEST = "manifest.json"
+# Written into a bake folder after the bake by `build --preview` and `preview`
+# (left out of the manifest), so a folder holding them is still planetbake's.
+PREVIEW_FILES = frozenset(
+    {"preview.png", "preview_lods.png", "preview_turntable.png", "preview_turntable.gif"}
+)
+OWNER = ".planetbake-owner"  # the owner marker inside a temporary folder
+STAGED = "bake"  # the new bake inside its temporary folder, renamed into place
+PREVIOUS = "previous"  # the previous bake inside its .old- folder during the swap
+MAX_NAME_BYTES = 255  # NAME_MAX of Linux and macOS file systems
 PER_LOD_FORMATS = ("glb", "gltf")  # USD carries its LODs as variants
 
 
@@ -34,6 +59,7 @@ class WriteResult:
     folder: Path
     files: tuple[str, ...]
     manifest: dict
+    write_seconds: float = 0.0  # until the last file was on disk (rendering overlaps it)
 
 
 Job = tuple[str, Scene, str]  # (format, scene, file stem)
@@ -94,9 +120,12 @@ def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
     return dict(sorted(render_stream(scene, preset)))
 
 
-def manifest(scene: Scene, files: dict[str, tuple[int, str]], timings: dict[str, float]) -> dict:
+def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
     """The manifest: files with size and sha256 (``files``: path -> (bytes, sha256
-    hex), listed sorted), counts per LOD, seed, stage timings."""
+    hex), listed sorted), counts per LOD and mesh, instancers, seed.
+
+    A pure function of the scene and the bytes: two bakes of one preset and seed
+    give the same manifest bytes (stage timings go to ``--json`` and stderr)."""
     planet = scene.node("planet")
     lods = [
         {"lod": i, "level": level, "vertices": m.vertex_count, "faces": m.face_count}
@@ -121,7 +150,6 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]], timings: dict[str,
         ],
         "lods": lods,
         "meshes": meshes,
-        "timings": {k: round(v, 4) for k, v in timings.items()},
     }
 
 
@@ -135,14 +163,54 @@ def _write_synced(path: Path, data: bytes) -> tuple[int, str]:
     return len(data), hashlib.sha256(data).hexdigest()
 
 
+# errno values that mean "this place cannot take the bake": the user's to fix (exit 2).
+_UNWRITABLE = {
+    errno.ENOSPC: "no space left on the device",
+    errno.EDQUOT: "disk quota exceeded",
+    errno.EFBIG: "file size limit exceeded",
+    errno.EROFS: "read-only file system",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "operation not permitted",
+    errno.ENAMETOOLONG: "file name too long",
+    errno.ENOENT: "no such folder",
+    errno.ENOTDIR: "a path component is not a folder",
+}
+
+
+def unwritable(where: Path | str, exc: OSError, kept: str = "") -> PlanetbakeError:
+    """The error for an OSError while writing: ResourceError (exit 2) when the
+    place cannot take the bake (full disk, quota, read-only, permissions),
+    BakeError (exit 1) otherwise. ``kept``: what is still on disk, appended."""
+    tail = f" ({kept})" if kept else ""
+    reason = _UNWRITABLE.get(exc.errno or 0)
+    if reason is not None:
+        return ResourceError(f"{where}: cannot write the bake: {reason}{tail}")
+    return BakeError(f"{where}: writing failed: {exc.strerror or exc}{tail}")
+
+
 def check_output_root(out_root: str | Path) -> Path:
     """The output root as a Path, or ResourceError if it cannot be written.
 
-    Called before baking so that an unwritable ``-o`` costs no work.
+    Refused: an empty path, a component longer than 255 bytes, a dangling
+    symbolic link, a file where a folder belongs, a read-only folder. Called
+    before baking so that an unwritable ``-o`` costs no work.
     """
+    if str(out_root) == "":
+        raise ResourceError("-o: the output folder is empty (give '.' for the working folder)")
+    if "\x00" in str(out_root):
+        raise ResourceError(f"-o: {clip(str(out_root))}: the path holds a NUL character")
     root = Path(out_root)
+    for part in root.parts:
+        size = len(os.fsencode(part))
+        if size > MAX_NAME_BYTES:
+            raise ResourceError(
+                f"-o: {clip(str(out_root))}: a path component is {size} bytes long "
+                f"(file systems allow {MAX_NAME_BYTES})"
+            )
     probe = root
     while not probe.exists():
+        if probe.is_symlink():
+            raise ResourceError(f"{clip(str(out_root))}: {probe} is a dangling symbolic link")
         if probe.parent == probe:
             break
         probe = probe.parent
@@ -153,12 +221,307 @@ def check_output_root(out_root: str | Path) -> Path:
     return root
 
 
+# --- ownership of temporary folders ---------------------------------------------------
+
+
+def _start_time(pid: int) -> str | None:
+    """The start time of process ``pid`` (clock ticks since boot), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            stat = f.read()
+    except FileNotFoundError:
+        return None
+    except OSError:  # no /proc here: ask the kernel whether the pid exists
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return None
+        except OSError:
+            pass
+        return ""
+    return stat.rsplit(b")", 1)[-1].split()[19].decode()
+
+
+def _owner_record() -> bytes:
+    pid = os.getpid()
+    me = {"pid": pid, "start": _start_time(pid), "host": socket.gethostname()}
+    return json.dumps(me).encode() + b"\n"
+
+
+def _owner_gone(folder: Path) -> bool:
+    """Whether ``folder`` is a temporary folder of a planetbake process that is gone.
+
+    False (keep it) when the marker is missing or unreadable, names another
+    host (its processes cannot be seen from here) or a process still running.
+    """
+    try:
+        owner = parse_json(read_bytes(folder / OWNER, limit=4096))
+        pid, start, host = int(owner["pid"]), owner["start"], owner["host"]
+    except (PlanetbakeError, KeyError, TypeError, ValueError):
+        return False
+    if host != socket.gethostname():
+        return False
+    now = _start_time(pid)
+    return now is None or (bool(start) and bool(now) and now != start)
+
+
+def _new_temp(parent: Path, name: str, kind: str) -> Path:
+    """A fresh ``.NAME.<kind>-XXXX`` folder in ``parent`` with this process's marker."""
+    folder = Path(tempfile.mkdtemp(prefix=f".{name}.{kind}-", dir=parent))
+    try:
+        (folder / OWNER).write_bytes(_owner_record())
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
+    return folder
+
+
+def _temp_folders(parent: Path, name: str, kind: str) -> list[Path]:
+    prefix = f".{name}.{kind}-"
+    try:
+        entries = sorted(parent.iterdir())
+    except OSError:
+        return []
+    return [p for p in entries if p.name.startswith(prefix) and p.is_dir() and not p.is_symlink()]
+
+
+def remove_stale(parent: Path, name: str) -> list[Path]:
+    """Remove the temporary folders of bakes of ``name`` in ``parent`` whose process is
+    gone; returns them. A previous bake left aside by a swap that was killed half-way
+    (no ``parent/name`` any more) is put back first."""
+    removed = []
+    target = parent / name
+    for old in _temp_folders(parent, name, "old"):
+        if not _owner_gone(old):
+            continue
+        if (old / PREVIOUS).is_dir() and not os.path.lexists(target):
+            os.rename(old / PREVIOUS, target)
+        shutil.rmtree(old, ignore_errors=True)
+        removed.append(old)
+    for tmp in _temp_folders(parent, name, "tmp"):
+        if _owner_gone(tmp):
+            shutil.rmtree(tmp, ignore_errors=True)
+            removed.append(tmp)
+    return removed
+
+
+# --- what may be replaced ---------------------------------------------------------------
+
+
+def replace_problem(target: Path, inputs: Iterable[Path] = ()) -> str | None:
+    """Why ``target`` must not be replaced by a new bake, or None if it may be.
+
+    It may when it does not exist, or when it is a folder (not a symlink) with a
+    manifest.json that planetbake wrote, holding only the files that manifest
+    lists and preview images, and none of ``inputs`` (the preset file, its
+    textures: paths with symlinks resolved).
+    """
+    if not os.path.lexists(target):
+        return None
+    if target.is_symlink():
+        return "is a symbolic link, not a bake folder planetbake made"
+    if not target.is_dir():
+        return "is a file, not a bake folder planetbake made"
+    real = Path(os.path.realpath(target))
+    for path in inputs:
+        if Path(os.path.realpath(path)).is_relative_to(real):
+            return f"holds this bake's input {clip(str(path))}"
+    try:
+        doc = parse_json(read_bytes(target / MANIFEST, limit=64 << 20))
+    except UnsafeInputError:
+        return "is a folder planetbake did not make (no readable manifest.json)"
+    except PlanetbakeError:
+        return "is a folder planetbake did not make (its manifest.json is not planetbake's)"
+    files = doc.get("files") if isinstance(doc, dict) else None
+    generator = doc.get("generator") if isinstance(doc, dict) else None
+    if not (isinstance(generator, str) and generator.startswith("planetbake ")) or not isinstance(
+        files, list
+    ):
+        return "is a folder planetbake did not make (its manifest.json is not planetbake's)"
+    listed = {f.get("path") for f in files if isinstance(f, dict)} | {MANIFEST} | PREVIEW_FILES
+    for dirpath, dirnames, filenames in os.walk(target):
+        here = Path(dirpath)
+        for entry in (*filenames, *(d for d in dirnames if (here / d).is_symlink())):
+            rel = (here / entry).relative_to(target).as_posix()
+            path = here / entry
+            if rel not in listed or path.is_symlink() or not path.is_file():
+                return f"holds {clip(rel)}, which its manifest.json does not list"
+    return None
+
+
+# --- the temporary folder and the swap --------------------------------------------------
+
+
+class Staging:
+    """A bake on its way: the hidden temporary folder beside ``target``, owned by
+    this process, made before the bake's work (``prepare``).
+
+    As a context manager it removes the temporary folder (and the folders it
+    created for the output root, when left empty) if the block fails, and turns
+    an interrupt into ``Interrupted`` saying what is on disk.
+    """
+
+    def __init__(
+        self, target: Path, tmp: Path, created: tuple[Path, ...], inputs: tuple[Path, ...]
+    ):
+        self.target = target
+        self.tmp = tmp
+        self.created = created
+        self.inputs = inputs
+        self.committed = False
+
+    @property
+    def folder(self) -> Path:
+        """Where the new files go until the swap."""
+        return self.tmp / STAGED
+
+    def kept(self) -> str:
+        """What is on disk while this bake has not been swapped in."""
+        if os.path.lexists(self.target):
+            return f"the previous output in {self.target}/ is intact"
+        return "nothing was written"
+
+    def discard(self) -> None:
+        """Remove the temporary folder, and the root folders made for it if empty."""
+        with critical():
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            for folder in reversed(self.created):
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
+
+    def __enter__(self) -> Staging:
+        return self
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if exc is None:
+            if not self.committed:
+                self.discard()
+            return
+        if not self.committed:
+            self.discard()
+            if isinstance(exc, Interrupted):
+                return
+            if isinstance(exc, KeyboardInterrupt):
+                raise Interrupted(self.kept()) from None
+            if isinstance(exc, OSError):
+                raise unwritable(self.target, exc, self.kept()) from exc
+
+
+def prepare(out_root: str | Path, name: str, inputs: Iterable[str | Path] = ()) -> Staging:
+    """Check that ``out_root/name`` may be replaced and make the temporary folder.
+
+    Raises ResourceError (exit 2) when it may not (see ``replace_problem``) or
+    when the root cannot be written (``check_output_root``; the temporary folder
+    proves it: a folder under /proc, a full disk or a read-only mount fail here),
+    before any of the bake's work. Stale temporary folders of earlier killed
+    bakes of ``name`` are removed first.
+    """
+    root = check_output_root(out_root)
+    target = root / name
+    inputs = tuple(Path(p) for p in inputs)
+    created: list[Path] = []
+    missing = [p for p in (root, *root.parents) if not os.path.lexists(p)]
+    try:
+        for folder in reversed(missing):
+            folder.mkdir()
+            created.append(folder)
+    except OSError as exc:
+        for folder in reversed(created):
+            folder.rmdir()
+        raise ResourceError(
+            f"{out_root}: cannot create the output folder: {exc.strerror}"
+        ) from None
+    remove_stale(root, name)
+    problem = replace_problem(target, inputs)
+    tmp = None
+    try:
+        if problem is not None:
+            raise ResourceError(
+                f"{target}: {problem}; refusing to replace it (move it away or choose another -o)"
+            )
+        tmp = _new_temp(root, name, "tmp")
+        (tmp / STAGED).mkdir()  # the mode the umask gives, like any new folder
+    except BaseException as exc:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        for folder in reversed(created):
+            folder.rmdir()
+        if isinstance(exc, OSError):
+            raise ResourceError(f"{out_root}: cannot write output: {exc.strerror}") from None
+        raise
+    return Staging(target, tmp, tuple(created), inputs)
+
+
 Finish = Callable[[dict[str, tuple[int, str]]], dict[str, bytes]]
+
+
+def _swap(staging: Staging) -> None:
+    """Put the staged bake at its target; the previous one (if any) removed.
+
+    Signals wait until the swap and the clean-up are done (``critical``), so an
+    interrupt here reports the new bake in place and leaves no hidden folder.
+    """
+    target, parent = staging.target, staging.target.parent
+    problem = replace_problem(target, staging.inputs)  # it may have changed during the bake
+    if problem is not None:
+        raise ResourceError(
+            f"{target}: {problem}; refusing to replace it (move it away or choose another -o)"
+        )
+    with critical(f"the new bake is in place in {target}/"):
+        old = None
+        try:
+            if os.path.lexists(target):
+                old = _new_temp(parent, target.name, "old")
+                os.rename(target, old / PREVIOUS)
+            os.rename(staging.folder, target)
+        except BaseException:
+            if old is not None and (old / PREVIOUS).exists() and not os.path.lexists(target):
+                os.rename(old / PREVIOUS, target)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+            raise
+        staging.committed = True
+        shutil.rmtree(staging.tmp, ignore_errors=True)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _write_all(
+    files: Iterable[tuple[str, bytes]], folder: Path, finish: Finish | None
+) -> dict[str, tuple[int, str]]:
+    records: dict[str, tuple[int, str]] = {}
+    # Written on threads (file writes and hashlib release the GIL): about twice
+    # as fast on two cores. At most ``workers`` writes wait, so memory holds a
+    # few files; the first failure (or interrupt) is raised here, after the
+    # writes under way have ended (no thread writes into a folder being removed).
+    workers = max(1, min(os.cpu_count() or 1, 4))
+    with ThreadPoolExecutor(workers) as pool:
+        pending: dict[str, Future] = {}
+        try:
+            for name, data in files:
+                if name in records or name in pending:
+                    raise ValueError(f"{name}: written twice")
+                pending[name] = pool.submit(_write_synced, folder / name, data)
+                del data
+                while len(pending) > workers:
+                    first = next(iter(pending))
+                    records[first] = pending.pop(first).result()
+            for name, future in pending.items():
+                records[name] = future.result()
+        except BaseException:
+            with critical():
+                pool.shutdown(cancel_futures=True)  # the files not started stay unwritten
+            raise
+    for name, data in (finish(dict(records)) if finish is not None else {}).items():
+        records[name] = _write_synced(folder / name, data)
+    return records
 
 
 def commit_folder(
     files: Iterable[tuple[str, bytes]] | dict[str, bytes],
-    target: Path,
+    target: Path | Staging,
     finish: Finish | None = None,
 ) -> dict[str, tuple[int, str]]:
     """Write ``files`` into ``target`` atomically (temporary folder, then renames).
@@ -167,78 +530,42 @@ def commit_folder(
     synced and hashed on a thread as it arrives and then dropped, so a stream
     of files never has to be in memory at once. finish: called with every
     file's (size, sha256) once all are written, returns the last files (the
-    manifest). Returns (size, sha256) by path, the last files included.
+    manifest). target: the folder, or the ``Staging`` that ``prepare`` made for
+    it. Returns (size, sha256) by path, the last files included.
     """
-    parent = target.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ResourceError(f"{parent}: cannot create output folder: {exc.strerror}") from None
-    try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
-    except OSError as exc:
-        raise ResourceError(f"{parent}: cannot write output: {exc.strerror}") from None
-    old: Path | None = None
-    records: dict[str, tuple[int, str]] = {}
-    try:
-        pairs = files.items() if isinstance(files, dict) else files
-        # Written on threads (file writes and hashlib release the GIL): about
-        # twice as fast on two cores. At most ``workers`` writes wait, so memory
-        # holds a few files; the first failure (or interrupt) is raised here.
-        workers = max(1, min(os.cpu_count() or 1, 4))
-        with ThreadPoolExecutor(workers) as pool:
-            pending: dict[str, Future] = {}
-            try:
-                for name, data in pairs:
-                    if name in records or name in pending:
-                        raise ValueError(f"{name}: written twice")
-                    pending[name] = pool.submit(_write_synced, tmp / name, data)
-                    del data
-                    while len(pending) > workers:
-                        first = next(iter(pending))
-                        records[first] = pending.pop(first).result()
-                for name, future in pending.items():
-                    records[name] = future.result()
-            except BaseException:
-                pool.shutdown(cancel_futures=True)  # the files not started stay unwritten
-                raise
-        for name, data in (finish(dict(records)) if finish is not None else {}).items():
-            records[name] = _write_synced(tmp / name, data)
-        if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=parent))
-            os.rename(target, old / "previous")
-        os.rename(tmp, target)
-    except BaseException as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if old is not None and (old / "previous").exists() and not target.exists():
-            os.rename(old / "previous", target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        if isinstance(exc, OSError):
-            raise BakeError(f"{target}: writing failed: {exc.strerror or exc}") from exc
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    staging = target if isinstance(target, Staging) else prepare(target.parent, target.name)
+    pairs = files.items() if isinstance(files, dict) else files
+    with staging:
+        records = _write_all(pairs, staging.folder, finish)
+        _swap(staging)
     return records
 
 
 def write_outputs(
-    scene: Scene, preset: Preset, out_root: str | Path, timings: dict[str, float] | None = None
+    scene: Scene,
+    preset: Preset,
+    out_root: str | Path | Staging,
+    timings: dict[str, float] | None = None,
 ) -> WriteResult:
-    """Write every file of ``scene`` and its manifest to ``out_root/<preset name>/``."""
+    """Write every file of ``scene`` and its manifest to ``out_root/<preset name>/``.
+
+    out_root: the root folder, or the ``Staging`` that ``prepare`` made for
+    this bake. ``timings`` is not written (the manifest is a function of the
+    bake's bytes); it is accepted for callers of earlier versions.
+    """
     import time
 
-    timings = dict(timings or {})
-    target = check_output_root(out_root) / scene.name
+    del timings
+    staging = out_root if isinstance(out_root, Staging) else prepare(out_root, scene.name)
     made: dict = {}
 
     def finish(records: dict[str, tuple[int, str]]) -> dict[str, bytes]:
         # Rendering and writing overlap: "write" is the time until the last file is on disk.
-        timings["write"] = time.perf_counter() - t0
-        made["manifest"] = manifest(scene, records, timings)
+        made["seconds"] = time.perf_counter() - t0
+        made["manifest"] = manifest(scene, records)
         return {MANIFEST: json.dumps(made["manifest"], indent=2).encode() + b"\n"}
 
     t0 = time.perf_counter()
-    records = commit_folder(render_stream(scene, preset), target, finish)
+    records = commit_folder(render_stream(scene, preset), staging, finish)
     names = sorted(n for n in records if n != MANIFEST)
-    return WriteResult(target, (*names, MANIFEST), made["manifest"])
+    return WriteResult(staging.target, (*names, MANIFEST), made["manifest"], made["seconds"])

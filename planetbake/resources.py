@@ -1,27 +1,108 @@
-"""Memory estimates that guard ``--lod`` before anything is allocated."""
+"""Memory estimates that guard a bake before anything is allocated.
+
+``check_memory`` compares the estimated peak of every stage the bake will run
+(the planet's LODs, the ocean, the albedo bake, the preview after
+``build --preview``, turntable frames) with every limit that can end the
+process: the machine's MemAvailable, the container's cgroup limit (v2
+``memory.max``, v1 ``memory.limit_in_bytes``, less what the group already
+uses) and the process's own ``RLIMIT_AS`` / ``RLIMIT_DATA`` (``ulimit -v`` /
+``ulimit -d``). A bake that does not fit is refused with exit status 2 rather
+than dying half-way with MemoryError or the OOM killer.
+"""
 
 from __future__ import annotations
 
 import os
+import resource
+from dataclasses import dataclass
+from pathlib import Path
 
 from .errors import ResourceError
 from .preset.model import Preset
+
+MiB = 1 << 20
 
 # Peak resident memory of `planetbake build --lod N` (the default preset: glb and
 # usdc, LOD files) in a fresh process, measured by `benchmarks/run.py
 # --memory-levels 6 7 8 9 10` for N = 6..10: 333, 472, 1035, 3278, 12216 MiB
 # (December 2026). A straight line fits them within 0.2 %: 287 MiB of imports
 # (numpy, pydantic, usd-core, numba with LLVM and the loaded kernels) and 598
-# bytes per face of the finest LOD; the coarser LODs and the ocean are inside
-# the per-face term. Both rounded up a little, so the guard errs on the safe side.
+# bytes per face of the finest LOD; the coarser LODs and the default ocean are
+# inside the per-face term. Both rounded up a little, so the guard errs on the safe side.
 BYTES_PER_FACE = 600
-BASE_BYTES = 300 * 2**20
+BASE_BYTES = 300 * MiB
+# The ocean sphere: level 8 added 176 MiB, level 9 576 MiB to a `--lod 4` bake
+# (1.3 M and 5.2 M faces), 110 to 134 bytes per face.
+OCEAN_BYTES_PER_FACE = 140
+# The albedo bake: float64 image, coverage, dilation sums and the PNG rows.
+# Sizes 2048 and 3072 at LOD 4 peaked at 808 and 1518 MiB, 136 bytes per texel
+# over the rest of the bake; the unwrap (xatlas) is per face of the LOD.
+ALBEDO_BYTES_PER_TEXEL = 140
+ALBEDO_BYTES_PER_FACE = 400
+# A preview render after the bake: the GL context (llvmpipe) and the scene's
+# vertex buffers, and per pixel the colour, depth and read-back buffers.
+PREVIEW_BASE_BYTES = 160 * MiB
+PREVIEW_BYTES_PER_FACE = 200
+PREVIEW_BYTES_PER_PIXEL = 64
+# Address space beyond resident memory: thread stacks, a malloc arena per
+# writer thread, LLVM's reservations. `--lod 4` peaked at 1.8 GiB of address
+# space for 0.3 GiB resident; what RLIMIT_AS and RLIMIT_DATA limit.
+VIRTUAL_EXTRA_BYTES = 1600 * MiB
+UNLIMITED = 1 << 60  # cgroup files say "max" or a page-rounded 2^63
 
 
-def estimate_peak_bytes(preset: Preset) -> int:
+@dataclass(frozen=True)
+class Limit:
+    """One ceiling on the process's memory: what it is called, bytes it allows,
+    and the extra the estimate needs when compared with it (address space)."""
+
+    name: str
+    bytes: int
+    extra: int = 0
+
+
+def faces(level: int) -> int:
+    """Faces of an icosphere of subdivision ``level``."""
+    return 20 * 4**level
+
+
+def estimate_stages(
+    preset: Preset, *, preview: bool = False, preview_pixels: int = 512 * 512
+) -> dict[str, int]:
+    """Estimated peak bytes by stage: 'planet' (imports, LODs, decorations,
+    writing), 'ocean', 'albedo', and 'preview' when ``preview``. The bake's
+    stages stay in memory together; the preview runs after the bake's memory is freed."""
+    finest = faces(preset.planet.lods[0])
+    stages = {"planet": BASE_BYTES + BYTES_PER_FACE * finest}
+    if preset.ocean.enabled:
+        stages["ocean"] = OCEAN_BYTES_PER_FACE * faces(preset.ocean.level)
+    if preset.albedo.enabled:
+        level = preset.planet.lods[min(preset.albedo.lod, len(preset.planet.lods) - 1)]
+        stages["albedo"] = (
+            ALBEDO_BYTES_PER_TEXEL * preset.albedo.size** 2 + ALBEDO_BYTES_PER_FACE * faces(level)
+        )
+    if preview:
+        stages["preview"] = preview_bytes(finest, preview_pixels)
+    return stages
+
+
+def preview_bytes(face_count: int, pixels: int, frames: int = 1) -> int:
+    """Estimated peak bytes of rendering ``frames`` images of ``pixels`` each of a
+    scene with ``face_count`` faces (encoded frames kept: at most 4 bytes a pixel)."""
+    return int(
+        BASE_BYTES
+        + PREVIEW_BASE_BYTES
+        + PREVIEW_BYTES_PER_FACE * face_count
+        + PREVIEW_BYTES_PER_PIXEL * pixels
+        + 4 * pixels * max(0, frames - 1)
+    )
+
+
+def estimate_peak_bytes(preset: Preset, *, preview: bool = False) -> int:
     """Estimated peak resident memory of baking and writing ``preset``, in bytes."""
-    finest = 20 * 4 ** preset.planet.lods[0]
-    return int(BASE_BYTES + BYTES_PER_FACE * finest)
+    stages = estimate_stages(preset, preview=preview)
+    bake = sum(v for k, v in stages.items() if k != "preview")
+    return int(max(bake, stages.get("preview", 0)))
 
 
 def available_bytes() -> int:
@@ -36,6 +117,74 @@ def available_bytes() -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
 
 
+def _read_int(path: Path) -> int | None:
+    try:
+        text = path.read_text().strip()
+    except (OSError, ValueError):
+        return None
+    if text == "max":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        return None
+    return None if value >= UNLIMITED else value
+
+
+def cgroup_bytes(proc_cgroup: Path = Path("/proc/self/cgroup"),
+                 fs: Path = Path("/sys/fs/cgroup")) -> int | None:  # fmt: skip
+    """Bytes the process's memory cgroup still allows (its limit, or the lowest of
+    its ancestors', less the group's usage), or None when nothing limits it.
+
+    Reads cgroup v2 (``0::/path``: memory.max, memory.current) and v1
+    (``N:memory:/path``: memory.limit_in_bytes, memory.usage_in_bytes).
+    """
+    try:
+        lines = proc_cgroup.read_text().splitlines()
+    except OSError:
+        return None
+    room: list[int] = []
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        _, controllers, rel = parts
+        if controllers == "":
+            base, limit_file, usage_file = fs, "memory.max", "memory.current"
+        elif "memory" in controllers.split(","):
+            base, limit_file, usage_file = (
+                fs / "memory",
+                "memory.limit_in_bytes",
+                "memory.usage_in_bytes",
+            )
+        else:
+            continue
+        group = base / rel.lstrip("/")
+        # The group's own limit and every ancestor's up to the mount point.
+        for folder in (group, *group.parents):
+            if not folder.is_relative_to(base):
+                break
+            limit = _read_int(folder / limit_file)
+            if limit is not None:
+                usage = _read_int(folder / usage_file) or 0
+                room.append(max(0, limit - usage))
+    return min(room) if room else None
+
+
+def limits() -> list[Limit]:
+    """Every ceiling on this process's memory, tightest not first."""
+    found = [Limit("the machine's available memory", available_bytes())]
+    group = cgroup_bytes()
+    if group is not None:
+        found.append(Limit("the container's memory limit (cgroup)", group))
+    for name, which in (("address-space limit (ulimit -v)", resource.RLIMIT_AS),
+                        ("data-segment limit (ulimit -d)", resource.RLIMIT_DATA)):  # fmt: skip
+        soft, _ = resource.getrlimit(which)
+        if soft != resource.RLIM_INFINITY:
+            found.append(Limit(f"the process's {name}", soft, VIRTUAL_EXTRA_BYTES))
+    return found
+
+
 def format_bytes(n: float) -> str:
     for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
         if n < 1024 or unit == "TiB":
@@ -44,12 +193,26 @@ def format_bytes(n: float) -> str:
     return f"{n:.1f} TiB"
 
 
-def check_memory(preset: Preset) -> None:
-    """ResourceError if the estimated peak exceeds the available memory."""
-    need = estimate_peak_bytes(preset)
-    have = available_bytes()
-    if need > have:
-        raise ResourceError(
-            f"LOD level {preset.planet.lods[0]} needs about {format_bytes(need)} of memory, "
-            f"this machine has {format_bytes(have)} available; choose a lower --lod"
-        )
+def check_need(need: int, what: str, advice: str) -> None:
+    """ResourceError if ``need`` bytes (plus each limit's extra) exceed any limit."""
+    for limit in limits():
+        if need + limit.extra > limit.bytes:
+            extra = f" (and {format_bytes(limit.extra)} of address space)" if limit.extra else ""
+            raise ResourceError(
+                f"{what} needs about {format_bytes(need)} of memory{extra}, "
+                f"{limit.name} allows {format_bytes(limit.bytes)}; {advice}"
+            )
+
+
+def check_memory(preset: Preset, *, preview: bool = False) -> None:
+    """ResourceError if the estimated peak exceeds what the process may use."""
+    stages = estimate_stages(preset, preview=preview)
+    need = estimate_peak_bytes(preset, preview=preview)
+    parts = ", ".join(f"{k} {format_bytes(v)}" for k, v in stages.items() if v >= 64 * MiB)
+    what = f"LOD level {preset.planet.lods[0]}" + (f" ({parts})" if len(stages) > 1 else "")
+    advice = "choose a lower --lod"
+    if "albedo" in stages and stages["albedo"] > stages["planet"]:
+        advice = "choose a smaller albedo.size or a lower --lod"
+    elif stages.get("ocean", 0) > stages["planet"]:
+        advice = "choose a lower ocean.level or a lower --lod"
+    check_need(need, what, advice)

@@ -18,22 +18,14 @@ def _bake(out: Path, *extra: str) -> Path:
     return out / "earthlike"
 
 
-def _without_timings(manifest: bytes) -> dict:
-    data = json.loads(manifest)
-    data.pop("timings")
-    return data
-
-
 def test_two_bakes_are_byte_identical(tmp_path: Path) -> None:
+    # The whole folder, manifest.json included: timings go to --json and stderr only.
     a = tree(_bake(tmp_path / "a"))
     b = tree(_bake(tmp_path / "b"))
     assert a.keys() == b.keys()
     for name in a:
-        if name == "manifest.json":
-            # Stage timings are the one part that differs; everything else matches.
-            assert _without_timings(a[name]) == _without_timings(b[name])
-        else:
-            assert a[name] == b[name], name
+        assert a[name] == b[name], name
+    assert "timings" not in json.loads(a["manifest.json"])
 
 
 def test_different_seed_gives_a_different_planet(tmp_path: Path) -> None:
@@ -57,8 +49,8 @@ def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
     for lod in manifest["lods"]:
         assert lod["faces"] == 20 * 4 ** lod["level"]
         assert lod["vertices"] == 3 * lod["faces"]  # flat shaded: 3 corners per face
-    assert set(manifest["timings"]) >= {"icosphere", "terrain", "shade", "write"}
     assert manifest["seed"] == 7
+    assert set(manifest) == {"generator", "preset", "seed", "instancers", "files", "lods", "meshes"}
 
 
 def test_no_absolute_paths_or_timestamps_in_assets(tmp_path: Path) -> None:
@@ -100,8 +92,8 @@ def test_interrupt_through_cli_exits_130_and_writes_nothing(tmp_path: Path, monk
     monkeypatch.setattr(output.os, "fsync", interrupted)
     result = run_cli("build", "--lod", "2", "-o", str(tmp_path / "o"))
     assert result.exit_code == 130
-    assert "interrupted" in result.stderr
-    assert list((tmp_path / "o").iterdir()) == []
+    assert result.stderr.splitlines()[-1] == "planetbake: interrupted; nothing was written"
+    assert list(tmp_path.iterdir()) == []  # the root made for the bake is gone again
 
 
 def test_rebake_replaces_previous_output(tmp_path: Path) -> None:
@@ -120,6 +112,9 @@ def test_json_summary(tmp_path: Path) -> None:
     assert summary["preset"] == "default"
     assert summary["folder"] == str(tmp_path / "default")
     assert {f["path"] for f in summary["files"]} >= {"planet.glb", "planet_LOD0.glb"}
+    # The stage timings live here (and in the progress lines), not in the manifest.
+    assert set(summary["timings"]) >= {"icosphere", "terrain", "shade", "write"}
+    assert all(v >= 0 for v in summary["timings"].values())
     assert result.stderr == ""  # no progress lines mixed into machine output
 
 
