@@ -48,6 +48,16 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             on_disk = getattr(exc, "on_disk", "") or "nothing was written"
             click.echo(f"planetbake: interrupted; {on_disk}", err=True)
             sys.exit(130)
+        except MemoryError:
+            # Past the memory guard's estimate: still a size this machine cannot hold.
+            if debug:
+                raise
+            click.echo(
+                "planetbake: error: out of memory (the machine's, the container's or the "
+                "ulimit's limit); choose a lower --lod or smaller sizes",
+                err=True,
+            )
+            sys.exit(2)
         except Exception as exc:  # an internal error: short message, code 1
             if debug:
                 raise

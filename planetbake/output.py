@@ -107,12 +107,37 @@ def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
         return
     workers = max(1, min(len(groups) - 1, (os.cpu_count() or 1) - 1))
     with ThreadPoolExecutor(workers) as pool:
-        others = [pool.submit(lambda g=g: [write(*job) for job in g]) for g in groups[1:]]
+        others = [pool.submit(lambda g=g: [_write(*job) for job in g]) for g in groups[1:]]
         for job in groups[0]:
-            yield from write(*job).items()
+            yield from _write(*job).items()
         for future in others:
             for files in future.result():
                 yield from files.items()
+
+
+# What usd-core says (in an ErrorException, with no errno) when its temporary
+# files in TMPDIR cannot be written.
+_FULL_MESSAGES = ("No space left on device", "Disk quota exceeded", "File too large")
+
+
+def _write(fmt: str, scene: Scene, stem: str) -> dict[str, bytes]:
+    """``write`` with a full TMPDIR (where the USD writers keep their layers while
+    serialising) turned into a ResourceError (exit 2), one line."""
+    try:
+        return write(fmt, scene, stem)
+    except OSError as exc:
+        if exc.errno in _UNWRITABLE:
+            raise unwritable(tempfile.gettempdir(), exc) from None
+        raise
+    except Exception as exc:
+        text = str(exc)
+        for message in _FULL_MESSAGES:
+            if message in text:
+                raise ResourceError(
+                    f"{tempfile.gettempdir()}: the {fmt} writer's temporary files (TMPDIR) "
+                    f"cannot be written: {message.lower()}"
+                ) from None
+        raise
 
 
 def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:

@@ -1,0 +1,308 @@
+"""What a bake may replace, preflight of the output, full disks, folder modes, stale folders.
+
+Regression tests for the output examples of issue 11: a user's folder or file
+at OUT/<name> is never replaced, an unusable output is refused before the
+bake's work, a full disk or TMPDIR is exit 2 with the previous output intact.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+import planetbake.output as output
+from tests.conftest import ROOT, run_cli, tree
+
+TINY = """\
+name: {name}
+planet: {{lods: [2, 1]}}
+vegetation: []
+rocks: {{enabled: false}}
+clouds: {{enabled: false}}
+ring: {{enabled: false}}
+output: {{formats: [glb], lod_files: false}}
+"""
+
+
+def _preset(folder: Path, name: str = "tiny") -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.yaml"
+    path.write_text(TINY.format(name=name))
+    return path
+
+
+def _refused(result, *words: str) -> str:
+    """The one error line of a refused build (exit 2), which names every word."""
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1, result.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+    return lines[0]
+
+
+def _no_work(result) -> None:
+    # Refused before the bake's work: no stage ran (the progress lines are on stderr).
+    assert "icosphere" not in result.stderr and "terrain" not in result.stderr
+
+
+def _hidden(root: Path) -> list[str]:
+    return sorted(p.name for p in root.iterdir() if p.name.startswith("."))
+
+
+def test_a_users_folder_with_the_preset_inside_is_refused_and_untouched(tmp_path: Path) -> None:
+    # mkdir -p proj/myplanet; myplanet.yaml and NOTES.txt in it; build ... -o proj
+    proj = tmp_path / "proj"
+    preset = _preset(proj / "myplanet", "myplanet")
+    (proj / "myplanet" / "NOTES.txt").write_text("my notes\n")
+    before = tree(proj)
+    result = run_cli("build", str(preset), "-o", str(proj))
+    _refused(result, str(proj / "myplanet"), "refusing to replace")
+    _no_work(result)
+    assert tree(proj) == before
+    assert _hidden(proj) == []
+
+
+def test_a_folder_without_a_manifest_is_refused(tmp_path: Path) -> None:
+    preset = _preset(tmp_path / "src")
+    (tmp_path / "out" / "tiny").mkdir(parents=True)
+    (tmp_path / "out" / "tiny" / "NOTES.txt").write_text("mine")
+    result = run_cli("build", str(preset), "-o", str(tmp_path / "out"))
+    _refused(result, "no readable manifest.json")
+    assert (tmp_path / "out" / "tiny" / "NOTES.txt").read_text() == "mine"
+
+
+def test_a_regular_file_at_the_target_is_refused_and_kept(tmp_path: Path) -> None:
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "default").write_bytes(b"the user's file")
+    result = run_cli("build", "--lod", "2", "-o", str(tmp_path / "out"))
+    _refused(result, "is a file")
+    _no_work(result)
+    assert (tmp_path / "out" / "default").read_bytes() == b"the user's file"
+    assert _hidden(tmp_path / "out") == []
+
+
+def test_a_symlink_at_the_target_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "default").symlink_to(tmp_path / "elsewhere")
+    _refused(run_cli("build", "--lod", "2", "-o", str(tmp_path / "out")), "symbolic link")
+    assert (tmp_path / "out" / "default").is_symlink()
+
+
+def test_empty_output_is_refused(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    _refused(run_cli("build", "--lod", "2", "-o", ""), "-o", "empty")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_previous_bake_is_replaced_but_not_one_holding_a_users_file(tmp_path: Path) -> None:
+    preset = _preset(tmp_path / "src")
+    out = tmp_path / "out"
+    assert run_cli("build", str(preset), "-o", str(out), "-q").exit_code == 0
+    (out / "tiny" / "preview.png").write_bytes(b"a preview the bake left")
+    # A bake with preview images in it is still planetbake's: replaced.
+    assert run_cli("build", str(preset), "-o", str(out), "-q", "--seed", "3").exit_code == 0
+    assert json.loads((out / "tiny" / "manifest.json").read_text())["seed"] == 3
+    assert not (out / "tiny" / "preview.png").exists()
+    # ... but a file of the user's inside makes it the user's.
+    (out / "tiny" / "NOTES.txt").write_text("notes")
+    before = tree(out)
+    _refused(run_cli("build", str(preset), "-o", str(out)), "NOTES.txt", "does not list")
+    assert tree(out) == before
+
+
+def test_a_previous_bake_holding_the_preset_or_a_texture_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert run_cli("build", str(_preset(tmp_path / "src")), "-o", str(out), "-q").exit_code == 0
+    # The preset file itself inside the bake folder it would replace.
+    inside = _preset(out / "tiny")
+    before = tree(out)
+    _refused(run_cli("build", str(inside), "-o", str(out)), "holds this bake's input")
+    assert tree(out) == before
+    # A texture that resolves (through a symlink) into the bake folder.
+    inside.unlink()
+    Image.new("RGB", (4, 4), (200, 100, 50)).save(out / "tiny" / "rock.png")
+    src = tmp_path / "src2"
+    src.mkdir()
+    (src / "rock.png").symlink_to(out / "tiny" / "rock.png")
+    preset = src / "tiny.yaml"
+    preset.write_text(TINY.format(name="tiny") + "materials: {terrain: {texture: rock.png}}\n")
+    before = tree(out)
+    result = run_cli("build", str(preset), "-o", str(out), "--allow-external-textures")
+    _refused(result, "holds this bake's input", "rock.png")
+    assert tree(out) == before
+
+
+@pytest.mark.parametrize(
+    "out",
+    [
+        "/proc/planetbake-out",
+        "/proc/self/planetbake-out",
+        "dangling",
+        "x" * 256,
+        "ok/" + "y" * 300 + "/z",
+    ],
+)
+def test_unusable_outputs_are_refused_before_the_bake(tmp_path: Path, monkeypatch, out) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "dangling").symlink_to(tmp_path / "missing")
+    result = run_cli("build", "--lod", "2", "-o", out)
+    _refused(result)
+    _no_work(result)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling"]
+
+
+def _mount_tmpfs(where: Path, size: str, *options: str) -> bool:
+    where.mkdir(parents=True, exist_ok=True)
+    opts = ",".join((f"size={size}", *options))
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(where)],
+                          capture_output=True, check=False)  # fmt: skip
+    return done.returncode == 0
+
+
+def _umount(where: Path) -> None:
+    subprocess.run(["umount", str(where)], capture_output=True, check=False)
+
+
+def test_a_read_only_output_is_refused_before_the_bake(tmp_path: Path) -> None:
+    ro = tmp_path / "ro"
+    if _mount_tmpfs(ro, "1m", "ro"):
+        try:
+            result = run_cli("build", "--lod", "2", "-o", str(ro / "out"))
+        finally:
+            _umount(ro)
+    else:  # no mount permitted: a folder without write permission (not root here)
+        ro.mkdir()
+        ro.chmod(0o500)
+        result = run_cli("build", "--lod", "2", "-o", str(ro / "out"))
+        ro.chmod(0o700)
+    _refused(result)
+    _no_work(result)
+
+
+def _build_process(*args: str, fsize: int | None = None, env: dict | None = None):
+    """The CLI in a child process (optionally with RLIMIT_FSIZE); (returncode, stderr)."""
+
+    def limit() -> None:
+        if fsize is not None:
+            resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "planetbake", "build", *args],
+        capture_output=True, text=True, cwd=ROOT, preexec_fn=limit, check=False,
+        env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
+    )  # fmt: skip
+    return proc.returncode, proc.stderr
+
+
+def test_full_disk_is_exit_2_with_the_previous_output_intact(tmp_path: Path) -> None:
+    preset = _preset(tmp_path / "src")
+    disk = tmp_path / "disk"
+    mounted = _mount_tmpfs(disk, "2m")
+    try:
+        code, err = _build_process(str(preset), "-o", str(disk), "-q")
+        assert code == 0, err  # the small bake fits
+        before = tree(disk / "tiny")
+        # --lod 6 writes about 11 MB: the tmpfs fills (or, without mount, the file size limit).
+        code, err = _build_process(str(preset), "--lod", "6", "-o", str(disk), "-q",
+                                   fsize=None if mounted else 2 << 20)  # fmt: skip
+        assert code == 2, err
+        assert len(err.splitlines()) == 1, err
+        assert "cannot write the bake" in err and "previous output" in err and "intact" in err
+        assert tree(disk / "tiny") == before
+        assert sorted(p.name for p in disk.iterdir()) == ["tiny"]
+    finally:
+        if mounted:
+            _umount(disk)
+
+
+def test_full_tmpdir_is_exit_2(tmp_path: Path) -> None:
+    preset = tmp_path / "src" / "tiny.yaml"
+    _preset(tmp_path / "src")
+    preset.write_text(preset.read_text().replace("formats: [glb]", "formats: [usdc]"))
+    out = tmp_path / "out"
+    assert _build_process(str(preset), "-o", str(out), "-q")[0] == 0
+    before = tree(out / "tiny")
+    tmp = tmp_path / "tmp"
+    mounted = _mount_tmpfs(tmp, "64k")
+    try:
+        if not mounted:
+            pytest.fail("a full TMPDIR needs a small tmpfs (mount as root)")
+        code, err = _build_process(str(preset), "--lod", "5", "-o", str(out), "-q",
+                                   env={"TMPDIR": str(tmp)})  # fmt: skip
+    finally:
+        _umount(tmp)
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and "TMPDIR" in err, err
+    assert tree(out / "tiny") == before
+    assert sorted(p.name for p in out.iterdir()) == ["tiny"]
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o027, 0o002])
+def test_bake_folders_get_the_umasks_mode(tmp_path: Path, mask: int) -> None:
+    old = os.umask(mask)
+    try:
+        assert (
+            run_cli(
+                "build", str(_preset(tmp_path / "src")), "-o", str(tmp_path / "o"), "-q"
+            ).exit_code
+            == 0
+        )
+    finally:
+        os.umask(old)
+    for folder in (tmp_path / "o", tmp_path / "o" / "tiny"):
+        assert folder.stat().st_mode & 0o777 == 0o777 & ~mask, folder
+    for f in (tmp_path / "o" / "tiny").iterdir():
+        assert f.stat().st_mode & 0o777 == 0o666 & ~mask, f
+
+
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def _temp(root: Path, name: str, pid: int | None, start: str | None = None) -> Path:
+    folder = root / name
+    folder.mkdir()
+    (folder / "junk.bin").write_bytes(b"x" * 1000)
+    if pid is not None:
+        owner = {"pid": pid, "start": start or output._start_time(pid),
+                 "host": output.socket.gethostname()}  # fmt: skip
+        (folder / output.OWNER).write_text(json.dumps(owner))
+    return folder
+
+
+def test_a_bake_removes_stale_temp_folders_it_owns_and_only_those(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    dead = _dead_pid()
+    _temp(out, ".tiny.tmp-dead1", dead, start="1")
+    _temp(out, ".tiny.old-dead2", dead, start="1")
+    _temp(out, ".tiny.tmp-reused", os.getpid(), start="0")  # a live pid, but not its process
+    live = _temp(out, ".tiny.tmp-live", os.getpid())
+    unmarked = _temp(out, ".tiny.tmp-nomarker", None)
+    other = _temp(out, ".other.tmp-dead", dead, start="1")
+    assert run_cli("build", str(_preset(tmp_path / "src")), "-o", str(out), "-q").exit_code == 0
+    assert _hidden(out) == sorted(p.name for p in (live, unmarked, other))
+
+
+def test_a_killed_swap_gets_its_previous_bake_back(tmp_path: Path) -> None:
+    # Killed between moving the previous bake aside and renaming the new one in.
+    out = tmp_path / "out"
+    assert run_cli("build", str(_preset(tmp_path / "src")), "-o", str(out), "-q").exit_code == 0
+    before = tree(out / "tiny")
+    aside = _temp(out, ".tiny.old-killed", _dead_pid(), start="1")
+    os.rename(out / "tiny", aside / output.PREVIOUS)
+    _temp(out, ".tiny.tmp-killed", _dead_pid(), start="1")
+    assert output.remove_stale(out, "tiny")
+    assert tree(out / "tiny") == before
+    assert _hidden(out) == []
