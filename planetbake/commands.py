@@ -11,7 +11,7 @@ from .output import prepare, write_outputs
 from .pipeline import StageCallback, bake
 from .preset import Preset, builtin_names, builtin_path, load_preset
 from .preset.loader import with_overrides
-from .resources import check_memory
+from .resources import check_memory, check_need, preview_memory
 
 
 def resolve_preset(
@@ -158,6 +158,13 @@ def preview_command(
         light=parse_vector(light, "--light") if light else None,
         background=parse_color(background), frames=frames, fps=fps,
     )  # fmt: skip
+    # Turntable frames are encoded as they are rendered; the encoded frames stay.
+    kept = frames if turntable else 1
+    check_need(
+        preview_memory(0, width * height, kept),
+        f"a {width}x{height} preview" + (f" of {frames} frames" if turntable else ""),
+        "choose a smaller --size" + (" or fewer --frames" if turntable else ""),
+    )
     out = Path(out_file) if out_file else Path(path if Path(path).is_dir() else source.parent)
     if not out_file:
         out = out / PREVIEW_NAMES[mode]

@@ -82,11 +82,11 @@ def estimate_stages(
             ALBEDO_BYTES_PER_TEXEL * preset.albedo.size** 2 + ALBEDO_BYTES_PER_FACE * faces(level)
         )
     if preview:
-        stages["preview"] = preview_bytes(finest, preview_pixels)
+        stages["preview"] = preview_memory(finest, preview_pixels)
     return stages
 
 
-def preview_bytes(face_count: int, pixels: int, frames: int = 1) -> int:
+def preview_memory(face_count: int, pixels: int, frames: int = 1) -> int:
     """Estimated peak bytes of rendering ``frames`` images of ``pixels`` each of a
     scene with ``face_count`` faces (encoded frames kept: at most 4 bytes a pixel)."""
     return int(

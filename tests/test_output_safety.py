@@ -188,12 +188,17 @@ def test_a_read_only_output_is_refused_before_the_bake(tmp_path: Path) -> None:
     _no_work(result)
 
 
-def _build_process(*args: str, fsize: int | None = None, env: dict | None = None):
-    """The CLI in a child process (optionally with RLIMIT_FSIZE); (returncode, stderr)."""
+def _build_process(*args: str, fsize: int | None = None, env: dict | None = None,
+                   rlimits: dict[int, int] | None = None):  # fmt: skip
+    """The CLI in a child process, optionally under resource limits (RLIMIT_FSIZE,
+    RLIMIT_AS, ...); returns (returncode, stderr)."""
+    limits = dict(rlimits or {})
+    if fsize is not None:
+        limits[resource.RLIMIT_FSIZE] = fsize
 
     def limit() -> None:
-        if fsize is not None:
-            resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
+        for which, value in limits.items():
+            resource.setrlimit(which, (value, value))
 
     proc = subprocess.run(
         [sys.executable, "-m", "planetbake", "build", *args],
@@ -306,3 +311,119 @@ def test_a_killed_swap_gets_its_previous_bake_back(tmp_path: Path) -> None:
     assert output.remove_stale(out, "tiny")
     assert tree(out / "tiny") == before
     assert _hidden(out) == []
+
+
+# --- the memory guard -------------------------------------------------------------------
+
+GiB = 1 << 30
+
+
+@pytest.mark.parametrize(
+    ("which", "name"),
+    [(resource.RLIMIT_AS, "ulimit -v"), (resource.RLIMIT_DATA, "ulimit -d")],
+)
+def test_a_bake_over_the_process_limit_is_refused_and_one_under_it_runs(
+    tmp_path: Path, which, name
+) -> None:
+    # Under `ulimit -v 3 GiB` a --lod 9 bake (about 3.2 GiB resident) used to die
+    # with MemoryError (exit 1) half-way; it is refused up front, exit 2.
+    limit = {which: 3 * GiB}
+    code, err = _build_process("--lod", "9", "-o", str(tmp_path / "o"), rlimits=limit)
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and name in err and "--lod" in err, err
+    assert not (tmp_path / "o").exists()
+    # ... while a bake the estimate says fits really does, under the same limit.
+    code, err = _build_process("--lod", "4", "-o", str(tmp_path / "o"), "-q", rlimits=limit)
+    assert code == 0, err
+
+
+def test_a_huge_albedo_is_counted(tmp_path: Path) -> None:
+    # albedo {lod: 0, size: 8192} passed the guard at about 350 MB and grew past 8 GB.
+    from planetbake.preset import Preset
+    from planetbake.resources import estimate_peak_bytes, estimate_stages
+
+    preset = Preset.model_validate({"albedo": {"enabled": True, "lod": 0, "size": 8192}})
+    assert estimate_stages(preset)["albedo"] > 8 * GiB
+    assert estimate_peak_bytes(preset) > 8 * GiB
+    path = tmp_path / "big.yaml"
+    path.write_text("albedo: {enabled: true, lod: 0, size: 8192}\n")
+    code, err = _build_process(str(path), "-o", str(tmp_path / "o"),
+                               rlimits={resource.RLIMIT_AS: 6 * GiB})  # fmt: skip
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and "albedo" in err and "albedo.size" in err, err
+
+
+def test_the_ocean_and_the_preview_are_counted() -> None:
+    from planetbake.preset import Preset
+    from planetbake.resources import estimate_peak_bytes, estimate_stages
+
+    small = Preset.model_validate({"ocean": {"level": 5}})
+    big = Preset.model_validate({"ocean": {"level": 9}})
+    # Level 9 measured 576 MiB over level 5 in a --lod 4 bake.
+    assert estimate_peak_bytes(big) - estimate_peak_bytes(small) > 500 << 20
+    assert "ocean" not in estimate_stages(Preset.model_validate({"ocean": {"enabled": False}}))
+    assert estimate_stages(small, preview=True)["preview"] > 0
+
+
+def _cgroup_tree(tmp_path: Path, v2: bool, limit: str, usage: int, parent: str = "max") -> tuple:
+    fs = tmp_path / "cgroup"
+    tmp_path.mkdir()
+    if v2:
+        group, files = fs / "ci" / "job", ("memory.max", "memory.current")
+        (tmp_path / "self").write_text("0::/ci/job\n")
+    else:
+        group, files = fs / "memory" / "ci" / "job", ("memory.limit_in_bytes",
+                                                      "memory.usage_in_bytes")  # fmt: skip
+        (tmp_path / "self").write_text("12:pids:/ci/job\n4:memory:/ci/job\n")
+    group.mkdir(parents=True)
+    (group / files[0]).write_text(limit + "\n")
+    (group / files[1]).write_text(f"{usage}\n")
+    (group.parent / files[0]).write_text(parent + "\n")
+    return tmp_path / "self", fs
+
+
+@pytest.mark.parametrize("v2", [True, False], ids=["v2", "v1"])
+def test_the_cgroup_limit_is_read(tmp_path: Path, v2: bool) -> None:
+    from planetbake.resources import cgroup_bytes
+
+    proc, fs = _cgroup_tree(tmp_path / "a", v2, str(2 * GiB), GiB // 2)
+    assert cgroup_bytes(proc, fs) == 2 * GiB - GiB // 2
+    unlimited = "max" if v2 else str(2**63 - 4096)
+    proc, fs = _cgroup_tree(tmp_path / "b", v2, unlimited, GiB)
+    assert cgroup_bytes(proc, fs) is None
+    # A parent's tighter limit holds the child too.
+    proc, fs = _cgroup_tree(tmp_path / "c", v2, unlimited, 0, parent=str(GiB))
+    assert cgroup_bytes(proc, fs) == GiB
+
+
+def test_a_bake_over_the_cgroup_limit_is_refused(tmp_path: Path, monkeypatch) -> None:
+    import planetbake.resources as resources
+
+    monkeypatch.setattr(resources, "cgroup_bytes", lambda: 512 << 20)
+    result = run_cli("build", "--lod", "8", "-o", str(tmp_path / "o"))
+    _refused(result, "container's memory limit (cgroup)", "--lod")
+    _no_work(result)
+    assert not (tmp_path / "o").exists()
+
+
+def test_memory_error_past_the_guard_is_exit_2_and_writes_nothing(
+    tmp_path: Path, monkeypatch
+) -> None:
+    import planetbake.commands as commands
+
+    def bake(preset, on_stage):
+        raise MemoryError
+
+    monkeypatch.setattr(commands, "bake", bake)
+    result = run_cli("build", "--lod", "2", "-o", str(tmp_path / "o"))
+    _refused(result, "out of memory")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_turntable_too_big_to_keep_is_refused(tmp_path: Path) -> None:
+    # 720 frames of 4096x4096 are within the options' ranges: tens of GB once encoded.
+    assert run_cli("build", "--lod", "2", "-o", str(tmp_path), "-q").exit_code == 0
+    folder = tmp_path / "default"
+    result = run_cli("preview", str(folder), "--turntable", "--frames", "720", "--size", "4096")
+    _refused(result, "720 frames", "--frames")
+    assert not (folder / "preview_turntable.png").exists()

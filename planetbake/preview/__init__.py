@@ -12,6 +12,7 @@ does, and raises GLUnavailableError where there is no EGL.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -123,15 +124,27 @@ def render_still(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> n
     return _finish(img, options)
 
 
-def render_turntable(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> list[np.ndarray]:
+TURNTABLE_BATCH = 8  # frames rendered per GL pass: the most raw frames held at once
+
+
+def turntable_frames(
+    gf: GltfFile, options: PreviewOptions, renderer: Renderer
+) -> Iterator[np.ndarray]:
     """``options.frames`` images of one full turn of the camera around +Y (the key
-    light turns with it, so the planet spins under a fixed light)."""
+    light turns with it, so the planet spins under a fixed light), as they are
+    rendered, ``TURNTABLE_BATCH`` at a time (the encoders take them one by one)."""
     ds = _draws(gf, 0)
     n = max(1, options.frames)
     yaws = [options.yaw + 360.0 * i / n for i in range(n)]
-    return [
-        _finish(i, options) for i in renderer.render(ds, _views(ds, options, yaws), options.style())
-    ]
+    for start in range(0, n, TURNTABLE_BATCH):
+        views = _views(ds, options, yaws[start : start + TURNTABLE_BATCH])
+        for img in renderer.render(ds, views, options.style()):
+            yield _finish(img, options)
+
+
+def render_turntable(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> list[np.ndarray]:
+    """Every frame of ``turntable_frames`` in a list."""
+    return list(turntable_frames(gf, options, renderer))
 
 
 def lod_faces(gf: GltfFile, ds: list[Draw]) -> int:
@@ -207,7 +220,7 @@ def preview_bytes(
     gf = load_scene(path)
     with Renderer() as renderer:
         if mode == "turntable":
-            frames = render_turntable(gf, options, renderer)
+            frames = turntable_frames(gf, options, renderer)
             if suffix == ".gif":
                 return encode_gif(frames, options.fps)
             return encode_apng(frames, options.fps)

@@ -1,13 +1,18 @@
 """Animated images from frames: APNG (acTL / fcTL / fdAT chunks) and GIF89a (LZW).
 
 Pure functions of uint8 arrays returning bytes; deterministic (fixed zlib
-level, a palette chosen by counting, no timestamps).
+level, a palette chosen by counting, no timestamps). The encoders take any
+iterable of frames and hold one raw frame at a time: APNG compresses each as
+it arrives, GIF keeps each frame's 15-bit colour bins zlib-compressed until
+the global palette (counted over every frame) is known. What they keep is
+about the size of the file they return.
 """
 
 from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Iterable
 from fractions import Fraction
 
 import numpy as np
@@ -31,33 +36,40 @@ def _delay(fps: float) -> tuple[int, int]:
     return frac.numerator, frac.denominator
 
 
-def encode_apng(frames: list[np.ndarray], fps: float = 12.0, loops: int = 0) -> bytes:
+def encode_apng(frames: Iterable[np.ndarray], fps: float = 12.0, loops: int = 0) -> bytes:
     """An animated PNG of equal-sized (h, w, 3|4) uint8 frames, looping ``loops``
     times (0 forever). The first frame is the default image, so viewers without
-    APNG support show it as a still."""
-    first = np.ascontiguousarray(frames[0], dtype=np.uint8)
-    h, w, c = first.shape
-    header = struct.pack(">IIBBBBB", w, h, 8, {3: 2, 4: 6}[c], 0, 0, 0)
+    APNG support show it as a still. ``frames`` may be a generator: each frame
+    is compressed as it arrives and dropped."""
     num, den = _delay(fps)
-    parts = [PNG_MAGIC, _chunk(b"IHDR", header),
-             _chunk(b"acTL", struct.pack(">II", len(frames), loops))]  # fmt: skip
-    seq = 0
+    parts: list[bytes] = []
+    first_shape = None
+    seq = count = 0
     for i, frame in enumerate(frames):
         img = np.ascontiguousarray(frame, dtype=np.uint8)
-        if img.shape != first.shape:
-            raise ValueError(f"frame {i} is {img.shape}, frame 0 is {first.shape}")
+        if first_shape is None:
+            first_shape = img.shape
+        elif img.shape != first_shape:
+            raise ValueError(f"frame {i} is {img.shape}, frame 0 is {first_shape}")
+        h, w = img.shape[:2]
         # dispose_op 0 (none), blend_op 0 (source): every frame replaces the last.
         fctl = struct.pack(">IIIIIHHBB", seq, w, h, 0, 0, num, den, 0, 0)
         parts.append(_chunk(b"fcTL", fctl))
         seq += 1
         data = _zrows(img)
+        del img
         if i == 0:
             parts.append(_chunk(b"IDAT", data))
         else:
             parts.append(_chunk(b"fdAT", struct.pack(">I", seq) + data))
             seq += 1
-    parts.append(_chunk(b"IEND", b""))
-    return b"".join(parts)
+        count += 1
+    if first_shape is None:
+        raise ValueError("no frames")
+    h, w, c = first_shape
+    header = struct.pack(">IIBBBBB", w, h, 8, {3: 2, 4: 6}[c], 0, 0, 0)
+    head = [PNG_MAGIC, _chunk(b"IHDR", header), _chunk(b"acTL", struct.pack(">II", count, loops))]
+    return b"".join([*head, *parts, _chunk(b"IEND", b"")])
 
 
 def png_frames(data: bytes) -> tuple[int, int, int]:
@@ -167,17 +179,54 @@ def _sub_blocks(data: bytes) -> bytes:
     return b"".join(blocks) + b"\0"
 
 
-def encode_gif(frames: list[np.ndarray], fps: float = 12.0, loops: int = 0) -> bytes:
+_BIN_WEIGHTS = np.array([1024, 32, 1])
+
+
+def _bins(frame: np.ndarray) -> np.ndarray:
+    """(h, w) int64 5-bit-per-channel colour bins (r << 10 | g << 5 | b) of a frame."""
+    return ((frame[..., :3].astype(np.int64) >> 3) * _BIN_WEIGHTS).sum(axis=-1)
+
+
+def encode_gif(frames: Iterable[np.ndarray], fps: float = 12.0, loops: int = 0) -> bytes:
     """An animated GIF89a of equal-sized (h, w, 3|4) uint8 frames with one global
-    palette; pixels with alpha below 128 become transparent (index 0)."""
-    h, w = frames[0].shape[:2]
-    transparent = frames[0].shape[2] == 4
+    palette; pixels with alpha below 128 become transparent (index 0).
+
+    ``frames`` may be a generator. The palette needs every frame, so a first
+    pass counts colours into 32768 bins and keeps each frame's bins (uint16)
+    and transparency zlib-compressed; the second quantizes them. The bytes are
+    those of ``palette`` and ``quantize`` over all frames at once."""
+    counts = np.zeros(32768, np.int64)
+    sums = np.zeros((32768, 3), np.float64)
+    kept: list[tuple[bytes, bytes | None]] = []
+    shape = None
+    for i, frame in enumerate(frames):
+        if shape is None:
+            shape = frame.shape
+        elif frame.shape != shape:
+            raise ValueError(f"frame {i} is {frame.shape}, frame 0 is {shape}")
+        bins = _bins(frame)
+        clear = frame[..., 3] < 128 if shape[2] == 4 else None
+        counted = bins if clear is None else bins[~clear]
+        rgb = frame[..., :3] if clear is None else frame[..., :3][~clear]
+        rgb = rgb.reshape(-1, 3).astype(np.int64)
+        counts += np.bincount(counted.ravel(), minlength=32768)
+        for k in range(3):
+            sums[:, k] += np.bincount(counted.ravel(), rgb[:, k], minlength=32768)
+        mask = None if clear is None else zlib.compress(np.packbits(clear).tobytes(), 1)
+        kept.append((zlib.compress(bins.astype(np.uint16).tobytes(), 1), mask))
+        del bins, clear, counted, rgb
+    if shape is None:
+        raise ValueError("no frames")
+    h, w = shape[:2]
+    transparent = shape[2] == 4
     reserved = 1 if transparent else 0
-    opaque = [f if not transparent else f[f[..., 3] >= 128][None] for f in frames]
+    size = 256 - reserved
+    order = np.lexsort((np.arange(32768), -counts))
+    chosen = order[: min(size, int((counts > 0).sum()))]
     pal = np.zeros((256, 3), np.uint8)
-    pal[reserved:], bins = palette([o for o in opaque if o.size], 256 - reserved)
+    pal[reserved : reserved + len(chosen)] = np.round(sums[chosen] / counts[chosen, None])
     lut = nearest_lut(pal[reserved:])
-    lut[bins] = np.arange(len(bins))  # a colour of the palette maps to itself
+    lut[chosen] = np.arange(len(chosen))  # a colour of the palette maps to itself
     delay = max(1, round(100.0 / fps))
     parts = [
         b"GIF89a",
@@ -185,11 +234,14 @@ def encode_gif(frames: list[np.ndarray], fps: float = 12.0, loops: int = 0) -> b
         pal.tobytes(),
         b"\x21\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", loops) + b"\0",
     ]
-    for frame in frames:
-        idx = quantize(frame, lut) + np.uint8(reserved)
-        if transparent:
-            idx[frame[..., 3] < 128] = 0
-        flags = (2 << 2) | (1 if transparent else 0)  # dispose to background
+    flags = (2 << 2) | (1 if transparent else 0)  # dispose to background
+    while kept:
+        packed, mask = kept.pop(0)
+        bins = np.frombuffer(zlib.decompress(packed), np.uint16).reshape(h, w)
+        idx = lut[bins] + np.uint8(reserved)
+        if mask is not None:
+            clear = np.unpackbits(np.frombuffer(zlib.decompress(mask), np.uint8), count=h * w)
+            idx[clear.reshape(h, w).astype(bool)] = 0
         parts.append(b"\x21\xf9\x04" + struct.pack("<BHB", flags, delay, 0) + b"\0")
         parts.append(b"\x2c" + struct.pack("<HHHHB", 0, 0, w, h, 0))
         parts.append(b"\x08" + _sub_blocks(lzw_encode(idx.tobytes(), 8)))

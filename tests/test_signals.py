@@ -1,0 +1,210 @@
+"""SIGINT and SIGTERM in every phase of a bake, with real processes and real signals.
+
+Each test starts `planetbake build` in a child process, waits for observable
+progress (a stage line on stderr, files appearing in the temporary folder, or
+a line the child prints when it reaches the swap or the clean-up), sends the
+signal, and checks the exit status (130), the one line about what is on disk,
+and the folder: the previous bake or the new one, whole, and no hidden
+``.NAME.tmp-*`` / ``.NAME.old-*`` folders.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT, run_cli, tree
+
+SIGNALS = [signal.SIGINT, signal.SIGTERM]
+WAIT = 600.0  # seconds: generous, the machine is shared; every wait ends on progress
+
+# Runs the CLI in the child after wrapping one output function so that the
+# child says when it is at that point and then waits there for the signal.
+# The wrapper is the test's, the bake is the real one.
+CHILD = """
+import sys, time
+import planetbake.output as output
+from planetbake import interrupts
+from planetbake.cli import main
+
+phase, argv = sys.argv[1], sys.argv[2:]
+
+def pause(label):
+    sys.stderr.write(f"AT {label}\\n")
+    sys.stderr.flush()
+    end = time.monotonic() + 60
+    while not interrupts.received() and time.monotonic() < end:
+        time.sleep(0.01)
+
+if phase == "swap":
+    real_rename = output.os.rename
+    def rename(src, dst):
+        if str(dst).endswith("previous"):
+            pause("swap")
+        return real_rename(src, dst)
+    output.os.rename = rename
+elif phase == "cleanup":
+    real_rmtree = output.shutil.rmtree
+    def rmtree(path, *args, **kwargs):
+        if ".old-" in str(path):
+            pause("cleanup")
+        return real_rmtree(path, *args, **kwargs)
+    output.shutil.rmtree = rmtree
+
+main(argv, prog_name="planetbake")
+"""
+
+
+class Child:
+    """A `planetbake build` child process whose stderr is collected line by line."""
+
+    def __init__(self, *args: str, phase: str = "none"):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", CHILD, phase, "build", *args],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+        )  # fmt: skip
+        self.lines: list[str] = []
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stderr is not None
+        for line in self.proc.stderr:
+            self.lines.append(line.rstrip("\n"))
+
+    def wait_for(self, ready: Callable[[], bool], what: str) -> None:
+        end = time.monotonic() + WAIT
+        while not ready():
+            assert self.proc.poll() is None, f"exited before {what}: {self.lines}"
+            assert time.monotonic() < end, f"no {what} within {WAIT} s: {self.lines}"
+            time.sleep(0.005)
+
+    def wait_for_line(self, text: str) -> None:
+        self.wait_for(lambda: any(text in line for line in self.lines), repr(text))
+
+    def send(self, sig: int) -> None:
+        self.proc.send_signal(sig)
+
+    def finish(self) -> tuple[int, list[str]]:
+        code = self.proc.wait(timeout=WAIT)
+        self.reader.join(timeout=WAIT)
+        return code, [line for line in self.lines if not line.startswith(("  ", "AT "))]
+
+
+def _previous(out: Path) -> dict[str, bytes]:
+    result = run_cli("build", "--lod", "2", "-o", str(out), "-q")
+    assert result.exit_code == 0, result.output
+    return tree(out / "default")
+
+
+def _hidden(out: Path) -> list[str]:
+    return sorted(p.name for p in out.iterdir() if p.name.startswith("."))
+
+
+def _staged_files(out: Path) -> bool:
+    return any(out.glob(".default.tmp-*/bake/*"))
+
+
+@pytest.mark.parametrize("sig", SIGNALS, ids=lambda s: s.name)
+def test_signal_during_the_stages_keeps_the_previous_output(tmp_path: Path, sig) -> None:
+    out = tmp_path / "out"
+    before = _previous(out)
+    child = Child("--lod", "5", "-o", str(out))
+    child.wait_for_line("icosphere")  # the first stage is done, the others run
+    child.send(sig)
+    code, lines = child.finish()
+    assert code == 130, lines
+    assert lines == [
+        f"planetbake: interrupted; the previous output in {out / 'default'}/ is intact"
+    ]
+    assert tree(out / "default") == before
+    assert _hidden(out) == []
+
+
+@pytest.mark.parametrize("sig", SIGNALS, ids=lambda s: s.name)
+def test_signal_during_write_keeps_the_previous_output(tmp_path: Path, sig) -> None:
+    out = tmp_path / "out"
+    before = _previous(out)
+    child = Child("--lod", "6", "-o", str(out))
+    child.wait_for(lambda: _staged_files(out), "files in the temporary folder")
+    child.send(sig)
+    code, lines = child.finish()
+    assert code == 130, lines
+    assert lines == [
+        f"planetbake: interrupted; the previous output in {out / 'default'}/ is intact"
+    ]
+    assert tree(out / "default") == before
+    assert _hidden(out) == []
+
+
+def test_signal_during_write_of_a_first_bake_leaves_nothing(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    child = Child("--lod", "6", "-o", str(out))
+    child.wait_for(lambda: out.exists() and _staged_files(out), "files in the temporary folder")
+    child.send(signal.SIGTERM)
+    code, lines = child.finish()
+    assert code == 130, lines
+    assert lines == ["planetbake: interrupted; nothing was written"]
+    assert not out.exists()  # the root made for this bake went with it
+
+
+@pytest.mark.parametrize("phase", ["swap", "cleanup"])
+@pytest.mark.parametrize("sig", SIGNALS, ids=lambda s: s.name)
+def test_signal_during_the_swap_or_clean_up_finishes_it(tmp_path: Path, sig, phase) -> None:
+    out = tmp_path / "out"
+    _previous(out)
+    child = Child("--lod", "3", "--seed", "99", "-o", str(out), phase=phase)
+    child.wait_for_line(f"AT {phase}")
+    child.send(sig)
+    code, lines = child.finish()
+    assert code == 130, lines
+    assert lines == [f"planetbake: interrupted; the new bake is in place in {out / 'default'}/"]
+    manifest = json.loads((out / "default" / "manifest.json").read_text())
+    assert manifest["seed"] == 99 and manifest["lods"][0]["level"] == 3  # the new one, whole
+    check = run_cli("check", str(out / "default"), "-q")
+    assert check.exit_code == 0, check.output
+    assert _hidden(out) == []
+
+
+@pytest.mark.parametrize(
+    "second", SIGNALS, ids=lambda s: f"then-{s.name}"
+)  # fmt: skip
+def test_two_signals_in_quick_succession_leave_no_temporary_folders(tmp_path: Path, second) -> None:
+    out = tmp_path / "out"
+    before = _previous(out)
+    child = Child("--lod", "6", "-o", str(out))
+    child.wait_for(lambda: _staged_files(out), "files in the temporary folder")
+    child.send(signal.SIGINT)
+    child.send(second)
+    time.sleep(0.01)
+    child.send(signal.SIGINT)
+    code, lines = child.finish()
+    assert code == 130, lines
+    assert len(lines) == 1 and lines[0].startswith("planetbake: interrupted; "), lines
+    assert tree(out / "default") == before
+    assert _hidden(out) == []
+
+
+def test_a_killed_bakes_temporary_folder_is_removed_by_the_next_bake(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    _previous(out)
+    child = Child("--lod", "6", "-o", str(out))
+    child.wait_for(lambda: _staged_files(out), "files in the temporary folder")
+    child.send(signal.SIGKILL)  # no handler runs: the folder stays
+    assert child.finish()[0] == -signal.SIGKILL
+    stale = _hidden(out)
+    assert len(stale) == 1 and stale[0].startswith(".default.tmp-")
+    # The next bake of the same output removes it: its owner (the pid in it) is gone.
+    assert run_cli("build", "--lod", "2", "-o", str(out), "-q", "--seed", "5").exit_code == 0
+    assert _hidden(out) == []
+    assert json.loads((out / "default" / "manifest.json").read_text())["seed"] == 5
