@@ -427,3 +427,33 @@ def test_a_turntable_too_big_to_keep_is_refused(tmp_path: Path) -> None:
     result = run_cli("preview", str(folder), "--turntable", "--frames", "720", "--size", "4096")
     _refused(result, "720 frames", "--frames")
     assert not (folder / "preview_turntable.png").exists()
+
+
+@pytest.mark.parametrize("channels", [3, 4])
+def test_turntable_encoders_hold_one_raw_frame_at_a_time(channels: int) -> None:
+    import weakref
+
+    import numpy as np
+
+    from planetbake.preview.anim import encode_apng, encode_gif, gif_frames, png_frames
+
+    rng = np.random.default_rng(5)
+    frames = [rng.integers(0, 256, (24, 40, channels), dtype=np.uint8) for _ in range(6)]
+    most_alive = 0
+
+    def stream():
+        nonlocal most_alive
+        refs = []
+        for f in frames:
+            frame = f.copy()  # a fresh array, as a renderer makes
+            refs.append(weakref.ref(frame))
+            most_alive = max(most_alive, sum(r() is not None for r in refs))
+            yield frame
+            del frame
+
+    for encode, count in ((encode_apng, png_frames), (encode_gif, gif_frames)):
+        most_alive = 0
+        data = encode(stream(), 10.0)
+        assert most_alive <= 2  # the one being encoded and the next one arriving
+        assert data == encode(frames, 10.0)  # the same bytes as from a list
+        assert count(data) == (40, 24, 6)
