@@ -447,8 +447,13 @@ def bench_end_to_end(level: int = E2E_LEVEL) -> dict:
         # memory, written, synced and hashed (commit_folder), nothing made.
         files = render_files(bake(preset), preset)
 
+        def listing(records: dict) -> dict[str, bytes]:
+            # A manifest, as a bake's, so the next run may replace this folder.
+            doc = {"generator": "planetbake bench", "files": [{"path": n} for n in sorted(records)]}
+            return {"manifest.json": json.dumps(doc).encode()}
+
         def write_only() -> dict:
-            commit_folder(files, root / "write-only" / preset.name)
+            commit_folder(files, root / "write-only" / preset.name, listing)
             return {"files": len(files), "bytes": sum(len(d) for d in files.values())}
 
         times, parts = interleaved_best(

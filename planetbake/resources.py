@@ -208,8 +208,10 @@ def check_memory(preset: Preset, *, preview: bool = False) -> None:
     """ResourceError if the estimated peak exceeds what the process may use."""
     stages = estimate_stages(preset, preview=preview)
     need = estimate_peak_bytes(preset, preview=preview)
-    parts = ", ".join(f"{k} {format_bytes(v)}" for k, v in stages.items() if v >= 64 * MiB)
-    what = f"LOD level {preset.planet.lods[0]}" + (f" ({parts})" if len(stages) > 1 else "")
+    parts = [f"{k} {format_bytes(v)}" for k, v in stages.items() if v >= 64 * MiB]
+    what = f"LOD level {preset.planet.lods[0]}" + (
+        f" ({', '.join(parts)})" if len(parts) > 1 else ""
+    )
     advice = "choose a lower --lod"
     if "albedo" in stages and stages["albedo"] > stages["planet"]:
         advice = "choose a smaller albedo.size or a lower --lod"
