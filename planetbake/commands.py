@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from .errors import InputError, PresetError, ResourceError
-from .output import prepare, write_outputs
+from .output import bake_inputs, prepare, write_outputs
 from .pipeline import StageCallback, bake
 from .preset import Preset, builtin_names, builtin_path, load_preset
 from .preset.loader import with_overrides
@@ -25,14 +25,6 @@ def resolve_preset(
     if preset_name:
         return load_preset(builtin_path(preset_name))
     return Preset()
-
-
-def preset_inputs(preset_file: str | None, preset: Preset) -> tuple[Path, ...]:
-    """The files a bake of ``preset`` reads: the preset file and its textures."""
-    paths = [Path(preset_file)] if preset_file else []
-    folder = preset.source_dir or Path.cwd()
-    paths += [folder / decl.texture for decl in preset.materials.values() if decl.texture]
-    return tuple(paths)
 
 
 def bake_command(
@@ -67,7 +59,7 @@ def bake_command(
         if progress is not None:
             progress(name, seconds)
 
-    with prepare(out, preset.name, preset_inputs(preset_file, preset)) as staging:
+    with prepare(out, preset.name, bake_inputs(preset, preset_file)) as staging:
         scene = bake(preset, on_stage)
         result = write_outputs(scene, preset, staging)
     timings["write"] = result.write_seconds
@@ -101,9 +93,11 @@ def _write_bytes(path: Path, data: bytes) -> None:
     try:
         tmp.write_bytes(data)
         os.replace(tmp, path)
-    except OSError as exc:
+    except BaseException as exc:  # an interrupt too: no hidden file stays in a bake folder
         tmp.unlink(missing_ok=True)
-        raise ResourceError(f"{path}: cannot write: {exc.strerror}") from None
+        if isinstance(exc, OSError):
+            raise ResourceError(f"{path}: cannot write: {exc.strerror}") from None
+        raise
 
 
 def parse_size(text: str) -> tuple[int, int]:

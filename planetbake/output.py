@@ -41,10 +41,10 @@ from .writers import write
 
 MANIFEST = "manifest.json"
 # Written into a bake folder after the bake by `build --preview` and `preview`
-# (left out of the manifest), so a folder holding them is still planetbake's.
-PREVIEW_FILES = frozenset(
-    {"preview.png", "preview_lods.png", "preview_turntable.png", "preview_turntable.gif"}
-)
+# (left out of the manifest), so a folder holding them is still planetbake's;
+# with the hidden file each is written through (a killed preview may leave one).
+_PREVIEWS = ("preview.png", "preview_lods.png", "preview_turntable.png", "preview_turntable.gif")
+PREVIEW_FILES = frozenset((*_PREVIEWS, *(f".{name}.tmp" for name in _PREVIEWS)))
 OWNER = ".planetbake-owner"  # the owner marker inside a temporary folder
 STAGED = "bake"  # the new bake inside its temporary folder, renamed into place
 PREVIOUS = "previous"  # the previous bake inside its .old- folder during the swap
@@ -374,6 +374,14 @@ def replace_problem(target: Path, inputs: Iterable[Path] = ()) -> str | None:
     return None
 
 
+def bake_inputs(preset: Preset, preset_file: str | Path | None = None) -> tuple[Path, ...]:
+    """The files a bake of ``preset`` reads: the preset file (when given) and its textures."""
+    paths = [Path(preset_file)] if preset_file else []
+    folder = preset.source_dir or Path.cwd()
+    paths += [folder / decl.texture for decl in preset.materials.values() if decl.texture]
+    return tuple(paths)
+
+
 # --- the temporary folder and the swap --------------------------------------------------
 
 
@@ -581,7 +589,10 @@ def write_outputs(
     import time
 
     del timings
-    staging = out_root if isinstance(out_root, Staging) else prepare(out_root, scene.name)
+    if isinstance(out_root, Staging):
+        staging = out_root
+    else:
+        staging = prepare(out_root, scene.name, bake_inputs(preset))
     made: dict = {}
 
     def finish(records: dict[str, tuple[int, str]]) -> dict[str, bytes]:

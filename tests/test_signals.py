@@ -60,6 +60,14 @@ elif phase == "cleanup":
         return real_rmtree(path, *args, **kwargs)
     output.shutil.rmtree = rmtree
 
+elif phase == "preview":
+    import planetbake.commands as commands
+    real_preview = commands.build_preview_command
+    def build_preview_command(folder):
+        pause("preview")
+        return real_preview(folder)
+    commands.build_preview_command = build_preview_command
+
 main(argv, prog_name="planetbake")
 """
 
@@ -208,3 +216,16 @@ def test_a_killed_bakes_temporary_folder_is_removed_by_the_next_bake(tmp_path: P
     assert run_cli("build", "--lod", "2", "-o", str(out), "-q", "--seed", "5").exit_code == 0
     assert _hidden(out) == []
     assert json.loads((out / "default" / "manifest.json").read_text())["seed"] == 5
+
+
+def test_signal_during_the_preview_after_the_bake_says_the_bake_is_in_place(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    _previous(out)
+    child = Child("--lod", "3", "--seed", "42", "-o", str(out), "--preview", phase="preview")
+    child.wait_for_line("AT preview")
+    child.send(signal.SIGINT)
+    code, lines = child.finish()
+    assert code == 130, lines
+    assert lines == [f"planetbake: interrupted; the new bake is in place in {out / 'default'}/"]
+    assert json.loads((out / "default" / "manifest.json").read_text())["seed"] == 42
+    assert _hidden(out) == [] and _hidden(out / "default") == []
