@@ -59,13 +59,14 @@ def bake_command(
         if progress is not None:
             progress(name, seconds)
 
+    # An interrupt inside the block is reported by what it left on disk (Staging).
     with prepare(out, preset.name, bake_inputs(preset, preset_file)) as staging:
         scene = bake(preset, on_stage)
         result = write_outputs(scene, preset, staging)
-    timings["write"] = result.write_seconds
-    if progress is not None:
-        progress("write", result.write_seconds)
-    return {"folder": str(result.folder), **result.manifest, "timings": _rounded(timings)}
+        timings["write"] = result.write_seconds
+        if progress is not None:
+            progress("write", result.write_seconds)
+        return {"folder": str(result.folder), **result.manifest, "timings": _rounded(timings)}
 
 
 def _rounded(timings: dict[str, float]) -> dict[str, float]:

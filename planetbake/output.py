@@ -416,7 +416,7 @@ class Staging:
 
     def discard(self) -> None:
         """Remove the temporary folder, and the root folders made for it if empty."""
-        with critical():
+        with critical(self.kept()):
             shutil.rmtree(self.tmp, ignore_errors=True)
             for folder in reversed(self.created):
                 try:
@@ -432,14 +432,17 @@ class Staging:
             if not self.committed:
                 self.discard()
             return
-        if not self.committed:
-            self.discard()
-            if isinstance(exc, Interrupted):
-                return
-            if isinstance(exc, KeyboardInterrupt):
-                raise Interrupted(self.kept()) from None
-            if isinstance(exc, OSError):
-                raise unwritable(self.target, exc, self.kept()) from exc
+        if self.committed:
+            if isinstance(exc, KeyboardInterrupt) and not isinstance(exc, Interrupted):
+                raise Interrupted(f"the new bake is in place in {self.target}/") from None
+            return
+        self.discard()
+        if isinstance(exc, Interrupted):
+            return
+        if isinstance(exc, KeyboardInterrupt):
+            raise Interrupted(self.kept()) from None
+        if isinstance(exc, OSError):
+            raise unwritable(self.target, exc, self.kept()) from exc
 
 
 def prepare(out_root: str | Path, name: str, inputs: Iterable[str | Path] = ()) -> Staging:

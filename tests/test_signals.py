@@ -229,3 +229,23 @@ def test_signal_during_the_preview_after_the_bake_says_the_bake_is_in_place(tmp_
     assert lines == [f"planetbake: interrupted; the new bake is in place in {out / 'default'}/"]
     assert json.loads((out / "default" / "manifest.json").read_text())["seed"] == 42
     assert _hidden(out) == [] and _hidden(out / "default") == []
+
+
+def test_critical_defers_a_signal_to_its_end_without_the_cli(monkeypatch) -> None:
+    # The library used from Python (no `interrupts.install`): the block swaps in
+    # the recording handler, finishes, then raises; the caller's handler is back.
+    from planetbake import interrupts
+
+    for name, value in (("installed", False), ("received", None), ("raised", False)):
+        monkeypatch.setattr(interrupts.STATE, name, value)  # as if no CLI command ran here
+    before = signal.getsignal(signal.SIGINT)
+    done = []
+    with pytest.raises(interrupts.Interrupted) as caught:
+        with interrupts.critical("the new bake is in place"):
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.01)  # the handler runs between bytecodes, here
+            done.append(True)
+    assert done == [True]  # the block was not cut short
+    assert caught.value.on_disk == "the new bake is in place"
+    assert signal.getsignal(signal.SIGINT) is before
+    assert not interrupts.received()
