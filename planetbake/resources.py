@@ -35,8 +35,12 @@ BASE_BYTES = 300 * MiB
 # (1.3 M and 5.2 M faces), 110 to 134 bytes per face.
 OCEAN_BYTES_PER_FACE = 140
 # The albedo bake: float64 image, coverage, dilation sums and the PNG rows.
-# Sizes 2048 and 3072 at LOD 4 peaked at 808 and 1518 MiB, 136 bytes per texel
-# over the rest of the bake; the unwrap (xatlas) is per face of the LOD.
+# Over the same bake without it, size 1024 added 343 MiB at LOD 4 and 332 MiB
+# at LOD 6 (5k and 82k faces unwrapped: the face count hardly shows), sizes
+# 2048 and 3072 added 514 and 1224 MiB: 135 bytes per texel beyond 4 M texels,
+# about 200 MiB below that. The per-face term (xatlas's buffers) is a safe-side
+# allowance, not a measured figure.
+ALBEDO_BASE_BYTES = 200 * MiB
 ALBEDO_BYTES_PER_TEXEL = 140
 ALBEDO_BYTES_PER_FACE = 400
 # A preview render after the bake: the GL context (llvmpipe) and the scene's
@@ -78,8 +82,11 @@ def estimate_stages(
         stages["ocean"] = OCEAN_BYTES_PER_FACE * faces(preset.ocean.level)
     if preset.albedo.enabled:
         level = preset.planet.lods[min(preset.albedo.lod, len(preset.planet.lods) - 1)]
+        texels = preset.albedo.size**2
         stages["albedo"] = (
-            ALBEDO_BYTES_PER_TEXEL * preset.albedo.size** 2 + ALBEDO_BYTES_PER_FACE * faces(level)
+            ALBEDO_BASE_BYTES
+            + ALBEDO_BYTES_PER_TEXEL * texels
+            + ALBEDO_BYTES_PER_FACE * faces(level)
         )
     if preview:
         stages["preview"] = preview_memory(finest, preview_pixels)
