@@ -43,15 +43,18 @@ OCEAN_BYTES_PER_FACE = 140
 ALBEDO_BASE_BYTES = 200 * MiB
 ALBEDO_BYTES_PER_TEXEL = 140
 ALBEDO_BYTES_PER_FACE = 400
-# A preview render after the bake: the GL context (llvmpipe) and the scene's
-# vertex buffers, and per pixel the colour, depth and read-back buffers.
-PREVIEW_BASE_BYTES = 160 * MiB
-PREVIEW_BYTES_PER_FACE = 200
+# A preview render after the bake: the GL context (Mesa llvmpipe, its threads)
+# and the scene read back from the files, and per pixel the multisampled
+# colour, depth and read-back buffers. `build --preview` peaked at 1096 MiB at
+# LOD 4 and 1192 MiB at LOD 7 (0.3 M faces), against 294 and 472 MiB without.
+PREVIEW_BASE_BYTES = 800 * MiB
+PREVIEW_BYTES_PER_FACE = 300
 PREVIEW_BYTES_PER_PIXEL = 64
 # Address space beyond resident memory: thread stacks, a malloc arena per
-# writer thread, LLVM's reservations. `--lod 4` peaked at 1.8 GiB of address
-# space for 0.3 GiB resident; what RLIMIT_AS and RLIMIT_DATA limit.
-VIRTUAL_EXTRA_BYTES = 1600 * MiB
+# writer thread, LLVM's and llvmpipe's reservations; what RLIMIT_AS and
+# RLIMIT_DATA limit. `--lod 4` peaked at 1.8 GiB of address space for 0.3 GiB
+# resident, 2.9 GiB for 1.1 GiB with --preview.
+VIRTUAL_EXTRA_BYTES = 2048 * MiB
 UNLIMITED = 1 << 60  # cgroup files say "max" or a page-rounded 2^63
 
 
