@@ -190,8 +190,9 @@ def test_a_read_only_output_is_refused_before_the_bake(tmp_path: Path) -> None:
 
 def _build_process(*args: str, fsize: int | None = None, env: dict | None = None,
                    rlimits: dict[int, int] | None = None):  # fmt: skip
-    """The CLI in a child process, optionally under resource limits (RLIMIT_FSIZE,
-    RLIMIT_AS, ...); returns (returncode, stderr)."""
+    """`planetbake build ARGS` (or `preview ARGS` when the first is "preview") in a
+    child process, optionally under resource limits (RLIMIT_FSIZE, RLIMIT_AS, ...);
+    returns (returncode, stderr)."""
     limits = dict(rlimits or {})
     if fsize is not None:
         limits[resource.RLIMIT_FSIZE] = fsize
@@ -200,8 +201,11 @@ def _build_process(*args: str, fsize: int | None = None, env: dict | None = None
         for which, value in limits.items():
             resource.setrlimit(which, (value, value))
 
+    command = "build"
+    if args and args[0] == "preview":
+        command, args = args[0], args[1:]
     proc = subprocess.run(
-        [sys.executable, "-m", "planetbake", "build", *args],
+        [sys.executable, "-m", "planetbake", command, *args],
         capture_output=True, text=True, cwd=ROOT, preexec_fn=limit, check=False,
         env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
     )  # fmt: skip
@@ -424,8 +428,11 @@ def test_a_turntable_too_big_to_keep_is_refused(tmp_path: Path) -> None:
     # 720 frames of 4096x4096 are within the options' ranges: tens of GB once encoded.
     assert run_cli("build", "--lod", "2", "-o", str(tmp_path), "-q").exit_code == 0
     folder = tmp_path / "default"
-    result = run_cli("preview", str(folder), "--turntable", "--frames", "720", "--size", "4096")
-    _refused(result, "720 frames", "--frames")
+    # Under a limit, so that a machine with that much memory does not render them all.
+    code, err = _build_process("preview", str(folder), "--turntable", "--frames", "720",
+                               "--size", "4096", rlimits={resource.RLIMIT_AS: 8 * GiB})  # fmt: skip
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and "720 frames" in err and "--frames" in err, err
     assert not (folder / "preview_turntable.png").exists()
 
 
