@@ -51,10 +51,18 @@ PREVIEW_BASE_BYTES = 800 * MiB
 PREVIEW_BYTES_PER_FACE = 300
 PREVIEW_BYTES_PER_PIXEL = 64
 # Address space beyond resident memory: thread stacks, a malloc arena per
-# writer thread, LLVM's and llvmpipe's reservations; what RLIMIT_AS and
-# RLIMIT_DATA limit. `--lod 4` peaked at 1.8 GiB of address space for 0.3 GiB
-# resident, 2.9 GiB for 1.1 GiB with --preview.
-VIRTUAL_EXTRA_BYTES = 2048 * MiB
+# thread (numba's pool has one per core), LLVM's and llvmpipe's reservations;
+# what RLIMIT_AS and RLIMIT_DATA limit. On 2 cores `--lod 4` peaked at 1.8 GiB
+# of address space for 0.3 GiB resident, 2.9 GiB for 1.1 GiB with --preview.
+VIRTUAL_EXTRA_BYTES = 1856 * MiB
+VIRTUAL_EXTRA_PER_CPU = 72 * MiB  # an 8 MiB stack and a 64 MiB malloc arena
+
+
+def virtual_extra_bytes() -> int:
+    """Address space a bake reserves beyond its resident memory, in bytes."""
+    return VIRTUAL_EXTRA_BYTES + VIRTUAL_EXTRA_PER_CPU * max(0, (os.cpu_count() or 1) - 2)
+
+
 UNLIMITED = 1 << 60  # cgroup files say "max" or a page-rounded 2^63
 
 
@@ -191,7 +199,7 @@ def limits() -> list[Limit]:
                         ("data-segment limit (ulimit -d)", resource.RLIMIT_DATA)):  # fmt: skip
         soft, _ = resource.getrlimit(which)
         if soft != resource.RLIM_INFINITY:
-            found.append(Limit(f"the process's {name}", soft, VIRTUAL_EXTRA_BYTES))
+            found.append(Limit(f"the process's {name}", soft, virtual_extra_bytes()))
     return found
 
 

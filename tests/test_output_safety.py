@@ -329,9 +329,12 @@ GiB = 1 << 30
 def test_a_bake_over_the_process_limit_is_refused_and_one_under_it_runs(
     tmp_path: Path, which, name
 ) -> None:
-    # Under `ulimit -v 3 GiB` a --lod 9 bake (about 3.2 GiB resident) used to die
-    # with MemoryError (exit 1) half-way; it is refused up front, exit 2.
-    limit = {which: 3 * GiB}
+    # Under `ulimit -v` a --lod 9 bake (about 3.2 GiB resident) used to die with
+    # MemoryError (exit 1) half-way; it is refused up front, exit 2. The limit
+    # leaves a --lod 4 bake (0.3 GiB) about 1 GiB beyond its address-space needs.
+    from planetbake.resources import virtual_extra_bytes
+
+    limit = {which: virtual_extra_bytes() + 1300 * (1 << 20)}
     code, err = _build_process("--lod", "9", "-o", str(tmp_path / "o"), rlimits=limit)
     assert code == 2, err
     assert len(err.splitlines()) == 1 and name in err and "--lod" in err, err
