@@ -110,14 +110,17 @@ def build(
     from .commands import bake_command
     from .interrupts import Interrupted
 
-    report = bake_command(
-        preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
-        allow_external_textures=allow_external_textures,
-        progress=None if quiet or as_json else _progress, preview=with_preview,
-    )  # fmt: skip
+    report = None
     try:
+        report = bake_command(
+            preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
+            allow_external_textures=allow_external_textures,
+            progress=None if quiet or as_json else _progress, preview=with_preview,
+        )  # fmt: skip
         _report_build(report, with_preview, quiet, as_json)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if report is None or isinstance(exc, Interrupted):
+            raise  # bake_command said what is on disk
         raise Interrupted(f"the new bake is in place in {report['folder']}/") from None
 
 

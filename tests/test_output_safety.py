@@ -416,12 +416,12 @@ def test_a_bake_over_the_cgroup_limit_is_refused(tmp_path: Path, monkeypatch) ->
 def test_memory_error_past_the_guard_is_exit_2_and_writes_nothing(
     tmp_path: Path, monkeypatch
 ) -> None:
-    import planetbake.commands as commands
+    import planetbake.pipeline as pipeline
 
     def bake(preset, on_stage):
         raise MemoryError
 
-    monkeypatch.setattr(commands, "bake", bake)
+    monkeypatch.setattr(pipeline, "bake", bake)  # bake_command imports it when called
     result = run_cli("build", "--lod", "2", "-o", str(tmp_path / "o"))
     _refused(result, "out of memory")
     assert not (tmp_path / "o").exists()
