@@ -3,6 +3,17 @@ LOD variant, and the geometry the validators do not look at (finite points,
 indices in range, primvar counts against their interpolation, extents, bound
 materials, PointInstancer arrays, instances on the planet's surface).
 
+What a prim is for comes from its Role in customData (``planetbake:role``, on
+the prim or its nearest ancestor that has one, as writers/usd.py writes it):
+the planet, the ocean, ground, airborne and ring instancers are found by role,
+never by name, so a species named "ringwood" is still checked as ground.
+
+No file reaches pxr before it passed the rules of ``guarded``: a regular file,
+inside the bake folder with every symlink resolved, within the size limit. The
+root layer and every layer it composes (sublayers, references, payloads) are
+checked this way, layer by layer with Sdf, before the stage is composed, so a
+FIFO or a symlink out of the folder is a finding, never a hang or a read.
+
 pxr is imported inside the functions. Elements are prim paths, with the
 variant selection in braces where one was made, for example
 ``/earthlike/planet{lod=LOD2}/Geom/mesh``.
@@ -10,17 +21,26 @@ variant selection in braces where one was made, for example
 
 from __future__ import annotations
 
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
 
+from ..guarded import LIMITS, UnsafeInputError, inside
+from ..scene import Role
 from . import geometry as geo
 from .report import CheckRun
 from .runner import Emit, fmt_point, once, run_check
 
 LOD_SET = "lod"
+ROLE_KEY = "planetbake:role"  # writers/usd.py's customData key
 # Validator error types that fail the check (Info does not).
 FAILING = ("Error", "Warn")
+INSTANCER_ROLES = (Role.GROUND, Role.AIRBORNE, Role.RING)
+# A ground instance may sit this fraction of the planet's radius off the LOD0 surface.
+SURFACE_TOLERANCE = 0.05
+SEA_TOLERANCE = 1e-5  # relative: float32 rounding of the ocean's radius
 
 
 def _selections(stage):
@@ -49,9 +69,60 @@ def _where(path: str, selection: dict[str, str]) -> str:
     return path
 
 
-def _open(path: Path, emit: Emit):
+def guard(path: Path, root: Path, limit: int = LIMITS["usd"]) -> None:
+    """``guarded.read_bytes``' rules without reading: ``path`` resolved lies in
+    ``root``, is a regular file (opened non-blocking, so a FIFO cannot hang) and
+    holds at most ``limit`` bytes. Raises UnsafeInputError."""
+    shown = str(path)
+    if not inside(path, root):
+        raise UnsafeInputError(shown, f"resolves outside the bake folder {str(root)!r}")
+    try:
+        fd = os.open(os.path.realpath(path), os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise UnsafeInputError(shown, "no such file") from None
+    except OSError as exc:
+        raise UnsafeInputError(shown, f"cannot be read: {exc.strerror}") from None
+    try:
+        info = os.fstat(fd)
+    finally:
+        os.close(fd)
+    if not stat.S_ISREG(info.st_mode):
+        raise UnsafeInputError(shown, "is not a regular file (a folder, device, FIFO or socket)")
+    if info.st_size > limit:
+        raise UnsafeInputError(shown, f"is {info.st_size:,} bytes, over the {limit:,} limit")
+
+
+def guard_layers(path: Path, root: Path) -> None:
+    """Guard ``path`` and, opening each layer alone with Sdf (which composes
+    nothing), every layer it reaches through sublayers, references and payloads.
+    Layers inside a .usdz package are guarded by the package itself."""
+    from pxr import Sdf
+
+    todo, seen = [path], set()
+    while todo:
+        here = todo.pop()
+        if here in seen:
+            continue
+        seen.add(here)
+        guard(here, root)
+        layer = Sdf.Layer.FindOrOpen(str(here))
+        if layer is None:
+            return  # not USD: Usd.Stage.Open reports it
+        for dep in layer.GetCompositionAssetDependencies():
+            resolved = Sdf.ComputeAssetPathRelativeToLayer(layer, dep)
+            if not resolved or "[" in resolved:  # package-relative: inside a guarded .usdz
+                continue
+            todo.append(Path(resolved))
+
+
+def _open(path: Path, emit: Emit, root: Path | None = None):
     from pxr import Tf, Usd
 
+    try:
+        guard_layers(path, path.parent if root is None else root)
+    except UnsafeInputError as exc:
+        emit("", f"not opened: {exc}")
+        return None
     try:
         stage = Usd.Stage.Open(str(path))
     except Tf.ErrorException as exc:
@@ -141,7 +212,6 @@ def _check_mesh(mesh, element: str, emit: Emit) -> None:
 
 def _check_instancer(inst, element: str, emit: Emit) -> np.ndarray | None:
     """Array consistency of a PointInstancer; its positions (k, 3) in world space."""
-    from pxr import Usd, UsdGeom
 
     targets = inst.GetPrototypesRel().GetTargets()
     stage = inst.GetPrim().GetStage()
@@ -163,48 +233,94 @@ def _check_instancer(inst, element: str, emit: Emit) -> np.ndarray | None:
         if len(positions):
             emit(element + ".positions", "holds NaN or infinity; expected finite numbers")
         return None
-    xf = UsdGeom.XformCache(Usd.TimeCode.Default()).GetLocalToWorldTransform(inst.GetPrim())
+    return _world_points(inst.GetPrim(), positions)
+
+
+def role_of(prim) -> str | None:
+    """The Role recorded on ``prim`` or its nearest ancestor (None when none has one)."""
+    while prim and not prim.IsPseudoRoot():
+        role = prim.GetCustomDataByKey(ROLE_KEY)
+        if role is not None:
+            return str(role)
+        prim = prim.GetParent()
+    return None
+
+
+def _world_points(prim, points: np.ndarray) -> np.ndarray:
+    from pxr import Usd, UsdGeom
+
+    xf = UsdGeom.XformCache(Usd.TimeCode.Default()).GetLocalToWorldTransform(prim)
     m = np.array(xf, dtype=np.float64).T  # Gf matrices are row-vector
-    return positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+    return points.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
 
 
 def check_geometry(stage, emit: Emit) -> None:
-    """Meshes and PointInstancers on every LOD variant; instances on the planet's LOD0."""
-    from pxr import Usd, UsdGeom
+    """Meshes and PointInstancers on every LOD variant, each with a known Role;
+    instances against the planet's LOD0 (by role): ground ones on its surface and
+    not under the ocean, airborne and ring ones outside it."""
+    from pxr import UsdGeom
 
     emit = once(emit)  # prims outside the variant sets repeat for every selection
     planet = None
-    placed: dict[str, np.ndarray] = {}
+    sea: float | None = None
+    placed: dict[str, tuple[str, np.ndarray]] = {}
+    known = {str(r) for r in Role}
     for selection in _selections(stage):
         for prim in stage.Traverse():
             element = _where(str(prim.GetPath()), selection)
             if prim.IsA(UsdGeom.Mesh):
                 mesh = UsdGeom.Mesh(prim)
                 _check_mesh(mesh, element, emit)
+                role = role_of(prim)
+                if role not in known:
+                    emit(element, f"has role {role!r} (customData {ROLE_KEY} on it or an "
+                         f"ancestor); expected one of {sorted(known)}")  # fmt: skip
                 lod0 = all(v == "LOD0" for v in selection.values())
-                if planet is None and lod0 and "/planet" in str(prim.GetPath()).lower():
-                    xf = UsdGeom.XformCache(Usd.TimeCode.Default()).GetLocalToWorldTransform(prim)
-                    m = np.array(xf, dtype=np.float64).T
-                    pts = _array(mesh.GetPointsAttr().Get()).astype(np.float64)
+                pts = _array(mesh.GetPointsAttr().Get())
+                if role == Role.PLANET and planet is None and lod0 and len(pts):
                     idx = _array(mesh.GetFaceVertexIndicesAttr().Get()).reshape(-1, 3)
-                    planet = (pts @ m[:3, :3].T + m[:3, 3])[idx]
+                    planet = _world_points(prim, pts)[idx]
+                elif role == Role.OCEAN and sea is None and len(pts):
+                    sea = float(np.median(geo.radii(_world_points(prim, pts))))
             elif prim.IsA(UsdGeom.PointInstancer):
+                role = role_of(prim)
+                if role not in INSTANCER_ROLES:
+                    emit(element, f"has role {role!r} (customData {ROLE_KEY}); expected one "
+                         f"of {[str(r) for r in INSTANCER_ROLES]}")  # fmt: skip
+                    continue
                 world = _check_instancer(UsdGeom.PointInstancer(prim), element, emit)
-                if world is not None and not any(w in element.lower() for w in ("cloud", "ring")):
-                    placed.setdefault(element, world)
+                if world is not None:
+                    placed.setdefault(element, (role, world))
     if planet is None or not placed:
         return
     verts, faces = geo.weld(planet.astype(np.float32))
     scale = float(np.nanmax(geo.radii(verts)))
-    for element, world in placed.items():
+    for element, (role, world) in placed.items():
         surface = geo.surface_radius(verts, faces, world)
-        above = geo.radii(world) - surface
-        bad = np.flatnonzero(np.isfinite(above) & (np.abs(above) > 0.05 * scale))
+        r = geo.radii(world)
+        if role != Role.GROUND:
+            bad = np.flatnonzero(np.isfinite(surface) & (r <= surface))
+            if len(bad):
+                i = bad[0]
+                emit(element + ".positions", f"{len(bad)} of {len(world)} {role} instances are "
+                     f"inside the planet, first instance {i} at radius {r[i]:.6g} under the "
+                     f"surface at {surface[i]:.6g}; expected above the ground")  # fmt: skip
+            continue
+        above = r - surface
+        bad = np.flatnonzero(np.isfinite(above) & (np.abs(above) > SURFACE_TOLERANCE * scale))
         if len(bad):
             i = bad[0]
             emit(element + ".positions", f"{len(bad)} of {len(world)} instances are off the "
                  f"planet's surface, first instance {i} {above[i]:+.4g} from it; expected on "
                  "the LOD0 surface")  # fmt: skip
+        if sea is not None:
+            wet = np.flatnonzero(np.isfinite(surface) & (surface < sea * (1 - SEA_TOLERANCE)))
+            if len(wet):
+                i = wet[0]
+                emit(element + ".positions", f"{len(wet)} of {len(world)} instances stand "
+                     f"under the sea, first instance {i} where the ground is at "
+                     f"{surface[i]:.6g}; expected ground above the ocean's radius "
+                     f"{sea:.6g}")  # fmt: skip
 
 
 def check_usd(folder: Path, rel: str) -> list[CheckRun]:
@@ -212,7 +328,7 @@ def check_usd(folder: Path, rel: str) -> list[CheckRun]:
     holder: dict = {}
 
     def opening(emit: Emit) -> None:
-        holder["stage"] = _open(folder / rel, emit)
+        holder["stage"] = _open(folder / rel, emit, folder)
 
     runs = [run_check("usd.open", rel, opening)]
     stage = holder.get("stage")

@@ -19,9 +19,11 @@ pxr is imported inside the functions: importing this module must stay cheap.
 
 from __future__ import annotations
 
+import importlib
 import json
 import struct
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +35,9 @@ from ..scene import Instancer, MeshNode, Scene
 from . import register
 
 LOD_SET = "lod"
+# customData key of every node's and instancer's Role (customData["planetbake"]["role"]):
+# what a prim is for, read by check and engines' import scripts instead of its name.
+ROLE_KEY = "planetbake:role"
 SURFACE = "PreviewSurface"
 READER = "DisplayColorReader"
 TEXTURE = "DiffuseTexture"
@@ -48,6 +53,19 @@ _INPUTS = {
 }
 # Material fields without a UsdPreviewSurface input, kept in the prim's customData.
 _CUSTOM = ("ambient", "shininess")
+
+
+# pxr's lazy module loader is not thread-safe: two threads importing it at once
+# (output.py writes usdc and usdz on threads of their own) can leave pxr.Usd
+# without Stage. Every entry point imports the modules it uses under one lock first.
+_PXR_LOCK = threading.Lock()
+_PXR_MODULES = ("Tf", "Gf", "Vt", "Sdf", "Kind", "Usd", "UsdGeom", "UsdShade", "UsdUtils")
+
+
+def _import_pxr() -> None:
+    with _PXR_LOCK:
+        for name in _PXR_MODULES:
+            importlib.import_module(f"pxr.{name}")
 
 
 def _identifier(name: str) -> str:
@@ -330,7 +348,7 @@ def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) 
 
 
 def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) -> None:
-    """/<node>: kind component, Materials scope referencing ``materials_file``,
+    """/<node>: kind component, its Role in customData, Materials scope referencing ``materials_file``,
     Geom/mesh, and for a LOD chain a 'lod' variant set with one mesh per level."""
     from pxr import Kind, Sdf, Usd, UsdGeom, Vt
 
@@ -339,6 +357,7 @@ def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) 
     prim = root.GetPrim()
     _stage_metadata(stage, prim.GetName())
     Usd.ModelAPI(prim).SetKind(Kind.Tokens.component)
+    prim.SetCustomDataByKey(ROLE_KEY, str(node.role))
     if node.levels:
         levels = Vt.IntArray.FromNumpy(np.array(node.levels, dtype=np.int32))
         prim.SetCustomDataByKey("planetbake:levels", levels)
@@ -400,6 +419,7 @@ def _point_instancer(root, inst: Instancer, paths: dict[str, str]) -> None:
 
     prim = Sdf.PrimSpec(root, _identifier(inst.name), Sdf.SpecifierDef, "PointInstancer")
     prim.kind = Kind.Tokens.group
+    prim.customData = {"planetbake": {"role": str(inst.role)}}  # ROLE_KEY, as an Sdf dict
     protos = Sdf.PrimSpec(prim, "Prototypes", Sdf.SpecifierDef, "Scope")
     targets = []
     for proto in inst.prototypes:
@@ -425,6 +445,7 @@ def _point_instancer(root, inst: Instancer, paths: dict[str, str]) -> None:
 
 def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, str]:
     """Write every layer of ``scene`` below ``folder``; returns ``layer_paths``."""
+    _import_pxr()
     paths = layer_paths(scene, stem, ext)
     (folder / "assets").mkdir(parents=True, exist_ok=True)
     for m in scene.materials.values():
@@ -458,6 +479,7 @@ def to_usdc(scene: Scene, stem: str) -> dict[str, bytes]:
 
 def to_usdz(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.usdz``: the .usdc layers in one package, the main layer first."""
+    _import_pxr()
     from pxr import Sdf, UsdUtils
 
     with tempfile.TemporaryDirectory(prefix="planetbake-usdz-") as tmp:
