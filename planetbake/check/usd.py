@@ -72,10 +72,11 @@ def _where(path: str, selection: dict[str, str]) -> str:
 def guard(path: Path, root: Path, limit: int = LIMITS["usd"]) -> None:
     """``guarded.read_bytes``' rules without reading: ``path`` resolved lies in
     ``root``, is a regular file (opened non-blocking, so a FIFO cannot hang) and
-    holds at most ``limit`` bytes. Raises UnsafeInputError."""
-    shown = str(path)
+    holds at most ``limit`` bytes. Raises UnsafeInputError naming ``path``
+    relative to ``root``."""
+    shown = os.path.relpath(path, root)
     if not inside(path, root):
-        raise UnsafeInputError(shown, f"resolves outside the bake folder {str(root)!r}")
+        raise UnsafeInputError(shown, f"resolves outside the bake folder")
     try:
         fd = os.open(os.path.realpath(path), os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
