@@ -150,7 +150,9 @@ def expected(scene: Scene) -> ReadBack:
         for k, proto in enumerate(inst.prototypes):
             sel = inst.proto_indices == k
             instances[(inst.name, proto.name)] = (
-                inst.positions[sel], inst.rotations[sel], inst.scales[sel]
+                inst.positions[sel],
+                inst.rotations[sel],
+                inst.scales[sel],
             )
     return ReadBack(meshes, instances)
 

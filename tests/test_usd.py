@@ -7,24 +7,29 @@ import io
 import os
 import subprocess
 import sys
+import threading
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+# usd-core is a hard dependency (requirements/runtime.lock): no skip when it is missing.
+from pxr import Sdf, Usd, UsdGeom, UsdShade, UsdValidation
+
+from planetbake.check.usd import check_usd, guard, role_of
 from planetbake.geometry.icosphere import counts
 from planetbake.geometry.mesh import make_mesh
+from planetbake.guarded import UnsafeInputError
 from planetbake.materials import Material, roughness
 from planetbake.pipeline import bake
 from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
-from planetbake.scene import MeshNode, Scene
+from planetbake.scene import MeshNode, Role, Scene
 from planetbake.writers import write
+from tests.helpers import cube_scene
 from tests.test_gltf import accessor, read_glb
-
-pytest.importorskip("pxr")  # usd-core
-from pxr import Sdf, Usd, UsdGeom, UsdShade, UsdValidation  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESETS = ["default", *builtin_names()]
@@ -390,3 +395,180 @@ def test_importing_the_writers_does_not_import_pxr() -> None:
     code = "import sys, planetbake.writers as w; assert 'usdz' in w.WRITERS; print('pxr' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "False"
+
+
+def test_st_is_glTF_uv_with_t_flipped(tmp_path: Path) -> None:
+    scene = cube_scene()
+    mesh = scene.nodes[0].mesh
+    stage = Usd.Stage.Open(str(save(write("usda", scene, "box"), tmp_path)))
+    geom = UsdGeom.Mesh(stage.GetPrimAtPath("/box/cube/Geom/mesh"))
+    st = UsdGeom.PrimvarsAPI(geom).GetPrimvar("st")
+    assert st.GetTypeName() == Sdf.ValueTypeNames.TexCoord2fArray
+    assert st.GetInterpolation() == "vertex"  # an indexed mesh: one st per point
+    values = as_np(st.Get())
+    assert np.array_equal(values[:, 0], mesh.uvs[:, 0])
+    assert np.array_equal(values[:, 1], np.float32(1.0) - mesh.uvs[:, 1])
+    # The cube's first side has v = 1 (the image's bottom) at its first corner: t = 0.
+    assert mesh.uvs[0, 1] == 1.0 and values[0, 1] == 0.0
+
+
+# --- roles ----------------------------------------------------------------------
+
+
+def test_every_node_and_instancer_records_its_role(written, scenes) -> None:
+    scene = scenes["earthlike"]
+    stage = Usd.Stage.Open(str(written["earthlike"]))
+    root = stage.GetDefaultPrim()
+    for node in scene.nodes:
+        assert root.GetChild(node.name).GetCustomDataByKey("planetbake:role") == node.role
+    assert {n.role for n in scene.nodes} == {Role.PLANET, Role.OCEAN}
+    roles = {}
+    for inst in scene.instancers:
+        prim = root.GetChild(inst.name)
+        assert prim.GetCustomDataByKey("planetbake") == {"role": str(inst.role)}
+        roles[inst.name] = role_of(prim)
+        for target in UsdGeom.PointInstancer(prim).GetPrototypesRel().GetTargets():
+            mesh = stage.GetPrimAtPath(target).GetPrimAtPath("Geom/mesh")
+            assert role_of(mesh) == Role.PROTOTYPE  # from the prototype's asset layer
+    assert roles == {"vegetation": "ground", "rocks": "ground", "clouds": "airborne"}
+    # Each asset layer says it on its own, for a studio referencing just one.
+    asset = Sdf.Layer.FindOrOpen(str(written["earthlike"].parent / "assets/planet_planet.usdc"))
+    assert asset.GetPrimAtPath("/planet").customData["planetbake"]["role"] == "planet"
+
+
+def _checked(scene: Scene, tmp_path: Path) -> list[str]:
+    """usd.geometry findings on the main layer of ``scene`` written as usdc."""
+    save(write("usdc", scene, "planet"), tmp_path)
+    runs = {r.check: r for r in check_usd(tmp_path, "planet.usdc")}
+    assert runs["usd.open"].findings == ()
+    return [f"{f.element}: {f.message}" for f in runs["usd.geometry"].findings]
+
+
+def _moved(inst, index: int, factor: float):
+    positions = np.array(inst.positions)
+    positions[index] *= factor
+    return replace(inst, positions=positions)
+
+
+def test_instancers_are_checked_by_role_not_by_name(scenes, tmp_path: Path) -> None:
+    scene = scenes["earthlike"]
+    by_name = {i.name: i for i in scene.instancers}
+    # Ground rocks named like a ring, one of them lifted off the ground; clouds
+    # named like rocks, one of them sunk into the planet.
+    ring = replace(_moved(by_name["rocks"], 3, 1.2), name="ring")
+    rocks = replace(_moved(by_name["clouds"], 5, 0.5), name="rocks")
+    renamed = replace(scene, instancers=(by_name["vegetation"], ring, rocks))
+    found = _checked(renamed, tmp_path)
+    n_ring, n_rocks = ring.count, rocks.count
+    assert len(found) == 2, found
+    assert found[0].startswith(f"/earthlike/ring.positions: 1 of {n_ring} instances are off the "
+                               "planet's surface, first instance 3 +")  # fmt: skip
+    assert found[1].startswith(f"/earthlike/rocks.positions: 1 of {n_rocks} airborne instances "
+                               "are inside the planet, first instance 5 at radius")  # fmt: skip
+
+
+def test_ring_instances_inside_the_planet_are_found(scenes, tmp_path: Path) -> None:
+    scene = scenes["earthlike"]
+    clouds = next(i for i in scene.instancers if i.role == Role.AIRBORNE)
+    ring = replace(_moved(clouds, 0, 0.1), name="belt", role=Role.RING)
+    found = _checked(replace(scene, instancers=(ring,)), tmp_path)
+    assert len(found) == 1 and found[0].startswith(
+        f"/earthlike/belt.positions: 1 of {ring.count} ring instances are inside the planet"
+    )
+
+
+def test_ground_instances_under_the_ocean_are_found(scenes, tmp_path: Path) -> None:
+    scene = scenes["earthlike"]
+    rocks = next(i for i in scene.instancers if i.name == "rocks")
+    planet = scene.node("planet").mesh.triangles().astype(np.float64)
+    radii = np.linalg.norm(planet.mean(axis=1), axis=1)
+    deep = planet[np.argmin(radii)].mean(axis=0)  # the deepest sea floor
+    positions = np.array(rocks.positions)
+    positions[2] = deep
+    found = _checked(replace(scene, instancers=(replace(rocks, positions=positions),)), tmp_path)
+    assert len(found) == 1 and found[0].startswith(
+        f"/earthlike/rocks.positions: 1 of {rocks.count} instances stand under the sea, "
+        "first instance 2 where the ground is at"
+    )
+
+
+def test_a_prim_without_a_role_is_a_finding(scenes, tmp_path: Path) -> None:
+    scene = scenes["earthlike"]
+    save(write("usdc", scene, "planet"), tmp_path)
+    layer = Sdf.Layer.FindOrOpen(str(tmp_path / "planet.usdc"))
+    layer.GetPrimAtPath("/earthlike/clouds").customData = {}
+    layer.Save()
+    findings = [f.message for r in check_usd(tmp_path, "planet.usdc") for f in r.findings]
+    assert findings == [
+        "has role None (customData planetbake:role); expected one of ['ground', 'airborne', 'ring']"
+    ]
+
+
+# --- guarded opening ------------------------------------------------------------
+
+
+def _open_findings(folder: Path, rel: str) -> list[str]:
+    runs = check_usd(folder, rel)
+    assert [r.check for r in runs] == ["usd.open"]  # nothing else ran on an unopened stage
+    return [f.message for f in runs[0].findings]
+
+
+def test_a_fifo_layer_is_a_finding_not_a_hang(tmp_path: Path) -> None:
+    save(write("usdc", cube_scene(), "box"), tmp_path)
+    fifo = tmp_path / "assets" / "box_cube.usdc"
+    fifo.unlink()
+    os.mkfifo(fifo)
+
+    def rescue() -> None:
+        # Should the guard fail, pxr blocks reading the FIFO; a writer that opens
+        # and closes it ends that wait, so the test fails instead of hanging.
+        if not done.wait(120):
+            with open(fifo, "wb"):
+                pass
+
+    done = threading.Event()
+    threading.Thread(target=rescue, daemon=True).start()
+    try:
+        found = _open_findings(tmp_path, "box.usdc")
+    finally:
+        done.set()
+    assert found == ["not opened: assets/box_cube.usdc: is not a regular file (a folder, "
+                     "device, FIFO or socket)"]  # fmt: skip
+
+
+def test_a_symlink_out_of_the_folder_is_a_finding(tmp_path: Path) -> None:
+    outside = tmp_path / "elsewhere"
+    save(write("usdc", cube_scene(), "box"), outside)
+    bake_dir = tmp_path / "bake"
+    save(write("usdc", cube_scene(), "box"), bake_dir)
+    materials = bake_dir / "assets" / "box_materials.usdc"
+    materials.unlink()
+    materials.symlink_to(outside / "assets" / "box_materials.usdc")
+    assert _open_findings(bake_dir, "box.usdc") == [
+        "not opened: assets/box_materials.usdc: resolves outside the bake folder"
+    ]
+    # The root layer itself, linked from outside.
+    (bake_dir / "link.usdc").symlink_to(outside / "box.usdc")
+    assert _open_findings(bake_dir, "link.usdc") == [
+        "not opened: link.usdc: resolves outside the bake folder"
+    ]
+
+
+def test_guard_refuses_large_files_folders_and_missing_ones(tmp_path: Path) -> None:
+    path = tmp_path / "a.usda"
+    path.write_bytes(b"#usda 1.0\n" + b" " * 100)
+    guard(path, tmp_path, limit=200)
+    with pytest.raises(UnsafeInputError, match=r"a.usda: is 110 bytes, over the 100 limit"):
+        guard(path, tmp_path, limit=100)
+    (tmp_path / "dir.usda").mkdir()
+    with pytest.raises(UnsafeInputError, match="not a regular file"):
+        guard(tmp_path / "dir.usda", tmp_path)
+    with pytest.raises(UnsafeInputError, match="no such file"):
+        guard(tmp_path / "gone.usda", tmp_path)
+
+
+def test_usdz_layers_inside_the_package_open(tmp_path: Path) -> None:
+    save(write("usdz", cube_scene(), "box"), tmp_path)
+    runs = check_usd(tmp_path, "box.usdz")
+    assert [r.check for r in runs] == ["usd.open", "usd.validators", "usd.geometry"]
+    assert [f for r in runs for f in r.findings] == []

@@ -76,7 +76,7 @@ def guard(path: Path, root: Path, limit: int = LIMITS["usd"]) -> None:
     relative to ``root``."""
     shown = os.path.relpath(path, root)
     if not inside(path, root):
-        raise UnsafeInputError(shown, f"resolves outside the bake folder")
+        raise UnsafeInputError(shown, "resolves outside the bake folder")
     try:
         fd = os.open(os.path.realpath(path), os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
