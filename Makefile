@@ -9,7 +9,7 @@ PIP    := $(PY) -m pip --disable-pip-version-check -q
 OUT    ?= out
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test lint format bench examples presets clean
+.PHONY: help demo test lint format bench mutate examples presets clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
@@ -60,6 +60,9 @@ format: $(VENV)/.dev ## reformat the code with ruff
 
 bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
+
+mutate: $(VENV)/.dev $(VENV)/.gl node_modules/.installed ## plant tools/mutations.toml's bugs one at a time; report caught/survived (slow, not in CI)
+	$(PY) tools/mutate.py $(MUTATE_ARGS)
 
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
 	$(PY) tools/render_examples.py examples --size 320
