@@ -213,7 +213,7 @@ def read_gltf(path: Path) -> ReadBack:
             return a if idx is None else a[idx.reshape(-1)]
 
         return ReadMesh(at(arrays["positions"]), at(arrays["normals"]), at(arrays["colors"]),
-                        at(uvs))  # type: ignore[arg-type]  # fmt: skip
+                        at(uvs))  # fmt: skip
 
     for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
         node = doc["nodes"][root]

@@ -199,9 +199,9 @@ def _check_mesh(mesh, element: str, emit: Emit) -> None:
                  f"'{primvar.GetInterpolation()}'; expected {want}")  # fmt: skip
     extent = _array(mesh.GetExtentAttr().Get())
     if points.size and np.isfinite(points).all():
-        want = np.array([points.min(axis=0), points.max(axis=0)])
-        if extent.shape != (2, 3) or not np.array_equal(extent, want):
-            emit(element + ".extent", f"is {extent.tolist()}, the points give {want.tolist()}")
+        bounds = np.array([points.min(axis=0), points.max(axis=0)])
+        if extent.shape != (2, 3) or not np.array_equal(extent, bounds):
+            emit(element + ".extent", f"is {extent.tolist()}, the points give {bounds.tolist()}")
     binding = UsdShade.MaterialBindingAPI(mesh.GetPrim())
     if mesh.GetPrim().HasRelationship("material:binding"):
         material, _ = binding.ComputeBoundMaterial()
