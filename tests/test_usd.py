@@ -572,3 +572,13 @@ def test_usdz_layers_inside_the_package_open(tmp_path: Path) -> None:
     runs = check_usd(tmp_path, "box.usdz")
     assert [r.check for r in runs] == ["usd.open", "usd.validators", "usd.geometry"]
     assert [f for r in runs for f in r.findings] == []
+
+
+def test_asset_layers_carry_levels_and_screen_coverage_in_lod_order(written, scenes) -> None:
+    planet = scenes["earthlike"].node("planet")
+    assert len(planet.coverage) == len(planet.chain) > 1
+    layer = Sdf.Layer.FindOrOpen(str(written["earthlike"].parent / "assets/planet_planet.usdc"))
+    data = layer.GetPrimAtPath("/planet").customData["planetbake"]
+    assert list(data["levels"]) == list(planet.levels)
+    assert list(data["screenCoverage"]) == list(planet.coverage)
+    assert list(data["screenCoverage"]) == sorted(data["screenCoverage"], reverse=True)
