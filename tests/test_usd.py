@@ -22,7 +22,7 @@ from planetbake.check.usd import check_usd, guard, role_of
 from planetbake.geometry.icosphere import counts
 from planetbake.geometry.mesh import make_mesh
 from planetbake.guarded import UnsafeInputError
-from planetbake.materials import Material, roughness
+from planetbake.materials import Material, Texture, roughness
 from planetbake.pipeline import bake
 from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
@@ -582,3 +582,23 @@ def test_asset_layers_carry_levels_and_screen_coverage_in_lod_order(written, sce
     assert list(data["levels"]) == list(planet.levels)
     assert list(data["screenCoverage"]) == list(planet.coverage)
     assert list(data["screenCoverage"]) == sorted(data["screenCoverage"], reverse=True)
+
+
+def test_a_texture_linked_from_outside_is_a_finding_and_the_stage_still_checks(
+    tmp_path: Path,
+) -> None:
+    scene = cube_scene()
+    ground = replace(scene.materials["ground"], texture=Texture("t.png", b"\x89PNG", "image/png"))
+    scene = replace(scene, materials={**scene.materials, "ground": ground})
+    save(write("usdc", scene, "box"), tmp_path / "bake")
+    outside = tmp_path / "t.png"
+    outside.write_bytes(b"\x89PNG")
+    texture = tmp_path / "bake" / "assets" / "textures" / "t.png"
+    texture.unlink()
+    texture.symlink_to(outside)
+    runs = {r.check: r for r in check_usd(tmp_path / "bake", "box.usdc")}
+    assert [f.message for f in runs["usd.open"].findings] == [
+        "assets/textures/t.png (named by assets/box_materials.usdc): resolves outside the bake "
+        "folder"
+    ]
+    assert set(runs) == {"usd.open", "usd.validators", "usd.geometry"}

@@ -12,7 +12,8 @@ No file reaches pxr before it passed the rules of ``guarded``: a regular file,
 inside the bake folder with every symlink resolved, within the size limit. The
 root layer and every layer it composes (sublayers, references, payloads) are
 checked this way, layer by layer with Sdf, before the stage is composed, so a
-FIFO or a symlink out of the folder is a finding, never a hang or a read.
+FIFO or a symlink out of the folder is a finding, never a hang or a read;
+textures the layers name are held to the same rules.
 
 pxr is imported inside the functions. Elements are prim paths, with the
 variant selection in braces where one was made, for example
@@ -35,6 +36,7 @@ from .runner import Emit, fmt_point, once, run_check
 
 LOD_SET = "lod"
 ROLE_KEY = "planetbake:role"  # writers/usd.py's customData key
+USD_LAYERS = (".usd", ".usda", ".usdc", ".usdz")
 # Validator error types that fail the check (Info does not).
 FAILING = ("Error", "Warn")
 INSTANCER_ROLES = (Role.GROUND, Role.AIRBORNE, Role.RING)
@@ -93,34 +95,51 @@ def guard(path: Path, root: Path, limit: int = LIMITS["usd"]) -> None:
         raise UnsafeInputError(shown, f"is {info.st_size:,} bytes, over the {limit:,} limit")
 
 
-def guard_layers(path: Path, root: Path) -> None:
+def guard_layers(path: Path, root: Path) -> list[str]:
     """Guard ``path`` and, opening each layer alone with Sdf (which composes
     nothing), every layer it reaches through sublayers, references and payloads.
-    Layers inside a .usdz package are guarded by the package itself."""
-    from pxr import Sdf
+    Raises UnsafeInputError for the first layer that fails. Other asset paths
+    (textures) are guarded too, under the texture limit; pxr does not read them
+    while composing, so their problems come back as messages, the stage still
+    opens. Files inside a .usdz package are guarded by the package itself."""
+    from pxr import Sdf, Tf, UsdUtils
 
-    todo, seen = [path], set()
+    todo, seen, problems = [path], set(), []
     while todo:
         here = todo.pop()
         if here in seen:
             continue
         seen.add(here)
         guard(here, root)
-        layer = Sdf.Layer.FindOrOpen(str(here))
-        if layer is None:
-            return  # not USD: Usd.Stage.Open reports it
-        for dep in layer.GetCompositionAssetDependencies():
+        try:
+            layer = Sdf.Layer.FindOrOpen(str(here))
+            if layer is None:
+                continue  # not USD: Usd.Stage.Open reports it
+            sublayers, references, payloads = UsdUtils.ExtractExternalReferences(str(here))
+        except Tf.ErrorException:
+            continue  # a corrupt layer: Usd.Stage.Open reports it
+        for dep in (*sublayers, *references, *payloads):
             resolved = Sdf.ComputeAssetPathRelativeToLayer(layer, dep)
             if not resolved or "[" in resolved:  # package-relative: inside a guarded .usdz
                 continue
-            todo.append(Path(resolved))
+            if Path(resolved).suffix.lower() in USD_LAYERS:
+                todo.append(Path(resolved))
+                continue
+            try:
+                guard(Path(resolved), root, LIMITS["texture"])
+            except UnsafeInputError as exc:
+                problems.append(
+                    f"{exc.path} (named by {os.path.relpath(here, root)}): {exc.reason}"
+                )
+    return problems
 
 
 def _open(path: Path, emit: Emit, root: Path | None = None):
     from pxr import Tf, Usd
 
     try:
-        guard_layers(path, path.parent if root is None else root)
+        for problem in guard_layers(path, path.parent if root is None else root):
+            emit("", problem)
     except UnsafeInputError as exc:
         emit("", f"not opened: {exc}")
         return None
