@@ -23,7 +23,7 @@ from planetbake.output import write_outputs
 from planetbake.pipeline import bake
 from planetbake.preset import builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
-from planetbake.scene import MeshNode, Scene, make_instancer
+from planetbake.scene import MeshNode, Role, Scene, make_instancer
 from planetbake.terrain.height import sea_altitude
 from tests.conftest import run_cli
 from tests.test_gltf import read_glb
@@ -54,7 +54,7 @@ def instanced_scene(preset_name: str = "earthlike", lod: int = 4) -> tuple[Scene
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     clouds = make_instancer("clouds", (MeshNode("cloud_0", cloud(rng=1), "cloud"),),
                             np.zeros(12), d * CLOUD_RADIUS, up_quaternions(d),
-                            np.full((12, 3), 0.08))  # fmt: skip
+                            np.full((12, 3), 0.08), Role.AIRBORNE)  # fmt: skip
     materials = {**scene.materials, "rock": Material("rock", diffuse=(0.3, 0.28, 0.25)),
                  "cloud": Material("cloud", diffuse=(1.0, 1.0, 1.0), opacity=0.85)}  # fmt: skip
     return replace(scene, instancers=(rocks, clouds), materials=materials), preset
