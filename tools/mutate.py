@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -201,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
         for m in mutations:
             print(f"{applies(m, args.root):<9} {m.id:<34} {m.file}  [{', '.join(m.tests)}]")
         return 0
+    # A SIGTERM unwinds like Ctrl-C: the copy is removed and no mutated file is left.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     with tempfile.TemporaryDirectory(prefix="planetbake-mutate-") as tmp:
         copy = Path(tmp) / "repo"
         copy_repo(args.root, copy)
