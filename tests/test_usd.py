@@ -602,3 +602,23 @@ def test_a_texture_linked_from_outside_is_a_finding_and_the_stage_still_checks(
         "folder"
     ]
     assert set(runs) == {"usd.open", "usd.validators", "usd.geometry"}
+
+
+THREADED = """
+from concurrent.futures import ThreadPoolExecutor
+from planetbake.writers import write
+from tests.helpers import planet_scene
+scene = planet_scene()
+with ThreadPoolExecutor(3) as pool:
+    jobs = [pool.submit(write, fmt, scene, "tiny") for fmt in ("usdc", "usdz", "usda")]
+    print(sorted(len(j.result()) for j in jobs))
+"""
+
+
+def test_usd_writers_on_threads_from_a_cold_pxr() -> None:
+    # output.py writes the formats on threads; pxr's first import on several threads
+    # at once left pxr.Usd without Stage (3 of 3 runs before the import lock).
+    proc = subprocess.run([sys.executable, "-c", THREADED], capture_output=True, text=True,
+                          cwd=ROOT)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "[1, 6, 6]"  # usdz, then 6 layers each of usdc and usda
