@@ -61,7 +61,7 @@ format: $(VENV)/.dev ## reformat the code with ruff
 bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
 
-mutate: $(VENV)/.dev $(VENV)/.gl node_modules/.installed ## plant tools/mutations.toml's bugs one at a time; report caught/survived (slow, not in CI)
+mutate: $(VENV)/.dev node_modules/.installed ## plant tools/mutations.toml's bugs one at a time; report caught/survived (slow, not in CI)
 	$(PY) tools/mutate.py $(MUTATE_ARGS)
 
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
