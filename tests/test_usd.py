@@ -581,7 +581,12 @@ def test_asset_layers_carry_levels_and_screen_coverage_in_lod_order(written, sce
     data = layer.GetPrimAtPath("/planet").customData["planetbake"]
     assert list(data["levels"]) == list(planet.levels)
     assert list(data["screenCoverage"]) == list(planet.coverage)
-    assert list(data["screenCoverage"]) == sorted(data["screenCoverage"], reverse=True)
+    # MSFT_screencoverage's meaning, in USD too: LOD0 while the planet covers more
+    # than half the screen, the threshold halving per level, the last level always.
+    levels = planet.levels
+    want = [0.5 ** (levels[0] - n + 1) for n in levels[:-1]] + [0.0]
+    assert list(data["screenCoverage"]) == pytest.approx(want, abs=1e-6)
+    assert data["screenCoverage"][0] == pytest.approx(0.5)
 
 
 def test_a_texture_linked_from_outside_is_a_finding_and_the_stage_still_checks(
