@@ -520,11 +520,16 @@ def test_a_fifo_layer_is_a_finding_not_a_hang(tmp_path: Path) -> None:
     os.mkfifo(fifo)
 
     def rescue() -> None:
-        # Should the guard fail, pxr blocks reading the FIFO; a writer that opens
-        # and closes it ends that wait, so the test fails instead of hanging.
-        if not done.wait(120):
-            with open(fifo, "wb"):
+        # Should the guard fail, pxr blocks opening the FIFO (again on each retry); a
+        # writer that opens and closes it ends each wait, so the test fails, not hangs.
+        if done.wait(60):
+            return
+        while not done.is_set():
+            try:
+                os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+            except OSError:  # no reader waiting at this moment
                 pass
+            done.wait(0.2)
 
     done = threading.Event()
     threading.Thread(target=rescue, daemon=True).start()
