@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 # usd-core is a hard dependency (requirements/runtime.lock): no skip when it is missing.
-from pxr import Sdf, Usd, UsdGeom, UsdShade, UsdValidation
+from pxr import Sdf, Usd, UsdGeom, UsdShade, UsdValidation, Vt
 
 from planetbake.check.usd import check_usd, guard, role_of
 from planetbake.geometry.icosphere import counts
@@ -632,3 +632,17 @@ def test_usd_writers_on_threads_from_a_cold_pxr() -> None:
                           cwd=ROOT)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip() == "[1, 6, 6]"  # usdz, then 6 layers each of usdc and usda
+
+
+def test_an_extent_that_does_not_bound_the_points_is_a_finding(tmp_path: Path) -> None:
+    save(write("usdc", cube_scene(), "box"), tmp_path)
+    layer = Sdf.Layer.FindOrOpen(str(tmp_path / "assets" / "box_cube.usdc"))
+    extent = layer.GetAttributeAtPath("/cube/Geom/mesh.extent")
+    assert np.array_equal(np.array(extent.default), [[-0.5] * 3, [0.5] * 3])
+    extent.default = Vt.Vec3fArray([(-0.5, -0.5, -0.5), (0.5, 0.4, 0.5)])
+    layer.Save()
+    runs = {r.check: r for r in check_usd(tmp_path, "assets/box_cube.usdc")}
+    assert [f"{f.element}: {f.message}" for f in runs["usd.geometry"].findings] == [
+        "/cube/Geom/mesh.extent: is [[-0.5, -0.5, -0.5], [0.5, 0.4000000059604645, 0.5]], the "
+        "points give [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]]"
+    ]
