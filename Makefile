@@ -9,7 +9,7 @@ PIP    := $(PY) -m pip --disable-pip-version-check -q
 OUT    ?= out
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test lint format bench mutate examples presets clean
+.PHONY: help demo test lint format bench mutate examples golden presets clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-9s %s\n", $$1, $$2}'
@@ -18,6 +18,15 @@ $(VENV)/.runtime: pyproject.toml requirements/runtime.lock
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install -r requirements/runtime.lock
 	$(PIP) install --no-deps -e .
+	@touch $@
+
+# numba's kernel cache, filled once by small in-memory bakes (planetbake/_warm.py), so the
+# first bake after `make demo` or `make test` loads its kernels instead of compiling them
+# (about 20 s on 2 cores). Again whenever a kernel's source changes (numba keys on it).
+KERNEL_SOURCES := $(wildcard planetbake/_jit.py planetbake/_warm.py planetbake/*/_kernels.py planetbake/geometry/icosphere.py)
+
+$(VENV)/.kernels: $(VENV)/.runtime $(KERNEL_SOURCES)
+	$(PY) -m planetbake._warm
 	@touch $@
 
 $(VENV)/.dev: $(VENV)/.runtime requirements/dev.lock
@@ -38,6 +47,19 @@ $(VENV)/.gl: $(VENV)/.runtime tools/gl_probe.py
 		$(GL_PROBE); }
 	@touch $@
 
+# planetbake view's tests: a virtual X display (Xvfb), Mesa's GLX for the window's
+# OpenGL and the X libraries glfw loads; installed only when Xvfb is missing.
+XVFB_PACKAGES := xvfb libglx-mesa0 libx11-6 libx11-xcb1 libxrandr2 libxinerama1 libxcursor1 libxi6
+XVFB_PROBE    := command -v Xvfb >/dev/null && /sbin/ldconfig -p | grep -q libGLX_mesa.so.0
+
+$(VENV)/.xvfb: $(VENV)/.gl
+	@{ $(XVFB_PROBE); } || { \
+		echo "no Xvfb or GLX: apt-get install $(XVFB_PACKAGES)"; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive \
+			apt-get install -y -qq --no-install-recommends $(XVFB_PACKAGES) >/dev/null && \
+		$(XVFB_PROBE); }
+	@touch $@
+
 # Headless Chromium loads a catalogue's index.html in the tests (tests/test_catalogue_gallery.py);
 # Debian's package, installed only when missing.
 $(VENV)/.chromium: $(VENV)/.runtime
@@ -51,10 +73,10 @@ node_modules/.installed: package.json package-lock.json
 	npm ci --no-audit --no-fund --silent
 	@touch $@
 
-demo: $(VENV)/.runtime ## set up .venv and bake the embedded default preset into ./out
+demo: $(VENV)/.kernels ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev $(VENV)/.gl $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Chromium if missing), run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl $(VENV)/.xvfb $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Xvfb, Chromium if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
 	$(PY) -m pytest
@@ -67,7 +89,7 @@ format: $(VENV)/.dev ## reformat the code with ruff
 	$(VENV)/bin/ruff format planetbake tests benchmarks examples
 	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples
 
-bench: $(VENV)/.dev ## benchmarks beside the peer libraries; JSON into benchmarks/results/
+bench: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.xvfb ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
 
 mutate: $(VENV)/.dev node_modules/.installed ## plant tools/mutations.toml's bugs one at a time; report caught/survived (slow, not in CI)
@@ -76,7 +98,10 @@ mutate: $(VENV)/.dev node_modules/.installed ## plant tools/mutations.toml's bug
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
 	$(PY) tools/render_examples.py examples --size 320
 
-presets: $(VENV)/.runtime ## bake every built-in preset into ./out
+golden: $(VENV)/.dev $(VENV)/.gl ## re-render tests/golden/*.png (the preview tests only compare); look before committing
+	$(PY) tools/golden.py
+
+presets: $(VENV)/.kernels ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
 		$(VENV)/bin/planetbake build --preset $$p -o $(OUT) --quiet || exit 1; echo "baked $(OUT)/$$p"; done
 

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import click
@@ -52,7 +54,43 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _OneLineUsageError(click.ClickException):
+    """A click usage error shown as planetbake shows every error: one line on stderr."""
+
+    def __init__(self, exc: click.ClickException) -> None:
+        super().__init__(exc.format_message())
+        self.exit_code = exc.exit_code
+        ctx = getattr(exc, "ctx", None)
+        self.hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+
+    def show(self, file: Any = None) -> None:
+        text = " ".join(self.message.split())  # a value with newlines stays on one line
+        if len(text) > 200:
+            text = text[:197] + "..."
+        click.echo(f"planetbake: error: {text}{self.hint}", err=True)
+
+
+class _Group(click.Group):
+    """The command group; click's own usage errors (any command) become one line, exit 2."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> click.Context:
+        try:
+            return super().make_context(*args, **kwargs)
+        except click.exceptions.NoArgsIsHelpError:
+            raise  # bare `planetbake`: the help text is the answer
+        except click.ClickException as exc:
+            raise _OneLineUsageError(exc) from None
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except (_OneLineUsageError, click.exceptions.NoArgsIsHelpError):
+            raise
+        except click.ClickException as exc:
+            raise _OneLineUsageError(exc) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="planetbake")
 def main() -> None:
     """Bake stylized procedural planets into game-ready glTF.
@@ -90,6 +128,8 @@ def build(
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
 
+    if preset_name == "default" and not preset_file:
+        preset_name = None  # the embedded default, as `planetbake presets` lists it
     report = bake_command(
         preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
         allow_external_textures=allow_external_textures,
@@ -143,6 +183,17 @@ def schema() -> None:
 # --- preview and check --------------------------------------------------------------
 
 
+class FiniteRange(click.FloatRange):
+    """click.FloatRange that also refuses NaN (which compares false with both bounds,
+    so FloatRange lets it through) and infinities."""
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Any:
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number.", param, ctx)
+        return number
+
+
 @main.command()
 @click.argument("path", type=click.Path())
 @click.option(
@@ -164,26 +215,26 @@ def schema() -> None:
 )
 @click.option(
     "--yaw",
-    type=float,
+    type=FiniteRange(-360.0, 360.0),
     default=30.0,
     show_default=True,
     help="Camera degrees around +Y (0 looks from +Z).",
 )
 @click.option(
     "--pitch",
-    type=click.FloatRange(-89.0, 89.0),
+    type=FiniteRange(-89.0, 89.0),
     default=20.0,
     show_default=True,
     help="Camera degrees above the equator.",
 )
 @click.option(
     "--distance",
-    type=click.FloatRange(0, min_open=True),
-    help="Camera distance from the centre [default: frame the scene].",
+    type=FiniteRange(0, 1e9, min_open=True),
+    help="Camera distance from the centre, in scene units [default: frame the scene].",
 )
 @click.option(
     "--fov",
-    type=click.FloatRange(5.0, 120.0),
+    type=FiniteRange(5.0, 120.0),
     default=30.0,
     show_default=True,
     help="Vertical field of view in degrees.",
@@ -208,7 +259,7 @@ def schema() -> None:
 )
 @click.option(
     "--fps",
-    type=click.FloatRange(1.0, 100.0),
+    type=FiniteRange(1.0, 100.0),
     default=12.0,
     show_default=True,
     help="Frames per second of --turntable.",
@@ -289,6 +340,68 @@ def check(folder, junit_file, as_json, quiet) -> None:
             else "\n".join(f"FAIL {f.line()}" for f in report.findings)
         )
     sys.exit(0 if report.ok else 1)
+
+
+# --- live: view and watch (planetbake/live/) ---------------------------------------
+
+
+@main.command()
+@click.argument("path", type=click.Path())
+@click.option("-o", "--out", "out_root", metavar="DIR",
+              help="Where a preset's bakes go [default: a temporary folder].")  # fmt: skip
+@click.option("--lod", type=click.IntRange(0, 14), help="A preset's most detailed level.")
+@click.option("--size", default="1024x768", show_default=True, metavar="W[xH]",
+              help="Window size in pixels.")  # fmt: skip
+@click.option("--pin", type=click.IntRange(0, 14), help="Pin this LOD [default: switch].")
+@click.option("--script", "script_file", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Run the steps in FILE (camera, keys, frames, shots) and close.")  # fmt: skip
+@click.option("--max-fps", type=click.FloatRange(0), default=60.0, show_default=True,
+              help="Most frames a second (0: unlimited).")  # fmt: skip
+@click.option("--shots", default=".", show_default=True, metavar="DIR",
+              help="Folder for screenshots (key S).")  # fmt: skip
+@debug_option
+@handle_errors
+def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
+    """Open a window on PATH: a preset file (rebaked on every save), a bake folder or a .glb.
+
+    Mouse: left drag orbits, right drag pans, the wheel zooms. Keys: O ocean, C clouds,
+    R ring, V vegetation, K rocks, X colliders, W wireframe, L pin the next LOD,
+    A let it switch, S screenshot, F1 overlay, Home reset the camera, Esc quit.
+    Needs a display and OpenGL 3.3; without them it says so and exits with status 2.
+    """
+    from .commands import parse_size
+    from .live.script import load_script
+    from .live.window import ViewOptions
+    from .live.window import view as open_view
+
+    width, height = parse_size(size)
+    steps = load_script(script_file) if script_file else None
+    options = ViewOptions(width=width, height=height, pinned=pin, lod=lod, max_fps=max_fps,
+                          shots=Path(shots))  # fmt: skip
+    open_view(path, options, out_root=out_root, script=steps, say=click.echo)
+
+
+@main.command()
+@click.argument("preset_file", type=click.Path(dir_okay=False))
+@click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
+@click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
+@click.option("--format", "formats", multiple=True,
+              type=click.Choice(["glb", "gltf", "usdc", "usda", "usdz"]),
+              help="Output format (repeatable) [default: glb].")  # fmt: skip
+@click.option("--no-preview", is_flag=True, help="Do not render preview.png.")
+@click.option("--max-bakes", type=click.IntRange(1), metavar="N",
+              help="Stop after N bakes [default: run until interrupted].")  # fmt: skip
+@debug_option
+@handle_errors
+def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
+    """Bake PRESET_FILE into OUT/<name>/ now and on every save of it or its textures,
+    with preview.png; one line per bake. A bad save prints its error and keeps going."""
+    from .live.rebake import watch_preset
+
+    failures = watch_preset(Path(preset_file), Path(out), click.echo, lod=lod,
+                            formats=formats or ("glb",), preview=not no_preview,
+                            max_bakes=max_bakes)  # fmt: skip
+    sys.exit(2 if max_bakes is not None and failures == max_bakes else 0)
 
 
 # --- catalogue (planetbake/catalogue/) ------------------------------------------------
