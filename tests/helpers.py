@@ -193,7 +193,9 @@ def save(files: dict[str, bytes], folder: Path) -> Path:
 
 def read_gltf(path: Path) -> ReadBack:
     """A .glb or .gltf read with planetbake.readers.gltf."""
-    from planetbake.readers.gltf import instances, load, lod_ids, primitive_arrays, read_accessor
+    from planetbake.gltf.reader import load, read_accessor
+    from planetbake.gltf.walk import instances, primitive_arrays
+    from planetbake.readers.gltf import lod_ids
 
     gf = load(path)
     doc = gf.doc
