@@ -40,17 +40,26 @@ def bake_command(
     formats: tuple[str, ...] = (),
     allow_external_textures: bool = False,
     progress: StageCallback | None = None,
+    preview: bool = False,
 ) -> dict:
-    """Load, override, bake and write; returns the JSON summary."""
-    from .output import check_output_root, write_outputs
+    """Load, override, bake and write; returns the JSON summary (the manifest,
+    the folder and the stage timings in seconds).
+
+    The memory guard and the output checks (may ``out/<name>`` be replaced, can
+    ``out`` be written: the temporary folder is made first) run before the
+    bake's work. ``preview``: the caller renders preview.png afterwards (the
+    memory guard counts it).
+    """
+    from .output import bake_inputs, prepare, write_outputs
     from .pipeline import bake
     from .preset.loader import with_overrides
+    from .resources import check_memory
 
     preset = resolve_preset(
         preset_file, preset_name, allow_external_textures=allow_external_textures
     )
     preset = with_overrides(preset, seed=seed, lod=lod, formats=formats or None)
-    root = check_output_root(out)
+    check_memory(preset, preview=preview)
     timings: dict[str, float] = {}
 
     def on_stage(name: str, seconds: float) -> None:
@@ -58,11 +67,18 @@ def bake_command(
         if progress is not None:
             progress(name, seconds)
 
-    scene = bake(preset, on_stage)
-    result = write_outputs(scene, preset, root, timings)
-    if progress is not None:
-        progress("write", result.manifest["timings"]["write"])
-    return {"folder": str(result.folder), **result.manifest}
+    # An interrupt inside the block is reported by what it left on disk (Staging).
+    with prepare(out, preset.name, bake_inputs(preset, preset_file)) as staging:
+        scene = bake(preset, on_stage)
+        result = write_outputs(scene, preset, staging)
+        timings["write"] = result.write_seconds
+        if progress is not None:
+            progress("write", result.write_seconds)
+        return {"folder": str(result.folder), **result.manifest, "timings": _rounded(timings)}
+
+
+def _rounded(timings: dict[str, float]) -> dict[str, float]:
+    return {k: round(v, 4) for k, v in timings.items()}
 
 
 def list_presets() -> list[dict]:
@@ -85,9 +101,11 @@ def _write_bytes(path: Path, data: bytes) -> None:
     try:
         tmp.write_bytes(data)
         os.replace(tmp, path)
-    except OSError as exc:
+    except BaseException as exc:  # an interrupt too: no hidden file stays in a bake folder
         tmp.unlink(missing_ok=True)
-        raise ResourceError(f"{path}: cannot write: {exc.strerror}") from None
+        if isinstance(exc, OSError):
+            raise ResourceError(f"{path}: cannot write: {exc.strerror}") from None
+        raise
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -131,6 +149,7 @@ def preview_command(
 ) -> str:
     """Render the files at ``path`` and write the image; returns where it went."""
     from .preview import PreviewOptions, parse_color, preview_bytes, scene_file
+    from .resources import check_need, preview_memory
 
     if lods and turntable:
         raise InputError("--lods and --turntable: choose one")
@@ -142,6 +161,13 @@ def preview_command(
         light=parse_vector(light, "--light") if light else None,
         background=parse_color(background), frames=frames, fps=fps,
     )  # fmt: skip
+    # Turntable frames are encoded as they are rendered; the encoded frames stay.
+    kept = frames if turntable else 1
+    check_need(
+        preview_memory(0, width * height, kept),
+        f"a {width}x{height} preview" + (f" of {frames} frames" if turntable else ""),
+        "choose a smaller --size" + (" or fewer --frames" if turntable else ""),
+    )
     out = Path(out_file) if out_file else Path(path if Path(path).is_dir() else source.parent)
     if not out_file:
         out = out / PREVIEW_NAMES[mode]

@@ -51,14 +51,14 @@ def tree_hashes(folder: Path) -> dict[str, str]:
 
 
 def bake_hashes(root: Path, summary: dict) -> dict[str, dict]:
-    """sha256 of every bake file by job key, and the manifest less its stage timings
-    (the one part of a bake that is wall-clock time, different on every run)."""
+    """sha256 of every bake file by job key, and the manifest (which holds no
+    timings: it is the same bytes on every run)."""
     out = {}
     for r in summary["results"]:
         folder = root / r["folder"] / r["name"]
         files = {k: v for k, v in tree_hashes(folder).items() if k != "manifest.json"}
         manifest = json.loads((folder / "manifest.json").read_text())
-        manifest.pop("timings")
+        assert "timings" not in manifest
         out[r["key"]] = {"files": files, "manifest": manifest}
     return out
 
