@@ -17,7 +17,7 @@ One step a line; '#' starts a comment. Angles in degrees, distances in scene uni
     shot FILE [overlay]   save the picture (as a still renders it; with the overlay on top)
     stats                 print the frame's LOD, coverage, faces and instances
     replace FILE OLD NEW  replace text OLD by NEW in FILE and save it (an edit; quotes as in sh)
-    reload N              wait up to N frames for the next bake; fail if none comes
+    reload N              wait up to N frames for the bake of the last `replace` (or of the next save); fail if none comes
     quit                  close the window (also at the end of the script)
 """
 

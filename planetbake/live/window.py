@@ -610,6 +610,8 @@ class Viewer:
                 self.glfw.poll_events()
                 took = self.poll_reload()
                 self.draw()
+                if took and self.edit_at is not None and self.saved_at < self.edit_at:
+                    continue  # a bake of a save before the script's own edit: not the one awaited
                 if took:
                     # From the script's own save when it made one, else from the watcher's.
                     since = self.saved_at if self.edit_at is None else self.edit_at
