@@ -77,17 +77,17 @@ demo: $(VENV)/.kernels ## set up .venv and bake the embedded default preset into
 	$(VENV)/bin/planetbake build -o $(OUT)
 
 test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl $(VENV)/.xvfb $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Xvfb, Chromium if missing), run lint and the whole suite
-	$(VENV)/bin/ruff check planetbake tests benchmarks examples
-	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
+	$(VENV)/bin/ruff check planetbake tests benchmarks examples tools
+	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples tools
 	$(PY) -m pytest
 
 lint: $(VENV)/.dev ## ruff check and format check
-	$(VENV)/bin/ruff check planetbake tests benchmarks examples
-	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples
+	$(VENV)/bin/ruff check planetbake tests benchmarks examples tools
+	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples tools
 
 format: $(VENV)/.dev ## reformat the code with ruff
-	$(VENV)/bin/ruff format planetbake tests benchmarks examples
-	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples
+	$(VENV)/bin/ruff format planetbake tests benchmarks examples tools
+	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples tools
 
 bench: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.xvfb ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
@@ -98,8 +98,9 @@ mutate: $(VENV)/.dev node_modules/.installed ## plant tools/mutations.toml's bug
 examples: $(VENV)/.gl ## render a preview of every built-in preset into examples/ (for README)
 	$(PY) tools/render_examples.py examples --size 320
 
-golden: $(VENV)/.dev $(VENV)/.gl ## re-render tests/golden/*.png (the preview tests only compare); look before committing
+golden: $(VENV)/.dev $(VENV)/.gl ## re-render tests/golden/*.png and re-hash every built-in bake (tests/golden/bakes.json); the tests only compare
 	$(PY) tools/golden.py
+	$(PY) tools/golden_hashes.py
 
 presets: $(VENV)/.kernels ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
