@@ -148,7 +148,7 @@ def preview_command(
     fps: float = 12.0,
 ) -> str:
     """Render the files at ``path`` and write the image; returns where it went."""
-    from .preview import PreviewOptions, parse_color, preview_bytes, scene_file
+    from .preview import PreviewOptions, parse_background, preview_bytes, scene_file
     from .resources import check_need, preview_memory
 
     if lods and turntable:
@@ -159,7 +159,7 @@ def preview_command(
     options = PreviewOptions(
         width=width, height=height, yaw=yaw, pitch=pitch, distance=distance, fov=fov,
         light=parse_vector(light, "--light") if light else None,
-        background=parse_color(background), frames=frames, fps=fps,
+        background=parse_background(background), frames=frames, fps=fps,
     )  # fmt: skip
     # Turntable frames are encoded as they are rendered; the encoded frames stay.
     kept = frames if turntable else 1

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .color import srgb_to_linear
 from .errors import PresetError
 from .guarded import LIMITS, UnsafeInputError, clip, read_bytes
 from .images import PNG_MAGIC, decode_image
-from .preset.colors import srgb_to_linear
 from .preset.model import BUILTIN_MATERIALS, PhongMaterial, Preset, instance_chain
 
 F0_DIELECTRIC = 0.04

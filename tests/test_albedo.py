@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from planetbake.color import linear_to_srgb8
 from planetbake.geometry.icosphere import icosphere
-from planetbake.texturing.albedo import bake_albedo, dilate, linear_to_srgb8, rasterize
+from planetbake.texturing.albedo import bake_albedo, dilate, rasterize
 
 SIZE = 256
 

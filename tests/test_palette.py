@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planetbake.preset.colors import parse_color, srgb_to_linear
+from planetbake.color import parse_color, srgb_to_linear
 from planetbake.preset.model import Band, Palette
 from planetbake.terrain.palette import band_edges, color_by_altitude, lookup, palette_colors
 
@@ -320,3 +320,34 @@ def test_each_preset_band_gets_its_own_weight_share():
     assert np.allclose(out, want[band]) and np.all(np.diff(band) >= 0)
     share = np.bincount(band, minlength=len(weights)) / n
     np.testing.assert_allclose(share, np.array(weights) / sum(weights), atol=2.0 / n)
+
+
+def test_srgb_directions_invert_each_other():
+    # The one transfer function, both directions: encode(decode(s)) is s on the whole
+    # [0, 1] range, including both sides of the linear toe.
+    from planetbake.color import linear_to_srgb, linear_to_srgb8
+
+    s = np.linspace(0.0, 1.0, 1001)
+    np.testing.assert_allclose(linear_to_srgb(srgb_to_linear(s)), s, atol=1e-12)
+    levels = np.arange(256) / 255.0
+    assert (linear_to_srgb8(srgb_to_linear(levels)) == np.arange(256)).all()
+
+
+@pytest.mark.parametrize(
+    "value, want",
+    [
+        ("#ff000080", (1.0, 0.0, 0.0, 128 / 255)),
+        ("#f00", (1.0, 0.0, 0.0, 1.0)),
+        ("transparent", (0.0, 0.0, 0.0, 0.0)),
+        ([0.5, 0.25, 1.0, 0.5], (0.5, 0.25, 1.0, 0.5)),
+    ],
+)
+def test_parse_color_with_alpha(value, want):
+    assert parse_color(value, alpha=True) == pytest.approx(want)
+
+
+@pytest.mark.parametrize("value", ["#ff000080", "transparent", [0.5, 0.25, 1.0, 0.5]])
+def test_parse_color_without_alpha_rejects_alpha_forms(value):
+    # Presets have no alpha: the forms only the --background option takes stay errors.
+    with pytest.raises(ValueError):
+        parse_color(value)

@@ -22,6 +22,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from ..color import parse_color
 from ..layers import LAYERS
 from ..layers import builtin as _builtin_layers  # noqa: F401  (registers the layer kinds)
 from ..layers.clouds import CloudLayer
@@ -31,7 +32,6 @@ from ..layers.schema import Bool, Choice, Float, Int, MaterialName
 from ..layers.schema import Frozen as _Frozen
 from ..layers.vegetation import TreeLayer
 from ..noise.fractal import FRACTALS
-from .colors import parse_color
 
 Color = Annotated[
     tuple[float, float, float],

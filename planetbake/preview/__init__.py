@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..color import parse_color, srgb_to_linear
 from ..errors import InputError
 from ..gltf.reader import GltfError, GltfFile, load, readable
 from ..gltf.walk import Draw, draws, lod_count
@@ -27,7 +28,7 @@ from .anim import encode_apng, encode_gif
 from .camera import bounding_sphere, make_view
 from .context import INSTALL_HINT, GLUnavailableError
 from .font import GLYPH_H, draw_text, text_mask
-from .render import FrameStyle, Renderer, srgb_decode
+from .render import FrameStyle, Renderer
 
 SCENE_FILES = ("planet.glb", "planet.gltf")
 
@@ -74,23 +75,23 @@ class PreviewOptions:
                 )
 
     def style(self) -> FrameStyle:
-        lin = srgb_decode(self.background[:3])
+        lin = srgb_to_linear(np.clip(self.background[:3], 0.0, 1.0))
         bg = (*(float(c) for c in lin), float(self.background[3]))
         return FrameStyle(self.width, self.height, bg, self.fill, self.samples)  # type: ignore[arg-type]
 
 
-def parse_color(text: str) -> tuple[float, float, float, float]:
-    """'#rrggbb', '#rgb', '#rrggbbaa' or 'transparent' as sRGB + alpha in [0, 1]."""
+def parse_background(text: str) -> tuple[float, float, float, float]:
+    """--background: '#rrggbb', '#rgb', '#rrggbbaa' or 'transparent' (any case, '#'
+    optional, surrounding blanks ignored) as sRGB + alpha in [0, 1]."""
     t = text.strip().lower()
-    if t == "transparent":
-        return (0.0, 0.0, 0.0, 0.0)
-    h = t.removeprefix("#")
-    if len(h) == 3:
-        h = "".join(c * 2 for c in h)
-    if len(h) not in (6, 8) or any(c not in "0123456789abcdef" for c in h):
-        raise InputError(f"--background: {text!r} is not #rrggbb, #rgb, #rrggbbaa or transparent")
-    values = [int(h[i : i + 2], 16) / 255.0 for i in range(0, len(h), 2)]
-    return (values[0], values[1], values[2], values[3] if len(values) == 4 else 1.0)
+    if t != "transparent" and not t.startswith("#"):
+        t = "#" + t
+    try:
+        return parse_color(t, alpha=True)  # type: ignore[return-value]
+    except ValueError:
+        raise InputError(
+            f"--background: {text!r} is not #rrggbb, #rgb, #rrggbbaa or transparent"
+        ) from None
 
 
 def _shown(path: Path) -> str:
@@ -262,7 +263,7 @@ __all__ = [
     "PreviewOptions",
     "Renderer",
     "load_scene",
-    "parse_color",
+    "parse_background",
     "preview_bytes",
     "render_lod_sheet",
     "render_still",

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..color import linear_to_srgb
 from ..gltf.transforms import transform_points
 from ..gltf.walk import Draw
 from .camera import View
@@ -99,18 +100,6 @@ class FrameStyle:
     samples: int = 4
 
 
-def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """sRGB transfer function of linear values in [0, 1] (float64)."""
-    c = np.clip(linear, 0.0, 1.0).astype(np.float64)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
-
-
-def srgb_decode(srgb) -> np.ndarray:
-    """Linear values of sRGB values in [0, 1]."""
-    c = np.clip(np.asarray(srgb, dtype=np.float64), 0.0, 1.0)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
 def to_uint8(rgba: np.ndarray, transparent: bool) -> np.ndarray:
     """(h, w, 4) uint8 sRGB with straight alpha of a linear, premultiplied-by-blending
     float image (rows top to bottom)."""
@@ -119,7 +108,7 @@ def to_uint8(rgba: np.ndarray, transparent: bool) -> np.ndarray:
         rgb = np.where(alpha > 0, rgb / np.maximum(alpha, 1e-6), 0.0)
     else:
         alpha = np.ones_like(alpha)
-    out = np.concatenate([srgb_encode(rgb), alpha], axis=-1)
+    out = np.concatenate([linear_to_srgb(rgb), alpha], axis=-1)
     return np.round(out * 255.0).astype(np.uint8)
 
 

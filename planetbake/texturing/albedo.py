@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..color import linear_to_srgb8
 from ..geometry.mesh import TriMesh, face_normals, make_mesh
 from ..images import encode_png
 
@@ -125,13 +126,6 @@ def dilate(img: np.ndarray, covered: np.ndarray, steps: int = PADDING + 1) -> np
         img[grow] = total[grow] / count[grow][:, None]
         covered |= grow
     return img
-
-
-def linear_to_srgb8(rgb: np.ndarray) -> np.ndarray:
-    """Linear RGB floats to sRGB-encoded uint8 (textures are sRGB in glTF and USD)."""
-    c = np.clip(rgb, 0.0, 1.0)
-    s = np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
-    return np.round(s * 255.0).astype(np.uint8)
 
 
 def bake_albedo(
