@@ -20,22 +20,19 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..geometry.mesh import TriMesh
+from ..geometry.mesh import TriMesh, weld
 from ._common import soup_from_triangles
 
 DEFAULT_RATIOS = (1.0, 0.5, 0.25)
 
 
-def weld(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Indexed form of a triangle soup.
+def _indexed(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Indexed form of a triangle soup (``geometry.mesh.weld``) with face colours.
 
     Returns (vertices (V, 3) float64, faces (F, 3) int64, face colours (F, 3)
     float64: the mean of each face's corner colours, white without colours).
     """
-    tri = mesh.triangles()
-    flat = tri.reshape(-1, 3)
-    vertices, inverse = np.unique(flat, axis=0, return_inverse=True)
-    faces = inverse.reshape(-1, 3).astype(np.int64)
+    vertices, faces = weld(mesh.triangles())
     if mesh.colors is None:
         colors = np.ones((faces.shape[0], 3))
     elif mesh.indices is None:
@@ -170,7 +167,7 @@ def simplify(
     """
     if not 0.0 < ratio <= 1.0:
         raise ValueError(f"LOD ratio must lie in (0, 1], got {ratio}")
-    vertices, faces, colors = weld(mesh)
+    vertices, faces, colors = _indexed(mesh)
     original = vertices[faces]
     if ratio >= 1.0 or faces.shape[0] < 8:
         return soup_from_triangles(original, colors)

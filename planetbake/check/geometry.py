@@ -1,10 +1,12 @@
-"""Geometry checks as pure array functions: welding, manifoldness, orientation,
+"""Geometry checks as pure array functions: manifoldness, orientation,
 degenerate and non-finite triangles, LOD nesting, and the planet's surface radius
 under a direction (for instances).
 
 Triangles are (m, 3, 3) float arrays of corners in the mesh's own space, the
 planet's centre at the origin. Every function returns plain numbers or masks;
-the callers turn them into findings.
+the callers turn them into findings. ``weld`` (re-exported here for them) is
+``geometry.mesh.weld``, the one the asset LODs use; no check depends on its
+vertex order.
 """
 
 from __future__ import annotations
@@ -13,17 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
-def weld(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (v, 3) float32, faces (m, 3) int64): corners merged by exact position.
-
-    A flat-shaded soup repeats each position once per corner; welding by the
-    exact float32 bits (with -0.0 made 0.0) recovers the shared surface.
-    """
-    corners = np.ascontiguousarray(triangles.reshape(-1, 3), dtype=np.float32) + np.float32(0.0)
-    keys = corners.view(np.dtype((np.void, 12))).ravel()
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    return corners[first], inverse.reshape(-1, 3).astype(np.int64)
+from ..geometry.mesh import weld
 
 
 @dataclass(frozen=True)

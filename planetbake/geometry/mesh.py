@@ -64,6 +64,20 @@ class TriMesh:
         return self.positions[self.indices]
 
 
+def weld(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indexed form of a triangle soup: corners merged by equal float32 position.
+
+    triangles: (m, 3, 3) float corners. Returns (vertices (v, 3) float32, faces
+    (m, 3) int64). Positions are compared as numbers after rounding to float32
+    (what the files hold), so 0.0 and -0.0 are one vertex and NaN corners stay
+    apart. Vertices come sorted by (x, y, z): asset LODs record this order in
+    their files, so it is part of their bytes.
+    """
+    corners = np.asarray(triangles, dtype=np.float32).reshape(-1, 3)
+    vertices, inverse = np.unique(corners, axis=0, return_inverse=True)
+    return vertices, inverse.reshape(-1, 3).astype(np.int64)
+
+
 def make_mesh(
     positions: np.ndarray,
     normals: np.ndarray,
