@@ -36,23 +36,34 @@ def image_size(data: bytes) -> tuple[str, int, int] | None:
     return None
 
 
+def png_chunk(tag: bytes, payload: bytes) -> bytes:
+    """One PNG chunk: length, 4-byte tag, payload, CRC-32 of tag and payload."""
+    crc = zlib.crc32(tag + payload) & 0xFFFFFFFF
+    return struct.pack(">I", len(payload)) + tag + payload + struct.pack(">I", crc)
+
+
+def png_ihdr(width: int, height: int, channels: int) -> bytes:
+    """The IHDR chunk of an 8-bit RGB (3 channels) or RGBA (4) image."""
+    header = struct.pack(">IIBBBBB", width, height, 8, {3: 2, 4: 6}[channels], 0, 0, 0)
+    return png_chunk(b"IHDR", header)
+
+
+def png_image_data(img: np.ndarray) -> bytes:
+    """zlib stream (level 9) of an (h, w, c) uint8 image's scanlines, filter 0 on each."""
+    h, w, c = img.shape
+    rows = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * c)], axis=1)
+    return zlib.compress(rows.tobytes(), 9)
+
+
 def encode_png(rgb: np.ndarray) -> bytes:
     """PNG bytes of an (h, w, 3) or (h, w, 4) uint8 image."""
     img = np.ascontiguousarray(rgb, dtype=np.uint8)
     h, w, c = img.shape
-    color_type = {3: 2, 4: 6}[c]
-    rows = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * c)], axis=1)
-
-    def chunk(tag: bytes, payload: bytes) -> bytes:
-        crc = zlib.crc32(tag + payload) & 0xFFFFFFFF
-        return struct.pack(">I", len(payload)) + tag + payload + struct.pack(">I", crc)
-
-    header = struct.pack(">IIBBBBB", w, h, 8, color_type, 0, 0, 0)
     return (
         PNG_MAGIC
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(rows.tobytes(), 9))
-        + chunk(b"IEND", b"")
+        + png_ihdr(w, h, c)
+        + png_chunk(b"IDAT", png_image_data(img))
+        + png_chunk(b"IEND", b"")
     )
 
 

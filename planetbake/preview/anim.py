@@ -17,18 +17,7 @@ from fractions import Fraction
 
 import numpy as np
 
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-def _chunk(tag: bytes, payload: bytes) -> bytes:
-    crc = zlib.crc32(tag + payload) & 0xFFFFFFFF
-    return struct.pack(">I", len(payload)) + tag + payload + struct.pack(">I", crc)
-
-
-def _zrows(img: np.ndarray) -> bytes:
-    h, w, c = img.shape
-    rows = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * c)], axis=1)
-    return zlib.compress(rows.tobytes(), 9)
+from ..images import PNG_MAGIC, png_chunk, png_ihdr, png_image_data
 
 
 def _delay(fps: float) -> tuple[int, int]:
@@ -54,22 +43,21 @@ def encode_apng(frames: Iterable[np.ndarray], fps: float = 12.0, loops: int = 0)
         h, w = img.shape[:2]
         # dispose_op 0 (none), blend_op 0 (source): every frame replaces the last.
         fctl = struct.pack(">IIIIIHHBB", seq, w, h, 0, 0, num, den, 0, 0)
-        parts.append(_chunk(b"fcTL", fctl))
+        parts.append(png_chunk(b"fcTL", fctl))
         seq += 1
-        data = _zrows(img)
+        data = png_image_data(img)
         del img
         if i == 0:
-            parts.append(_chunk(b"IDAT", data))
+            parts.append(png_chunk(b"IDAT", data))
         else:
-            parts.append(_chunk(b"fdAT", struct.pack(">I", seq) + data))
+            parts.append(png_chunk(b"fdAT", struct.pack(">I", seq) + data))
             seq += 1
         count += 1
     if first_shape is None:
         raise ValueError("no frames")
     h, w, c = first_shape
-    header = struct.pack(">IIBBBBB", w, h, 8, {3: 2, 4: 6}[c], 0, 0, 0)
-    head = [PNG_MAGIC, _chunk(b"IHDR", header), _chunk(b"acTL", struct.pack(">II", count, loops))]
-    return b"".join([*head, *parts, _chunk(b"IEND", b"")])
+    head = [PNG_MAGIC, png_ihdr(w, h, c), png_chunk(b"acTL", struct.pack(">II", count, loops))]
+    return b"".join([*head, *parts, png_chunk(b"IEND", b"")])
 
 
 def png_frames(data: bytes) -> tuple[int, int, int]:
