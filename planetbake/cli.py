@@ -19,6 +19,7 @@ import click
 
 from . import __version__
 from .choices import RegistryChoice
+from .preview_options import CLI_FIELDS, default_size
 
 debug_option = click.option("--debug", is_flag=True, help="Show tracebacks of internal errors.")
 quiet_option = click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
@@ -224,6 +225,26 @@ class FiniteRange(click.FloatRange):
         return number
 
 
+def preview_options(fn: Callable) -> Callable:
+    """The click options of ``PreviewOptions``' CLI fields, built from the fields:
+    their defaults, ranges and help are declared once, in planetbake/preview_options.py."""
+    for f in reversed(CLI_FIELDS):
+        meta = f.metadata
+        if meta["parse"]:
+            text = meta["text"]
+            kw: dict[str, Any] = {"default": text, "show_default": text is not None}
+            kw["metavar"] = meta["metavar"]
+        else:
+            lo, hi = meta["range"]
+            if isinstance(f.default, int):
+                kw = {"type": click.IntRange(lo, hi)}
+            else:
+                kw = {"type": FiniteRange(lo, hi, min_open=meta["min_open"])}
+            kw.update(default=f.default, show_default=f.default is not None)
+        fn = click.option(f"--{f.name}", help=meta["help"], **kw)(fn)
+    return fn
+
+
 @main.command()
 @click.argument("path", type=click.Path())
 @click.option(
@@ -238,81 +259,16 @@ class FiniteRange(click.FloatRange):
 @click.option("--turntable", is_flag=True, help="An animated PNG (or .gif) of a full turn.")
 @click.option(
     "--size",
-    default="512",
+    default=default_size(),
     show_default=True,
     metavar="W[xH]",
     help="Image size in pixels (of each cell with --lods).",
 )
-@click.option(
-    "--yaw",
-    type=FiniteRange(-360.0, 360.0),
-    default=30.0,
-    show_default=True,
-    help="Camera degrees around +Y (0 looks from +Z).",
-)
-@click.option(
-    "--pitch",
-    type=FiniteRange(-89.0, 89.0),
-    default=20.0,
-    show_default=True,
-    help="Camera degrees above the equator.",
-)
-@click.option(
-    "--distance",
-    type=FiniteRange(0, 1e9, min_open=True),
-    help="Camera distance from the centre, in scene units [default: frame the scene].",
-)
-@click.option(
-    "--fov",
-    type=FiniteRange(5.0, 120.0),
-    default=30.0,
-    show_default=True,
-    help="Vertical field of view in degrees.",
-)
-@click.option(
-    "--light",
-    metavar="X,Y,Z",
-    help="World direction towards the light [default: a key light fixed to the camera].",
-)
-@click.option(
-    "--background",
-    default="#080910",
-    show_default=True,
-    help="#rrggbb, #rrggbbaa or 'transparent'.",
-)
-@click.option(
-    "--frames",
-    type=click.IntRange(1, 720),
-    default=36,
-    show_default=True,
-    help="Frames of --turntable.",
-)
-@click.option(
-    "--fps",
-    type=FiniteRange(1.0, 100.0),
-    default=12.0,
-    show_default=True,
-    help="Frames per second of --turntable.",
-)
+@preview_options
 @quiet_option
 @debug_option
 @handle_errors
-def preview(
-    path,
-    out_file,
-    lods,
-    turntable,
-    size,
-    yaw,
-    pitch,
-    distance,
-    fov,
-    light,
-    background,
-    frames,
-    fps,
-    quiet,
-) -> None:
+def preview(path, out_file, lods, turntable, size, quiet, **options) -> None:
     """Render the baked files in PATH (a bake folder, or a .glb / .gltf) to an image.
 
     Needs OpenGL 3.3 through EGL (Mesa's llvmpipe renders without a GPU); where it
@@ -320,21 +276,7 @@ def preview(
     """
     from .commands import preview_command
 
-    written = preview_command(
-        path,
-        out_file,
-        lods=lods,
-        turntable=turntable,
-        size=size,
-        yaw=yaw,
-        pitch=pitch,
-        distance=distance,
-        fov=fov,
-        light=light,
-        background=background,
-        frames=frames,
-        fps=fps,
-    )
+    written = preview_command(path, out_file, lods=lods, turntable=turntable, size=size, **options)
     if not quiet:
         click.echo(f"wrote {written}")
 

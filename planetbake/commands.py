@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -120,47 +119,31 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def parse_vector(text: str, option: str) -> tuple[float, float, float]:
-    """'x,y,z' as a non-zero 3-vector."""
-    try:
-        x, y, z = (float(v) for v in text.split(","))
-    except ValueError:
-        raise InputError(f"{option}: {text!r} is not X,Y,Z") from None
-    if not all(math.isfinite(v) for v in (x, y, z)) or (x, y, z) == (0.0, 0.0, 0.0):
-        raise InputError(f"{option}: {text!r} is not a finite, non-zero direction")
-    return (x, y, z)
-
-
 def preview_command(
     path: str,
     out_file: str | None,
     *,
     lods: bool = False,
     turntable: bool = False,
-    size: str = "512",
-    yaw: float = 30.0,
-    pitch: float = 20.0,
-    distance: float | None = None,
-    fov: float = 30.0,
-    light: str | None = None,
-    background: str = "#080910",
-    frames: int = 36,
-    fps: float = 12.0,
+    size: str | None = None,
+    **options: object,
 ) -> str:
-    """Render the files at ``path`` and write the image; returns where it went."""
-    from .preview import PreviewOptions, parse_background, preview_bytes, scene_file
+    """Render the files at ``path`` and write the image; returns where it went.
+
+    ``options``: PreviewOptions fields as the CLI gives them (text for --light and
+    --background, None for not given); ``size`` 'W[xH]', None for the default.
+    """
+    from .preview import PreviewOptions, preview_bytes, scene_file
     from .resources import check_need, preview_memory
 
     if lods and turntable:
         raise InputError("--lods and --turntable: choose one")
     mode = "lods" if lods else "turntable" if turntable else "still"
     source = scene_file(path)
-    width, height = parse_size(size)
-    options = PreviewOptions(
-        width=width, height=height, yaw=yaw, pitch=pitch, distance=distance, fov=fov,
-        light=parse_vector(light, "--light") if light else None,
-        background=parse_background(background), frames=frames, fps=fps,
-    )  # fmt: skip
+    if size is not None:
+        options["width"], options["height"] = parse_size(size)
+    opts = PreviewOptions.from_cli(**options)
+    width, height, frames = opts.width, opts.height, opts.frames
     # Turntable frames are encoded as they are rendered; the encoded frames stay.
     kept = frames if turntable else 1
     check_need(
@@ -171,7 +154,7 @@ def preview_command(
     out = Path(out_file) if out_file else Path(path if Path(path).is_dir() else source.parent)
     if not out_file:
         out = out / PREVIEW_NAMES[mode]
-    data = preview_bytes(source, out.name, options, mode=mode)
+    data = preview_bytes(source, out.name, opts, mode=mode)
     _write_bytes(out, data)
     return str(out)
 

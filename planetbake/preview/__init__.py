@@ -13,85 +13,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..color import parse_color, srgb_to_linear
 from ..errors import InputError
 from ..gltf.reader import GltfError, GltfFile, load, readable
 from ..gltf.walk import Draw, draws, lod_count
 from ..guarded import clip
 from ..images import encode_png
+from ..preview_options import PreviewOptions, parse_background
 from .anim import encode_apng, encode_gif
 from .camera import bounding_sphere, make_view
 from .context import INSTALL_HINT, GLUnavailableError
 from .font import GLYPH_H, draw_text, text_mask
-from .render import FrameStyle, Renderer
+from .render import Renderer
 
 SCENE_FILES = ("planet.glb", "planet.gltf")
-
-
-# Documented ranges of the options (the CLI declares the same): angles in degrees,
-# distance in scene units, sizes in pixels.
-OPTION_RANGES = (("width", 16, 4096), ("height", 16, 4096), ("yaw", -360.0, 360.0),
-                 ("pitch", -89.0, 89.0), ("distance", 0.0, 1e9), ("fov", 5.0, 120.0),
-                 ("fill", 0.0, 1.0), ("samples", 1, 16), ("frames", 1, 720),
-                 ("fps", 1.0, 100.0))  # fmt: skip
-
-
-@dataclass(frozen=True)
-class PreviewOptions:
-    """How to render. Sizes in pixels; angles in degrees (yaw around +Y, 0 looking
-    from +Z; pitch above the equator); distance from the scene's centre in scene
-    units, None to frame everything; light: world direction towards the light,
-    None for a key light fixed to the camera; background: sRGB in [0, 1] with
-    alpha (0 for a transparent PNG); fill: light seen on the night side, as a
-    fraction of the diffuse colour; frames and fps: the turntable's."""
-
-    width: int = 512
-    height: int = 512
-    yaw: float = 30.0
-    pitch: float = 20.0
-    distance: float | None = None
-    fov: float = 30.0
-    light: tuple[float, float, float] | None = None
-    background: tuple[float, float, float, float] = (8 / 255, 9 / 255, 16 / 255, 1.0)
-    fill: float = 0.08
-    samples: int = 4
-    frames: int = 36
-    fps: float = 12.0
-
-    def __post_init__(self) -> None:
-        for name, lo, hi in OPTION_RANGES:
-            value = getattr(self, name)
-            if value is None and name == "distance":
-                continue
-            if not isinstance(value, int | float) or not math.isfinite(value) \
-                    or not lo <= value <= hi or (name == "distance" and value <= 0):  # fmt: skip
-                raise InputError(
-                    f"--{name}: {clip(value)} is not a finite number in {lo:g}..{hi:g}"
-                )
-
-    def style(self) -> FrameStyle:
-        lin = srgb_to_linear(np.clip(self.background[:3], 0.0, 1.0))
-        bg = (*(float(c) for c in lin), float(self.background[3]))
-        return FrameStyle(self.width, self.height, bg, self.fill, self.samples)  # type: ignore[arg-type]
-
-
-def parse_background(text: str) -> tuple[float, float, float, float]:
-    """--background: '#rrggbb', '#rgb', '#rrggbbaa' or 'transparent' (any case, '#'
-    optional, surrounding blanks ignored) as sRGB + alpha in [0, 1]."""
-    t = text.strip().lower()
-    if t != "transparent" and not t.startswith("#"):
-        t = "#" + t
-    try:
-        return parse_color(t, alpha=True)  # type: ignore[return-value]
-    except ValueError:
-        raise InputError(
-            f"--background: {text!r} is not #rrggbb, #rgb, #rrggbbaa or transparent"
-        ) from None
 
 
 def _shown(path: Path) -> str:
