@@ -236,7 +236,7 @@ def read_gltf(path: Path) -> ReadBack:
                     t, r, s = (np.concatenate([a, b]) for a, b in zip(old, (t, r, s), strict=True))
                 found[(node["name"], proto)] = (t, r, s)
             else:
-                found[(node["name"], proto)] = (inst.translation, inst.rotation, inst.scale)
+                found[(node["name"], proto)] = (inst.positions, inst.rotations, inst.scales)
     return ReadBack(meshes, found)
 
 

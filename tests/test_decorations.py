@@ -159,7 +159,7 @@ def test_instances_round_trip_through_the_files(tmp_path: Path, mode: str, valid
     written = []
     for draw in reader.draws(gf):
         if draw.instances is not None:
-            written.append(np.asarray(draw.instances.translation, dtype=np.float32))
+            written.append(np.asarray(draw.instances.positions, dtype=np.float32))
         elif not draw.name.startswith(("planet", "ocean")):  # one plain node per instance
             written.append(draw.world[:3, 3][None].astype(np.float32))
     got = np.concatenate(written)

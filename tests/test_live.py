@@ -177,7 +177,8 @@ def test_choose_switches_instances_one_by_one_and_honours_pins_and_toggles() -> 
     # Three copies (scale 0.1) at the distances where they cover 0.6, 0.3 and 0.01.
     dist = [distance_for_coverage(c, r, fov, 1.0) for c in (0.6, 0.3, 0.01)]
     t = np.array([[0, 0, -d] for d in dist], np.float32)
-    inst = Instances(t, np.tile(np.float32([0, 0, 0, 1]), (3, 1)), np.full((3, 3), 0.1, np.float32))
+    q = np.tile(np.float32([0, 0, 0, 1]), (3, 1))
+    inst = Instances(t, q, np.full((3, 3), 0.1, np.float32), np.zeros(3, np.int32))
     trees = _item("trees", "vegetation", inst)
     trees = replace(trees, spheres=trees.world_spheres())
     planet = _item("planet", "planet")

@@ -1,4 +1,6 @@
-"""Instance transforms: unit quaternions (x, y, z, w, the glTF order) and the container.
+"""Instance transforms: unit quaternions (x, y, z, w, the glTF order).
+
+The container of placed copies is ``geometry.instances.Instances``.
 
 An instance maps an asset's local frame (base at the origin, up +Y) to the
 planet: world = position + rotate(rotation, scale * local).
@@ -7,53 +9,15 @@ planet: world = position + rotate(rotation, scale * local).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.instances import (  # noqa: F401  (the container, re-exported)
+    Instances,
+    empty_instances,
+    make_instances,
+)
 from ..geometry.mesh import normalize
-
-
-@dataclass(frozen=True, eq=False)
-class Instances:
-    """Placed copies of a few prototype meshes: what placement returns and what
-    a ``scene.Instancer`` holds (with the prototype meshes and a role).
-
-    positions:  (n, 3) float32, planet units.
-    rotations:  (n, 4) float32 unit quaternions, x y z w.
-    scales:     (n, 3) float32 per-axis scale of the local frame.
-    prototypes: (n,) int32 index of the prototype (variant) mesh.
-    """
-
-    positions: np.ndarray
-    rotations: np.ndarray
-    scales: np.ndarray
-    prototypes: np.ndarray
-
-    @property
-    def count(self) -> int:
-        return int(self.positions.shape[0])
-
-
-def make_instances(
-    positions: np.ndarray, rotations: np.ndarray, scales: np.ndarray, prototypes: np.ndarray
-) -> Instances:
-    """Instances with the canonical dtypes, quaternions renormalised, arrays read-only."""
-    q = np.asarray(rotations, dtype=np.float64).reshape(-1, 4)
-    q = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
-    arrays = [
-        np.ascontiguousarray(np.asarray(positions, dtype=np.float64).reshape(-1, 3), np.float32),
-        np.ascontiguousarray(q, dtype=np.float32),
-        np.ascontiguousarray(np.asarray(scales, dtype=np.float64).reshape(-1, 3), np.float32),
-        np.ascontiguousarray(np.asarray(prototypes).reshape(-1), dtype=np.int32),
-    ]
-    for a in arrays:
-        a.setflags(write=False)
-    return Instances(*arrays)
-
-
-def empty_instances() -> Instances:
-    return make_instances(np.zeros((0, 3)), np.zeros((0, 4)), np.zeros((0, 3)), np.zeros(0))
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:

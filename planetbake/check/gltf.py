@@ -373,7 +373,7 @@ def _instance_size(it: MeshItem) -> np.ndarray:
     reach = float(np.nanmax(geo.radii(it.positions))) if len(it.positions) else 0
     grow = float(np.linalg.svd(it.world[:3, :3], compute_uv=False).max())
     assert it.instances is not None
-    return np.abs(it.instances.scale).max(axis=1).astype(np.float64) * reach * grow
+    return np.abs(it.instances.scales).max(axis=1).astype(np.float64) * reach * grow
 
 
 def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emit) -> None:
@@ -392,7 +392,7 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
     sea = shape[2] if shape else None
     for it in placed:
         assert it.instances is not None
-        base = transform_points(it.world, it.instances.translation)
+        base = transform_points(it.world, it.instances.positions)
         r = geo.radii(base)
         surface = geo.surface_radius(verts, faces, base)
         size = _instance_size(it)

@@ -68,7 +68,7 @@ class Item:
             )
         mats = d.instances.matrices()
         local = np.einsum("kij,j->ki", mats[:, :3, :3], self.centre) + mats[:, :3, 3]
-        radii = self.radius * np.abs(d.instances.scale).max(axis=1) * world_scale
+        radii = self.radius * np.abs(d.instances.scales).max(axis=1) * world_scale
         return transform_points(d.world, local), radii
 
 
@@ -227,7 +227,12 @@ def choose(
 
 
 def subset(instances: Instances, rows: np.ndarray) -> Instances:
-    return Instances(instances.translation[rows], instances.rotation[rows], instances.scale[rows])
+    return Instances(
+        instances.positions[rows],
+        instances.rotations[rows],
+        instances.scales[rows],
+        instances.prototypes[rows],
+    )
 
 
 __all__ = ["GROUPS", "Choice", "Item", "LiveScene", "choose", "load_live_scene", "subset"]

@@ -153,7 +153,7 @@ class Renderer:
         colors = d.colors if d.colors is not None else np.ones((n, 3), np.float32)
         if d.instances is not None:
             inst = np.concatenate(
-                [d.instances.translation, d.instances.rotation, d.instances.scale], axis=1
+                [d.instances.positions, d.instances.rotations, d.instances.scales], axis=1
             )
         else:
             inst = np.array([[0, 0, 0, 0, 0, 0, 1, 1, 1, 1]], dtype=np.float32)

@@ -8,43 +8,17 @@ same count. The writer keeps the views untargeted (they are not vertex data).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
+from ...geometry.instances import Instances
 from ..constants import FLOAT
 from ..spec import P
-from ..transforms import quat_matrices
 
 NAME = "EXT_mesh_gpu_instancing"
 SCHEMA = {"attributes": P("map", True, ref="accessors")}
 # Attribute -> (accessor type, components); the only ones planetbake reads.
 ATTRIBUTES = {"TRANSLATION": ("VEC3", 3), "ROTATION": ("VEC4", 4), "SCALE": ("VEC3", 3)}
-
-
-@dataclass(frozen=True, eq=False)
-class Instances:
-    """Per-instance transforms in the node's space.
-
-    translation (k, 3), rotation (k, 4) xyzw unit quaternions, scale (k, 3); float32.
-    """
-
-    translation: np.ndarray
-    rotation: np.ndarray
-    scale: np.ndarray
-
-    @property
-    def count(self) -> int:
-        return int(self.translation.shape[0])
-
-    def matrices(self) -> np.ndarray:
-        """(k, 4, 4) float64 matrices T * R * S."""
-        k = self.count
-        out = np.zeros((k, 4, 4))
-        out[:, :3, :3] = quat_matrices(self.rotation.astype(np.float64)) * self.scale[:, None, :]
-        out[:, :3, 3] = self.translation
-        out[:, 3, 3] = 1.0
-        return out
 
 
 def write(add: Callable[[np.ndarray, dict], int], translation, rotation, scale) -> dict:
@@ -111,4 +85,7 @@ def read(node: dict, accessor: Callable[[int], np.ndarray]) -> Instances | None:
     for key, value in (("TRANSLATION", 0.0), ("SCALE", 1.0)):
         if key not in arrays:
             arrays[key] = np.full((k, 3), value, np.float32)
-    return Instances(arrays["TRANSLATION"], arrays["ROTATION"], arrays["SCALE"])
+    # Read as stored (no renormalising: check judges the file's quaternions); the
+    # node instances its one mesh, so every prototype index is 0.
+    prototypes = np.zeros(k, np.int32)
+    return Instances(arrays["TRANSLATION"], arrays["ROTATION"], arrays["SCALE"], prototypes)
