@@ -64,8 +64,12 @@ def bench_catalogue() -> dict:
         warm = jobs[0].to_preset()
         planetbake.write_outputs(planetbake.bake(warm), warm, tmp / "warm")
         cpus = os.cpu_count() or 1
-        figures: dict = {"jobs": len(jobs), "lod": 5, "cpus": cpus,
-                         "expand_seconds": round(expand_seconds, 3)}  # fmt: skip
+        figures: dict = {
+            "jobs": len(jobs),
+            "lod": 5,
+            "cpus": cpus,
+            "expand_seconds": round(expand_seconds, 3),
+        }
         wall, summary = _run(path, tmp / "sequential", "serial")
         own = sum(r["seconds"] for r in summary["results"])
         figures["sequential"] = {"seconds": round(wall, 2)}
@@ -81,8 +85,13 @@ def bench_catalogue() -> dict:
         print(f"pool {wall:.1f} s", flush=True)
         from distributed import LocalCluster
 
-        with LocalCluster(n_workers=cpus, threads_per_worker=1, processes=True,
-                          host="127.0.0.1", dashboard_address=None) as cluster:  # fmt: skip
+        with LocalCluster(
+            n_workers=cpus,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster:
             wall, _ = _run(path, tmp / "dask", "dask", scheduler=cluster.scheduler_address)
         figures["dask"] = {"seconds": round(wall, 2)}
         base = None
@@ -100,8 +109,10 @@ def text(figures: dict) -> str:
     rows = [f"{'executor':<12}{'seconds':>10}{'jobs/min':>10}{'ratio':>8}"]
     for name in ("sequential", "pool", "dask"):
         f = figures[name]
-        rows.append(f"{name:<12}{f['seconds']:>10.1f}{f['jobs_per_minute']:>10.1f}"
-                    f"{f['ratio_to_sequential']:>8.2f}")  # fmt: skip
+        rows.append(
+            f"{name:<12}{f['seconds']:>10.1f}{f['jobs_per_minute']:>10.1f}"
+            f"{f['ratio_to_sequential']:>8.2f}"
+        )
     rows.append(
         f"{figures['jobs']} jobs at --lod {figures['lod']} on {figures['cpus']} CPUs; "
         f"overhead {1000 * figures['overhead_per_job_seconds']:.0f} ms per job "

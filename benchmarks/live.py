@@ -57,10 +57,21 @@ class Display:
         if xvfb is None:
             raise SystemExit("benchmarks/live.py: no DISPLAY and no Xvfb (apt-get install xvfb)")
         read, write = os.pipe()
-        self.proc = subprocess.Popen([xvfb, "-displayfd", str(write), "-screen", "0",
-                                      f"{WIDTH}x{HEIGHT}x24", "-nolisten", "tcp"],
-                                     pass_fds=(write,), stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL)  # fmt: skip
+        self.proc = subprocess.Popen(
+            [
+                xvfb,
+                "-displayfd",
+                str(write),
+                "-screen",
+                "0",
+                f"{WIDTH}x{HEIGHT}x24",
+                "-nolisten",
+                "tcp",
+            ],
+            pass_fds=(write,),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         os.close(write)
         ready, _, _ = select.select([read], [], [], 30)
         number = os.read(read, 64).decode().strip() if ready else ""
@@ -81,10 +92,26 @@ def _view(display: str, args: list[str], script: str, cwd: Path) -> list[str]:
     (cwd / "bench.txt").write_text(script)
     env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run(
-        [sys.executable, "-m", "planetbake", "view", *args, "--script", "bench.txt",
-         "--max-fps", "0", "--size", f"{WIDTH}x{HEIGHT}"],
-        cwd=cwd, env=env, capture_output=True, text=True, timeout=3600, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "planetbake",
+            "view",
+            *args,
+            "--script",
+            "bench.txt",
+            "--max-fps",
+            "0",
+            "--size",
+            f"{WIDTH}x{HEIGHT}",
+        ],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=3600,
+        check=False,
+    )
     if proc.returncode != 0:
         raise SystemExit(f"planetbake view failed: {proc.stderr.strip()[-500:]}")
     return proc.stdout.splitlines()
@@ -97,9 +124,12 @@ def _field(line: str, key: str) -> str:
 
 def frame_times(display: str, work: Path, frames: int) -> dict:
     """Frame milliseconds of the default preset's bake, LODs switching and pinned at 0."""
-    subprocess.run([sys.executable, "-m", "planetbake", "build", "--format", "glb", "-o",
-                    str(work), "-q"], check=True, timeout=3600,
-                   env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+    subprocess.run(
+        [sys.executable, "-m", "planetbake", "build", "--format", "glb", "-o", str(work), "-q"],
+        check=True,
+        timeout=3600,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     out: dict = {}
     for mode, pin in (("switching", "auto"), ("lod0", "0")):
         script = f"lod {pin}\nframes 3\n" + "stats\n" * frames
@@ -122,14 +152,19 @@ def save_latency(display: str, work: Path, lod: int) -> dict:
     """Seconds from a save of the preset to its new planet drawn, at ``lod``."""
     preset = work / "bench.yaml"
     preset.write_text("description: live bench (the default preset)\nseed: 1\n")
-    script = ('frames 3\nreplace bench.yaml "seed: 1" "seed: 2"\nreload 100000\n'
-              'replace bench.yaml "seed: 2" "seed: 3"\nreload 100000\n')  # fmt: skip
-    lines = _view(display, ["bench.yaml", "--lod", str(lod), "-o", str(work / "bakes")],
-                  script, work)  # fmt: skip
-    shown = [float(line.split(", ")[1].split()[0]) for line in lines
-             if line.startswith("reload after ")]  # fmt: skip
-    bakes = [float(line.split(" in ")[1].split()[0]) for line in lines
-             if line.startswith("reloaded ")]  # fmt: skip
+    script = (
+        'frames 3\nreplace bench.yaml "seed: 1" "seed: 2"\nreload 100000\n'
+        'replace bench.yaml "seed: 2" "seed: 3"\nreload 100000\n'
+    )
+    lines = _view(
+        display, ["bench.yaml", "--lod", str(lod), "-o", str(work / "bakes")], script, work
+    )
+    shown = [
+        float(line.split(", ")[1].split()[0]) for line in lines if line.startswith("reload after ")
+    ]
+    bakes = [
+        float(line.split(" in ")[1].split()[0]) for line in lines if line.startswith("reloaded ")
+    ]
     return {"lod": lod, "save_to_screen_s": shown, "bake_s": bakes, "best_s": min(shown)}
 
 
@@ -143,7 +178,7 @@ def bench_live(quick: bool = False) -> dict:
                 "cpu_model": _cpu_model(),
                 "cpu_count": os.cpu_count(),
                 "python": platform.python_version(),
-            },  # fmt: skip
+            },
             "frames": frame_times(disp, work, 10 if quick else 30),
             "latency": save_latency(disp, work, 4 if quick else 6),
         }
@@ -151,9 +186,12 @@ def bench_live(quick: bool = False) -> dict:
     where = f"{m['cpu_model']} ({m['cpu_count']} CPUs), {f['gl_renderer']}"
     for mode in ("switching", "lod0"):
         r = f[mode]
-        print(f"frame {mode:>9}: median {r['median_ms']:.1f} ms, p95 {r['p95_ms']:.1f} ms "
-              f"({r['faces']:,} faces, {r['instances']:,} instances, planet LOD{r['planet_lod']})"
-              f" on {where}", flush=True)  # fmt: skip
+        print(
+            f"frame {mode:>9}: median {r['median_ms']:.1f} ms, p95 {r['p95_ms']:.1f} ms "
+            f"({r['faces']:,} faces, {r['instances']:,} instances, planet LOD{r['planet_lod']})"
+            f" on {where}",
+            flush=True,
+        )
     print(
         f"save to screen at --lod {lat['lod']}: best {lat['best_s']:.2f} s "
         f"(bakes {', '.join(f'{b:.2f}' for b in lat['bake_s'])} s) on {where}",

@@ -193,8 +193,11 @@ def probe(cmd: Sequence[str], env: dict[str, str] | None = None) -> dict:
     """
     # As installed: Python writes and reuses the .pyc files (a shell with
     # PYTHONDONTWRITEBYTECODE set would compile every module again per process).
-    env = {k: v for k, v in (os.environ if env is None else env).items()
-           if k != "PYTHONDONTWRITEBYTECODE"}  # fmt: skip
+    env = {
+        k: v
+        for k, v in (os.environ if env is None else env).items()
+        if k != "PYTHONDONTWRITEBYTECODE"
+    }
     out = subprocess.run(
         [sys.executable, "-c", PROBE, *cmd], check=True, capture_output=True, text=True, env=env
     )
@@ -533,11 +536,19 @@ def bench_decorations(level: int = 7, repeats: int = 3) -> dict:
 
 def decoration_rows(dec: dict) -> tuple[list[str], list[list[str]]]:
     headers = ["asset / layer", "count", "faces (LOD0)", "seconds"]
-    rows = [[f"{k} x3 with LODs", "3", f"{v['faces_lod0']:,}", f"{v['seconds']:.4f}"]
-            for k, v in dec["kinds"].items()]  # fmt: skip
+    rows = [
+        [f"{k} x3 with LODs", "3", f"{v['faces_lod0']:,}", f"{v['seconds']:.4f}"]
+        for k, v in dec["kinds"].items()
+    ]
     total = sum(dec["instances"].values())
-    rows.append([f"decorate (assets + placement), LOD {dec['level']}", f"{total:,}",
-                 "-", f"{dec['decorate_seconds']:.4f}"])  # fmt: skip
+    rows.append(
+        [
+            f"decorate (assets + placement), LOD {dec['level']}",
+            f"{total:,}",
+            "-",
+            f"{dec['decorate_seconds']:.4f}",
+        ]
+    )
     rows += [[f"  {name}", f"{n:,}", "-", "-"] for name, n in dec["instances"].items()]
     return headers, rows
 
@@ -674,8 +685,14 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
     with tempfile.TemporaryDirectory(prefix="planetbake-fresh-") as tmp:
         root = Path(tmp)
         small = write_preset_file(like_for_like_preset(level), root / "like-for-like.yaml")
-        naive = [sys.executable, str(HERE / "naive_planet.py"), "--level", str(level),
-                 "--out", str(root / "naive.glb")]  # fmt: skip
+        naive = [
+            sys.executable,
+            str(HERE / "naive_planet.py"),
+            "--level",
+            str(level),
+            "--out",
+            str(root / "naive.glb"),
+        ]
         rows = median_probes(
             {
                 "naive": naive,
@@ -1018,48 +1035,104 @@ def fresh_rows(results: dict) -> tuple[list[str], list[list[str]]]:
         naive = fresh["naive"]
         for key, label, ratio, target in (
             ("naive", f"naive_planet.py --level {level}", None, ""),
-            ("like_for_like", f"planetbake, like for like at level {level} (one smooth LOD, glb)",
-             "like_for_like_over_naive", "<= 0.5 x naive"),
-            ("default", f"planetbake build --lod {level} (glb + usdc, every asset)",
-             "default_over_naive", "<= 1.5 x naive"),
-        ):  # fmt: skip
+            (
+                "like_for_like",
+                f"planetbake, like for like at level {level} (one smooth LOD, glb)",
+                "like_for_like_over_naive",
+                "<= 0.5 x naive",
+            ),
+            (
+                "default",
+                f"planetbake build --lod {level} (glb + usdc, every asset)",
+                "default_over_naive",
+                "<= 1.5 x naive",
+            ),
+        ):
             r = fresh[key]
-            rows.append([label, f"{r['wall_seconds']:.2f}", f"{r['cpu_seconds']:.2f}",
-                         _mib(r["peak_bytes"]),
-                         "1" if ratio is None else f"{fresh[ratio]:.2f} x naive", target])  # fmt: skip
+            rows.append(
+                [
+                    label,
+                    f"{r['wall_seconds']:.2f}",
+                    f"{r['cpu_seconds']:.2f}",
+                    _mib(r["peak_bytes"]),
+                    "1" if ratio is None else f"{fresh[ratio]:.2f} x naive",
+                    target,
+                ]
+            )
         del naive
     first = results.get("first_run")
     if first:
         level = first["level"]
-        rows.append(["install step: `python -m planetbake._warm` (empty numba cache)",
-                     f"{first['install_warm_up']['wall_seconds']:.2f}",
-                     f"{first['install_warm_up']['cpu_seconds']:.2f}",
-                     _mib(first["install_warm_up"]["peak_bytes"]), "", ""])  # fmt: skip
-        rows.append([f"first `build --lod {level}` after installation",
-                     f"{first['first']['wall_seconds']:.2f}",
-                     f"{first['first']['cpu_seconds']:.2f}", _mib(first["first"]["peak_bytes"]),
-                     f"{first['first_over_warm']:.2f} x warm", "<= 2 x warm"])  # fmt: skip
-        rows.append([f"warm `build --lod {level}`", f"{first['warm']['wall_seconds']:.2f}",
-                     f"{first['warm']['cpu_seconds']:.2f}", _mib(first["warm"]["peak_bytes"]),
-                     "1", ""])  # fmt: skip
+        rows.append(
+            [
+                "install step: `python -m planetbake._warm` (empty numba cache)",
+                f"{first['install_warm_up']['wall_seconds']:.2f}",
+                f"{first['install_warm_up']['cpu_seconds']:.2f}",
+                _mib(first["install_warm_up"]["peak_bytes"]),
+                "",
+                "",
+            ]
+        )
+        rows.append(
+            [
+                f"first `build --lod {level}` after installation",
+                f"{first['first']['wall_seconds']:.2f}",
+                f"{first['first']['cpu_seconds']:.2f}",
+                _mib(first["first"]["peak_bytes"]),
+                f"{first['first_over_warm']:.2f} x warm",
+                "<= 2 x warm",
+            ]
+        )
+        rows.append(
+            [
+                f"warm `build --lod {level}`",
+                f"{first['warm']['wall_seconds']:.2f}",
+                f"{first['warm']['cpu_seconds']:.2f}",
+                _mib(first["warm"]["peak_bytes"]),
+                "1",
+                "",
+            ]
+        )
         if "first_without_warm_up" in first:
             r = first["first_without_warm_up"]
-            rows.append([f"first `build --lod {level}` without the install step (compiles)",
-                         f"{r['wall_seconds']:.2f}", f"{r['cpu_seconds']:.2f}",
-                         _mib(r["peak_bytes"]), f"{first['without_warm_up_over_warm']:.2f} x warm",
-                         ""])  # fmt: skip
+            rows.append(
+                [
+                    f"first `build --lod {level}` without the install step (compiles)",
+                    f"{r['wall_seconds']:.2f}",
+                    f"{r['cpu_seconds']:.2f}",
+                    _mib(r["peak_bytes"]),
+                    f"{first['without_warm_up_over_warm']:.2f} x warm",
+                    "",
+                ]
+            )
     commands = results.get("commands")
     if commands:
         for key, label in (("help", "planetbake --help"), ("presets", "planetbake presets")):
             r = commands[key]
-            rows.append([label, f"{r['wall_seconds']:.3f}", f"{r['cpu_seconds']:.3f}",
-                         _mib(r["peak_bytes"]), "", "< 0.3 s"])  # fmt: skip
+            rows.append(
+                [
+                    label,
+                    f"{r['wall_seconds']:.3f}",
+                    f"{r['cpu_seconds']:.3f}",
+                    _mib(r["peak_bytes"]),
+                    "",
+                    "< 0.3 s",
+                ]
+            )
     memory = results.get("memory")
     if memory:
         for g in memory["growth"]:
             if g["to"] >= 8:
-                rows.append([f"growth, level {g['from']} -> {g['to']}", f"{g['time']:.2f} x",
-                             "", f"{g['memory']:.2f} x", "", "<= 4.4 x each"])  # fmt: skip
+                rows.append(
+                    [
+                        f"growth, level {g['from']} -> {g['to']}",
+                        f"{g['time']:.2f} x",
+                        "",
+                        f"{g['memory']:.2f} x",
+                        "",
+                        "<= 4.4 x each",
+                    ]
+                )
     return headers, rows
 
 
@@ -1248,8 +1321,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     results["startup"] = bench_startup(cold=not args.quick)
     print(startup_line(results["startup"]), end="\n\n", flush=True)
 
-    print(f"== fresh processes: --lod {args.e2e_level} beside naive_planet.py, "
-          "first run after install, commands ==", flush=True)  # fmt: skip
+    print(
+        f"== fresh processes: --lod {args.e2e_level} beside naive_planet.py, "
+        "first run after install, commands ==",
+        flush=True,
+    )
     results["fresh"] = bench_fresh(args.e2e_level)
     results["first_run"] = bench_first_run(args.e2e_level, without_warm_up=not args.quick)
     results["commands"] = bench_commands()

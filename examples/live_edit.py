@@ -59,11 +59,26 @@ def main() -> None:
         (work / "p.yaml").write_text(PRESET)
         (work / "s.txt").write_text(text)
         env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(ROOT)}
-        subprocess.run([sys.executable, "-m", "planetbake", "view", "p.yaml", "--script",
-                        "s.txt", "--max-fps", "0"], cwd=work, env=env, check=True,
-                       timeout=1800)  # fmt: skip
-        frames = [np.asarray(Image.open(work / f"f{i:03d}.png").convert("RGB"))
-                  for i in range(count)]  # fmt: skip
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "planetbake",
+                "view",
+                "p.yaml",
+                "--script",
+                "s.txt",
+                "--max-fps",
+                "0",
+            ],
+            cwd=work,
+            env=env,
+            check=True,
+            timeout=1800,
+        )
+        frames = [
+            np.asarray(Image.open(work / f"f{i:03d}.png").convert("RGB")) for i in range(count)
+        ]
     out = ROOT / "examples" / "live_edit.gif"
     out.write_bytes(encode_gif(frames, fps=4.0))
     print(f"wrote {out} ({out.stat().st_size:,} bytes, {count} frames)")

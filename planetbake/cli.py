@@ -126,25 +126,39 @@ def main() -> None:
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Override the preset's seed.")
 @click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
 @click.option(
-    "--allow-external-textures", is_flag=True,
+    "--allow-external-textures",
+    is_flag=True,
     help="Accept texture paths outside the preset file's folder.",
-)  # fmt: skip
+)
 @click.option(
-    "--format", "formats", multiple=True, type=RegistryChoice("planetbake.writers", "WRITERS"),
+    "--format",
+    "formats",
+    multiple=True,
+    type=RegistryChoice("planetbake.writers", "WRITERS"),
     help="Output format (repeatable); default from the preset.",
-)  # fmt: skip
+)
 @click.option(
-    "--preview", "with_preview", is_flag=True,
+    "--preview",
+    "with_preview",
+    is_flag=True,
     help="After the bake, render preview.png beside the files (needs OpenGL through EGL).",
-)  # fmt: skip
+)
 @quiet_option
 @json_option
 @debug_option
 @handle_errors
 def build(
-    preset_file, preset_name, out, seed, lod, allow_external_textures, formats, quiet, as_json,
+    preset_file,
+    preset_name,
+    out,
+    seed,
+    lod,
+    allow_external_textures,
+    formats,
+    quiet,
+    as_json,
     with_preview=False,
-) -> None:  # fmt: skip
+) -> None:
     """Bake PRESET_FILE (or --preset NAME, or the embedded default) into OUT/<name>/."""
     from .commands import bake_command
     from .interrupts import Interrupted
@@ -154,10 +168,16 @@ def build(
     report = None
     try:
         report = bake_command(
-            preset_file, preset_name, out, seed=seed, lod=lod, formats=formats,
+            preset_file,
+            preset_name,
+            out,
+            seed=seed,
+            lod=lod,
+            formats=formats,
             allow_external_textures=allow_external_textures,
-            progress=None if quiet or as_json else _progress, preview=with_preview,
-        )  # fmt: skip
+            progress=None if quiet or as_json else _progress,
+            preview=with_preview,
+        )
         _report_build(report, with_preview, quiet, as_json)
     except KeyboardInterrupt as exc:
         if report is None or isinstance(exc, Interrupted):
@@ -319,18 +339,35 @@ def check(folder, junit_file, as_json, quiet) -> None:
 
 @main.command()
 @click.argument("path", type=click.Path())
-@click.option("-o", "--out", "out_root", metavar="DIR",
-              help="Where a preset's bakes go [default: a temporary folder].")  # fmt: skip
+@click.option(
+    "-o",
+    "--out",
+    "out_root",
+    metavar="DIR",
+    help="Where a preset's bakes go [default: a temporary folder].",
+)
 @click.option("--lod", type=click.IntRange(0, 14), help="A preset's most detailed level.")
-@click.option("--size", default="1024x768", show_default=True, metavar="W[xH]",
-              help="Window size in pixels.")  # fmt: skip
+@click.option(
+    "--size", default="1024x768", show_default=True, metavar="W[xH]", help="Window size in pixels."
+)
 @click.option("--pin", type=click.IntRange(0, 14), help="Pin this LOD [default: switch].")
-@click.option("--script", "script_file", type=click.Path(dir_okay=False), metavar="FILE",
-              help="Run the steps in FILE (camera, keys, frames, shots) and close.")  # fmt: skip
-@click.option("--max-fps", type=click.FloatRange(0), default=60.0, show_default=True,
-              help="Most frames a second (0: unlimited).")  # fmt: skip
-@click.option("--shots", default=".", show_default=True, metavar="DIR",
-              help="Folder for screenshots (key S).")  # fmt: skip
+@click.option(
+    "--script",
+    "script_file",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="Run the steps in FILE (camera, keys, frames, shots) and close.",
+)
+@click.option(
+    "--max-fps",
+    type=click.FloatRange(0),
+    default=60.0,
+    show_default=True,
+    help="Most frames a second (0: unlimited).",
+)
+@click.option(
+    "--shots", default=".", show_default=True, metavar="DIR", help="Folder for screenshots (key S)."
+)
 @debug_option
 @handle_errors
 def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
@@ -348,8 +385,9 @@ def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
 
     width, height = parse_size(size)
     steps = load_script(script_file) if script_file else None
-    options = ViewOptions(width=width, height=height, pinned=pin, lod=lod, max_fps=max_fps,
-                          shots=Path(shots))  # fmt: skip
+    options = ViewOptions(
+        width=width, height=height, pinned=pin, lod=lod, max_fps=max_fps, shots=Path(shots)
+    )
     open_view(path, options, out_root=out_root, script=steps, say=click.echo)
 
 
@@ -357,12 +395,20 @@ def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
 @click.argument("preset_file", type=click.Path(dir_okay=False))
 @click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
 @click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
-@click.option("--format", "formats", multiple=True,
-              type=RegistryChoice("planetbake.writers", "WRITERS"),
-              help="Output format (repeatable) [default: glb].")  # fmt: skip
+@click.option(
+    "--format",
+    "formats",
+    multiple=True,
+    type=RegistryChoice("planetbake.writers", "WRITERS"),
+    help="Output format (repeatable) [default: glb].",
+)
 @click.option("--no-preview", is_flag=True, help="Do not render preview.png.")
-@click.option("--max-bakes", type=click.IntRange(1), metavar="N",
-              help="Stop after N bakes [default: run until interrupted].")  # fmt: skip
+@click.option(
+    "--max-bakes",
+    type=click.IntRange(1),
+    metavar="N",
+    help="Stop after N bakes [default: run until interrupted].",
+)
 @debug_option
 @handle_errors
 def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
@@ -370,9 +416,15 @@ def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
     with preview.png; one line per bake. A bad save prints its error and keeps going."""
     from .live.rebake import watch_preset
 
-    failures = watch_preset(Path(preset_file), Path(out), click.echo, lod=lod,
-                            formats=formats or ("glb",), preview=not no_preview,
-                            max_bakes=max_bakes)  # fmt: skip
+    failures = watch_preset(
+        Path(preset_file),
+        Path(out),
+        click.echo,
+        lod=lod,
+        formats=formats or ("glb",),
+        preview=not no_preview,
+        max_bakes=max_bakes,
+    )
     sys.exit(2 if max_bakes is not None and failures == max_bakes else 0)
 
 
@@ -442,7 +494,7 @@ def catalogue(
         click.echo(
             f"{summary['ok']} baked, {summary['skipped']} already complete, {summary['failed']} failed: {summary['out']}/index.html"
         )
-    sys.exit(0 if emit else summary["exit_status"])  # fmt: skip
+    sys.exit(0 if emit else summary["exit_status"])
 
 
 if __name__ == "__main__":

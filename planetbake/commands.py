@@ -90,8 +90,11 @@ def list_presets() -> list[dict]:
 
 # --- preview and check (planetbake/preview/, planetbake/check/) ---------------------
 
-PREVIEW_NAMES = {"still": "preview.png", "lods": "preview_lods.png",
-                 "turntable": "preview_turntable.png"}  # fmt: skip
+PREVIEW_NAMES = {
+    "still": "preview.png",
+    "lods": "preview_lods.png",
+    "turntable": "preview_turntable.png",
+}
 
 
 def _write_bytes(path: Path, data: bytes) -> None:

@@ -161,8 +161,14 @@ def resolve_materials(
         if base is not None and decl is not None:
             overrides = tuple(sorted({_FIELD_OF_KEY.get(k, k) for k in decl.overrides()}))
         texture = read_texture(preset, phong.texture) if phong.texture else None
-        out[name] = from_preset(name, phong, vertex_colors=used.get(name, False), base=base,
-                                overrides=overrides, texture=texture)  # fmt: skip
+        out[name] = from_preset(
+            name,
+            phong,
+            vertex_colors=used.get(name, False),
+            base=base,
+            overrides=overrides,
+            texture=texture,
+        )
     return out
 
 

@@ -78,8 +78,9 @@ def planet_mesh(sphere: Icosphere, altitude: np.ndarray, preset: Preset) -> TriM
         return make_mesh(positions, vertex_normals(positions, faces), colors, faces)
     if preset.palette.per_face:
         face_alt = altitude[faces].mean(axis=1)
-        return flat_mesh(positions, faces,
-                         face_colors=color_by_altitude(face_alt, low, high, preset.palette))  # fmt: skip
+        return flat_mesh(
+            positions, faces, face_colors=color_by_altitude(face_alt, low, high, preset.palette)
+        )
     return flat_mesh(positions, faces, color_by_altitude(altitude, low, high, preset.palette))
 
 
@@ -151,9 +152,15 @@ def _stage_texcoords(preset: Preset, st: BakeState) -> None:
 
 def albedo_material(terrain: Material, png: bytes) -> Material:
     """The terrain material with the baked texture in place of vertex colours."""
-    return replace(terrain, name=f"{terrain.name}_albedo", diffuse=(1.0, 1.0, 1.0),
-                   vertex_colors=False, base=None, overrides=(),
-                   texture=Texture(f"{terrain.name}_albedo.png", png, "image/png"))  # fmt: skip
+    return replace(
+        terrain,
+        name=f"{terrain.name}_albedo",
+        diffuse=(1.0, 1.0, 1.0),
+        vertex_colors=False,
+        base=None,
+        overrides=(),
+        texture=Texture(f"{terrain.name}_albedo.png", png, "image/png"),
+    )
 
 
 def _stage_albedo(preset: Preset, st: BakeState) -> None:
@@ -203,8 +210,15 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         # do not depend on which other formats were written beside it.
         "preset": {k: v for k, v in preset.canonical().items() if k != "output"},
     }
-    st.scene = Scene(preset.name, tuple(nodes), st.materials, metadata, tuple(st.standalone),
-                     tuple(st.instancers), preset.output.instancing)  # fmt: skip
+    st.scene = Scene(
+        preset.name,
+        tuple(nodes),
+        st.materials,
+        metadata,
+        tuple(st.standalone),
+        tuple(st.instancers),
+        preset.output.instancing,
+    )
 
 
 STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [

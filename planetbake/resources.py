@@ -149,8 +149,9 @@ def _read_int(path: Path) -> int | None:
     return None if value >= UNLIMITED else value
 
 
-def cgroup_bytes(proc_cgroup: Path = Path("/proc/self/cgroup"),
-                 fs: Path = Path("/sys/fs/cgroup")) -> int | None:  # fmt: skip
+def cgroup_bytes(
+    proc_cgroup: Path = Path("/proc/self/cgroup"), fs: Path = Path("/sys/fs/cgroup")
+) -> int | None:
     """Bytes the process's memory cgroup still allows (its limit, or the lowest of
     its ancestors', less the group's usage), or None when nothing limits it.
 
@@ -195,8 +196,10 @@ def limits() -> list[Limit]:
     group = cgroup_bytes()
     if group is not None:
         found.append(Limit("the container's memory limit (cgroup)", group))
-    for name, which in (("address-space limit (ulimit -v)", resource.RLIMIT_AS),
-                        ("data-segment limit (ulimit -d)", resource.RLIMIT_DATA)):  # fmt: skip
+    for name, which in (
+        ("address-space limit (ulimit -v)", resource.RLIMIT_AS),
+        ("data-segment limit (ulimit -d)", resource.RLIMIT_DATA),
+    ):
         soft, _ = resource.getrlimit(which)
         if soft != resource.RLIM_INFINITY:
             found.append(Limit(f"the process's {name}", soft, virtual_extra_bytes()))

@@ -64,8 +64,14 @@ def cube(size: float = 1.0) -> TriMesh:
             if sign < 0:
                 u = -u
             centre = n * 0.5
-            quads.append([centre - u / 2 - v / 2, centre + u / 2 - v / 2,
-                          centre + u / 2 + v / 2, centre - u / 2 + v / 2])  # fmt: skip
+            quads.append(
+                [
+                    centre - u / 2 - v / 2,
+                    centre + u / 2 - v / 2,
+                    centre + u / 2 + v / 2,
+                    centre - u / 2 + v / 2,
+                ]
+            )
             normals.append(np.tile(n, (4, 1)))
     positions = np.array(quads).reshape(-1, 3) * size
     base = np.arange(6)[:, None] * 4
@@ -97,8 +103,15 @@ def materials() -> dict[str, Material]:
 
 def two_lod_sphere() -> MeshNode:
     """A planet node with LOD0 at level 2 and LOD1 at level 1."""
-    return MeshNode("planet", sphere(2), "ground", lods=(sphere(1),), coverage=(0.5, 0.0),
-                    levels=(2, 1), role=Role.PLANET)  # fmt: skip
+    return MeshNode(
+        "planet",
+        sphere(2),
+        "ground",
+        lods=(sphere(1),),
+        coverage=(0.5, 0.0),
+        levels=(2, 1),
+        role=Role.PLANET,
+    )
 
 
 def instancer(name: str = "rocks", role: Role = Role.GROUND) -> Instancer:
@@ -106,8 +119,9 @@ def instancer(name: str = "rocks", role: Role = Role.GROUND) -> Instancer:
     protos = (MeshNode("stone_a", cube(0.05), "stone"), MeshNode("stone_b", cube(0.08), "stone"))
     dirs = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [-1, 0, 0], [0.6, 0.8, 0]], np.float64)
     angle = np.linspace(0.0, 2.0, len(dirs))
-    rotations = np.stack([np.zeros_like(angle), np.sin(angle / 2), np.zeros_like(angle),
-                          np.cos(angle / 2)], axis=1)  # fmt: skip
+    rotations = np.stack(
+        [np.zeros_like(angle), np.sin(angle / 2), np.zeros_like(angle), np.cos(angle / 2)], axis=1
+    )
     scales = np.linspace(0.5, 1.5, len(dirs))[:, None] * np.ones((1, 3))
     return make_instancer(name, protos, np.array([0, 1, 0, 1, 1]), dirs, rotations, scales, role)
 
@@ -138,8 +152,9 @@ def _corners(mesh: TriMesh, values: np.ndarray | None) -> np.ndarray | None:
 
 def read_mesh(mesh: TriMesh) -> ReadMesh:
     """A Scene mesh in the neutral per-corner form."""
-    return ReadMesh(*(_corners(mesh, a) for a in (mesh.positions, mesh.normals, mesh.colors,
-                                                   mesh.uvs)))  # type: ignore[arg-type]  # fmt: skip
+    return ReadMesh(
+        *(_corners(mesh, a) for a in (mesh.positions, mesh.normals, mesh.colors, mesh.uvs))
+    )  # type: ignore[arg-type]
 
 
 def expected(scene: Scene) -> ReadBack:
@@ -214,8 +229,9 @@ def read_gltf(path: Path) -> ReadBack:
             a = np.asarray(a, dtype=np.float32)
             return a if idx is None else a[idx.reshape(-1)]
 
-        return ReadMesh(at(arrays["positions"]), at(arrays["normals"]), at(arrays["colors"]),
-                        at(uvs))  # fmt: skip
+        return ReadMesh(
+            at(arrays["positions"]), at(arrays["normals"]), at(arrays["colors"]), at(uvs)
+        )
 
     for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
         node = doc["nodes"][root]

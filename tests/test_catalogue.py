@@ -67,7 +67,9 @@ def bake_hashes(root: Path, summary: dict) -> dict[str, dict]:
 
 
 def test_product_order_and_rows(tmp_path):
-    path = write_catalogue(tmp_path, """\
+    path = write_catalogue(
+        tmp_path,
+        """\
         presets: [tiny.yaml, default]
         seeds: {start: 5, count: 2}
         sweep:
@@ -75,12 +77,17 @@ def test_product_order_and_rows(tmp_path):
         lod: 2
         rows:
           - {preset: tiny.yaml, seed: 9, set: {terrain.sea_level: 0.2}}
-        """)  # fmt: skip
+        """,
+    )
     _, jobs = expand(path)
     assert len(jobs) == 2 * 2 * 2 + 1
     head = [(j.label, j.sweep[0][1], j.seed) for j in jobs[:4]]
-    assert head == [("tiny.yaml", 0.05, 5), ("tiny.yaml", 0.05, 6),
-                    ("tiny.yaml", 0.1, 5), ("tiny.yaml", 0.1, 6)]  # fmt: skip
+    assert head == [
+        ("tiny.yaml", 0.05, 5),
+        ("tiny.yaml", 0.05, 6),
+        ("tiny.yaml", 0.1, 5),
+        ("tiny.yaml", 0.1, 6),
+    ]
     for j in jobs:
         assert j.preset["planet"]["lods"][0] == 2  # lod applies to every job
         assert j.folder.endswith(j.key[:12]) and j.folder.startswith(j.name)
@@ -119,12 +126,15 @@ def test_bad_catalogue_names_line_and_key(tmp_path, body, line, key, words):
 
 
 def test_bad_catalogue_exits_2_and_starts_nothing(tmp_path):
-    path = write_catalogue(tmp_path, """\
+    path = write_catalogue(
+        tmp_path,
+        """\
         presets: [tiny.yaml]
         seeds: [1, 2]
         sweep:
           terrain.max_deformation: [0.1, -3]
-        """)  # fmt: skip
+        """,
+    )
     out = tmp_path / "out"
     res = CliRunner().invoke(main, ["catalogue", str(path), "-o", str(out)])
     assert res.exit_code == 2
@@ -143,8 +153,14 @@ def test_keys_stable_across_processes(tmp_path):
         f"from planetbake.catalogue import expand; print([j.key for j in expand({str(path)!r})[1]])"
     )
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
-    there = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                           check=True, env=env, cwd=tmp_path).stdout  # fmt: skip
+    there = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=env,
+        cwd=tmp_path,
+    ).stdout
     assert there.strip() == str(here)
 
 
@@ -189,8 +205,9 @@ def test_texture_bytes_are_in_the_key(tmp_path):
 
     tex = tmp_path / "t.png"
     tex.write_bytes(encode_png(np.zeros((4, 4, 3), np.uint8)))
-    (tmp_path / "tex.yaml").write_text(TINY.replace("name: tiny", "name: tex")
-                                       + "materials: {terrain: {texture: t.png}}\n")  # fmt: skip
+    (tmp_path / "tex.yaml").write_text(
+        TINY.replace("name: tiny", "name: tex") + "materials: {terrain: {texture: t.png}}\n"
+    )
     path = write_catalogue(tmp_path, "presets: [tex.yaml]\nlod: 2\n")
     first = expand(path)[1][0].key
     tex.write_bytes(encode_png(np.full((4, 4, 3), 200, np.uint8)))
@@ -266,12 +283,15 @@ def test_resume_after_kill_mid_run(tmp_path):
 
 
 def test_failing_job_is_isolated_and_reported(tmp_path):
-    path = write_catalogue(tmp_path, """\
+    path = write_catalogue(
+        tmp_path,
+        """\
         rows:
           - {preset: tiny.yaml, seed: 1, set: {planet.lods: [2]}}
           - {preset: tiny.yaml, seed: 2, set: {planet.lods: [14]}}
           - {preset: tiny.yaml, seed: 3, set: {planet.lods: [2]}}
-        """)  # fmt: skip
+        """,
+    )
     out, junit = tmp_path / "out", tmp_path / "junit.xml"
     res = CliRunner().invoke(
         main, ["catalogue", str(path), "-o", str(out), "--json", "-j", "1", "--junit", str(junit)]
@@ -289,14 +309,27 @@ def test_pool_concurrency_capped_by_memory(tmp_path):
     path = write_catalogue(tmp_path, "presets: [tiny.yaml]\nseeds: [1, 2, 3, 4]\nlod: 2\n")
     _, jobs = expand(path)
     need = estimate_peak_bytes(jobs[0].to_preset())
-    two = run_catalogue(path, tmp_path / "a", executor="local", workers=4,
-                        memory_limit=int(2.5 * need), pictures=False)  # fmt: skip
+    two = run_catalogue(
+        path,
+        tmp_path / "a",
+        executor="local",
+        workers=4,
+        memory_limit=int(2.5 * need),
+        pictures=False,
+    )
     assert two["exit_status"] == 0 and two["peak_running"] == 2
-    one = run_catalogue(path, tmp_path / "b", executor="local", workers=4,
-                        memory_limit=int(1.5 * need), pictures=False)  # fmt: skip
+    one = run_catalogue(
+        path,
+        tmp_path / "b",
+        executor="local",
+        workers=4,
+        memory_limit=int(1.5 * need),
+        pictures=False,
+    )
     assert one["exit_status"] == 0 and one["peak_running"] == 1
-    none = run_catalogue(path, tmp_path / "c", executor="local", workers=4,
-                         memory_limit=need // 2, pictures=False)  # fmt: skip
+    none = run_catalogue(
+        path, tmp_path / "c", executor="local", workers=4, memory_limit=need // 2, pictures=False
+    )
     assert none["failed"] == 4 and none["peak_running"] == 0
     assert all("limit is" in r["message"] for r in none["results"])
     serial = run_catalogue(path, tmp_path / "d", executor="serial", pictures=False)
@@ -304,14 +337,18 @@ def test_pool_concurrency_capped_by_memory(tmp_path):
 
 
 def test_emitted_commands_make_the_same_bytes(tmp_path):
-    path = write_catalogue(tmp_path, """\
+    path = write_catalogue(
+        tmp_path,
+        """\
         presets: [tiny.yaml]
         seeds: [4]
         sweep: {terrain.max_deformation: [0.07]}
         lod: 2
-        """)  # fmt: skip
-    res = CliRunner().invoke(main, ["catalogue", str(path), "-o", str(tmp_path / "farm"),
-                                    "--emit-commands"])  # fmt: skip
+        """,
+    )
+    res = CliRunner().invoke(
+        main, ["catalogue", str(path), "-o", str(tmp_path / "farm"), "--emit-commands"]
+    )
     assert res.exit_code == 0, res.output
     (line,) = res.stdout.strip().splitlines()
     assert line.startswith("planetbake build ")

@@ -24,15 +24,24 @@ def test_worker_killed_mid_job_is_retried_on_another(tmp_path):
     out = tmp_path / "dask"
     summary: dict = {}
     with (
-        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                     dashboard_address=None, protocol="tcp") as cluster,
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            protocol="tcp",
+        ) as cluster,
         Client(cluster, set_as_default=False) as client,  # run_dask must not lean on it
-    ):  # fmt: skip
+    ):
         pids = client.run(os.getpid)
 
         def run() -> None:
-            summary.update(run_catalogue(path, out, executor="dask", pictures=False,
-                                         scheduler=cluster.scheduler_address))  # fmt: skip
+            summary.update(
+                run_catalogue(
+                    path, out, executor="dask", pictures=False, scheduler=cluster.scheduler_address
+                )
+            )
 
         thread = threading.Thread(target=run, daemon=True)
         thread.start()

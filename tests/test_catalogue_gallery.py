@@ -28,12 +28,15 @@ def chromium() -> str:
 
 
 def test_contact_sheet_and_gallery_show_every_planet(tmp_path):
-    path = write_catalogue(tmp_path, """\
+    path = write_catalogue(
+        tmp_path,
+        """\
         rows:
           - {preset: tiny.yaml, seed: 1, set: {planet.lods: [2]}}
           - {preset: tiny.yaml, seed: 2, set: {planet.lods: [2], terrain.max_deformation: 0.2}}
           - {preset: tiny.yaml, seed: 3, set: {planet.lods: [14]}}
-        """)  # fmt: skip
+        """,
+    )
     out = tmp_path / "out"
     summary = run_catalogue(path, out, executor="serial", sheet_size=96)
     assert [r["status"] for r in summary["results"]] == ["ok", "ok", "failed"]
@@ -51,8 +54,11 @@ def test_contact_sheet_and_gallery_show_every_planet(tmp_path):
     profile = tmp_path / "profile"
     dom = subprocess.run(
         [chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--dump-dom", page.as_uri()],
-        capture_output=True, text=True, timeout=180, check=True,
-    ).stdout  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=True,
+    ).stdout
     loaded = re.search(r'data-loaded="(\d+)"', dom)
     images = re.search(r'data-images="(\d+)"', dom)
     assert loaded and images, dom[:500]

@@ -55,16 +55,31 @@ def instanced_scene(
     land = np.flatnonzero(np.linalg.norm(centres, axis=1) > sea * 1.01)[::7][:40]
     pos = centres[land]
     up = pos / np.linalg.norm(pos, axis=1, keepdims=True)
-    rocks = make_instancer(names[0], (MeshNode("rock_0", rock(rng=1), "rock"),),
-                           np.zeros(len(pos)), pos, up_quaternions(up),
-                           np.full((len(pos), 3), ROCK_SCALE), role=Role.GROUND)  # fmt: skip
+    rocks = make_instancer(
+        names[0],
+        (MeshNode("rock_0", rock(rng=1), "rock"),),
+        np.zeros(len(pos)),
+        pos,
+        up_quaternions(up),
+        np.full((len(pos), 3), ROCK_SCALE),
+        role=Role.GROUND,
+    )
     d = np.random.default_rng(2).normal(size=(12, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    clouds = make_instancer(names[1], (MeshNode("cloud_0", cloud(rng=1), "cloud"),),
-                            np.zeros(12), d * CLOUD_RADIUS, up_quaternions(d),
-                            np.full((12, 3), 0.08), role=airborne)  # fmt: skip
-    materials = {**scene.materials, "rock": Material("rock", diffuse=(0.3, 0.28, 0.25)),
-                 "cloud": Material("cloud", diffuse=(1.0, 1.0, 1.0), opacity=0.85)}  # fmt: skip
+    clouds = make_instancer(
+        names[1],
+        (MeshNode("cloud_0", cloud(rng=1), "cloud"),),
+        np.zeros(12),
+        d * CLOUD_RADIUS,
+        up_quaternions(d),
+        np.full((12, 3), 0.08),
+        role=airborne,
+    )
+    materials = {
+        **scene.materials,
+        "rock": Material("rock", diffuse=(0.3, 0.28, 0.25)),
+        "cloud": Material("cloud", diffuse=(1.0, 1.0, 1.0), opacity=0.85),
+    }
     return replace(scene, instancers=(rocks, clouds), materials=materials), preset
 
 
@@ -108,8 +123,13 @@ def write_glb(doc: dict, binary: bytes) -> bytes:
     js = json.dumps(doc, separators=(",", ":")).encode()
     js += b" " * ((-len(js)) % 4)
     total = 28 + len(js) + len(binary)
-    return (struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
-            + struct.pack("<I4s", len(binary), b"BIN\0") + binary)  # fmt: skip
+    return (
+        struct.pack("<4sII", b"glTF", 2, total)
+        + struct.pack("<I4s", len(js), b"JSON")
+        + js
+        + struct.pack("<I4s", len(binary), b"BIN\0")
+        + binary
+    )
 
 
 def edit_accessor(doc: dict, binary: bytearray, index: int, fn) -> None:
@@ -155,10 +175,22 @@ def test_fresh_output_passes(fresh: Path) -> None:
     report = check_folder(fresh)
     assert report.ok, report.to_text()
     checks = {r.check for r in report.runs}
-    assert {"manifest.files", "manifest.lods", "gltf.schema", "gltf.references",
-            "gltf.extensions", "gltf.buffers", "gltf.accessors", "gltf.lod_files",
-            "geometry.manifold", "geometry.orientation", "geometry.lod_nesting",
-            "geometry.bounds", "usd.validators", "usd.geometry"} <= checks  # fmt: skip
+    assert {
+        "manifest.files",
+        "manifest.lods",
+        "gltf.schema",
+        "gltf.references",
+        "gltf.extensions",
+        "gltf.buffers",
+        "gltf.accessors",
+        "gltf.lod_files",
+        "geometry.manifold",
+        "geometry.orientation",
+        "geometry.lod_nesting",
+        "geometry.bounds",
+        "usd.validators",
+        "usd.geometry",
+    } <= checks
     files = report.files()
     assert "planet.glb" in files and "planet.usdc" in files and "assets/planet_planet.usdc" in files
 
@@ -266,8 +298,12 @@ def test_reversed_winding(fresh: Path, tmp_path: Path) -> None:
 
     def reverse(doc, binary):
         for attr in ("POSITION", "NORMAL", "COLOR_0"):
-            edit_accessor(doc, binary, planet_attr(doc, attr, "planet_LOD0"),
-                          lambda a: a.reshape(-1, 3, a.shape[1])[:, [0, 2, 1]].reshape(-1, a.shape[1]))  # fmt: skip
+            edit_accessor(
+                doc,
+                binary,
+                planet_attr(doc, attr, "planet_LOD0"),
+                lambda a: a.reshape(-1, 3, a.shape[1])[:, [0, 2, 1]].reshape(-1, a.shape[1]),
+            )
 
     tamper_glb(folder, "planet_LOD0.glb", reverse)
     found = failing(check_folder(folder))
@@ -290,8 +326,10 @@ def test_hole_in_the_planet(fresh: Path, tmp_path: Path) -> None:
     tamper_glb(folder, "planet.glb", drop_last_triangle)
     found = failing(check_folder(folder))
     (message,) = found[("geometry.manifold", "planet.glb")]
-    assert message.startswith("/meshes/0/primitives/0: planet (LOD0) is not closed: "
-                              "3 boundary edges (a hole), first from (")  # fmt: skip
+    assert message.startswith(
+        "/meshes/0/primitives/0: planet (LOD0) is not closed: "
+        "3 boundary edges (a hole), first from ("
+    )
     assert message.endswith("expected every edge shared by exactly two triangles")
     # The manifest's counts and the per-LOD file now disagree with planet.glb too.
     assert ("manifest.lods", "manifest.json") in found
@@ -311,12 +349,15 @@ def test_nan_vertex(fresh: Path, tmp_path: Path) -> None:
     tamper_glb(folder, "planet.glb", poison)
     found = failing(check_folder(folder))
     (tri,) = found[("geometry.triangles", "planet.glb")]
-    assert tri.startswith("/accessors/0: planet (LOD0): 1 of 5120 triangles have a NaN or "
-                          "infinite corner, first triangle 33 = (")  # fmt: skip
+    assert tri.startswith(
+        "/accessors/0: planet (LOD0): 1 of 5120 triangles have a NaN or "
+        "infinite corner, first triangle 33 = ("
+    )
     assert tri.endswith("expected finite positions")
     (acc,) = found[("gltf.accessors", "planet.glb")]
-    assert acc.startswith("/accessors/0: 1 of 15360 elements hold NaN or infinity, first element "
-                          "100 = (")  # fmt: skip
+    assert acc.startswith(
+        "/accessors/0: 1 of 15360 elements hold NaN or infinity, first element 100 = ("
+    )
 
 
 def test_instance_floating_above_the_ground(instanced: Path, tmp_path: Path) -> None:
@@ -339,8 +380,9 @@ def test_instance_floating_above_the_ground(instanced: Path, tmp_path: Path) -> 
     assert list(found) == [("geometry.instances", "planet.glb")]
     (message,) = found[("geometry.instances", "planet.glb")]
     pointer = f"/nodes/{node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
-    assert message.startswith(f"{pointer}: rocks_rock_0: 1 of 40 instances float above the "
-                              "surface, first instance 3 at (")  # fmt: skip
+    assert message.startswith(
+        f"{pointer}: rocks_rock_0: 1 of 40 instances float above the surface, first instance 3 at ("
+    )
     assert "expected on the LOD0 surface within" in message
 
 
@@ -420,8 +462,10 @@ def test_instance_sunk_below_the_surface(instanced: Path, tmp_path: Path) -> Non
     assert list(found) == [("geometry.instances", "planet.glb")]
     (message,) = found[("geometry.instances", "planet.glb")]
     pointer = f"/nodes/{node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
-    assert message.startswith(f"{pointer}: rocks_rock_0: 1 of 40 instances are sunk below "
-                              "the surface, first instance 2 at (")  # fmt: skip
+    assert message.startswith(
+        f"{pointer}: rocks_rock_0: 1 of 40 instances are sunk below "
+        "the surface, first instance 2 at ("
+    )
     assert " below it (radius " in message
 
 
@@ -430,16 +474,19 @@ def test_cloud_inside_the_planet(instanced: Path, tmp_path: Path) -> None:
     _move_instance(folder, "clouds_cloud_0", 4, 0.5)  # 1.25 radii down to 0.625
     (message,) = failing(check_folder(folder))[("geometry.instances", "planet.glb")]
     assert message.endswith("expected above the ground")
-    assert "clouds_cloud_0: 1 of 12 instances are inside the planet, first instance 4 at " \
-        "radius 0.625" in message  # fmt: skip
+    assert (
+        "clouds_cloud_0: 1 of 12 instances are inside the planet, first instance 4 at "
+        "radius 0.625" in message
+    )
 
 
 def test_ring_rock_inside_the_planet(tricky: Path, tmp_path: Path) -> None:
     folder = copy(tricky, tmp_path)
     _move_instance(folder, "planet_belt_cloud_0", 7, 0.4)
     (message,) = failing(check_folder(folder))[("geometry.instances", "planet.glb")]
-    assert "planet_belt_cloud_0: 1 of 12 instances are inside the planet, first instance 7" \
-        in message  # fmt: skip
+    assert (
+        "planet_belt_cloud_0: 1 of 12 instances are inside the planet, first instance 7" in message
+    )
 
 
 def test_undeclared_extension_and_schema(fresh: Path, tmp_path: Path) -> None:
@@ -484,8 +531,10 @@ def test_bounds_and_references(fresh: Path, tmp_path: Path) -> None:
     assert found[("gltf.references", "planet.glb")] == [
         f"/meshes/1/primitives/0/material: refers to materials[{n + 5}], but there are {n}"
     ]
-    assert any(m.startswith("/accessors/0/max: is [") and "expected the exact maximum" in m
-               for m in found[("gltf.accessors", "planet.glb")])  # fmt: skip
+    assert any(
+        m.startswith("/accessors/0/max: is [") and "expected the exact maximum" in m
+        for m in found[("gltf.accessors", "planet.glb")]
+    )
 
 
 def test_lod_nesting(fresh: Path, tmp_path: Path) -> None:
@@ -504,8 +553,9 @@ def test_lod_nesting(fresh: Path, tmp_path: Path) -> None:
     tamper_glb(folder, "planet.glb", nudge)
     found = failing(check_folder(folder))
     (message,) = found[("geometry.lod_nesting", "planet.glb")]
-    assert message.startswith("/nodes/1: planet_LOD1 (LOD1): 1 of 3840 vertices are not "
-                              "vertices of LOD0")  # fmt: skip
+    assert message.startswith(
+        "/nodes/1: planet_LOD1 (LOD1): 1 of 3840 vertices are not vertices of LOD0"
+    )
 
 
 def test_broken_usd_layer(fresh: Path, tmp_path: Path) -> None:
@@ -513,8 +563,9 @@ def test_broken_usd_layer(fresh: Path, tmp_path: Path) -> None:
     path = folder / "assets" / "planet_ocean.usdc"
     path.write_bytes(path.read_bytes()[:1000])
     found = failing(check_folder(folder))
-    assert any("does not open as a USD stage" in m
-               for m in found[("usd.open", "assets/planet_ocean.usdc")])  # fmt: skip
+    assert any(
+        "does not open as a USD stage" in m for m in found[("usd.open", "assets/planet_ocean.usdc")]
+    )
     assert ("manifest.files", "assets/planet_ocean.usdc") in found
 
 

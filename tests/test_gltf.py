@@ -56,8 +56,20 @@ def test_every_file_is_validator_clean(baked: dict[str, Path], validate_gltf, na
 
 
 def test_gltf_and_bin_are_validator_clean(tmp_path: Path, validate_gltf) -> None:
-    result = run_cli("build", "--preset", "ice", "--lod", "4", "-o", str(tmp_path), "-q",
-                     "--format", "gltf", "--format", "glb")  # fmt: skip
+    result = run_cli(
+        "build",
+        "--preset",
+        "ice",
+        "--lod",
+        "4",
+        "-o",
+        str(tmp_path),
+        "-q",
+        "--format",
+        "gltf",
+        "--format",
+        "glb",
+    )
     assert result.exit_code == 0
     files = sorted((tmp_path / "ice").glob("*.gltf"))
     assert len(files) == 5

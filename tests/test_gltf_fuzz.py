@@ -193,10 +193,29 @@ def t_sparse(doc, b):
     }
 
 
-TAMPERS = {f.__name__[2:]: f for f in (t_min, t_max, t_index, t_quaternion,
-           t_instance_quaternion, t_misaligned, t_undeclared, t_truncated, t_nan, t_normal,
-           t_view_past_buffer, t_count, t_stride, t_reference, t_cycle, t_component,
-           t_instance_count, t_sparse)}  # fmt: skip
+TAMPERS = {
+    f.__name__[2:]: f
+    for f in (
+        t_min,
+        t_max,
+        t_index,
+        t_quaternion,
+        t_instance_quaternion,
+        t_misaligned,
+        t_undeclared,
+        t_truncated,
+        t_nan,
+        t_normal,
+        t_view_past_buffer,
+        t_count,
+        t_stride,
+        t_reference,
+        t_cycle,
+        t_component,
+        t_instance_count,
+        t_sparse,
+    )
+}
 
 
 def tampered_glb(doc: dict, binary: bytes, fn) -> bytes:
@@ -218,9 +237,13 @@ def write_glb_raw(doc: dict, binary: bytes) -> bytes:
     binary = binary + b"\0" * ((-len(binary)) % 4)
     js = json.dumps(doc, separators=(",", ":")).encode()
     js += b" " * ((-len(js)) % 4)
-    return (struct.pack("<4sII", b"glTF", 2, 28 + len(js) + len(binary))
-            + struct.pack("<I4s", len(js), b"JSON") + js
-            + struct.pack("<I4s", len(binary), b"BIN\0") + binary)  # fmt: skip
+    return (
+        struct.pack("<4sII", b"glTF", 2, 28 + len(js) + len(binary))
+        + struct.pack("<I4s", len(js), b"JSON")
+        + js
+        + struct.pack("<I4s", len(binary), b"BIN\0")
+        + binary
+    )
 
 
 def test_check_flags_every_file_the_validator_rejects(glb, base, tmp_path, validate_gltf) -> None:
@@ -248,9 +271,30 @@ def test_check_flags_every_file_the_validator_rejects(glb, base, tmp_path, valid
 
 # --- a seeded mutation corpus -------------------------------------------------------
 
-WEIRD = [None, True, -1, 0, 2**31, 2**64, 10**300, -(2**53), 1e308, -1e-300, 0.5, "x",
-         "", [], {}, [1, 2], [[[]]], {"a": 1}, "../../etc/passwd", "data:,x", 5127,
-         list(range(40))]  # fmt: skip
+WEIRD = [
+    None,
+    True,
+    -1,
+    0,
+    2**31,
+    2**64,
+    10**300,
+    -(2**53),
+    1e308,
+    -1e-300,
+    0.5,
+    "x",
+    "",
+    [],
+    {},
+    [1, 2],
+    [[[]]],
+    {"a": 1},
+    "../../etc/passwd",
+    "data:,x",
+    5127,
+    list(range(40)),
+]
 
 
 def _paths(value, path=()):
@@ -345,8 +389,12 @@ def _many_lods(doc: dict, binary: bytes) -> tuple[dict, bytes]:
 def _lod_chains(doc: dict, binary: bytes) -> tuple[dict, bytes]:
     """100k nodes, each its own two-level chain: linear, then over the budget."""
     n = len(doc["nodes"])
-    doc["nodes"] += [{"mesh": 0, "extensions": {"MSFT_lod": {"ids": [n + 2 * i + 1]}}}
-                     if i % 2 == 0 else {"mesh": 1} for i in range(100_000)]  # fmt: skip
+    doc["nodes"] += [
+        {"mesh": 0, "extensions": {"MSFT_lod": {"ids": [n + 2 * i + 1]}}}
+        if i % 2 == 0
+        else {"mesh": 1}
+        for i in range(100_000)
+    ]
     for i in range(0, 100_000, 2):
         doc["nodes"][n + i]["extensions"]["MSFT_lod"]["ids"] = [n + i + 1]
     doc["scenes"][0]["nodes"] += list(range(n, n + 100_000, 2))
@@ -355,14 +403,22 @@ def _lod_chains(doc: dict, binary: bytes) -> tuple[dict, bytes]:
 
 def _sparse(doc: dict, binary: bytes) -> tuple[dict, bytes]:
     acc = doc["accessors"][_attr(doc, "planet", "POSITION")]
-    acc["sparse"] = {"count": 2**31, "indices": {"bufferView": 0, "componentType": 5125},
-                     "values": {"bufferView": 0}}  # fmt: skip
+    acc["sparse"] = {
+        "count": 2**31,
+        "indices": {"bufferView": 0, "componentType": 5125},
+        "values": {"bufferView": 0},
+    }
     return doc, binary
 
 
-WORST = {"accessor_2e28": _huge_accessor, "unused_accessor_2e28": _unused_accessor, "instances_2e27": _huge_instances,
-         "msft_lod_100k": _many_lods, "lod_chains_100k": _lod_chains,
-         "sparse_2e31": _sparse}  # fmt: skip
+WORST = {
+    "accessor_2e28": _huge_accessor,
+    "unused_accessor_2e28": _unused_accessor,
+    "instances_2e27": _huge_instances,
+    "msft_lod_100k": _many_lods,
+    "lod_chains_100k": _lod_chains,
+    "sparse_2e31": _sparse,
+}
 
 
 def _run_limited(*args: str) -> subprocess.CompletedProcess:
@@ -374,8 +430,14 @@ def _run_limited(*args: str) -> subprocess.CompletedProcess:
         "main()\n"
     )
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"}
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env=env, timeout=300, check=False)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+        check=False,
+    )
 
 
 @pytest.mark.parametrize("case", sorted(WORST))
@@ -482,9 +544,14 @@ def test_manifest_entry_symlink_and_fifo(base, tmp_path) -> None:
     manifest["files"].append({"path": "x" * 5000, "bytes": 0, "sha256": "0" * 64})
     (folder / "manifest.json").write_text(json.dumps(manifest))
     code = "from planetbake.cli import main; main()"
-    proc = subprocess.run([sys.executable, "-c", code, "check", str(folder)], capture_output=True,
-                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT)},
-                          check=False)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", code, "check", str(folder)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        check=False,
+    )
     assert proc.returncode == 1, proc.stderr[-2000:]
     out = proc.stdout
     assert "FAIL planet_LOD1.glb: manifest.json#/files/" in out and "resolves outside" in out

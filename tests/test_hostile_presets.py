@@ -91,8 +91,13 @@ def _paths(data: object, prefix: tuple = (), seen: set[int] | None = None) -> li
         return []
     seen.add(id(data))
     out: list[tuple] = []
-    items = data.items() if isinstance(data, dict) else enumerate(data) if isinstance(
-        data, list) else ()  # fmt: skip
+    items = (
+        data.items()
+        if isinstance(data, dict)
+        else enumerate(data)
+        if isinstance(data, list)
+        else ()
+    )
     for key, value in items:
         out.append((*prefix, key))
         out += _paths(value, (*prefix, key), seen)

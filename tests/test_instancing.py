@@ -27,8 +27,14 @@ def scene() -> Scene:
     n = 64
     q = rng.normal(size=(n, 4))
     q /= np.linalg.norm(q, axis=1)[:, None]
-    inst = make_instancer("rocks", protos, rng.integers(0, 2, n), rng.uniform(-1, 1, (n, 3)), q,
-                          rng.uniform(0.5, 2.0, (n, 3)))  # fmt: skip
+    inst = make_instancer(
+        "rocks",
+        protos,
+        rng.integers(0, 2, n),
+        rng.uniform(-1, 1, (n, 3)),
+        q,
+        rng.uniform(0.5, 2.0, (n, 3)),
+    )
     planet = MeshNode("planet", make_mesh(s.vertices, s.vertices, None, s.faces), "terrain")
     materials = {
         "terrain": Material("terrain"),

@@ -132,20 +132,32 @@ def test_no_other_command_imports_the_window_library(args: list[str]) -> None:
         "bad = [m for m in ('glfw', 'watchfiles') if m in sys.modules]\n"
         "print('IMPORTED', bad) if bad else None; sys.exit(3 if bad else 0)\n"
     )
-    proc = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                          cwd=ROOT, timeout=120, check=False)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", code, *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_view_without_a_display_says_so_and_exits_2(tmp_path: Path) -> None:
-    env = {k: v for k, v in __import__("os").environ.items()
-           if k not in ("DISPLAY", "WAYLAND_DISPLAY")}  # fmt: skip
+    env = {
+        k: v for k, v in __import__("os").environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")
+    }
     env["PYTHONPATH"] = str(ROOT)
     preset = tmp_path / "p.yaml"
     preset.write_text("seed: 1\nplanet: {lods: [2]}\n")
-    proc = subprocess.run([sys.executable, "-m", "planetbake", "view", str(preset)],
-                          capture_output=True, text=True, env=env, timeout=120,
-                          check=False)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "planetbake", "view", str(preset)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "no display" in lines[0] and "planetbake watch" in lines[0]
@@ -159,10 +171,20 @@ def _item(name: str, group: str, instances=None):
 
     pos = np.array([[-1, -1, -1], [1, 1, 1], [1, -1, 1]], np.float32)
     levels = tuple(
-        Draw(name, 0, "/meshes/0/primitives/0", pos, None, None, None, Phong("m"), np.eye(4),
-             instances)
+        Draw(
+            name,
+            0,
+            "/meshes/0/primitives/0",
+            pos,
+            None,
+            None,
+            None,
+            Phong("m"),
+            np.eye(4),
+            instances,
+        )
         for _ in range(3)
-    )  # fmt: skip
+    )
     item = Item(name, group, levels, (0.5, 0.25, 0.0), True, np.zeros(3), math.sqrt(3))
     return item
 

@@ -32,10 +32,23 @@ def test_watch_rebakes_on_save_and_survives_a_bad_one(tmp_path: Path) -> None:
     preset.write_text(PRESET)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "planetbake", "watch", str(preset), "-o", str(tmp_path / "out"),
-         "--max-bakes", "3"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "planetbake",
+            "watch",
+            str(preset),
+            "-o",
+            str(tmp_path / "out"),
+            "--max-bakes",
+            "3",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
     try:
         first = _line(proc, 300)
         folder = tmp_path / "out" / "q"

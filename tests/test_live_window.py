@@ -88,9 +88,12 @@ def display():
     xvfb = shutil.which("Xvfb")
     assert xvfb, "Xvfb is missing: make test installs it (apt-get install xvfb)"
     read, write = os.pipe()
-    proc = subprocess.Popen([xvfb, "-displayfd", str(write), "-screen", "0", "1024x768x24",
-                             "-nolisten", "tcp"], pass_fds=(write,),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [xvfb, "-displayfd", str(write), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     os.close(write)
     try:
         ready, _, _ = select.select([read], [], [], 30)
@@ -115,10 +118,26 @@ def run(display, tmp_path_factory):
     (folder / "s.txt").write_text(SCRIPT)
     env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run(
-        [sys.executable, "-m", "planetbake", "view", "q.yaml", "--script", "s.txt",
-         "-o", "bakes", "--max-fps", "0"],
-        cwd=folder, env=env, capture_output=True, text=True, timeout=600, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "planetbake",
+            "view",
+            "q.yaml",
+            "--script",
+            "s.txt",
+            "-o",
+            "bakes",
+            "--max-fps",
+            "0",
+        ],
+        cwd=folder,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
     return folder, proc.stdout.splitlines(), proc.returncode, proc.stderr
 
 
@@ -128,12 +147,19 @@ def _stats(lines: list[str]) -> list[dict]:
         if line.startswith("stats "):
             words = line.split()
             d = dict(zip(words[1::2], words[2::2], strict=True))
-            out.append({"lod": int(d["lod"]), "coverage": float(d["coverage"]),
-                        "yaw": float(d["yaw"]), "pitch": float(d["pitch"]),
-                        "distance": float(d["distance"]),
-                        "pan": [float(v) for v in d["pan"].split(",")],
-                        "faces": int(d["faces"]), "instances": int(d["instances"]),
-                        "assets": [int(x) for x in d["asset_levels"].split(",")]})  # fmt: skip
+            out.append(
+                {
+                    "lod": int(d["lod"]),
+                    "coverage": float(d["coverage"]),
+                    "yaw": float(d["yaw"]),
+                    "pitch": float(d["pitch"]),
+                    "distance": float(d["distance"]),
+                    "pan": [float(v) for v in d["pan"].split(",")],
+                    "faces": int(d["faces"]),
+                    "instances": int(d["instances"]),
+                    "assets": [int(x) for x in d["asset_levels"].split(",")],
+                }
+            )
     return out
 
 
@@ -152,8 +178,9 @@ def test_screenshot_matches_the_still_renderer(run) -> None:
     assert code == 0
     # The run's bake folder holds the planet the shot shows (the broken save kept it).
     with Renderer() as renderer:
-        still = render_still(load_scene(folder / "bakes" / "q"),
-                             PreviewOptions(width=SIZE, height=SIZE), renderer)  # fmt: skip
+        still = render_still(
+            load_scene(folder / "bakes" / "q"), PreviewOptions(width=SIZE, height=SIZE), renderer
+        )
     shot = _png(folder / "after.png")
     assert shot.shape == still.shape
     diff = np.abs(shot.astype(np.int16) - still.astype(np.int16))
@@ -170,11 +197,15 @@ def test_zooming_out_steps_the_lods_at_the_written_thresholds(run) -> None:
     (planet,) = [n for n in doc["nodes"] if "MSFT_lod" in (n.get("extensions") or {})]
     assert planet["extras"]["MSFT_screencoverage"] == [0.5, 0.25, 0.0]
     sweep = stats[:6]
-    assert [s["coverage"] for s in sweep] == pytest.approx([0.9, 0.51, 0.49, 0.26, 0.24, 0.01],
-                                                           abs=1e-4)  # fmt: skip
+    assert [s["coverage"] for s in sweep] == pytest.approx(
+        [0.9, 0.51, 0.49, 0.26, 0.24, 0.01], abs=1e-4
+    )
     assert [s["lod"] for s in sweep] == [0, 0, 1, 1, 2, 2]
-    assert all(a["faces"] > b["faces"] for a, b in zip(sweep[1:], sweep[2:], strict=False)
-               if a["lod"] != b["lod"])  # fmt: skip
+    assert all(
+        a["faces"] > b["faces"]
+        for a, b in zip(sweep[1:], sweep[2:], strict=False)
+        if a["lod"] != b["lod"]
+    )
     # Instanced assets switch per instance: far away all at their coarsest level,
     # near the ground the nearest ones at finer levels.
     far, near = sweep[-1]["assets"], stats[6]["assets"]
@@ -190,8 +221,10 @@ def test_toggles_hide_groups(run) -> None:
     doc = load_scene(folder / "bakes" / "q").doc
     nodes = doc["nodes"]
     (rocks,) = [n for n in nodes if n.get("name") == "rocks"]
-    accessors = [nodes[c]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"]
-                 for c in rocks["children"]]  # fmt: skip
+    accessors = [
+        nodes[c]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"]
+        for c in rocks["children"]
+    ]
     assert hidden["instances"] == sum(doc["accessors"][a]["count"] for a in accessors) > 0
     assert shown["instances"] > hidden["instances"] and shown["faces"] > hidden["faces"]
     assert hidden["lod"] == shown["lod"]

@@ -13,7 +13,7 @@ import pytest
 
 from planetbake.geometry.icosphere import icosphere
 from planetbake.geometry.mesh import flat_shade, make_mesh
-from planetbake.images import encode_png, image_size
+from planetbake.images import encode_png, image_size, png_chunk
 from planetbake.materials import Material, effective_phong, resolve_materials
 from planetbake.preset.loader import load_preset_text
 from planetbake.preset.model import BUILTIN_MATERIALS
@@ -132,8 +132,12 @@ def test_textured_material_is_embedded_with_uvs(tmp_path: Path, validate_gltf) -
         "assign:\n  terrain: sand\n"
     )
     out = tmp_path / "out"
-    assert run_cli("build", str(preset), "-o", str(out), "-q", "--format", "glb",
-                   "--format", "usda").exit_code == 0  # fmt: skip
+    assert (
+        run_cli(
+            "build", str(preset), "-o", str(out), "-q", "--format", "glb", "--format", "usda"
+        ).exit_code
+        == 0
+    )
     files = sorted((out / "tex").glob("*.glb"))
     for report in validate_gltf(files):
         assert (report["numErrors"], report["numWarnings"]) == (0, 0), report["messages"]
@@ -197,8 +201,9 @@ def test_albedo_bake(tmp_path: Path, validate_gltf) -> None:
     preset.write_text("planet:\n  lods: [4, 3]\nalbedo:\n  enabled: true\n  lod: 1\n  size: 128\n")
     a, b = tmp_path / "a", tmp_path / "b"
     for out in (a, b):
-        result = run_cli("build", str(preset), "-o", str(out), "-q", "--format", "glb",
-                         "--format", "usdc")  # fmt: skip
+        result = run_cli(
+            "build", str(preset), "-o", str(out), "-q", "--format", "glb", "--format", "usdc"
+        )
         assert result.exit_code == 0, result.stderr
     first, second = tree(a / "alb"), tree(b / "alb")
     for name in first:
@@ -255,11 +260,6 @@ def test_textured_usd_is_validator_clean(tmp_path: Path) -> None:
 # --- textures as untrusted input (issue 11) ----------------------------------------------
 
 
-def _png_chunk(tag: bytes, payload: bytes) -> bytes:
-    crc = zlib.crc32(tag + payload) & 0xFFFFFFFF
-    return struct.pack(">I", len(payload)) + tag + payload + struct.pack(">I", crc)
-
-
 def _jpeg(size: int = 16) -> bytes:
     import io
 
@@ -273,8 +273,12 @@ def _jpeg(size: int = 16) -> bytes:
 def _bad_images() -> dict[str, tuple[bytes, str]]:
     good = encode_png(np.full((32, 32, 3), 120, np.uint8))
     header = struct.pack(">IIBBBBB", 100_000, 100_000, 8, 2, 0, 0, 0)
-    huge = (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
-            + _png_chunk(b"IDAT", zlib.compress(b"\0" * 64)) + _png_chunk(b"IEND", b""))  # fmt: skip
+    huge = (
+        b"\x89PNG\r\n\x1a\n"
+        + png_chunk(b"IHDR", header)
+        + png_chunk(b"IDAT", zlib.compress(b"\0" * 64))
+        + png_chunk(b"IEND", b"")
+    )
     signature_garbage = b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8
     return {
         "truncated.png": (good[: len(good) // 2], "is truncated"),

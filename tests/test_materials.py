@@ -24,8 +24,15 @@ def test_emissive_above_one_splits_into_strength() -> None:
 
 
 def test_material_json() -> None:
-    m = Material("lava", diffuse=(1, 0.2, 0), specular=(0.04, 0.04, 0.04), shininess=100,
-                 emissive=(3.0, 1.5, 0.0), opacity=0.5, ambient=(0.1, 0.1, 0.1))  # fmt: skip
+    m = Material(
+        "lava",
+        diffuse=(1, 0.2, 0),
+        specular=(0.04, 0.04, 0.04),
+        shininess=100,
+        emissive=(3.0, 1.5, 0.0),
+        opacity=0.5,
+        ambient=(0.1, 0.1, 0.1),
+    )
     doc, used = material_json(m)
     pbr = doc["pbrMetallicRoughness"]
     assert pbr["baseColorFactor"] == [1, 0.2, 0, 0.5]

@@ -80,11 +80,19 @@ def test_runner_reports_caught_survived_stale_and_ambiguous(tiny_repo: Path, cap
     data = tiny_repo / "mutations.toml"
     assert mutate.main(["--data", str(data), "--root", str(tiny_repo)]) == 0
     out = capsys.readouterr().out
-    table = {ln.split()[1]: ln.split()[0] for ln in out.splitlines()
-             if ln.split() and ln.split()[0] in ("caught", "survived", "stale", "ambiguous")
-             and "(" not in ln}  # fmt: skip
-    assert table == {"add-minus": "caught", "unused-triples": "survived", "gone": "stale",
-                     "twice": "ambiguous"}  # fmt: skip
+    table = {
+        ln.split()[1]: ln.split()[0]
+        for ln in out.splitlines()
+        if ln.split()
+        and ln.split()[0] in ("caught", "survived", "stale", "ambiguous")
+        and "(" not in ln
+    }
+    assert table == {
+        "add-minus": "caught",
+        "unused-triples": "survived",
+        "gone": "stale",
+        "twice": "ambiguous",
+    }
     assert "total: 1 caught, 1 survived of 2 applied (50 % caught)" in out
     assert "1 stale, 1 ambiguous; 4 records" in out
     # The repository itself is never touched: the bugs went into a copy.
@@ -93,8 +101,7 @@ def test_runner_reports_caught_survived_stale_and_ambiguous(tiny_repo: Path, cap
 
 def test_a_failing_baseline_stops_the_run(tiny_repo: Path, capsys) -> None:
     (tiny_repo / "tests" / "test_calc.py").write_text(TEST.replace("== 5", "== 6"))
-    assert mutate.main(["--data", str(tiny_repo / "mutations.toml"), "--root",
-                        str(tiny_repo)]) == 1  # fmt: skip
+    assert mutate.main(["--data", str(tiny_repo / "mutations.toml"), "--root", str(tiny_repo)]) == 1
     assert "the unmutated tests do not pass" in capsys.readouterr().err
 
 

@@ -163,8 +163,9 @@ def test_unusable_outputs_are_refused_before_the_bake(tmp_path: Path, monkeypatc
 def _mount_tmpfs(where: Path, size: str, *options: str) -> bool:
     where.mkdir(parents=True, exist_ok=True)
     opts = ",".join((f"size={size}", *options))
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(where)],
-                          capture_output=True, check=False)  # fmt: skip
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", opts, "tmpfs", str(where)], capture_output=True, check=False
+    )
     return done.returncode == 0
 
 
@@ -188,8 +189,12 @@ def test_a_read_only_output_is_refused_before_the_bake(tmp_path: Path) -> None:
     _no_work(result)
 
 
-def _build_process(*args: str, fsize: int | None = None, env: dict | None = None,
-                   rlimits: dict[int, int] | None = None):  # fmt: skip
+def _build_process(
+    *args: str,
+    fsize: int | None = None,
+    env: dict | None = None,
+    rlimits: dict[int, int] | None = None,
+):
     """`planetbake build ARGS` (or `preview ARGS` when the first is "preview") in a
     child process, optionally under resource limits (RLIMIT_FSIZE, RLIMIT_AS, ...);
     returns (returncode, stderr)."""
@@ -206,9 +211,13 @@ def _build_process(*args: str, fsize: int | None = None, env: dict | None = None
         command, args = args[0], args[1:]
     proc = subprocess.run(
         [sys.executable, "-m", "planetbake", command, *args],
-        capture_output=True, text=True, cwd=ROOT, preexec_fn=limit, check=False,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        preexec_fn=limit,
+        check=False,
         env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})},
-    )  # fmt: skip
+    )
     return proc.returncode, proc.stderr
 
 
@@ -221,8 +230,9 @@ def test_full_disk_is_exit_2_with_the_previous_output_intact(tmp_path: Path) -> 
         assert code == 0, err  # the small bake fits
         before = tree(disk / "tiny")
         # --lod 6 writes about 11 MB: the tmpfs fills (or, without mount, the file size limit).
-        code, err = _build_process(str(preset), "--lod", "6", "-o", str(disk), "-q",
-                                   fsize=None if mounted else 2 << 20)  # fmt: skip
+        code, err = _build_process(
+            str(preset), "--lod", "6", "-o", str(disk), "-q", fsize=None if mounted else 2 << 20
+        )
         assert code == 2, err
         assert len(err.splitlines()) == 1, err
         assert "cannot write the bake" in err and "previous output" in err and "intact" in err
@@ -245,8 +255,9 @@ def test_full_tmpdir_is_exit_2(tmp_path: Path) -> None:
     try:
         if not mounted:
             pytest.fail("a full TMPDIR needs a small tmpfs (mount as root)")
-        code, err = _build_process(str(preset), "--lod", "5", "-o", str(out), "-q",
-                                   env={"TMPDIR": str(tmp)})  # fmt: skip
+        code, err = _build_process(
+            str(preset), "--lod", "5", "-o", str(out), "-q", env={"TMPDIR": str(tmp)}
+        )
     finally:
         _umount(tmp)
     assert code == 2, err
@@ -284,8 +295,11 @@ def _temp(root: Path, name: str, pid: int | None, start: str | None = None) -> P
     folder.mkdir()
     (folder / "junk.bin").write_bytes(b"x" * 1000)
     if pid is not None:
-        owner = {"pid": pid, "start": start or output._start_time(pid),
-                 "host": output.socket.gethostname()}  # fmt: skip
+        owner = {
+            "pid": pid,
+            "start": start or output._start_time(pid),
+            "host": output.socket.gethostname(),
+        }
         (folder / output.OWNER).write_text(json.dumps(owner))
     return folder
 
@@ -354,8 +368,9 @@ def test_a_huge_albedo_is_counted(tmp_path: Path) -> None:
     assert estimate_peak_bytes(preset) > 8 * GiB
     path = tmp_path / "big.yaml"
     path.write_text("albedo: {enabled: true, lod: 0, size: 8192}\n")
-    code, err = _build_process(str(path), "-o", str(tmp_path / "o"),
-                               rlimits={resource.RLIMIT_AS: 6 * GiB})  # fmt: skip
+    code, err = _build_process(
+        str(path), "-o", str(tmp_path / "o"), rlimits={resource.RLIMIT_AS: 6 * GiB}
+    )
     assert code == 2, err
     assert len(err.splitlines()) == 1 and "albedo" in err and "albedo.size" in err, err
 
@@ -379,8 +394,10 @@ def _cgroup_tree(tmp_path: Path, v2: bool, limit: str, usage: int, parent: str =
         group, files = fs / "ci" / "job", ("memory.max", "memory.current")
         (tmp_path / "self").write_text("0::/ci/job\n")
     else:
-        group, files = fs / "memory" / "ci" / "job", ("memory.limit_in_bytes",
-                                                      "memory.usage_in_bytes")  # fmt: skip
+        group, files = (
+            fs / "memory" / "ci" / "job",
+            ("memory.limit_in_bytes", "memory.usage_in_bytes"),
+        )
         (tmp_path / "self").write_text("12:pids:/ci/job\n4:memory:/ci/job\n")
     group.mkdir(parents=True)
     (group / files[0]).write_text(limit + "\n")
@@ -432,8 +449,16 @@ def test_a_turntable_too_big_to_keep_is_refused(tmp_path: Path) -> None:
     assert run_cli("build", "--lod", "2", "-o", str(tmp_path), "-q").exit_code == 0
     folder = tmp_path / "default"
     # Under a limit, so that a machine with that much memory does not render them all.
-    code, err = _build_process("preview", str(folder), "--turntable", "--frames", "720",
-                               "--size", "4096", rlimits={resource.RLIMIT_AS: 8 * GiB})  # fmt: skip
+    code, err = _build_process(
+        "preview",
+        str(folder),
+        "--turntable",
+        "--frames",
+        "720",
+        "--size",
+        "4096",
+        rlimits={resource.RLIMIT_AS: 8 * GiB},
+    )
     assert code == 2, err
     assert len(err.splitlines()) == 1 and "720 frames" in err and "--frames" in err, err
     assert not (folder / "preview_turntable.png").exists()

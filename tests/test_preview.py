@@ -274,8 +274,17 @@ def test_turntable_apng(small, tmp_path: Path) -> None:
 
 def test_turntable_gif(small, renderer, tmp_path: Path) -> None:
     out = tmp_path / "spin.gif"
-    result = run_cli("preview", str(small["desert"]), "--turntable", "--frames", "4",
-                     "--size", "48", "-o", str(out))  # fmt: skip
+    result = run_cli(
+        "preview",
+        str(small["desert"]),
+        "--turntable",
+        "--frames",
+        "4",
+        "--size",
+        "48",
+        "-o",
+        str(out),
+    )
     assert result.exit_code == 0, result.output
     data = out.read_bytes()
     assert gif_frames(data) == (48, 48, 4)
@@ -288,8 +297,12 @@ def test_turntable_gif(small, renderer, tmp_path: Path) -> None:
 
 def test_gif_lzw_round_trip() -> None:
     rng = np.random.default_rng(5)
-    for data in (rng.integers(0, 256, 20000, dtype=np.uint8).tobytes(),
-                 bytes(rng.integers(0, 3, 30000, dtype=np.uint8)), b"\7" * 9000, b"\1"):  # fmt: skip
+    for data in (
+        rng.integers(0, 256, 20000, dtype=np.uint8).tobytes(),
+        bytes(rng.integers(0, 3, 30000, dtype=np.uint8)),
+        b"\7" * 9000,
+        b"\1",
+    ):
         assert lzw_decode(lzw_encode(data, 8), 8) == data
     frames = [rng.integers(0, 4, (5, 7, 3), dtype=np.uint8) * 60 for _ in range(2)]
     assert gif_frames(encode_gif(frames)) == (7, 5, 2)
@@ -346,8 +359,14 @@ def test_font_masks() -> None:
 
 
 def _python(code: str, **env: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=ROOT, env={**os.environ, **env}, check=False)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, **env},
+        check=False,
+    )
 
 
 @pytest.mark.parametrize(
@@ -367,8 +386,12 @@ def test_preview_without_gl_says_how_to_install_it(small, tmp_path, prelude, env
     out = tmp_path / "never.png"
     proc = subprocess.run(
         [sys.executable, "-c", code, "preview", str(small["default"]), "-o", str(out)],
-        capture_output=True, text=True, cwd=ROOT, check=False, env={**os.environ, **env},
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        env={**os.environ, **env},
+    )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
@@ -450,8 +473,19 @@ print("ok")
 
 
 def test_build_with_preview(tmp_path: Path) -> None:
-    result = run_cli("build", "--preset", "archipelago", "--lod", "3", "--format", "glb",
-                     "-o", str(tmp_path), "--preview", "--json")  # fmt: skip
+    result = run_cli(
+        "build",
+        "--preset",
+        "archipelago",
+        "--lod",
+        "3",
+        "--format",
+        "glb",
+        "-o",
+        str(tmp_path),
+        "--preview",
+        "--json",
+    )
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
     folder = tmp_path / "archipelago"

@@ -78,9 +78,12 @@ class Child:
     def __init__(self, *args: str, phase: str = "none"):
         self.proc = subprocess.Popen(
             [sys.executable, "-c", CHILD, phase, "build", *args],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
             env={**os.environ, "PYTHONPATH": str(ROOT)},
-        )  # fmt: skip
+        )
         self.lines: list[str] = []
         self.reader = threading.Thread(target=self._read, daemon=True)
         self.reader.start()
@@ -184,9 +187,7 @@ def test_signal_during_the_swap_or_clean_up_finishes_it(tmp_path: Path, sig, pha
     assert _hidden(out) == []
 
 
-@pytest.mark.parametrize(
-    "second", SIGNALS, ids=lambda s: f"then-{s.name}"
-)  # fmt: skip
+@pytest.mark.parametrize("second", SIGNALS, ids=lambda s: f"then-{s.name}")
 def test_two_signals_in_quick_succession_leave_no_temporary_folders(tmp_path: Path, second) -> None:
     out = tmp_path / "out"
     before = _previous(out)

@@ -82,8 +82,9 @@ def test_glb_only_bake_never_imports_pxr_or_moderngl(tmp_path: Path) -> None:
 
 
 def test_bake_without_preview_never_imports_moderngl(tmp_path: Path) -> None:
-    heavy = imported("build", "--lod", "4", "--format", "glb", "--format", "usdc",
-                     "-o", str(tmp_path), "-q")  # fmt: skip
+    heavy = imported(
+        "build", "--lod", "4", "--format", "glb", "--format", "usdc", "-o", str(tmp_path), "-q"
+    )
     assert "pxr" in heavy  # the probe sees what a bake imports
     assert "moderngl" not in heavy
     assert (tmp_path / "default" / "planet.usdc").is_file()

@@ -192,8 +192,11 @@ def test_materials_are_preview_surfaces(written, scenes, name: str) -> None:
         assert shader.GetIdAttr().Get() == "UsdPreviewSurface"
         spec = shader.GetInput("useSpecularWorkflow")
         assert spec.GetTypeName() == Sdf.ValueTypeNames.Int and spec.Get() == 1
-        for input_name, value in [("diffuseColor", m.diffuse), ("specularColor", m.specular),
-                                  ("emissiveColor", m.emissive)]:  # fmt: skip
+        for input_name, value in [
+            ("diffuseColor", m.diffuse),
+            ("specularColor", m.specular),
+            ("emissiveColor", m.emissive),
+        ]:
             attr = shader.GetInput(input_name)
             assert attr.GetTypeName() == Sdf.ValueTypeNames.Color3f
             assert np.allclose(attr.Get(), value, rtol=1e-6)
@@ -285,10 +288,23 @@ def _instance_scene() -> Scene:
     corners = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], dtype=np.float32)
     quad = make_mesh(corners, np.tile([0, 0, 1], (4, 1)), indices=np.array([[0, 1, 2], [1, 3, 2]]))
     rock = Material("rock", diffuse=(0.3, 0.3, 0.3), shininess=50.0, ambient=(0.1, 0.1, 0.1))
-    sand = Material("sand", diffuse=(0.9, 0.8, 0.5), shininess=50.0, ambient=(0.1, 0.1, 0.1),
-                    base="rock", overrides=("diffuse",))  # fmt: skip
-    wet = Material("wet", diffuse=(0.3, 0.3, 0.3), shininess=200.0, ambient=(0.1, 0.1, 0.1),
-                   vertex_colors=True, base="rock", overrides=("shininess",))  # fmt: skip
+    sand = Material(
+        "sand",
+        diffuse=(0.9, 0.8, 0.5),
+        shininess=50.0,
+        ambient=(0.1, 0.1, 0.1),
+        base="rock",
+        overrides=("diffuse",),
+    )
+    wet = Material(
+        "wet",
+        diffuse=(0.3, 0.3, 0.3),
+        shininess=200.0,
+        ambient=(0.1, 0.1, 0.1),
+        vertex_colors=True,
+        base="rock",
+        overrides=("shininess",),
+    )
     nodes = (MeshNode("cliff", quad, "rock"), MeshNode("dune", quad, "sand"))
     return Scene("dunes", nodes, {"rock": rock, "sand": sand, "wet": wet})
 
@@ -353,8 +369,14 @@ def test_usdc_bytes_are_deterministic_across_writes_and_processes() -> None:
     here = _digest(write("usdc", scene, "planet"))
     assert _digest(write("usdc", scene, "planet")) == here
     env = {**os.environ, "PYTHONHASHSEED": "12345", "PXR_WORK_THREAD_LIMIT": "1"}
-    proc = subprocess.run([sys.executable, "-c", USDC_DIGEST], capture_output=True, text=True,
-                          cwd=ROOT, env=env, check=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", USDC_DIGEST],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        check=True,
+    )
     assert proc.stdout.strip() == here
 
 
@@ -461,10 +483,14 @@ def test_instancers_are_checked_by_role_not_by_name(scenes, tmp_path: Path) -> N
     found = _checked(renamed, tmp_path)
     n_ring, n_rocks = ring.count, rocks.count
     assert len(found) == 2, found
-    assert found[0].startswith(f"/earthlike/ring.positions: 1 of {n_ring} instances are off the "
-                               "planet's surface, first instance 3 +")  # fmt: skip
-    assert found[1].startswith(f"/earthlike/rocks.positions: 1 of {n_rocks} airborne instances "
-                               "are inside the planet, first instance 5 at radius")  # fmt: skip
+    assert found[0].startswith(
+        f"/earthlike/ring.positions: 1 of {n_ring} instances are off the "
+        "planet's surface, first instance 3 +"
+    )
+    assert found[1].startswith(
+        f"/earthlike/rocks.positions: 1 of {n_rocks} airborne instances "
+        "are inside the planet, first instance 5 at radius"
+    )
 
 
 def test_ring_instances_inside_the_planet_are_found(scenes, tmp_path: Path) -> None:
@@ -537,8 +563,9 @@ def test_a_fifo_layer_is_a_finding_not_a_hang(tmp_path: Path) -> None:
         found = _open_findings(tmp_path, "box.usdc")
     finally:
         done.set()
-    assert found == ["not opened: assets/box_cube.usdc: is not a regular file (a folder, "
-                     "device, FIFO or socket)"]  # fmt: skip
+    assert found == [
+        "not opened: assets/box_cube.usdc: is not a regular file (a folder, device, FIFO or socket)"
+    ]
 
 
 def test_a_symlink_out_of_the_folder_is_a_finding(tmp_path: Path) -> None:
@@ -628,8 +655,9 @@ with ThreadPoolExecutor(3) as pool:
 def test_usd_writers_on_threads_from_a_cold_pxr() -> None:
     # output.py writes the formats on threads; pxr's first import on several threads
     # at once left pxr.Usd without Stage (3 of 3 runs before the import lock).
-    proc = subprocess.run([sys.executable, "-c", THREADED], capture_output=True, text=True,
-                          cwd=ROOT)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", THREADED], capture_output=True, text=True, cwd=ROOT
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip() == "[1, 6, 6]"  # usdz, then 6 layers each of usdc and usda
 

@@ -24,19 +24,34 @@ class Interrupted(PlanetbakeError):
 
 
 def catalogue_command(
-    path: str, out: str, *, scheduler: str | None, emit: bool, junit_file: str | None,
-    show_progress: bool, **options,
-) -> dict:  # fmt: skip
+    path: str,
+    out: str,
+    *,
+    scheduler: str | None,
+    emit: bool,
+    junit_file: str | None,
+    show_progress: bool,
+    **options,
+) -> dict:
     """What ``planetbake catalogue`` does: the summary (with 'commands' for --emit-commands)."""
     if emit:
-        return {"commands": emit_commands(path, out, lod=options.get("lod"),
-                                          formats=options.get("formats"))}  # fmt: skip
+        return {
+            "commands": emit_commands(
+                path, out, lod=options.get("lod"), formats=options.get("formats")
+            )
+        }
     from .progress import ProgressBar
 
     bar = ProgressBar() if show_progress else None
     try:
-        summary = run_catalogue(path, out, executor="dask" if scheduler else "local",
-                                scheduler=scheduler, progress=bar, **options)  # fmt: skip
+        summary = run_catalogue(
+            path,
+            out,
+            executor="dask" if scheduler else "local",
+            scheduler=scheduler,
+            progress=bar,
+            **options,
+        )
     except KeyboardInterrupt:
         raise Interrupted(
             "interrupted; the finished jobs are kept, the same command continues the run"

@@ -152,11 +152,17 @@ def run_job(job: Job, root: str, code: str) -> JobResult:
         _check_code(code)
         folder = prepare_folder(Path(root), job)
         files = _bake(job, folder)
-        return JobResult(job, "ok", files=files, seconds=time.perf_counter() - t0,
-                         worker=f"pid {os.getpid()}")  # fmt: skip
+        return JobResult(
+            job, "ok", files=files, seconds=time.perf_counter() - t0, worker=f"pid {os.getpid()}"
+        )
     except Exception as exc:
-        return JobResult(job, "failed", message=_message(exc),
-                         seconds=time.perf_counter() - t0, worker=f"pid {os.getpid()}")  # fmt: skip
+        return JobResult(
+            job,
+            "failed",
+            message=_message(exc),
+            seconds=time.perf_counter() - t0,
+            worker=f"pid {os.getpid()}",
+        )
 
 
 def bake_to_bytes(job: Job, code: str) -> tuple[JobResult, dict[str, bytes]]:
@@ -169,11 +175,17 @@ def bake_to_bytes(job: Job, code: str) -> tuple[JobResult, dict[str, bytes]]:
         files = _bake(job, tmp)
         data = {rel: (tmp / job.name / rel).read_bytes() for rel, _ in files}
         worker = _worker_name()
-        return JobResult(job, "ok", files=files, seconds=time.perf_counter() - t0,
-                         worker=worker), data  # fmt: skip
+        return JobResult(
+            job, "ok", files=files, seconds=time.perf_counter() - t0, worker=worker
+        ), data
     except Exception as exc:
-        return JobResult(job, "failed", message=_message(exc), seconds=time.perf_counter() - t0,
-                         worker=_worker_name()), {}  # fmt: skip
+        return JobResult(
+            job,
+            "failed",
+            message=_message(exc),
+            seconds=time.perf_counter() - t0,
+            worker=_worker_name(),
+        ), {}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -57,10 +57,14 @@ def junit_xml(summary: dict) -> bytes:
     failed = sum(r["status"] == "failed" for r in rows)
     cases = []
     for r in rows:
-        attrs = (f"classname={quoteattr(summary['catalogue'])} name={quoteattr(r['folder'])} "
-                 f'time="{r["seconds"]:.3f}"')  # fmt: skip
-        body = {"failed": f"<failure message={quoteattr(r['message'])}/>",
-                "skipped": "<system-out>complete from an earlier run</system-out>"}  # fmt: skip
+        attrs = (
+            f"classname={quoteattr(summary['catalogue'])} name={quoteattr(r['folder'])} "
+            f'time="{r["seconds"]:.3f}"'
+        )
+        body = {
+            "failed": f"<failure message={quoteattr(r['message'])}/>",
+            "skipped": "<system-out>complete from an earlier run</system-out>",
+        }
         cases.append(f"  <testcase {attrs}>{body.get(r['status'], '')}</testcase>")
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -105,8 +109,14 @@ def run_catalogue(
             results[job.key] = JobResult(job, "skipped", files=files, attempts=0)
         else:
             todo.append(job)
-    state = {"total": len(jobs), "done": len(results), "running": 0, "failed": 0,
-             "skipped": len(results), "peak_running": 0}  # fmt: skip
+    state = {
+        "total": len(jobs),
+        "done": len(results),
+        "running": 0,
+        "failed": 0,
+        "skipped": len(results),
+        "peak_running": 0,
+    }
     if progress:
         progress("start", None, state)
 
@@ -117,8 +127,13 @@ def run_catalogue(
             progress("running", None, state)
 
     if todo:
-        options = RunOptions(root=root, workers=workers, memory_limit=memory_limit,
-                             scheduler=scheduler, retries=retries)  # fmt: skip
+        options = RunOptions(
+            root=root,
+            workers=workers,
+            memory_limit=memory_limit,
+            scheduler=scheduler,
+            retries=retries,
+        )
         for result in EXECUTORS[executor](todo, options, on_start):
             results[result.job.key] = result
             state["running"] = max(0, state["running"] - 1)

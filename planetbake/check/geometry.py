@@ -48,8 +48,9 @@ def edges(faces: np.ndarray, vertex_count: int) -> EdgeReport:
     forward_counts = np.bincount(inverse, forward, minlength=len(keys))
     pairs = np.stack([keys // vertex_count, keys % vertex_count], axis=1)
     misoriented = (counts == 2) & (forward_counts != 1)
-    faces_alive = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
-                        & (faces[:, 2] != faces[:, 0])]  # fmt: skip
+    faces_alive = faces[
+        (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
+    ]
     used = np.unique(faces_alive)
     return EdgeReport(
         boundary=pairs[counts == 1],

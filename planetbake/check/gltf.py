@@ -96,12 +96,16 @@ def check_extensions(gf: GltfFile, emit: Emit) -> None:
     used = set(x for x in used if isinstance(x, str)) if isinstance(used, list) else set()
     for name, pointer in sorted(sites.items()):
         if name not in used:
-            emit(pointer, f"extension {_shown(name)} is present but not declared; expected "
-                          "it in extensionsUsed")  # fmt: skip
+            emit(
+                pointer,
+                f"extension {_shown(name)} is present but not declared; expected "
+                "it in extensionsUsed",
+            )
     for i, name in enumerate(required if isinstance(required, list) else []):
         if not isinstance(name, str) or name not in used:
-            emit(f"/extensionsRequired/{i}", f"{_shown(name)} is required but not in "
-                                              "extensionsUsed")  # fmt: skip
+            emit(
+                f"/extensionsRequired/{i}", f"{_shown(name)} is required but not in extensionsUsed"
+            )
 
 
 def check_nodes(gf: GltfFile, emit: Emit) -> None:
@@ -115,8 +119,11 @@ def check_nodes(gf: GltfFile, emit: Emit) -> None:
             continue  # a schema problem
         length = float(np.sqrt(sum(float(x) * float(x) for x in q)))
         if abs(length - 1.0) > UNIT_TOLERANCE:
-            emit(f"/nodes/{i}/rotation", f"quaternion of length {length:.6g}; expected a "
-                                         f"unit quaternion (within {UNIT_TOLERANCE})")  # fmt: skip
+            emit(
+                f"/nodes/{i}/rotation",
+                f"quaternion of length {length:.6g}; expected a "
+                f"unit quaternion (within {UNIT_TOLERANCE})",
+            )
 
 
 def check_buffers(gf: GltfFile, emit: Emit) -> None:
@@ -186,20 +193,29 @@ def check_accessors(gf: GltfFile, emit: Emit) -> None:
             length = np.linalg.norm(raw.astype(np.float64), axis=1)
             bad = np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)
             if len(bad):
-                emit(pointer, f"NORMAL: {len(bad)} vectors are not unit length, first element "
-                     f"{bad[0]} has length {length[bad[0]]:.6g}; expected 1 within "
-                     f"{UNIT_TOLERANCE}")  # fmt: skip
+                emit(
+                    pointer,
+                    f"NORMAL: {len(bad)} vectors are not unit length, first element "
+                    f"{bad[0]} has length {length[bad[0]]:.6g}; expected 1 within "
+                    f"{UNIT_TOLERANCE}",
+                )
         if semantic == "instance ROTATION" and floats:
             length = np.linalg.norm(raw.astype(np.float64), axis=1)
             bad = np.flatnonzero(np.abs(length - 1.0) > UNIT_TOLERANCE)
             if len(bad):
-                emit(pointer, f"ROTATION: {len(bad)} quaternions are not unit length, first "
-                     f"element {bad[0]}; expected unit quaternions")  # fmt: skip
+                emit(
+                    pointer,
+                    f"ROTATION: {len(bad)} quaternions are not unit length, first "
+                    f"element {bad[0]}; expected unit quaternions",
+                )
         if semantic.startswith("COLOR_") and floats:
             bad = np.flatnonzero(((raw < 0) | (raw > 1)).any(axis=1))
             if len(bad):
-                emit(pointer, f"{semantic}: {len(bad)} colours outside [0, 1], first element "
-                     f"{bad[0]} = {fmt_point(raw[bad[0]])}")  # fmt: skip
+                emit(
+                    pointer,
+                    f"{semantic}: {len(bad)} colours outside [0, 1], first element "
+                    f"{bad[0]} = {fmt_point(raw[bad[0]])}",
+                )
     for m, mesh in enumerate(doc.get("meshes") or []):
         for p, prim in enumerate(mesh.get("primitives") or []):
             idx, pos = prim.get("indices"), (prim.get("attributes") or {}).get("POSITION")
@@ -209,11 +225,15 @@ def check_accessors(gf: GltfFile, emit: Emit) -> None:
             flat = data[idx].reshape(-1)
             if flat.size and int(flat.max()) >= n:
                 first = int(np.flatnonzero(flat >= n)[0])
-                emit(f"/meshes/{m}/primitives/{p}/indices", f"index {int(flat[first])} at "
-                     f"position {first} is past the {n} vertices")  # fmt: skip
+                emit(
+                    f"/meshes/{m}/primitives/{p}/indices",
+                    f"index {int(flat[first])} at position {first} is past the {n} vertices",
+                )
             if prim.get("mode", TRIANGLES) == TRIANGLES and flat.size % 3:
-                emit(f"/meshes/{m}/primitives/{p}/indices",
-                     f"{flat.size} indices do not make whole triangles")  # fmt: skip
+                emit(
+                    f"/meshes/{m}/primitives/{p}/indices",
+                    f"{flat.size} indices do not make whole triangles",
+                )
 
 
 # --- geometry ---------------------------------------------------------------------
@@ -226,9 +246,12 @@ def check_triangles(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
         pos_ptr = f"/accessors/{(it.attributes or {}).get('POSITION')}"
         bad = facts.get("nonfinite", it, lambda tri=tri: geo.non_finite_rows(tri.reshape(-1, 9)))
         if len(bad):
-            emit(pos_ptr, f"{it.label()}: {len(bad)} of {len(tri)} triangles have a NaN or "
-                 f"infinite corner, first triangle {bad[0]} = {fmt_point(tri[bad[0]].ravel())}; "
-                 "expected finite positions")  # fmt: skip
+            emit(
+                pos_ptr,
+                f"{it.label()}: {len(bad)} of {len(tri)} triangles have a NaN or "
+                f"infinite corner, first triangle {bad[0]} = {fmt_point(tri[bad[0]].ravel())}; "
+                "expected finite positions",
+            )
         degen = facts.get("degenerate", it, lambda tri=tri: geo.degenerate_faces(tri))
         if len(degen):
             emit(
@@ -256,9 +279,12 @@ def check_manifold(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
         name = it.label()
         if len(report.boundary):
             a, b = report.boundary[0]
-            emit(it.pointer, f"{name} is not closed: {len(report.boundary)} boundary edges "
-                 f"(a hole), first from {fmt_point(verts[a])} to {fmt_point(verts[b])}; "
-                 "expected every edge shared by exactly two triangles")  # fmt: skip
+            emit(
+                it.pointer,
+                f"{name} is not closed: {len(report.boundary)} boundary edges "
+                f"(a hole), first from {fmt_point(verts[a])} to {fmt_point(verts[b])}; "
+                "expected every edge shared by exactly two triangles",
+            )
         if len(report.non_manifold):
             a, b = report.non_manifold[0]
             emit(
@@ -268,9 +294,12 @@ def check_manifold(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
             )
         if len(report.misoriented):
             a, b = report.misoriented[0]
-            emit(it.pointer, f"{name}: {len(report.misoriented)} edges where neighbouring "
-                 f"triangles wind the same way (one is flipped), first at {fmt_point(verts[a])};"
-                 " expected consistent winding")  # fmt: skip
+            emit(
+                it.pointer,
+                f"{name}: {len(report.misoriented)} edges where neighbouring "
+                f"triangles wind the same way (one is flipped), first at {fmt_point(verts[a])};"
+                " expected consistent winding",
+            )
         if report.closed_manifold and report.euler != 2:
             emit(
                 it.pointer,
@@ -285,9 +314,12 @@ def check_orientation(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
         name = it.label()
         inward = facts.get("inward", it, lambda tri=tri: geo.inward_faces(tri))
         if len(inward):
-            emit(it.pointer, f"{name}: {len(inward)} of {len(tri)} triangles face the centre "
-                 f"(clockwise seen from outside), first triangle {inward[0]}; expected "
-                 "counter-clockwise winding, facing outwards")  # fmt: skip
+            emit(
+                it.pointer,
+                f"{name}: {len(inward)} of {len(tri)} triangles face the centre "
+                f"(clockwise seen from outside), first triangle {inward[0]}; expected "
+                "counter-clockwise winding, facing outwards",
+            )
         normals = it.corner_normals()
         if normals is None:
             continue
@@ -296,9 +328,12 @@ def check_orientation(items: list[MeshItem], facts: Facts, emit: Emit) -> None:
         test = geo.smooth_normals_against if smooth else geo.normals_against_winding
         against = facts.get("against", it, lambda t=test, tri=tri, n=normals: t(tri, n))
         if len(against):
-            emit(f"/accessors/{(it.attributes or {}).get('NORMAL')}", f"{name}: NORMAL points against "
-                 f"the winding in {len(against)} of {len(tri)} triangles, first triangle "
-                 f"{against[0]}; expected normals on the outer side")  # fmt: skip
+            emit(
+                f"/accessors/{(it.attributes or {}).get('NORMAL')}",
+                f"{name}: NORMAL points against "
+                f"the winding in {len(against)} of {len(tri)} triangles, first triangle "
+                f"{against[0]}; expected normals on the outer side",
+            )
 
 
 def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
@@ -320,10 +355,13 @@ def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
             missing = geo.missing_vertices(coarse.positions, fine.positions)
             if len(missing):
                 p = coarse.positions[missing[0]]
-                emit(f"/nodes/{chain[level + 1]}", f"{coarse.name} (LOD{level + 1}): "
-                     f"{len(missing)} of {len(coarse.positions)} vertices are not "
-                     f"vertices of LOD{level}, first {fmt_point(p)}; expected every coarser "
-                     "vertex among the finer level's")  # fmt: skip
+                emit(
+                    f"/nodes/{chain[level + 1]}",
+                    f"{coarse.name} (LOD{level + 1}): "
+                    f"{len(missing)} of {len(coarse.positions)} vertices are not "
+                    f"vertices of LOD{level}, first {fmt_point(p)}; expected every coarser "
+                    "vertex among the finer level's",
+                )
 
 
 def preset_shape(gf: GltfFile) -> tuple[float, float, float, bool] | None:
@@ -348,8 +386,11 @@ def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
     if not surfaces:
         return
     if shape is None:
-        emit("/asset/extras/preset", "missing or incomplete: the planet's radius and "
-             "max_deformation are needed to check its bounds")  # fmt: skip
+        emit(
+            "/asset/extras/preset",
+            "missing or incomplete: the planet's radius and "
+            "max_deformation are needed to check its bounds",
+        )
         return
     radius, deform, sea, _ = shape
     tol = RADIUS_TOLERANCE * radius
@@ -363,9 +404,12 @@ def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
             what = f"the sea level radius {sea:.6g}"
         bad = np.flatnonzero(np.isfinite(r) & ((r < lo) | (r > hi)))
         if len(bad):
-            emit(f"/accessors/{(it.attributes or {}).get('POSITION')}", f"{it.label()}: {len(bad)} "
-                 f"vertices outside {lo:.6g}..{hi:.6g}, first vertex {bad[0]} at radius "
-                 f"{r[bad[0]]:.6g}; expected {what}")  # fmt: skip
+            emit(
+                f"/accessors/{(it.attributes or {}).get('POSITION')}",
+                f"{it.label()}: {len(bad)} "
+                f"vertices outside {lo:.6g}..{hi:.6g}, first vertex {bad[0]} at radius "
+                f"{r[bad[0]]:.6g}; expected {what}",
+            )
 
 
 def _instance_size(it: MeshItem) -> np.ndarray:
@@ -380,8 +424,7 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
     """Ground instances (role ground, or none recorded) stand on the LOD0 surface and
     above the sea; airborne and ring ones (clouds, ring rocks) are above the ground."""
     placed = [it for it in items if it.instances is not None and it.instances.count]
-    planet = next((it for it in items if it.role in PLANETS and (it.lod or (0, 0))[1] == 0),
-                  None)  # fmt: skip
+    planet = next((it for it in items if it.role in PLANETS and (it.lod or (0, 0))[1] == 0), None)
     if not placed or planet is None:
         return
     tri = transform_points(planet.world, planet.triangles().reshape(-1, 3)).reshape(-1, 3, 3)
@@ -401,9 +444,12 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
             bad = np.flatnonzero(np.isfinite(surface) & (r <= surface))
             if len(bad):
                 i = bad[0]
-                emit(attrs, f"{it.name}: {len(bad)} of {len(r)} instances are inside the planet, "
-                     f"first instance {i} at radius {r[i]:.6g} under the surface at "
-                     f"{surface[i]:.6g}; expected above the ground")  # fmt: skip
+                emit(
+                    attrs,
+                    f"{it.name}: {len(bad)} of {len(r)} instances are inside the planet, "
+                    f"first instance {i} at radius {r[i]:.6g} under the surface at "
+                    f"{surface[i]:.6g}; expected above the ground",
+                )
             continue
         above = r - surface
         tol = SURFACE_TOLERANCE * radius
@@ -422,15 +468,21 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
                     f"{tol + (SIZE_ABOVE if above[i] > 0 else SIZE_BELOW) * size[i]:.4g}",
                 )
         if len(missed):
-            emit(attrs, f"{it.name}: {len(missed)} instances are over no triangle of the "
-                 f"planet, first instance {missed[0]}; expected on the surface")  # fmt: skip
+            emit(
+                attrs,
+                f"{it.name}: {len(missed)} instances are over no triangle of the "
+                f"planet, first instance {missed[0]}; expected on the surface",
+            )
         if ocean and sea is not None:
             wet = np.flatnonzero(np.isfinite(surface) & (surface < sea - RADIUS_TOLERANCE * sea))
             if len(wet):
                 i = wet[0]
-                emit(attrs, f"{it.name}: {len(wet)} of {len(r)} instances stand under the sea, "
-                     f"first instance {i} where the ground is at {surface[i]:.6g}; expected "
-                     f"ground above the sea level radius {sea:.6g}")  # fmt: skip
+                emit(
+                    attrs,
+                    f"{it.name}: {len(wet)} of {len(r)} instances stand under the sea, "
+                    f"first instance {i} where the ground is at {surface[i]:.6g}; expected "
+                    f"ground above the sea level radius {sea:.6g}",
+                )
 
 
 def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], GltfFile | None]:

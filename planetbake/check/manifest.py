@@ -42,15 +42,24 @@ def load_manifest(folder: Path, emit: Emit) -> dict | None:
 def listed_files(manifest: dict | None) -> list[str]:
     if manifest is None:
         return []
-    return [f["path"] for f in manifest["files"]
-            if isinstance(f, dict) and isinstance(f.get("path"), str)]  # fmt: skip
+    return [
+        f["path"]
+        for f in manifest["files"]
+        if isinstance(f, dict) and isinstance(f.get("path"), str)
+    ]
 
 
 def safe_relative(rel: str) -> bool:
     """Whether ``rel`` is a relative path that stays inside the folder, of sane length."""
     parts = PurePosixPath(rel).parts
-    return bool(parts) and not rel.startswith("/") and ".." not in parts and "\x00" not in rel \
-        and len(rel) <= 4096 and all(len(p.encode()) <= 255 for p in parts)  # fmt: skip
+    return (
+        bool(parts)
+        and not rel.startswith("/")
+        and ".." not in parts
+        and "\x00" not in rel
+        and len(rel) <= 4096
+        and all(len(p.encode()) <= 255 for p in parts)
+    )
 
 
 def check_files(folder: Path, manifest: dict | None, emit_file) -> None:
@@ -79,13 +88,20 @@ def check_files(folder: Path, manifest: dict | None, emit_file) -> None:
             emit_file(rel, element, f"{exc.reason}; expected a file of the bake")
             continue
         if len(data) != entry["bytes"]:
-            emit_file(rel, element, f"is {len(data)} bytes, expected {clip(entry['bytes'])} "
-                      "(the manifest's)")  # fmt: skip
+            emit_file(
+                rel,
+                element,
+                f"is {len(data)} bytes, expected {clip(entry['bytes'])} (the manifest's)",
+            )
         digest = hashlib.sha256(data).hexdigest()
         if digest != entry["sha256"]:
-            emit_file(rel, element, f"sha256 is {digest[:16]}..., expected "
-                      f"{str(entry['sha256'])[:16]}... (the manifest's): the file changed "
-                      "after the bake")  # fmt: skip
+            emit_file(
+                rel,
+                element,
+                f"sha256 is {digest[:16]}..., expected "
+                f"{str(entry['sha256'])[:16]}... (the manifest's): the file changed "
+                "after the bake",
+            )
 
 
 def check_lods(manifest: dict | None, main: GltfFile | None, emit: Emit) -> None:
@@ -103,5 +119,7 @@ def check_lods(manifest: dict | None, main: GltfFile | None, emit: Emit) -> None
         vertices, faces = int(planet[0].positions.shape[0]), planet[0].face_count
         for key, actual in (("vertices", vertices), ("faces", faces)):
             if entry.get(key) != actual:
-                emit(f"/lods/{i}/{key}", f"is {clip(entry.get(key))}, {main.name} LOD{i} has "
-                     f"{actual}")  # fmt: skip
+                emit(
+                    f"/lods/{i}/{key}",
+                    f"is {clip(entry.get(key))}, {main.name} LOD{i} has {actual}",
+                )

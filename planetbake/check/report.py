@@ -84,23 +84,38 @@ class Report:
 
     def to_junit(self) -> bytes:
         """JUnit XML: one test suite per file, one test case per check on it."""
-        root = ET.Element("testsuites", name="planetbake check", tests=str(len(self.runs)),
-                          failures=str(sum(1 for r in self.runs if r.findings)))  # fmt: skip
+        root = ET.Element(
+            "testsuites",
+            name="planetbake check",
+            tests=str(len(self.runs)),
+            failures=str(sum(1 for r in self.runs if r.findings)),
+        )
         for file in self.files():
             runs = [r for r in self.runs if r.file == file]
             suite = ET.SubElement(
-                root, "testsuite", name=file, tests=str(len(runs)),
-                failures=str(sum(1 for r in runs if r.findings)), errors="0",
+                root,
+                "testsuite",
+                name=file,
+                tests=str(len(runs)),
+                failures=str(sum(1 for r in runs if r.findings)),
+                errors="0",
                 time=f"{sum(r.seconds for r in runs):.3f}",
-            )  # fmt: skip
+            )
             for r in runs:
-                case = ET.SubElement(suite, "testcase", classname=_classname(file),
-                                     name=r.check, time=f"{r.seconds:.3f}")  # fmt: skip
+                case = ET.SubElement(
+                    suite,
+                    "testcase",
+                    classname=_classname(file),
+                    name=r.check,
+                    time=f"{r.seconds:.3f}",
+                )
                 if r.findings:
                     failure = ET.SubElement(
-                        case, "failure", type=r.check,
+                        case,
+                        "failure",
+                        type=r.check,
                         message=f"{len(r.findings)} problem(s): {r.findings[0].line()}"[:500],
-                    )  # fmt: skip
+                    )
                     failure.text = "\n".join(f.line() for f in r.findings)
         ET.indent(root)
         return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"

@@ -171,8 +171,9 @@ def check_validators(stage, emit: Emit) -> None:
             path = ""
             if sites and (sites[0].IsPrim() or sites[0].IsProperty()):
                 prim = sites[0].GetPrim()
-                path = str(sites[0].GetProperty().GetPath() if sites[0].IsProperty()
-                           else prim.GetPath())  # fmt: skip
+                path = str(
+                    sites[0].GetProperty().GetPath() if sites[0].IsProperty() else prim.GetPath()
+                )
             emit(_where(path, selection), f"{error.GetName()}: {error.GetMessage()}")
 
 
@@ -181,8 +182,13 @@ def _array(value) -> np.ndarray:
 
 
 def _expected_count(interpolation: str, points: int, faces: int, corners: int) -> int:
-    return {"constant": 1, "uniform": faces, "vertex": points, "varying": points,
-            "faceVarying": corners}.get(interpolation, -1)  # fmt: skip
+    return {
+        "constant": 1,
+        "uniform": faces,
+        "vertex": points,
+        "varying": points,
+        "faceVarying": corners,
+    }.get(interpolation, -1)
 
 
 def _check_mesh(mesh, element: str, emit: Emit) -> None:
@@ -193,11 +199,16 @@ def _check_mesh(mesh, element: str, emit: Emit) -> None:
     indices = _array(mesh.GetFaceVertexIndicesAttr().Get())
     if points.size and not np.isfinite(points).all():
         bad = geo.non_finite_rows(points.reshape(len(points), -1))
-        emit(element + ".points", f"{len(bad)} points are NaN or infinite, first point {bad[0]} "
-             f"= {fmt_point(points[bad[0]])}; expected finite numbers")  # fmt: skip
+        emit(
+            element + ".points",
+            f"{len(bad)} points are NaN or infinite, first point {bad[0]} "
+            f"= {fmt_point(points[bad[0]])}; expected finite numbers",
+        )
     if counts.sum() != len(indices):
-        emit(element + ".faceVertexCounts", f"sum to {int(counts.sum())}, but there are "
-             f"{len(indices)} faceVertexIndices")  # fmt: skip
+        emit(
+            element + ".faceVertexCounts",
+            f"sum to {int(counts.sum())}, but there are {len(indices)} faceVertexIndices",
+        )
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
         emit(element + ".faceVertexIndices", f"an index is outside the {len(points)} points")
     faces, corners = len(counts), len(indices)
@@ -206,16 +217,21 @@ def _check_mesh(mesh, element: str, emit: Emit) -> None:
         n = len(_array(normals.Get()))
         want = _expected_count(mesh.GetNormalsInterpolation(), len(points), faces, corners)
         if n != want:
-            emit(element + ".normals", f"{n} normals for interpolation "
-                 f"'{mesh.GetNormalsInterpolation()}'; expected {want}")  # fmt: skip
+            emit(
+                element + ".normals",
+                f"{n} normals for interpolation "
+                f"'{mesh.GetNormalsInterpolation()}'; expected {want}",
+            )
     for primvar in UsdGeom.PrimvarsAPI(mesh).GetPrimvarsWithAuthoredValues():
         if primvar.IsIndexed():
             continue
         n = len(_array(primvar.Get()))
         want = _expected_count(primvar.GetInterpolation(), len(points), faces, corners)
         if want >= 0 and n != want:
-            emit(f"{element}.{primvar.GetPrimvarName()}", f"{n} values for interpolation "
-                 f"'{primvar.GetInterpolation()}'; expected {want}")  # fmt: skip
+            emit(
+                f"{element}.{primvar.GetPrimvarName()}",
+                f"{n} values for interpolation '{primvar.GetInterpolation()}'; expected {want}",
+            )
     extent = _array(mesh.GetExtentAttr().Get())
     if points.size and np.isfinite(points).all():
         bounds = np.array([points.min(axis=0), points.max(axis=0)])
@@ -226,8 +242,11 @@ def _check_mesh(mesh, element: str, emit: Emit) -> None:
         material, _ = binding.ComputeBoundMaterial()
         if not material:
             targets = mesh.GetPrim().GetRelationship("material:binding").GetTargets()
-            emit(element + ".material:binding", f"targets {[str(t) for t in targets]}, which "
-                 "is not a Material; expected the binding to resolve")  # fmt: skip
+            emit(
+                element + ".material:binding",
+                f"targets {[str(t) for t in targets]}, which "
+                "is not a Material; expected the binding to resolve",
+            )
 
 
 def _check_instancer(inst, element: str, emit: Emit) -> np.ndarray | None:
@@ -242,9 +261,11 @@ def _check_instancer(inst, element: str, emit: Emit) -> np.ndarray | None:
     positions = _array(inst.GetPositionsAttr().Get())
     if len(proto) and (proto.min() < 0 or proto.max() >= len(targets)):
         emit(element + ".protoIndices", f"an index is outside the {len(targets)} prototypes")
-    for name, attr in (("positions", inst.GetPositionsAttr()),
-                       ("orientations", inst.GetOrientationsAttr()),
-                       ("scales", inst.GetScalesAttr())):  # fmt: skip
+    for name, attr in (
+        ("positions", inst.GetPositionsAttr()),
+        ("orientations", inst.GetOrientationsAttr()),
+        ("scales", inst.GetScalesAttr()),
+    ):
         if attr.HasAuthoredValue():
             n = len(_array(attr.Get()))
             if n != len(proto):
@@ -293,8 +314,11 @@ def check_geometry(stage, emit: Emit) -> None:
                 _check_mesh(mesh, element, emit)
                 role = role_of(prim)
                 if role not in known:
-                    emit(element, f"has role {role!r} (customData {ROLE_KEY} on it or an "
-                         f"ancestor); expected one of {sorted(known)}")  # fmt: skip
+                    emit(
+                        element,
+                        f"has role {role!r} (customData {ROLE_KEY} on it or an "
+                        f"ancestor); expected one of {sorted(known)}",
+                    )
                 lod0 = all(v == "LOD0" for v in selection.values())
                 pts = _array(mesh.GetPointsAttr().Get())
                 if role == Role.PLANET and planet is None and lod0 and len(pts):
@@ -305,8 +329,11 @@ def check_geometry(stage, emit: Emit) -> None:
             elif prim.IsA(UsdGeom.PointInstancer):
                 role = role_of(prim)
                 if role not in INSTANCER_ROLES:
-                    emit(element, f"has role {role!r} (customData {ROLE_KEY}); expected one "
-                         f"of {[str(r) for r in INSTANCER_ROLES]}")  # fmt: skip
+                    emit(
+                        element,
+                        f"has role {role!r} (customData {ROLE_KEY}); expected one "
+                        f"of {[str(r) for r in INSTANCER_ROLES]}",
+                    )
                     continue
                 world = _check_instancer(UsdGeom.PointInstancer(prim), element, emit)
                 if world is not None:
@@ -322,25 +349,34 @@ def check_geometry(stage, emit: Emit) -> None:
             bad = np.flatnonzero(np.isfinite(surface) & (r <= surface))
             if len(bad):
                 i = bad[0]
-                emit(element + ".positions", f"{len(bad)} of {len(world)} {role} instances are "
-                     f"inside the planet, first instance {i} at radius {r[i]:.6g} under the "
-                     f"surface at {surface[i]:.6g}; expected above the ground")  # fmt: skip
+                emit(
+                    element + ".positions",
+                    f"{len(bad)} of {len(world)} {role} instances are "
+                    f"inside the planet, first instance {i} at radius {r[i]:.6g} under the "
+                    f"surface at {surface[i]:.6g}; expected above the ground",
+                )
             continue
         above = r - surface
         bad = np.flatnonzero(np.isfinite(above) & (np.abs(above) > SURFACE_TOLERANCE * scale))
         if len(bad):
             i = bad[0]
-            emit(element + ".positions", f"{len(bad)} of {len(world)} instances are off the "
-                 f"planet's surface, first instance {i} {above[i]:+.4g} from it; expected on "
-                 "the LOD0 surface")  # fmt: skip
+            emit(
+                element + ".positions",
+                f"{len(bad)} of {len(world)} instances are off the "
+                f"planet's surface, first instance {i} {above[i]:+.4g} from it; expected on "
+                "the LOD0 surface",
+            )
         if sea is not None:
             wet = np.flatnonzero(np.isfinite(surface) & (surface < sea * (1 - SEA_TOLERANCE)))
             if len(wet):
                 i = wet[0]
-                emit(element + ".positions", f"{len(wet)} of {len(world)} instances stand "
-                     f"under the sea, first instance {i} where the ground is at "
-                     f"{surface[i]:.6g}; expected ground above the ocean's radius "
-                     f"{sea:.6g}")  # fmt: skip
+                emit(
+                    element + ".positions",
+                    f"{len(wet)} of {len(world)} instances stand "
+                    f"under the sea, first instance {i} where the ground is at "
+                    f"{surface[i]:.6g}; expected ground above the ocean's radius "
+                    f"{sea:.6g}",
+                )
 
 
 def check_usd(folder: Path, rel: str) -> list[CheckRun]:

@@ -273,16 +273,22 @@ def layout_problems(gf: GltfFile) -> list[tuple[str, str]]:
             if len(data) < declared:
                 out.append((where, f"declares {declared} bytes, the BIN chunk holds {len(data)}"))
             elif len(data) > declared + 3:
-                out.append((where, f"declares {declared} bytes, the BIN chunk holds "
-                                   f"{len(data)}; expected at most 3 bytes of padding"))  # fmt: skip
+                out.append(
+                    (
+                        where,
+                        f"declares {declared} bytes, the BIN chunk holds "
+                        f"{len(data)}; expected at most 3 bytes of padding",
+                    )
+                )
         elif len(data) != declared:
             out.append((where, f"declares {declared} bytes, {clip(buf['uri'])} has {len(data)}"))
     views = _items(doc, "bufferViews")
     view_ok: list[bool] = []
     accessor_views = {
-        a.get("bufferView") for a in _items(doc, "accessors")
+        a.get("bufferView")
+        for a in _items(doc, "accessors")
         if isinstance(a, dict) and isinstance(a.get("bufferView"), int)
-    }  # fmt: skip
+    }
     for j, view in enumerate(views):
         ok = False
         if isinstance(view, dict):
@@ -302,8 +308,13 @@ def layout_problems(gf: GltfFile) -> list[tuple[str, str]]:
                 if size is None:
                     pass  # no bytes for it: the container or reference problem says why
                 elif off + length > size:
-                    out.append((f"/bufferViews/{j}", f"bytes {off}..{off + length} run past the "
-                                f"end of buffer {b} ({size} bytes present)"))  # fmt: skip
+                    out.append(
+                        (
+                            f"/bufferViews/{j}",
+                            f"bytes {off}..{off + length} run past the "
+                            f"end of buffer {b} ({size} bytes present)",
+                        )
+                    )
                 else:
                     ok = True
                 if j in accessor_views and off % 4:
@@ -359,17 +370,36 @@ def _accessor_layout_problems(doc, k: int, acc: dict, views, view_ok, use) -> li
         start = view.get("byteOffset", 0) + offset
         end = offset + (stride * (count - 1) + element if count else 0)
         if end > view["byteLength"]:
-            out.append((pointer, f"{count:,} elements need {end:,} bytes of bufferView "
-                        f"{acc['bufferView']}, which has {view['byteLength']:,}"))  # fmt: skip
+            out.append(
+                (
+                    pointer,
+                    f"{count:,} elements need {end:,} bytes of bufferView "
+                    f"{acc['bufferView']}, which has {view['byteLength']:,}",
+                )
+            )
         if start % dtype.itemsize:
-            out.append((f"{pointer}/byteOffset", f"data starts at byte {start} of the buffer, "
-                        f"not a multiple of the component size {dtype.itemsize}"))  # fmt: skip
+            out.append(
+                (
+                    f"{pointer}/byteOffset",
+                    f"data starts at byte {start} of the buffer, "
+                    f"not a multiple of the component size {dtype.itemsize}",
+                )
+            )
         if use is not None and use != "indices" and (start % 4 or stride % 4):
-            out.append((pointer, f"{use} data at byte {start} with stride {stride}; "
-                                 "expected both multiples of 4"))  # fmt: skip
+            out.append(
+                (
+                    pointer,
+                    f"{use} data at byte {start} with stride {stride}; "
+                    "expected both multiples of 4",
+                )
+            )
         if stride < element:
-            out.append((f"/bufferViews/{acc['bufferView']}/byteStride",
-                        f"{stride} is smaller than the {element}-byte elements of accessor {k}"))  # fmt: skip
+            out.append(
+                (
+                    f"/bufferViews/{acc['bufferView']}/byteStride",
+                    f"{stride} is smaller than the {element}-byte elements of accessor {k}",
+                )
+            )
     sparse = acc.get("sparse")
     if isinstance(sparse, dict):
         out.extend(
@@ -387,16 +417,23 @@ def _sparse_problems(sparse: dict, pointer: str, count: int, dtype, width, views
     if n > count:
         out.append((f"{pointer}/count", f"{n:,} sparse elements in an accessor of {count:,}"))
     idx_dtype = _dtype(idx.get("componentType"))
-    for part, spec, size in (("indices", idx, idx_dtype.itemsize if idx_dtype else None),
-                             ("values", val, dtype.itemsize * width)):  # fmt: skip
+    for part, spec, size in (
+        ("indices", idx, idx_dtype.itemsize if idx_dtype else None),
+        ("values", val, dtype.itemsize * width),
+    ):
         view = _view_span(views, view_ok, spec.get("bufferView"))
         off = _int(spec, "byteOffset", 0)
         if view is None or size is None or off is None or off < 0:
             continue
         if off + n * size > view["byteLength"]:
-            out.append((f"{pointer}/{part}", f"{n:,} sparse {part} from byte {off} need "
-                        f"{off + n * size:,} bytes, bufferView {spec['bufferView']} has "
-                        f"{view['byteLength']:,}"))  # fmt: skip
+            out.append(
+                (
+                    f"{pointer}/{part}",
+                    f"{n:,} sparse {part} from byte {off} need "
+                    f"{off + n * size:,} bytes, bufferView {spec['bufferView']} has "
+                    f"{view['byteLength']:,}",
+                )
+            )
     return out
 
 
@@ -421,9 +458,14 @@ def budget_problems(doc: dict, budget: int = READ_BUDGET) -> list[tuple[str, str
         shape = _accessor_shape(acc)
         total += shape[0].itemsize * shape[1] * shape[2] if shape else 0
         if total > budget:
-            return [(f"/accessors/{k}", f"reading the accessors up to this one needs "
-                     f"{total / GiB:,.1f} GiB, over the reader's budget of "
-                     f"{budget / GiB:,.1f} GiB")]  # fmt: skip
+            return [
+                (
+                    f"/accessors/{k}",
+                    f"reading the accessors up to this one needs "
+                    f"{total / GiB:,.1f} GiB, over the reader's budget of "
+                    f"{budget / GiB:,.1f} GiB",
+                )
+            ]
 
     mesh_bytes: dict[int, int] = {}  # each mesh's arrays counted once, drawn many times
 
@@ -449,9 +491,14 @@ def budget_problems(doc: dict, budget: int = READ_BUDGET) -> list[tuple[str, str
             instances = max(instances, shape[2] if shape else 0)
         total += instances * 128 + cost(node["mesh"])
         if total > budget:
-            return [(f"/nodes/{place.node}", f"drawing the scene up to this node needs about "
-                     f"{total / GiB:,.1f} GiB of arrays, over the reader's budget of "
-                     f"{budget / GiB:,.1f} GiB")]  # fmt: skip
+            return [
+                (
+                    f"/nodes/{place.node}",
+                    f"drawing the scene up to this node needs about "
+                    f"{total / GiB:,.1f} GiB of arrays, over the reader's budget of "
+                    f"{budget / GiB:,.1f} GiB",
+                )
+            ]
     return []
 
 
@@ -499,11 +546,18 @@ def _primitive_problems(doc: dict) -> list[tuple[str, str]]:
             attrs = prim.get("attributes") or {}
             counts = {key: accessors[a]["count"] for key, a in attrs.items()}
             if len(set(counts.values())) > 1:
-                out.append((f"{where}/attributes", "attributes have different counts "
-                            + ", ".join(f"{k} {clip(v)}" for k, v in sorted(counts.items())[:6])))  # fmt: skip
+                out.append(
+                    (
+                        f"{where}/attributes",
+                        "attributes have different counts "
+                        + ", ".join(f"{k} {clip(v)}" for k, v in sorted(counts.items())[:6]),
+                    )
+                )
             for key, want in (("POSITION", "VEC3"), ("NORMAL", "VEC3")):
-                if key in attrs and (accessors[attrs[key]]["type"] != want
-                                     or accessors[attrs[key]]["componentType"] != 5126):  # fmt: skip
+                if key in attrs and (
+                    accessors[attrs[key]]["type"] != want
+                    or accessors[attrs[key]]["componentType"] != 5126
+                ):
                     out.append((f"{where}/attributes/{key}", f"expected a {want} float accessor"))
             if "COLOR_0" in attrs and accessors[attrs["COLOR_0"]]["type"] not in ("VEC3", "VEC4"):
                 out.append((f"{where}/attributes/COLOR_0", "expected a VEC3 or VEC4 accessor"))
@@ -547,9 +601,17 @@ def read_accessor(gf: GltfFile, index: int, *, normalize: bool = True) -> np.nda
     if "bufferView" in acc:
         raw, stride = _view(gf, acc["bufferView"])
         stride = stride or dtype.itemsize * width
-        arr = np.ndarray((count, width), dtype=dtype, buffer=raw,
-                         offset=acc.get("byteOffset", 0),
-                         strides=(stride, dtype.itemsize)) if count else np.zeros((0, width), dtype)  # fmt: skip
+        arr = (
+            np.ndarray(
+                (count, width),
+                dtype=dtype,
+                buffer=raw,
+                offset=acc.get("byteOffset", 0),
+                strides=(stride, dtype.itemsize),
+            )
+            if count
+            else np.zeros((0, width), dtype)
+        )
         out = arr.copy()
     else:
         out = np.zeros((count, width), dtype)
@@ -582,8 +644,11 @@ def _apply_sparse(gf, sparse: dict, base: np.ndarray, dtype, width: int, pointer
     values = np.frombuffer(raw_v, dtype, count * width, val_spec.get("byteOffset", 0))
     if rows.size and (rows.min() < 0 or rows.max() >= len(base)):
         first = int(np.flatnonzero((rows < 0) | (rows >= len(base)))[0])
-        raise GltfError(f"sparse index {int(rows[first])} at position {first} is outside the "
-                        f"accessor's {len(base)} elements", pointer + "/indices")  # fmt: skip
+        raise GltfError(
+            f"sparse index {int(rows[first])} at position {first} is outside the "
+            f"accessor's {len(base)} elements",
+            pointer + "/indices",
+        )
     out = base.copy()
     out[rows] = values.reshape(count, width)
     return out

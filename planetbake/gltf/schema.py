@@ -170,8 +170,16 @@ SPECS: dict[str, dict[str, P]] = {
     **{name: module.SCHEMA for name, module in EXTENSIONS.items()},
 }
 ALWAYS_ALLOWED = ("extensions", "extras")
-_TYPES = {"int": int, "num": (int, float), "str": str, "bool": bool, "obj": dict, "arr": list,
-          "map": dict, "id": int}  # fmt: skip
+_TYPES = {
+    "int": int,
+    "num": (int, float),
+    "str": str,
+    "bool": bool,
+    "obj": dict,
+    "arr": list,
+    "map": dict,
+    "id": int,
+}
 
 
 def _type_ok(value, kind: str) -> bool:
@@ -213,8 +221,9 @@ class _Validator:
             items = self.doc.get(str(p.ref))
             if value < 0 or not isinstance(items, list) or value >= len(items):
                 have = len(items) if isinstance(items, list) else 0
-                self.problem("reference", pointer,
-                             f"refers to {p.ref}[{_show(value)}], but there are {have}")  # fmt: skip
+                self.problem(
+                    "reference", pointer, f"refers to {p.ref}[{_show(value)}], but there are {have}"
+                )
         elif p.kind == "arr":
             if len(value) < p.n_min or (p.n_max is not None and len(value) > p.n_max):
                 want = f"{p.n_min}" if p.n_max == p.n_min else f"{p.n_min}..{p.n_max or 'any'}"
@@ -280,8 +289,11 @@ def _node_graph(doc: dict, v: _Validator) -> None:
             if not isinstance(child, int):
                 continue
             if child in parent:
-                v.problem("schema", f"/nodes/{i}/children",
-                          f"node {child} already has parent {parent[child]}")  # fmt: skip
+                v.problem(
+                    "schema",
+                    f"/nodes/{i}/children",
+                    f"node {child} already has parent {parent[child]}",
+                )
             elif child == i:
                 v.problem("schema", f"/nodes/{i}/children", "a node cannot be its own child")
             else:
@@ -303,8 +315,11 @@ def _node_graph(doc: dict, v: _Validator) -> None:
     for s, scene in enumerate(_arr(doc.get("scenes"))):
         for r in _arr(scene.get("nodes")) if isinstance(scene, dict) else []:
             if isinstance(r, int) and r in parent:
-                v.problem("schema", f"/scenes/{s}/nodes",
-                          f"node {r} is a child of node {parent[r]}, not a root")  # fmt: skip
+                v.problem(
+                    "schema",
+                    f"/scenes/{s}/nodes",
+                    f"node {r} is a child of node {parent[r]}, not a root",
+                )
     for i, node in enumerate(nodes):
         if (
             isinstance(node, dict)

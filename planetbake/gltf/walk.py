@@ -170,14 +170,18 @@ def primitive_arrays(gf: GltfFile, mesh_index: int, prim_index: int) -> dict:
     if "NORMAL" in attrs:
         out["normals"] = np.asarray(read_accessor(gf, attrs["NORMAL"]), np.float32)
     if "COLOR_0" in attrs:
-        out["colors"] = np.ascontiguousarray(read_accessor(gf, attrs["COLOR_0"])[:, :3],
-                                             dtype=np.float32)  # fmt: skip
+        out["colors"] = np.ascontiguousarray(
+            read_accessor(gf, attrs["COLOR_0"])[:, :3], dtype=np.float32
+        )
     if "indices" in prim:
         flat = read_accessor(gf, prim["indices"], normalize=False).reshape(-1)
         if flat.size and int(flat.max()) >= len(positions):
             first = int(np.flatnonzero(flat >= len(positions))[0])
-            raise GltfError(f"index {int(flat[first])} at position {first} is past the "
-                            f"{len(positions)} vertices", pointer + "/indices")  # fmt: skip
+            raise GltfError(
+                f"index {int(flat[first])} at position {first} is past the "
+                f"{len(positions)} vertices",
+                pointer + "/indices",
+            )
         out["indices"] = flat[: flat.size // 3 * 3].astype(np.uint32).reshape(-1, 3)
     return out
 

@@ -174,8 +174,14 @@ def _materials(scene: Scene, buf: _Buffer) -> tuple[dict, set[str], dict[str, in
                 )
                 image_of[m.texture.data] = len(out["images"]) - 1
             if not out["samplers"]:
-                out["samplers"].append({"magFilter": LINEAR, "minFilter": LINEAR_MIPMAP_LINEAR,
-                                        "wrapS": REPEAT, "wrapT": REPEAT})  # fmt: skip
+                out["samplers"].append(
+                    {
+                        "magFilter": LINEAR,
+                        "minFilter": LINEAR_MIPMAP_LINEAR,
+                        "wrapS": REPEAT,
+                        "wrapT": REPEAT,
+                    }
+                )
             source = {"sampler": 0, "source": image_of[m.texture.data]}
             if source not in out["textures"]:
                 out["textures"].append(source)
@@ -205,9 +211,11 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
         for i, mesh in enumerate(chain):
             suffix = f"_LOD{i}" if len(chain) > 1 else ""
             meshes.append(
-                {"name": node.name + suffix,
-                 "primitives": [_primitive(buf, mesh, material_index[node.material])]}
-            )  # fmt: skip
+                {
+                    "name": node.name + suffix,
+                    "primitives": [_primitive(buf, mesh, material_index[node.material])],
+                }
+            )
             mesh_ids.append(len(meshes) - 1)
         top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": _role(node.role)}
         roots.append(len(nodes))
@@ -216,8 +224,9 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
             lod_ids = []
             for i, mid in enumerate(mesh_ids[1:], start=1):
                 lod_ids.append(len(nodes))
-                nodes.append({"name": f"{node.name}_LOD{i}", "mesh": mid,
-                              "extras": _role(node.role)})  # fmt: skip
+                nodes.append(
+                    {"name": f"{node.name}_LOD{i}", "mesh": mid, "extras": _role(node.role)}
+                )
             msft_lod.write(top, lod_ids, node.coverage)
             used.add(msft_lod.NAME)
 
@@ -276,8 +285,12 @@ def _gpu_instances(buf: _Buffer, name: str, mesh: int, inst, sel: np.ndarray) ->
         return buf.add(data, target=None, accessor=accessor)
 
     ext = gpu_instancing.write(add, inst.positions[sel], inst.rotations[sel], inst.scales[sel])
-    return {"name": name, "mesh": mesh, "extensions": {gpu_instancing.NAME: ext},
-            "extras": _role(inst.role)}  # fmt: skip
+    return {
+        "name": name,
+        "mesh": mesh,
+        "extensions": {gpu_instancing.NAME: ext},
+        "extras": _role(inst.role),
+    }
 
 
 def _plain_instances(name: str, mesh: int, inst, sel: np.ndarray) -> list[dict]:
@@ -293,7 +306,7 @@ def _plain_instances(name: str, mesh: int, inst, sel: np.ndarray) -> list[dict]:
             "rotation": ri,
             "scale": si,
             "extras": _role(inst.role),
-        }  # fmt: skip
+        }
         for i, ti, ri, si in zip(sel.tolist(), t, r, s, strict=True)
     ]
 

@@ -96,9 +96,13 @@ def saves(
 
     folders = {preset_path.resolve().parent, *(t.parent for t in textures())}
     for changes in watchfiles.watch(
-        *sorted(folders), stop_event=stop, debounce=DEBOUNCE_MS, step=50,
-        rust_timeout=200, yield_on_timeout=True,
-    ):  # fmt: skip
+        *sorted(folders),
+        stop_event=stop,
+        debounce=DEBOUNCE_MS,
+        step=50,
+        rust_timeout=200,
+        yield_on_timeout=True,
+    ):
         if ready is not None:
             missed, ready = ready(), None
             if missed:

@@ -30,8 +30,14 @@ from .lodselect import chain_thresholds, screen_coverage, select_levels
 
 # Toggle groups: a root node's role (extras.role, where the writer records it) or,
 # for ground instancers and files without roles, the root node's own name.
-ROLE_GROUPS = {Role.PLANET: "planet", Role.ALBEDO: "planet", Role.OCEAN: "ocean",
-               Role.AIRBORNE: "clouds", Role.RING: "ring", Role.COLLIDER: "colliders"}  # fmt: skip
+ROLE_GROUPS = {
+    Role.PLANET: "planet",
+    Role.ALBEDO: "planet",
+    Role.OCEAN: "ocean",
+    Role.AIRBORNE: "clouds",
+    Role.RING: "ring",
+    Role.COLLIDER: "colliders",
+}
 GROUPS = ("planet", "ocean", "clouds", "ring", "vegetation", "rocks", "colliders")
 
 
@@ -154,8 +160,9 @@ def _asset_chain(folder: Path, d: Draw, mesh_name: str) -> tuple[tuple[Draw, ...
     levels = [d]
     for k in range(1, n):
         (a,) = [x for x in _draws(agf, k) if x.instances is None][:1] or [d]
-        levels.append(replace(d, positions=a.positions, normals=a.normals, colors=a.colors,
-                              indices=a.indices))  # fmt: skip
+        levels.append(
+            replace(d, positions=a.positions, normals=a.normals, colors=a.colors, indices=a.indices)
+        )
     thresholds, written = chain_thresholds(node, n)
     return tuple(levels), thresholds, written
 
@@ -219,9 +226,7 @@ def choose(
         if item.instances is None:
             out.append(Choice(i, ((int(levels[0]), None),), top))
             continue
-        parts = tuple(
-            (int(k), np.nonzero(levels == k)[0]) for k in np.unique(levels)
-        )  # fmt: skip
+        parts = tuple((int(k), np.nonzero(levels == k)[0]) for k in np.unique(levels))
         out.append(Choice(i, parts, top))
     return out
 

@@ -78,10 +78,18 @@ def _views(gf_draws: list[Draw], options: PreviewOptions, yaws: list[float]):
     centre, radius = bounding_sphere(gf_draws)
     aspect = options.width / options.height
     return [
-        make_view(centre, radius, yaw=y, pitch=options.pitch, distance=options.distance,
-                  fov=options.fov, aspect=aspect, light=options.light)
+        make_view(
+            centre,
+            radius,
+            yaw=y,
+            pitch=options.pitch,
+            distance=options.distance,
+            fov=options.fov,
+            aspect=aspect,
+            light=options.light,
+        )
         for y in yaws
-    ]  # fmt: skip
+    ]
 
 
 def _finish(img: np.ndarray, options: PreviewOptions) -> np.ndarray:

@@ -43,8 +43,9 @@ def bounding_sphere(draws: list[Draw]) -> tuple[np.ndarray, float]:
         local = d.positions
         if d.instances.count * len(local) > EXACT_BOUNDS_LIMIT:
             lo, hi = local.min(axis=0), local.max(axis=0)
-            local = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                              for z in (lo[2], hi[2])])  # fmt: skip
+            local = np.array(
+                [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+            )
         mats = d.world @ d.instances.matrices()  # (k, 4, 4)
         placed = np.einsum("kij,nj->kni", mats[:, :3, :3], local) + mats[:, None, :3, 3]
         points.append(placed.reshape(-1, 3))

@@ -219,8 +219,12 @@ class Renderer:
         for u in opaque:
             self._draw(u, view, style)
         ctx.enable(moderngl.BLEND)
-        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
-                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)  # fmt: skip
+        ctx.blend_func = (
+            moderngl.SRC_ALPHA,
+            moderngl.ONE_MINUS_SRC_ALPHA,
+            moderngl.ONE,
+            moderngl.ONE_MINUS_SRC_ALPHA,
+        )
         fbo.depth_mask = False
         for u in blended:
             self._draw(u, view, style)
@@ -267,9 +271,14 @@ class Renderer:
         prog["u_world"].write(_f4(d.world))
         prog["u_world_normal"].write(_f4(u["normal_matrix"]))
         prog["u_view_proj"].write(_f4(view.view_proj))
-        for name, value in (("u_eye", view.eye), ("u_light", view.light),
-                            ("u_ambient", m.ambient), ("u_diffuse", m.diffuse),
-                            ("u_specular", m.specular), ("u_emissive", m.emissive)):  # fmt: skip
+        for name, value in (
+            ("u_eye", view.eye),
+            ("u_light", view.light),
+            ("u_ambient", m.ambient),
+            ("u_diffuse", m.diffuse),
+            ("u_specular", m.specular),
+            ("u_emissive", m.emissive),
+        ):
             prog[name].value = tuple(float(x) for x in value)
         prog["u_shininess"].value = float(m.shininess)
         prog["u_opacity"].value = float(m.opacity) if m.blended else 1.0

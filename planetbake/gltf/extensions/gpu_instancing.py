@@ -59,13 +59,22 @@ def problems(doc: dict, node_index: int) -> list[tuple[str, str]]:
         acc = accessors[acc_index]
         kind, _ = ATTRIBUTES[key]
         if acc.get("type") != kind:
-            out.append((f"{pointer}/{key}", f"accessor {acc_index} is {acc.get('type')!r}, "
-                                            f"expected {kind}"))  # fmt: skip
+            out.append(
+                (
+                    f"{pointer}/{key}",
+                    f"accessor {acc_index} is {acc.get('type')!r}, expected {kind}",
+                )
+            )
         if isinstance(acc.get("count"), int):
             counts[key] = acc["count"]
     if len(set(counts.values())) > 1:
-        out.append((pointer, "attributes have different counts "
-                             + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))))  # fmt: skip
+        out.append(
+            (
+                pointer,
+                "attributes have different counts "
+                + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())),
+            )
+        )
     return out
 
 

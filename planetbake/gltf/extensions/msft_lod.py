@@ -52,8 +52,9 @@ def problems(doc: dict) -> list[tuple[str, str]]:
         listed = ext["ids"]
         where = f"/nodes/{i}/extensions/{NAME}/ids"
         if len(listed) > MAX_LEVELS:
-            out.append((where, f"lists {len(listed):,} levels, over the reader's limit of "
-                               f"{MAX_LEVELS}"))  # fmt: skip
+            out.append(
+                (where, f"lists {len(listed):,} levels, over the reader's limit of {MAX_LEVELS}")
+            )
             continue
         for j, alt in enumerate(listed):
             if not isinstance(alt, int) or isinstance(alt, bool):
@@ -61,8 +62,9 @@ def problems(doc: dict) -> list[tuple[str, str]]:
             if alt == i:
                 out.append((f"{where}/{j}", "names the node itself as its own coarser level"))
             elif alt in claimed:
-                out.append((f"{where}/{j}", f"node {alt} is already a level of node "
-                                            f"{claimed[alt]}"))  # fmt: skip
+                out.append(
+                    (f"{where}/{j}", f"node {alt} is already a level of node {claimed[alt]}")
+                )
             else:
                 claimed[alt] = i
     return out
