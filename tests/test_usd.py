@@ -447,7 +447,11 @@ def _checked(scene: Scene, tmp_path: Path) -> list[str]:
 def _moved(inst, index: int, factor: float):
     positions = np.array(inst.positions)
     positions[index] *= factor
-    return replace(inst, positions=positions)
+    return _moved_to(inst, positions)
+
+
+def _moved_to(inst, positions: np.ndarray):
+    return replace(inst, instances=replace(inst.instances, positions=positions))
 
 
 def test_instancers_are_checked_by_role_not_by_name(scenes, tmp_path: Path) -> None:
@@ -485,7 +489,7 @@ def test_ground_instances_under_the_ocean_are_found(scenes, tmp_path: Path) -> N
     deep = planet[np.argmin(radii)].mean(axis=0)  # the deepest sea floor
     positions = np.array(rocks.positions)
     positions[2] = deep
-    found = _checked(replace(scene, instancers=(replace(rocks, positions=positions),)), tmp_path)
+    found = _checked(replace(scene, instancers=(_moved_to(rocks, positions),)), tmp_path)
     assert len(found) == 1 and found[0].startswith(
         f"/earthlike/rocks.positions: 1 of {rocks.count} instances stand under the sea, "
         "first instance 2 where the ground is at"

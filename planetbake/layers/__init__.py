@@ -91,12 +91,24 @@ class LayerKind:
 
 LAYERS: dict[str, LayerKind] = {}
 
+# The built-in kinds in preset and scene order. The registry keeps this order
+# whichever module Python happens to import first (a test or a worker process
+# may import layers.clouds before the others), since the order reaches the
+# canonical preset in every file's extras and so the output bytes; kinds
+# registered later follow in the order they came.
+BUILTIN = ("vegetation", "rocks", "clouds", "ring")
+
 
 def register(kind: LayerKind) -> LayerKind:
     """Add ``kind`` to the registry (its key must be new)."""
     if kind.key in LAYERS:
         raise ValueError(f"layer kind {kind.key!r} is already registered")
     LAYERS[kind.key] = kind
+    came = list(LAYERS)
+    rank = {k: (BUILTIN.index(k) if k in BUILTIN else len(BUILTIN) + came.index(k)) for k in came}
+    ordered = sorted(LAYERS.items(), key=lambda item: rank[item[0]])
+    LAYERS.clear()
+    LAYERS.update(ordered)
     return kind
 
 

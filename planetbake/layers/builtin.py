@@ -2,7 +2,7 @@
 
 from importlib import import_module
 
-BUILTIN = ("vegetation", "rocks", "clouds", "ring")
+from . import BUILTIN
 
 for _name in BUILTIN:
     import_module(f"{__package__}.{_name}")
