@@ -27,7 +27,7 @@ from collections.abc import Callable
 from typing import Any
 
 
-def jit(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
+def jit(fn: Callable[..., Any] | None = None, /, **options: Any) -> Any:
     """``numba.njit(cache=True, **options)``, without the cache if it cannot be written.
 
     ``jit(fn, **options)`` compiles ``fn``; ``@jit(**options)`` decorates.
