@@ -123,6 +123,7 @@ def _stage_decorate(preset: Preset, st: BakeState) -> None:
     # The highest exported vertex, from the LOD's own float32 positions: the
     # same values as its corners, without a float64 copy of every triangle.
     sphere = st.spheres[level]
+    assert st.altitude is not None  # the terrain stage ran
     corners = (sphere.vertices * st.altitude[: len(sphere.vertices), None]).astype(np.float32)
     top = float(np.sqrt((corners.astype(np.float64) ** 2).sum(-1)).max())
     # Only ground layers stand on the surface (an indexed LOD's triangles are a copy).
@@ -162,8 +163,10 @@ def _stage_albedo(preset: Preset, st: BakeState) -> None:
         return
     level = preset.planet.lods[cfg.lod]
     sphere = st.spheres[level]
+    assert st.altitude is not None  # the terrain stage ran
     alt = st.altitude[: sphere.vertices.shape[0]]
     lod_mesh = st.planet_lods[cfg.lod]
+    assert lod_mesh.colors is not None  # planet LODs are always coloured
     # The LOD's own colours, per face corner (the soup's or the indexed mesh's).
     colors = lod_mesh.colors if lod_mesh.indices is None else lod_mesh.colors[lod_mesh.indices]
     corner_rgb = np.asarray(colors, dtype=np.float64).reshape(-1, 3, 3)

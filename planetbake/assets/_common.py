@@ -123,7 +123,7 @@ def unit_sphere(level: int) -> tuple[np.ndarray, np.ndarray]:
 
 def jitter_colors(base: np.ndarray, amount: float, rng: np.random.Generator) -> np.ndarray:
     """Face colours (f, 3): ``base`` (f, 3) times a brightness factor in 1 +- amount."""
-    f = 1.0 + amount * rng.uniform(-1.0, 1.0, size=base.shape[0])
+    f = 1.0 + amount * rng.uniform(-1.0, 1.0, size=int(base.shape[0]))
     return np.clip(base * f[:, None], 0.0, 1.0)
 
 

@@ -264,8 +264,8 @@ def build_skeleton(params: BranchingParams, rng: np.random.Generator) -> Skeleto
         spread = min(0.5, 2.0 * p.jitter)
         u = rng.uniform(0.5 - spread, 0.5 + spread, size=(nb, n))
         tc = start + (stop - start) * (np.arange(n)[None] + u) / n
-        pos, k = _along(pts, tc)
-        pdir = dirs[np.arange(nb)[:, None], k]  # (nb, n, 3)
+        pos, seg = _along(pts, tc)
+        pdir = dirs[np.arange(nb)[:, None], seg]  # (nb, n, 3)
         phi0 = rng.uniform(0.0, 2.0 * math.pi, size=(nb, 1))
         phi = phi0 + np.radians(p.spiral) * np.arange(n)[None]
         phi = phi + p.jitter * rng.normal(size=(nb, n))

@@ -474,7 +474,7 @@ def instance_transforms(
     """
     pts = np.asarray(points, dtype=np.float64)
     nrm = normalize(np.asarray(normals, dtype=np.float64))
-    n = pts.shape[0]
+    n = int(pts.shape[0])
     radial = normalize(pts)
     up = radial if rules.align == "radial" else nrm
     scale = rules.size * rng.uniform(rules.scale_jitter[0], rules.scale_jitter[1], size=n)
@@ -589,7 +589,7 @@ def place_clouds(
     keep = np.sort(np.argsort(-cover, kind="stable")[:m])
     dirs = dirs[keep]
     g = generator(seed, name, "pose")
-    n = dirs.shape[0]
+    n = int(dirs.shape[0])
     shell = max(p.radius * r, terrain_top + clearance * r)
     radius = shell + altitude_jitter * r * g.uniform(size=n)
     scale = p.size * r * g.uniform(scale_jitter[0], scale_jitter[1], size=n)

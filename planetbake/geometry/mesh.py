@@ -73,13 +73,11 @@ def make_mesh(
     welded: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> TriMesh:
     """Build a TriMesh with the canonical dtypes, read-only arrays."""
-    arrays = [
-        np.ascontiguousarray(positions, dtype=np.float32),
-        np.ascontiguousarray(normals, dtype=np.float32),
-        None if colors is None else np.ascontiguousarray(colors, dtype=np.float32),
-        None if indices is None else np.ascontiguousarray(indices, dtype=np.uint32),
-        None if uvs is None else np.ascontiguousarray(uvs, dtype=np.float32),
-    ]
+    pos = np.ascontiguousarray(positions, dtype=np.float32)
+    nrm = np.ascontiguousarray(normals, dtype=np.float32)
+    col = None if colors is None else np.ascontiguousarray(colors, dtype=np.float32)
+    idx = None if indices is None else np.ascontiguousarray(indices, dtype=np.uint32)
+    uv = None if uvs is None else np.ascontiguousarray(uvs, dtype=np.float32)
     shared = None
     if welded is not None:
         if indices is not None:
@@ -88,14 +86,12 @@ def make_mesh(
             np.ascontiguousarray(welded[0], dtype=np.float32),
             np.ascontiguousarray(welded[1], dtype=np.uint32),
         )
-        if shared[1].shape != (arrays[0].shape[0] // 3, 3):
-            raise ValueError(
-                f"welded faces {shared[1].shape} do not fit {arrays[0].shape[0]} corners"
-            )
-    for a in [*arrays, *(shared or ())]:
+        if shared[1].shape != (pos.shape[0] // 3, 3):
+            raise ValueError(f"welded faces {shared[1].shape} do not fit {pos.shape[0]} corners")
+    for a in [pos, nrm, col, idx, uv, *(shared or ())]:
         if a is not None:
             a.setflags(write=False)
-    return TriMesh(*arrays, welded=shared)
+    return TriMesh(pos, nrm, col, idx, uv, welded=shared)
 
 
 # The compiled kernels (geometry/_kernels.py, numba, cached on disk) serve many
@@ -199,8 +195,7 @@ def flat_shade(
     flat_idx = faces.reshape(-1)
     positions = vertices[flat_idx]
     normals = np.repeat(face_normals(vertices, faces), 3, axis=0)
-    values = None if vertex_values is None else vertex_values[flat_idx]
-    return positions, normals, values
+    return positions, normals, None if vertex_values is None else vertex_values[flat_idx]
 
 
 def flat_mesh(

@@ -44,13 +44,13 @@ def with_uvs(mesh: TriMesh) -> TriMesh:
     faces[shift] = new_ids
     dup_uv = uv[moved] + np.array([1.0, 0.0])
 
-    def grow(a: np.ndarray | None) -> np.ndarray | None:
-        return None if a is None else np.concatenate([a, a[moved]])
+    def grow(a: np.ndarray) -> np.ndarray:
+        return np.concatenate([a, a[moved]])
 
     return make_mesh(
         grow(mesh.positions),
         grow(mesh.normals),
-        grow(mesh.colors),
+        None if mesh.colors is None else grow(mesh.colors),
         faces,
         np.concatenate([uv, dup_uv]),
     )

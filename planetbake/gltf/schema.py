@@ -170,7 +170,7 @@ SPECS: dict[str, dict[str, P]] = {
     **{name: module.SCHEMA for name, module in EXTENSIONS.items()},
 }
 ALWAYS_ALLOWED = ("extensions", "extras")
-_TYPES = {"int": int, "num": (int, float), "str": str, "bool": bool, "obj": dict, "arr": list,
+_TYPES: dict[str, type | tuple[type, ...]] = {"int": int, "num": (int, float), "str": str, "bool": bool, "obj": dict, "arr": list,
           "map": dict, "id": int}  # fmt: skip
 
 

@@ -64,7 +64,7 @@ class _Buffer:
 
     def add(self, data: np.ndarray, *, target: int | None, accessor: dict) -> int:
         """Append ``data`` as a view with one accessor; the accessor's index."""
-        raw = memoryview(np.ascontiguousarray(data)).cast("B")
+        raw = np.ascontiguousarray(data).data.cast("B")
         self.accessors.append({"bufferView": self.view(raw, target), **accessor})
         return len(self.accessors) - 1
 

@@ -61,7 +61,7 @@ def make_blobs(
     tint: float = 0.12,
 ) -> Blobs:
     """Blobs at ``centers`` (k, 3) with base ``radius`` (k,), squashed vertically."""
-    k = centers.shape[0]
+    k = int(centers.shape[0])
     sq = rng.uniform(squash[0], squash[1], size=k)
     radii = radius[:, None] * np.stack([np.ones(k), sq, np.ones(k)], axis=1)
     offsets = rng.uniform(0.0, 64.0, size=(k, 3))
