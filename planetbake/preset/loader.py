@@ -368,9 +368,10 @@ def compose_yaml(text: str, file: str) -> tuple[Any, dict[Path_, int]]:
                           "(not allowed in YAML)", file=file, line=line) from None  # fmt: skip
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
         raise PresetError(
-            f"YAML syntax error: {exc.problem or exc.context}", file=file, line=line
+            f"YAML syntax error: {exc.problem or exc.context}",
+            file=file,
+            line=mark.line + 1 if mark is not None else None,
         ) from None
     except yaml.YAMLError as exc:
         raise PresetError(f"YAML error: {clip(str(exc), 200)[1:-1]}", file=file) from None

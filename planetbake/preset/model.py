@@ -124,7 +124,7 @@ def _default_bands() -> tuple[Band, ...]:
         ("#7a6a58", 1.0),
         ("#f4f4f4", 0.7),
     ]
-    return tuple(Band(color=c, weight=w) for c, w in spec)
+    return tuple(Band(color=parse_color(c), weight=w) for c, w in spec)
 
 
 class Palette(_Frozen):
@@ -363,11 +363,12 @@ if TYPE_CHECKING:
     # For type checkers only (they cannot see a model built at run time); a test
     # holds these names to the registry.
     class Preset(PresetCore):
-        vegetation: tuple[TreeLayer, ...]
-        rocks: RockLayer
-        clouds: CloudLayer
-        ring: RingLayer
-        output: Output
+        # Every key has a default (the registry's factory): Preset() is the default preset.
+        vegetation: tuple[TreeLayer, ...] = Field(default_factory=tuple)
+        rocks: RockLayer = Field(default_factory=RockLayer)
+        clouds: CloudLayer = Field(default_factory=CloudLayer)
+        ring: RingLayer = Field(default_factory=RingLayer)
+        output: Output = Field(default_factory=Output)
 
 else:
     Preset = preset_model()
