@@ -107,7 +107,7 @@ def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
         return
     workers = max(1, min(len(groups) - 1, (os.cpu_count() or 1) - 1))
     with ThreadPoolExecutor(workers) as pool:
-        others = [pool.submit(lambda g=g: [_write(*job) for job in g]) for g in groups[1:]]
+        others = [pool.submit(_write_group, g) for g in groups[1:]]
         for job in groups[0]:
             yield from _write(*job).items()
         for future in others:
@@ -118,6 +118,11 @@ def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
 # What usd-core says (in an ErrorException, with no errno) when its temporary
 # files in TMPDIR cannot be written.
 _FULL_MESSAGES = ("No space left on device", "Disk quota exceeded", "File too large")
+
+
+def _write_group(jobs: list[Job]) -> list[dict[str, bytes]]:
+    """``_write`` for each job of ``jobs`` in order (one pool task)."""
+    return [_write(*job) for job in jobs]
 
 
 def _write(fmt: str, scene: Scene, stem: str) -> dict[str, bytes]:
@@ -456,7 +461,7 @@ def prepare(out_root: str | Path, name: str, inputs: Iterable[str | Path] = ()) 
     """
     root = check_output_root(out_root)
     target = root / name
-    inputs = tuple(Path(p) for p in inputs)
+    input_paths = tuple(Path(p) for p in inputs)
     created: list[Path] = []
     missing = [p for p in (root, *root.parents) if not os.path.lexists(p)]
     try:
@@ -470,7 +475,7 @@ def prepare(out_root: str | Path, name: str, inputs: Iterable[str | Path] = ()) 
             f"{out_root}: cannot create the output folder: {exc.strerror}"
         ) from None
     remove_stale(root, name)
-    problem = replace_problem(target, inputs)
+    problem = replace_problem(target, input_paths)
     tmp = None
     try:
         if problem is not None:
@@ -487,7 +492,7 @@ def prepare(out_root: str | Path, name: str, inputs: Iterable[str | Path] = ()) 
         if isinstance(exc, OSError):
             raise ResourceError(f"{out_root}: cannot write output: {exc.strerror}") from None
         raise
-    return Staging(target, tmp, tuple(created), inputs)
+    return Staging(target, tmp, tuple(created), input_paths)
 
 
 Finish = Callable[[dict[str, tuple[int, str]]], dict[str, bytes]]

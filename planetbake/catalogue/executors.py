@@ -166,11 +166,11 @@ def run_dask(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterato
             on_start(job)
         for future in pending:
             job, attempt = futures.pop(future)
-            exc = future.exception() if future.status == "error" else None
-            if isinstance(exc, lost) and attempt < options.retries:
+            error = future.exception() if future.status == "error" else None
+            if isinstance(error, lost) and attempt < options.retries:
                 pending.add(submit(job, attempt + 1))  # the worker died: bake it elsewhere
                 continue
-            yield _dask_result(future, exc, job, attempt, options.root)
+            yield _dask_result(future, error, job, attempt, options.root)
             if started < len(jobs):
                 on_start(jobs[started])
                 started += 1

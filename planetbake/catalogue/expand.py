@@ -298,7 +298,9 @@ def expand(
     for i, label in enumerate(cat.presets):
         sources[label] = source = _source(label, base, ("presets", i), where, allow)
         for combo in combos:
-            sets = [(k, cat.sweep[k][j], ("sweep", k, j)) for k, j in zip(keys, combo, strict=True)]
+            sets: list[tuple[str, Any, Path_]] = [
+                (k, cat.sweep[k][j], ("sweep", k, j)) for k, j in zip(keys, combo, strict=True)
+            ]
             for seed in cat.seed_values():
                 planned.append((label, source, sets, seed, ("presets", i)))
     for r, row in enumerate(cat.rows):

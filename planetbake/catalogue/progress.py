@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING, Any
 
 from .jobs import JobResult
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 
 class ProgressBar:
@@ -12,7 +16,7 @@ class ProgressBar:
     ETA counts only jobs run in this session (skipped ones are done at the start)."""
 
     def __init__(self) -> None:
-        self.bar = None
+        self.bar: tqdm[Any] | None = None
 
     def __call__(self, event: str, result: JobResult | None, state: dict) -> None:
         from tqdm import tqdm

@@ -12,6 +12,7 @@ only for a folder that does not exist; everything wrong inside it is a finding.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import stat
@@ -118,8 +119,7 @@ def check_folder(folder: str | Path) -> Report:
         if m and main is not None:
             lod = int(m["lod"])
             report.runs.append(
-                run_check("gltf.lod_files", rel, lambda e, r=rel, gf=gf, main=main, lod=lod:
-                          check_lod_file(r, gf, main, lod, e))
+                run_check("gltf.lod_files", rel, functools.partial(check_lod_file, rel, gf, main, lod))
             )  # fmt: skip
     main = loaded.get("planet.glb") or loaded.get("planet.gltf")
     if manifest is not None and main is not None:
