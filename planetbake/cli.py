@@ -78,7 +78,8 @@ class _OneLineUsageError(click.ClickException):
 
     def __init__(self, exc: click.ClickException) -> None:
         super().__init__(exc.format_message())
-        self.exit_code = exc.exit_code
+        # click declares exit_code a ClassVar; this wrapper keeps the wrapped error's code.
+        self.exit_code = exc.exit_code  # type: ignore[misc]
         ctx = getattr(exc, "ctx", None)
         self.hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
 

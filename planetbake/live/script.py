@@ -52,7 +52,7 @@ class Step:
 
 def parse_script(text: str, file: str) -> list[Step]:
     """The steps of a script; InputError naming file, line and step on the first bad one."""
-    steps = []
+    steps: list[Step] = []
     for number, raw in enumerate(text.splitlines(), start=1):
         try:
             words = shlex.split(raw, comments=True)

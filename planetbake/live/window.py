@@ -24,6 +24,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -186,7 +187,7 @@ class Source:
             self.results.put((saved, result, scene))
 
     def _run_bake(self) -> tuple[BakeResult, LiveScene | None]:
-        assert self._pool is not None
+        assert self._pool is not None and self.out_root is not None  # a preset source has both
         return self._pool.submit(bake_and_read, self.path, self.out_root, self.lod).result()
 
     def close(self) -> None:
@@ -207,6 +208,7 @@ def bake_and_read(
     result = bake_preset(preset, out_root, lod=lod)
     if result.error is not None:
         return result, None
+    assert result.folder is not None  # a bake without an error wrote its folder
     try:
         return result, load_live_scene(scene_file(result.folder))
     except PlanetbakeError as exc:
@@ -353,6 +355,7 @@ class Viewer:
                 wanted.add(key)
                 if key not in self._cache:
                     if rows is not None:
+                        assert draw.instances is not None  # rows come for instanced items only
                         draw = replace(draw, instances=subset(draw.instances, rows))
                     self._cache[key] = (draw, self.renderer.upload([draw]))
                 out.extend(self._cache[key][1])
@@ -390,11 +393,12 @@ class Viewer:
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         self.resolved.use(0)
         self.overlay_tex.use(1)
-        self.screen_prog["u_scene"].value = 0
-        self.screen_prog["u_overlay"].value = 1
+        prog = self.screen_prog
+        cast(moderngl.Uniform, prog["u_scene"]).value = 0
+        cast(moderngl.Uniform, prog["u_overlay"]).value = 1
         shown = self.overlay_size if self.show_overlay else (0, 0)
-        self.screen_prog["u_overlay_size"].value = tuple(float(v) for v in shown)
-        self.screen_prog["u_screen_size"].value = tuple(float(v) for v in self.size)
+        cast(moderngl.Uniform, prog["u_overlay_size"]).value = tuple(float(v) for v in shown)
+        cast(moderngl.Uniform, prog["u_screen_size"]).value = tuple(float(v) for v in self.size)
         self.screen_vao.render(moderngl.TRIANGLES, vertices=3)
         glfw.swap_buffers(self.window)
         self.ctx.finish()

@@ -240,8 +240,8 @@ def encode_gif(frames: Iterable[np.ndarray], fps: float = 12.0, loops: int = 0) 
         bins = np.frombuffer(zlib.decompress(packed), np.uint16).reshape(h, w)
         idx = lut[bins] + np.uint8(reserved)
         if mask is not None:
-            clear = np.unpackbits(np.frombuffer(zlib.decompress(mask), np.uint8), count=h * w)
-            idx[clear.reshape(h, w).astype(bool)] = 0
+            cleared = np.unpackbits(np.frombuffer(zlib.decompress(mask), np.uint8), count=h * w)
+            idx[cleared.reshape(h, w).astype(bool)] = 0
         parts.append(b"\x21\xf9\x04" + struct.pack("<BHB", flags, delay, 0) + b"\0")
         parts.append(b"\x2c" + struct.pack("<HHHHB", 0, 0, w, h, 0))
         parts.append(b"\x08" + _sub_blocks(lzw_encode(idx.tobytes(), 8)))

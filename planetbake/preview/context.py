@@ -35,7 +35,8 @@ def create_context():
             "install it with: pip install moderngl"
         ) from None
     try:
-        return moderngl.create_standalone_context(backend="egl", require=GL_VERSION)
+        # moderngl's stub types each **settings value as Dict[str, Any]; backend is a str.
+        return moderngl.create_standalone_context(backend="egl", require=GL_VERSION)  # type: ignore[arg-type]
     except Exception as exc:  # glcontext raises plain Exceptions for every EGL failure
         raise GLUnavailableError(
             f"preview needs OpenGL {GL_VERSION // 100}.{GL_VERSION % 100 // 10} through EGL, "
