@@ -79,11 +79,13 @@ demo: $(VENV)/.kernels ## set up .venv and bake the embedded default preset into
 test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl $(VENV)/.xvfb $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Xvfb, Chromium if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples tools
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples tools
+	$(VENV)/bin/mypy planetbake
 	$(PY) -m pytest
 
-lint: $(VENV)/.dev ## ruff check and format check
+lint: $(VENV)/.dev ## ruff check and format check, mypy
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples tools
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples tools
+	$(VENV)/bin/mypy planetbake
 
 format: $(VENV)/.dev ## reformat the code with ruff
 	$(VENV)/bin/ruff format planetbake tests benchmarks examples tools
