@@ -12,6 +12,7 @@ one another.
 from __future__ import annotations
 
 import re
+from typing import Literal, overload
 
 import numpy as np
 
@@ -21,6 +22,10 @@ _HEX = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
 _HEX_ALPHA = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6}|[0-9a-fA-F]{8})")
 
 
+@overload
+def parse_color(value: object, *, alpha: Literal[False] = False) -> tuple[float, float, float]: ...
+@overload
+def parse_color(value: object, *, alpha: Literal[True]) -> tuple[float, float, float, float]: ...
 def parse_color(value: object, *, alpha: bool = False) -> tuple[float, ...]:
     """An sRGB colour as floats in [0, 1]; raises ValueError with the reason.
 

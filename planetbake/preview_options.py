@@ -32,7 +32,7 @@ def parse_background(text: str) -> tuple[float, float, float, float]:
     if t != "transparent" and not t.startswith("#"):
         t = "#" + t
     try:
-        return parse_color(t, alpha=True)  # type: ignore[return-value]
+        return parse_color(t, alpha=True)
     except ValueError:
         raise InputError(
             f"--background: {text!r} is not #rrggbb, #rgb, #rrggbbaa or transparent"
