@@ -94,9 +94,14 @@ def run_local(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterat
                     job = queue[0]
                     if need[job.key] > limit:
                         queue.popleft()
-                        yield JobResult(job, "failed", message=(
-                            f"needs about {format_bytes(need[job.key])} of memory; the limit "
-                            f"is {format_bytes(limit)}"))  # fmt: skip
+                        yield JobResult(
+                            job,
+                            "failed",
+                            message=(
+                                f"needs about {format_bytes(need[job.key])} of memory; the limit "
+                                f"is {format_bytes(limit)}"
+                            ),
+                        )
                         continue
                     if running and used + need[job.key] > limit:
                         break  # wait until enough memory is free
@@ -114,8 +119,11 @@ def run_local(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterat
                         yield future.result()
                     except BrokenProcessPool:
                         broken = True  # a worker died (killed, out of memory): start anew
-                        yield JobResult(job, "failed", message=(
-                            "its worker process died (killed, or out of memory)"))  # fmt: skip
+                        yield JobResult(
+                            job,
+                            "failed",
+                            message=("its worker process died (killed, or out of memory)"),
+                        )
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
 
@@ -152,8 +160,14 @@ def run_dask(jobs: list[Job], options: RunOptions, on_start: OnStart) -> Iterato
         futures: dict = {}
 
         def submit(job: Job, attempt: int):
-            f = client.submit(bake_to_bytes, job, code, key=f"planetbake-{job.key}-{attempt}",
-                              pure=False, retries=0)  # fmt: skip
+            f = client.submit(
+                bake_to_bytes,
+                job,
+                code,
+                key=f"planetbake-{job.key}-{attempt}",
+                pure=False,
+                retries=0,
+            )
             futures[f] = (job, attempt)
             return f
 
@@ -183,8 +197,9 @@ def _dask_result(future, exc, job: Job, attempt: int, root: Path) -> JobResult:
     from ..output import commit_folder
 
     if exc is not None:
-        return JobResult(job, "failed", message=f"{type(exc).__name__}: {exc}",
-                         attempts=attempt + 1)  # fmt: skip
+        return JobResult(
+            job, "failed", message=f"{type(exc).__name__}: {exc}", attempts=attempt + 1
+        )
     result, data = future.result()
     future.release()
     result.attempts = attempt + 1
@@ -193,6 +208,11 @@ def _dask_result(future, exc, job: Job, attempt: int, root: Path) -> JobResult:
             folder = prepare_folder(root, job)
             commit_folder(data, folder / job.name)
         except Exception as exc:
-            return JobResult(job, "failed", message=f"writing failed: {exc}",
-                             worker=result.worker, attempts=attempt + 1)  # fmt: skip
+            return JobResult(
+                job,
+                "failed",
+                message=f"writing failed: {exc}",
+                worker=result.worker,
+                attempts=attempt + 1,
+            )
     return result

@@ -69,10 +69,11 @@ class Job:
         """The job's Preset, through the same loader as a preset file (so it is
         validated, and its textures read, exactly as ``planetbake build`` would)."""
         return load_preset_text(
-            json.dumps(self.preset), f"{self.folder}/preset.yaml",
+            json.dumps(self.preset),
+            f"{self.folder}/preset.yaml",
             source_dir=Path(self.source_dir) if self.source_dir else None,
             allow_external_textures=self.allow_external_textures,
-        )  # fmt: skip
+        )
 
     def describe(self) -> dict:
         """The job's identity as plain data (catalogue.json, job.json)."""
@@ -156,9 +157,11 @@ class _Where:
 
     def error(self, path: Path_, message: str, *, value: bool = True) -> PresetError:
         return PresetError(
-            message, file=self.file, line=_line_for(path, self.lines, value=value),
+            message,
+            file=self.file,
+            line=_line_for(path, self.lines, value=value),
             key=_dotted(path),
-        )  # fmt: skip
+        )
 
 
 def _validation_error(exc: ValidationError, where: _Where) -> PresetError:
@@ -172,8 +175,11 @@ def _validation_error(exc: ValidationError, where: _Where) -> PresetError:
 
             model = Row
         close = difflib.get_close_matches(str(key), list(model.model_fields), n=1, cutoff=0.6)
-        hint = f" (did you mean {close[0]!r}?)" if close else (
-            f"; allowed: {', '.join(model.model_fields)}")  # fmt: skip
+        hint = (
+            f" (did you mean {close[0]!r}?)"
+            if close
+            else (f"; allowed: {', '.join(model.model_fields)}")
+        )
         return where.error(path, f"unknown key {key!r}{hint}", value=False)
     return _error_from_validation(exc, where.lines, where.file)
 
@@ -205,8 +211,11 @@ def _source(label: str, base: Path, at: Path_, where: _Where, allow_external: bo
     if "/" not in label and not label.endswith((".yaml", ".yml")):
         if label not in builtin_names():
             close = difflib.get_close_matches(label, builtin_names(), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else (
-                f"; built-in presets: default, {', '.join(builtin_names())}")  # fmt: skip
+            hint = (
+                f" (did you mean {close[0]!r}?)"
+                if close
+                else (f"; built-in presets: default, {', '.join(builtin_names())}")
+            )
             raise where.error(at, f"no built-in preset {label!r}{hint}")
         return load_preset(builtin_path(label))
     file = base / label
@@ -242,9 +251,14 @@ def set_dotted(data: dict, dotted: str, value: Any) -> None:
 
 
 def _variant(
-    source: Preset, assignments: list[tuple[str, Any, Path_]], seed: int | None,
-    lod: int | None, formats: tuple[str, ...] | None, label: str, where: _Where,
-) -> Preset:  # fmt: skip
+    source: Preset,
+    assignments: list[tuple[str, Any, Path_]],
+    seed: int | None,
+    lod: int | None,
+    formats: tuple[str, ...] | None,
+    label: str,
+    where: _Where,
+) -> Preset:
     """``source`` with the dotted assignments set, then the seed, LOD and formats."""
     data = copy.deepcopy(source.canonical())
     for dotted, value, at in assignments:
@@ -253,15 +267,18 @@ def _variant(
         try:
             set_dotted(data, dotted, value)
         except KeyError as exc:
-            raise where.error(at[:-1] if isinstance(at[-1], int) else at, exc.args[0],
-                              value=False) from None  # fmt: skip
+            raise where.error(
+                at[:-1] if isinstance(at[-1], int) else at, exc.args[0], value=False
+            ) from None
     try:
         preset = Preset.model_validate(data)
     except ValidationError as exc:
         err = exc.errors(include_url=False)[0]
         loc = ".".join(str(p) for p in err["loc"])
-        at = next((a for d, _, a in assignments if loc.startswith(d) or d.startswith(loc)),
-                  assignments[-1][2] if assignments else ())  # fmt: skip
+        at = next(
+            (a for d, _, a in assignments if loc.startswith(d) or d.startswith(loc)),
+            assignments[-1][2] if assignments else (),
+        )
         got = f" (got {clip(err['input'])})" if "input" in err else ""
         message = err["msg"].removeprefix("Value error, ")
         raise where.error(at, f"preset {label!r}: {loc}: {message}{got}") from None
@@ -317,11 +334,17 @@ def expand(
             raise where.error(at, f"makes the same job as {_dotted(seen[key])}", value=False)
         seen[key] = at
         sweep = tuple((k, v) for k, v, _ in sets)
-        jobs.append(Job(
-            index=len(jobs), label=label, seed=preset.seed, sweep=sweep,
-            preset=preset.canonical(),
-            source_dir=str(preset.source_dir) if preset.source_dir else None,
-            key=key, folder=slug(preset.name, preset.seed, sweep, key),
-            allow_external_textures=allow,
-        ))  # fmt: skip
+        jobs.append(
+            Job(
+                index=len(jobs),
+                label=label,
+                seed=preset.seed,
+                sweep=sweep,
+                preset=preset.canonical(),
+                source_dir=str(preset.source_dir) if preset.source_dir else None,
+                key=key,
+                folder=slug(preset.name, preset.seed, sweep, key),
+                allow_external_textures=allow,
+            )
+        )
     return cat, jobs

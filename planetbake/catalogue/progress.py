@@ -23,9 +23,15 @@ class ProgressBar:
 
         if self.bar is None:
             tqdm.monitor_interval = 0  # no monitor thread beside the pool
-            self.bar = tqdm(total=state["total"], initial=state["done"], unit="job",
-                            file=sys.stderr, dynamic_ncols=True, smoothing=0.1,
-                            disable=None)  # no bar when stderr is not a terminal  # fmt: skip
+            self.bar = tqdm(
+                total=state["total"],
+                initial=state["done"],
+                unit="job",
+                file=sys.stderr,
+                dynamic_ncols=True,
+                smoothing=0.1,
+                disable=None,
+            )  # no bar when stderr is not a terminal
         if event == "done":
             self.bar.update(1)
             if result is not None and result.status == "failed":

@@ -39,8 +39,13 @@ LOD_FILE = re.compile(r"(?P<stem>.+)_LOD(?P<lod>\d+)(?P<ext>\.glb|\.gltf)")
 def _files(folder: Path, listed: list[str], suffixes: tuple[str, ...], sub: str = "") -> list[str]:
     base = folder / sub if sub else folder
     found = {str(p.relative_to(folder)) for p in base.glob("*") if p.suffix in suffixes}
-    wanted = {f for f in listed if safe_relative(f) and Path(f).suffix in suffixes
-              and ((folder / f).exists() or (folder / f).is_symlink())}  # fmt: skip
+    wanted = {
+        f
+        for f in listed
+        if safe_relative(f)
+        and Path(f).suffix in suffixes
+        and ((folder / f).exists() or (folder / f).is_symlink())
+    }
     return sorted(found | wanted)
 
 
@@ -72,8 +77,11 @@ def check_lod_file(rel: str, gf: GltfFile, main: GltfFile, lod: int, emit: Emit)
         return
     a, b = mine[0].positions, theirs[0].positions
     if a.shape != b.shape or not np.array_equal(a, b):
-        emit(f"{mine[0].pointer}/attributes/POSITION", f"{len(a)} vertices differ from "
-             f"{main.name}'s LOD{lod} ({len(b)} vertices); expected the same mesh")  # fmt: skip
+        emit(
+            f"{mine[0].pointer}/attributes/POSITION",
+            f"{len(a)} vertices differ from "
+            f"{main.name}'s LOD{lod} ({len(b)} vertices); expected the same mesh",
+        )
 
 
 def _unsafe(root: Path, rel: str) -> str | None:
@@ -119,12 +127,15 @@ def check_folder(folder: str | Path) -> Report:
         if m and main is not None:
             lod = int(m["lod"])
             report.runs.append(
-                run_check("gltf.lod_files", rel, functools.partial(check_lod_file, rel, gf, main, lod))
-            )  # fmt: skip
+                run_check(
+                    "gltf.lod_files", rel, functools.partial(check_lod_file, rel, gf, main, lod)
+                )
+            )
     main = loaded.get("planet.glb") or loaded.get("planet.gltf")
     if manifest is not None and main is not None:
-        report.runs.append(run_check("manifest.lods", MANIFEST,
-                                     lambda e: check_lods(manifest, main, e)))  # fmt: skip
+        report.runs.append(
+            run_check("manifest.lods", MANIFEST, lambda e: check_lods(manifest, main, e))
+        )
     usd = _files(root, listed, USD_SUFFIXES) + _files(root, listed, USD_SUFFIXES, "assets")
     for rel in sorted(set(usd)):
         refused = _unsafe(root, rel)

@@ -45,8 +45,14 @@ WINDOW_HINT = (
     "libgl1-mesa-dri, and xvfb for a virtual display); without one, use planetbake watch"
 )
 # Keys to toggle groups of the scene (see planetbake.live.scene.GROUPS).
-TOGGLES = {"o": "ocean", "c": "clouds", "r": "ring", "v": "vegetation", "k": "rocks",
-           "x": "colliders"}  # fmt: skip
+TOGGLES = {
+    "o": "ocean",
+    "c": "clouds",
+    "r": "ring",
+    "v": "vegetation",
+    "k": "rocks",
+    "x": "colliders",
+}
 ORBIT_DEG_PER_PX, WHEEL_STEP = 0.3, 1.1
 OVERLAY_EVERY_S = 0.25
 
@@ -251,17 +257,21 @@ class Viewer:
         try:
             import glfw
         except ImportError as exc:
-            raise GLUnavailableError(f"view needs the Python package glfw ({exc}); "
-                                     "pip install glfw") from None  # fmt: skip
+            raise GLUnavailableError(
+                f"view needs the Python package glfw ({exc}); pip install glfw"
+            ) from None
         glfw.ERROR_REPORTING = "ignore"
         if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             raise GLUnavailableError(f"no display (DISPLAY is not set): {WINDOW_HINT}")
         if not glfw.init():
             raise GLUnavailableError(f"cannot open the display: {WINDOW_HINT}")
         self.glfw = glfw
-        for hint, value in ((glfw.CONTEXT_VERSION_MAJOR, 3), (glfw.CONTEXT_VERSION_MINOR, 3),
-                            (glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE),
-                            (glfw.OPENGL_FORWARD_COMPAT, True)):  # fmt: skip
+        for hint, value in (
+            (glfw.CONTEXT_VERSION_MAJOR, 3),
+            (glfw.CONTEXT_VERSION_MINOR, 3),
+            (glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE),
+            (glfw.OPENGL_FORWARD_COMPAT, True),
+        ):
             glfw.window_hint(hint, value)
         title = f"planetbake view {self.source.path}"
         self.window = glfw.create_window(self.options.width, self.options.height, title, None, None)
@@ -274,8 +284,9 @@ class Viewer:
 
         self.ctx = moderngl.create_context(require=330)
         self.renderer = Renderer(self.ctx)
-        self.screen_prog = self.ctx.program(vertex_shader=SCREEN_VERTEX,
-                                            fragment_shader=SCREEN_FRAGMENT)  # fmt: skip
+        self.screen_prog = self.ctx.program(
+            vertex_shader=SCREEN_VERTEX, fragment_shader=SCREEN_FRAGMENT
+        )
         self.screen_vao = self.ctx.vertex_array(self.screen_prog, [])
         self.overlay_tex = self.ctx.texture((1, 1), 4, bytes(4))
         self.overlay_size = (1, 1)
@@ -315,8 +326,10 @@ class Viewer:
     # --- camera, LODs and drawing -------------------------------------------------
 
     def style(self) -> FrameStyle:
-        return replace(PreviewOptions(width=self.size[0], height=self.size[1]).style(),
-                       samples=self.options.samples)  # fmt: skip
+        return replace(
+            PreviewOptions(width=self.size[0], height=self.size[1]).style(),
+            samples=self.options.samples,
+        )
 
     def aspect(self) -> float:
         return self.size[0] / self.size[1]
@@ -329,9 +342,16 @@ class Viewer:
 
     def view(self):
         c = self.camera
-        return make_view(self.scene.centre + c.pan, self.scene.radius, yaw=c.yaw, pitch=c.pitch,
-                         distance=c.distance, fov=self.options.fov, aspect=self.aspect(),
-                         light=None)  # fmt: skip
+        return make_view(
+            self.scene.centre + c.pan,
+            self.scene.radius,
+            yaw=c.yaw,
+            pitch=c.pitch,
+            distance=c.distance,
+            fov=self.options.fov,
+            aspect=self.aspect(),
+            light=None,
+        )
 
     def _release_cache(self, keep: set | None = None) -> None:
         for key in list(self._cache):
@@ -340,8 +360,14 @@ class Viewer:
 
     def _uploads(self, view) -> list[dict]:
         """The uploads of this frame's choices; kept while a choice stays the same."""
-        choices = choose(self.scene, view.eye, self.options.fov, self.aspect(),
-                         pinned=self.pinned, hidden=frozenset(self.hidden))  # fmt: skip
+        choices = choose(
+            self.scene,
+            view.eye,
+            self.options.fov,
+            self.aspect(),
+            pinned=self.pinned,
+            hidden=frozenset(self.hidden),
+        )
         wanted, out = set(), []
         faces = instances = 0
         planet = (0, 0.0)
@@ -367,8 +393,15 @@ class Viewer:
             if item.group == "planet" and item.instances is None:
                 planet = (ch.parts[0][0], ch.coverage)
         self._release_cache(wanted)
-        self.stats = FrameStats(planet[0], self.pinned is not None, planet[1], faces, instances,
-                                tuple(asset_levels), self.frame_ms)  # fmt: skip
+        self.stats = FrameStats(
+            planet[0],
+            self.pinned is not None,
+            planet[1],
+            faces,
+            instances,
+            tuple(asset_levels),
+            self.frame_ms,
+        )
         return out
 
     def draw(self) -> None:
@@ -463,8 +496,10 @@ class Viewer:
             self.scene = scene
             self.errors = []
             self._release_cache()
-            self.say(f"reloaded {result.folder}/ in {result.seconds:.2f} s "
-                     f"({time.perf_counter() - saved:.2f} s after the save)")  # fmt: skip
+            self.say(
+                f"reloaded {result.folder}/ in {result.seconds:.2f} s "
+                f"({time.perf_counter() - saved:.2f} s after the save)"
+            )
         self._overlay_at = -1.0
 
     # --- input ------------------------------------------------------------------------
@@ -478,8 +513,9 @@ class Viewer:
             self.wireframe = not self.wireframe
         elif name == "l":
             deepest = max(len(i.levels) for i in self.scene.items) - 1
-            self.pinned = 0 if self.pinned is None else None if self.pinned >= deepest else (
-                self.pinned + 1)  # fmt: skip
+            self.pinned = (
+                0 if self.pinned is None else None if self.pinned >= deepest else (self.pinned + 1)
+            )
         elif name == "a":
             self.pinned = None
         elif name == "s":
@@ -585,8 +621,9 @@ class Viewer:
             if planet is not None:  # look at the planet's own centre, from the right distance
                 centres, radii = planet.world_spheres()
                 self.camera.pan, radius = centres[0] - self.scene.centre, float(radii[0])
-            self.camera.distance = distance_for_coverage(args[0], radius, self.options.fov,
-                                                         self.aspect())  # fmt: skip
+            self.camera.distance = distance_for_coverage(
+                args[0], radius, self.options.fov, self.aspect()
+            )
         elif name == "drag":  # through the window's own mouse callbacks
             glfw = self.glfw
             button = glfw.MOUSE_BUTTON_LEFT if args[0] == "left" else glfw.MOUSE_BUTTON_RIGHT
@@ -621,8 +658,9 @@ class Viewer:
                     since = self.saved_at if self.edit_at is None else self.edit_at
                     self.edit_at = None
                     shown = time.perf_counter() - since
-                    self.say(f"reload after {k + 1} frames, {shown:.2f} s from the save to the "
-                             "screen")  # fmt: skip
+                    self.say(
+                        f"reload after {k + 1} frames, {shown:.2f} s from the save to the screen"
+                    )
                     return
             raise InputError(f"{where}: no bake came in {args[0]} frames")
         elif name == "quit":
@@ -632,10 +670,12 @@ class Viewer:
         s = self.stats
         assert s is not None
         levels = ",".join(str(n) for n in s.asset_levels)
-        return (f"lod {s.lod} coverage {s.coverage:.4f} faces {s.faces} instances "
-                f"{s.instances} asset_levels {levels} errors {len(self.errors)} "
-                f"ms {self.frame_ms:.2f} yaw {self.camera.yaw:.3f} pitch {self.camera.pitch:.3f} "
-                f"distance {self.distance():.5f} pan {','.join(f'{v:.5f}' for v in self.camera.pan)}")  # fmt: skip
+        return (
+            f"lod {s.lod} coverage {s.coverage:.4f} faces {s.faces} instances "
+            f"{s.instances} asset_levels {levels} errors {len(self.errors)} "
+            f"ms {self.frame_ms:.2f} yaw {self.camera.yaw:.3f} pitch {self.camera.pitch:.3f} "
+            f"distance {self.distance():.5f} pan {','.join(f'{v:.5f}' for v in self.camera.pan)}"
+        )
 
     def _replace(self, file: str, old: str, new: str, *, where: str) -> None:
         path = Path(file)

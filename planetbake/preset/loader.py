@@ -64,8 +64,14 @@ _CORE_INT = re.compile(r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+")
 _CORE_FLOAT = re.compile(
     r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)"
 )
-_CORE_BOOL = {"true": True, "True": True, "TRUE": True,
-              "false": False, "False": False, "FALSE": False}  # fmt: skip
+_CORE_BOOL = {
+    "true": True,
+    "True": True,
+    "TRUE": True,
+    "false": False,
+    "False": False,
+    "FALSE": False,
+}
 _YAML11_BOOLS = frozenset({"yes", "no", "on", "off", "y", "n"})  # booleans in YAML 1.1 only
 _CORE_NULL = re.compile(r"null|Null|NULL|~|")
 # C0 controls and DEL; tab, line feed and carriage return are ordinary text.
@@ -118,19 +124,23 @@ class _Loader(yaml.SafeLoader):
             if target is not None:
                 size = self._sizes.get(id(target))
                 if size is None:
-                    raise _refuse(f"alias *{clip(event.anchor)[1:-1]} refers to a node that "
-                                  "contains it", event.start_mark)  # fmt: skip
+                    raise _refuse(
+                        f"alias *{clip(event.anchor)[1:-1]} refers to a node that contains it",
+                        event.start_mark,
+                    )
                 self._aliases += 1
                 if self._aliases > self.limits.max_aliases:
-                    raise _refuse(f"more than {self.limits.max_aliases:,} alias references",
-                                  event.start_mark)  # fmt: skip
+                    raise _refuse(
+                        f"more than {self.limits.max_aliases:,} alias references", event.start_mark
+                    )
                 self._count(size, event.start_mark)
             return super().compose_node(parent, index)
         self._count(1, self.peek_event().start_mark)
         self._depth += 1
         if self._depth > self.limits.max_depth:
-            raise _refuse(f"nests deeper than {self.limits.max_depth} levels",
-                          self.peek_event().start_mark)  # fmt: skip
+            raise _refuse(
+                f"nests deeper than {self.limits.max_depth} levels", self.peek_event().start_mark
+            )
         try:
             node = super().compose_node(parent, index)
         finally:
@@ -148,16 +158,21 @@ class _Loader(yaml.SafeLoader):
         """Add ``nodes`` to the document's expanded size; refuse it past the limit, here."""
         self._total += nodes
         if self._total > self.limits.max_nodes:
-            raise _refuse(f"the document stands for more than {self.limits.max_nodes:,} nodes "
-                          "once its aliases are expanded", mark)  # fmt: skip
+            raise _refuse(
+                f"the document stands for more than {self.limits.max_nodes:,} nodes "
+                "once its aliases are expanded",
+                mark,
+            )
 
     def construct_core_int(self, node: yaml.ScalarNode) -> int:
         text = node.value
         if not _CORE_INT.fullmatch(text):
             raise _refuse(f"{clip(text)} is not an integer", node)
         if len(text) > self.limits.max_int_digits:
-            raise _refuse(f"integer of {len(text):,} digits, over the limit of "
-                          f"{self.limits.max_int_digits}", node)  # fmt: skip
+            raise _refuse(
+                f"integer of {len(text):,} digits, over the limit of {self.limits.max_int_digits}",
+                node,
+            )
         if text.startswith(("0o", "0x")):
             return int(text[2:], 8 if text[1] == "o" else 16)
         return int(text, 10)  # YAML 1.2: a leading 0 is not octal
@@ -166,8 +181,14 @@ class _Loader(yaml.SafeLoader):
         text = node.value
         if not _CORE_FLOAT.fullmatch(text):
             raise _refuse(f"{clip(text)} is not a number", node)
-        return float(text.replace(".inf", "inf").replace(".Inf", "inf").replace(".INF", "inf")
-                     .replace(".nan", "nan").replace(".NaN", "nan").replace(".NAN", "nan"))  # fmt: skip
+        return float(
+            text.replace(".inf", "inf")
+            .replace(".Inf", "inf")
+            .replace(".INF", "inf")
+            .replace(".nan", "nan")
+            .replace(".NaN", "nan")
+            .replace(".NAN", "nan")
+        )
 
     def construct_core_bool(self, node: yaml.ScalarNode) -> bool:
         if node.value not in _CORE_BOOL:
@@ -214,8 +235,9 @@ def _walk(node: yaml.Node, path: Path_, lines: dict[Path_, int], file: str) -> N
 
     lines.setdefault(path, node.start_mark.line + 1)
     if node.tag not in _CORE_TAGS:
-        raise fail(f"the tag {_tag(node.tag)} is not allowed (YAML 1.2 core schema only)",
-                   node, path)  # fmt: skip
+        raise fail(
+            f"the tag {_tag(node.tag)} is not allowed (YAML 1.2 core schema only)", node, path
+        )
     kind = _NODE_OF_TAG.get(node.tag, yaml.ScalarNode)
     if not isinstance(node, kind):
         raise fail(f"the tag {_tag(node.tag)} does not fit {_KIND_NAME[type(node)]}", node, path)
@@ -243,8 +265,12 @@ def _walk(node: yaml.Node, path: Path_, lines: dict[Path_, int], file: str) -> N
         if bad is not None:
             raise fail(f"holds the control character U+{ord(bad.group()):04X}", node, path)
         if node.tag == _INT and len(node.value) > YAML_LIMITS.max_int_digits:
-            raise fail(f"an integer of {len(node.value):,} digits, over the limit of "
-                       f"{YAML_LIMITS.max_int_digits}", node, path)  # fmt: skip
+            raise fail(
+                f"an integer of {len(node.value):,} digits, over the limit of "
+                f"{YAML_LIMITS.max_int_digits}",
+                node,
+                path,
+            )
 
 
 def _dotted(path: Path_) -> str:
@@ -291,9 +317,12 @@ def _line_for(path: Path_, lines: dict[Path_, int], *, value: bool) -> int | Non
 
 def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: str) -> PresetError:
     err = exc.errors(include_url=False)[0]
-    path: Path_ = tuple(p for p in err["loc"] if isinstance(p, (str, int)) and not (
-        isinstance(p, str) and ("[" in p or p.startswith("function-")))
-    )  # fmt: skip
+    path: Path_ = tuple(
+        p
+        for p in err["loc"]
+        if isinstance(p, (str, int))
+        and not (isinstance(p, str) and ("[" in p or p.startswith("function-")))
+    )
     kind = err["type"]
     if kind == "extra_forbidden" and path:
         key = path[-1]
@@ -305,15 +334,21 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
                 message += f" (did you mean {close[0]!r}?)"
             else:
                 message += f"; allowed: {', '.join(model.model_fields)}"
-        return PresetError(message, file=file, line=_line_for(path, lines, value=False),
-                           key=_dotted(path))  # fmt: skip
+        return PresetError(
+            message, file=file, line=_line_for(path, lines, value=False), key=_dotted(path)
+        )
     if kind == "missing":
-        return PresetError("required key is missing", file=file,
-                           line=_line_for(path[:-1], lines, value=False), key=_dotted(path))  # fmt: skip
+        return PresetError(
+            "required key is missing",
+            file=file,
+            line=_line_for(path[:-1], lines, value=False),
+            key=_dotted(path),
+        )
     if kind == "reference":
         path = tuple(err["ctx"]["path"])
-        return PresetError(err["msg"], file=file, line=_line_for(path, lines, value=True),
-                           key=_dotted(path))  # fmt: skip
+        return PresetError(
+            err["msg"], file=file, line=_line_for(path, lines, value=True), key=_dotted(path)
+        )
     message = err["msg"].removeprefix("Value error, ")
     if kind == "too_short":
         message = f"needs at least {err['ctx']['min_length']} entry (got none)"
@@ -360,12 +395,16 @@ def compose_yaml(text: str, file: str) -> tuple[Any, dict[Path_, int]]:
             loader.dispose()
     except _Refused as exc:
         mark = exc.problem_mark
-        raise PresetError(str(exc.problem), file=file,
-                          line=mark.line + 1 if mark is not None else None) from None  # fmt: skip
+        raise PresetError(
+            str(exc.problem), file=file, line=mark.line + 1 if mark is not None else None
+        ) from None
     except yaml.reader.ReaderError as exc:
         line = text.count("\n", 0, exc.position) + 1
-        raise PresetError(f"holds the control character U+{exc.character:04X} "
-                          "(not allowed in YAML)", file=file, line=line) from None  # fmt: skip
+        raise PresetError(
+            f"holds the control character U+{exc.character:04X} (not allowed in YAML)",
+            file=file,
+            line=line,
+        ) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         raise PresetError(
@@ -406,8 +445,9 @@ def _load(
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise PresetError("a preset must be a mapping of keys to values", file=file,
-                          line=lines.get((), 1))  # fmt: skip
+        raise PresetError(
+            "a preset must be a mapping of keys to values", file=file, line=lines.get((), 1)
+        )
     if default_name is not None and "name" not in data:
         data = {"name": default_name, **data}
     from pydantic import ValidationError
@@ -444,8 +484,9 @@ def _read_textures(
         rel = decl.texture
 
         def fail(message: str, key: Path_ = key) -> PresetError:
-            return PresetError(message, file=file, line=_line_for(key, lines, value=True),
-                               key=_dotted(key))  # fmt: skip
+            return PresetError(
+                message, file=file, line=_line_for(key, lines, value=True), key=_dotted(key)
+            )
 
         if re.search(r"[\x00-\x1f\x7f]", rel):
             raise fail(f"texture path {clip(rel)} holds a control character")
@@ -453,11 +494,14 @@ def _read_textures(
             continue
         path = folder / rel
         if not allow_external and not inside(path, folder):
-            raise fail(f"texture {clip(rel)} is outside the preset's folder "
-                       "(--allow-external-textures permits it)")  # fmt: skip
+            raise fail(
+                f"texture {clip(rel)} is outside the preset's folder "
+                "(--allow-external-textures permits it)"
+            )
         try:
-            data = read_bytes(path, limit=LIMITS["texture"],
-                              root=None if allow_external else folder)  # fmt: skip
+            data = read_bytes(
+                path, limit=LIMITS["texture"], root=None if allow_external else folder
+            )
         except UnsafeInputError as exc:
             reason = "is not found" if exc.reason == "no such file" else exc.reason
             raise fail(f"texture {clip(rel)} {reason}") from None
@@ -493,8 +537,11 @@ def load_preset(path: str | Path, *, allow_external_textures: bool = False) -> P
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
-        raise PresetError(f"is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
-                          f"{exc.start:,})", file=shown, line=line) from None  # fmt: skip
+        raise PresetError(
+            f"is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start:,})",
+            file=shown,
+            line=line,
+        ) from None
     return load_preset_text(
         text,
         shown,

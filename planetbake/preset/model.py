@@ -436,8 +436,13 @@ def _chain_problems(materials: dict[str, MaterialDecl], unknown) -> list[tuple[t
         elif name in loops:
             problems.append((where, f"instances form a cycle: {loops[name]}"))
         elif depth[name] > MAX_INSTANCE_DEPTH:
-            problems.append((where, f"an instance chain {depth[name]:,} materials deep, over "
-                             f"the limit of {MAX_INSTANCE_DEPTH}"))  # fmt: skip
+            problems.append(
+                (
+                    where,
+                    f"an instance chain {depth[name]:,} materials deep, over "
+                    f"the limit of {MAX_INSTANCE_DEPTH}",
+                )
+            )
     return problems
 
 
@@ -456,8 +461,13 @@ def material_reference_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
 
     problems += _chain_problems(preset.materials, unknown)
     if preset.albedo.enabled and preset.albedo.lod >= len(preset.planet.lods):
-        problems.append((("albedo", "lod"), f"LOD {preset.albedo.lod} is not in planet.lods "
-                         f"(LOD0..LOD{len(preset.planet.lods) - 1})"))  # fmt: skip
+        problems.append(
+            (
+                ("albedo", "lod"),
+                f"LOD {preset.albedo.lod} is not in planet.lods "
+                f"(LOD0..LOD{len(preset.planet.lods) - 1})",
+            )
+        )
     for role in Assign.model_fields:
         name = getattr(preset.assign, role)
         if name not in known:
