@@ -26,6 +26,29 @@ quiet_option = click.option("-q", "--quiet", is_flag=True, help="Print nothing b
 json_option = click.option(
     "--json", "as_json", is_flag=True, help="Print a machine-readable summary on stdout."
 )
+junit_option = click.option(
+    "--junit",
+    "junit_file",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="Also write the report as JUnit XML to FILE.",
+)
+
+
+def lod_option(help: str = "Most detailed subdivision level.") -> Callable[..., Any]:
+    """``--lod N``: the most detailed subdivision level (0..14), shared by the baking commands."""
+    return click.option("--lod", type=click.IntRange(0, 14), help=help)
+
+
+def format_option(help: str) -> Callable[..., Any]:
+    """``--format NAME`` (repeatable), its choices the writers registry's keys."""
+    return click.option(
+        "--format",
+        "formats",
+        multiple=True,
+        type=RegistryChoice("planetbake.writers", "WRITERS"),
+        help=help,
+    )
 
 
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -125,19 +148,13 @@ def main() -> None:
 @click.option("--preset", "preset_name", metavar="NAME", help="Bake a built-in preset.")
 @click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
 @click.option("--seed", type=click.IntRange(0, 2**63 - 1), help="Override the preset's seed.")
-@click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
+@lod_option()
 @click.option(
     "--allow-external-textures",
     is_flag=True,
     help="Accept texture paths outside the preset file's folder.",
 )
-@click.option(
-    "--format",
-    "formats",
-    multiple=True,
-    type=RegistryChoice("planetbake.writers", "WRITERS"),
-    help="Output format (repeatable); default from the preset.",
-)
+@format_option("Output format (repeatable); default from the preset.")
 @click.option(
     "--preview",
     "with_preview",
@@ -304,13 +321,7 @@ def preview(path, out_file, lods, turntable, size, quiet, **options) -> None:
 
 @main.command()
 @click.argument("folder", type=click.Path())
-@click.option(
-    "--junit",
-    "junit_file",
-    type=click.Path(dir_okay=False),
-    metavar="FILE",
-    help="Also write the report as JUnit XML to FILE.",
-)
+@junit_option
 @json_option
 @quiet_option
 @debug_option
@@ -347,7 +358,7 @@ def check(folder, junit_file, as_json, quiet) -> None:
     metavar="DIR",
     help="Where a preset's bakes go [default: a temporary folder].",
 )
-@click.option("--lod", type=click.IntRange(0, 14), help="A preset's most detailed level.")
+@lod_option("A preset's most detailed level.")
 @click.option(
     "--size", default="1024x768", show_default=True, metavar="W[xH]", help="Window size in pixels."
 )
@@ -395,14 +406,8 @@ def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
 @main.command()
 @click.argument("preset_file", type=click.Path(dir_okay=False))
 @click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
-@click.option("--lod", type=click.IntRange(0, 14), help="Most detailed subdivision level.")
-@click.option(
-    "--format",
-    "formats",
-    multiple=True,
-    type=RegistryChoice("planetbake.writers", "WRITERS"),
-    help="Output format (repeatable) [default: glb].",
-)
+@lod_option()
+@format_option("Output format (repeatable) [default: glb].")
 @click.option("--no-preview", is_flag=True, help="Do not render preview.png.")
 @click.option(
     "--max-bakes",
@@ -435,14 +440,8 @@ def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
 @main.command()
 @click.argument("catalogue_file", type=click.Path(dir_okay=False))
 @click.option("-o", "--out", default="out/catalogue", show_default=True, help="Output folder.")
-@click.option("--lod", type=click.IntRange(0, 14), help="Most detailed level of every job.")
-@click.option(
-    "--format",
-    "formats",
-    multiple=True,
-    type=RegistryChoice("planetbake.writers", "WRITERS"),
-    help="Format (repeatable).",
-)
+@lod_option("Most detailed level of every job.")
+@format_option("Format (repeatable).")
 @click.option(
     "-j",
     "--jobs",
@@ -461,13 +460,7 @@ def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
     is_flag=True,
     help="Print one 'planetbake build' line per job; bake nothing.",
 )
-@click.option(
-    "--junit",
-    "junit_file",
-    type=click.Path(dir_okay=False),
-    metavar="FILE",
-    help="Also write JUnit XML.",
-)
+@junit_option
 @quiet_option
 @json_option
 @debug_option
