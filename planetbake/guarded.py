@@ -64,20 +64,17 @@ def inside(path: Path, root: Path) -> bool:
     return Path(os.path.realpath(path)).is_relative_to(Path(os.path.realpath(root)))
 
 
-def read_bytes(path: str | Path, *, limit: int, root: str | Path | None = None) -> bytes:
-    """The bytes of the regular file at ``path``, at most ``limit`` of them.
-
-    ``root``: when given, the path with every symlink resolved must lie inside
-    it. Raises UnsafeInputError (a bad-input error, exit status 2) for a
-    missing or unreadable file, a folder, FIFO, socket or device, a file over
-    ``limit`` bytes, or one outside ``root``; the message names the path as given.
-    """
-    shown = str(path)
-    if "\x00" in shown:
+def _open_checked(
+    path: str | Path, limit: int, root: str | Path | None, shown: str | None, root_name: str | None
+) -> tuple[int, os.stat_result, str]:
+    """(descriptor, its stat, the name for messages) of the regular file at ``path``,
+    opened non-blocking after the folder rule; the caller closes the descriptor."""
+    shown = str(path) if shown is None else shown
+    if "\x00" in str(path):
         raise UnsafeInputError(clip(shown), "the path holds a NUL character")
     real = os.path.realpath(path)
     if root is not None and not Path(real).is_relative_to(os.path.realpath(root)):
-        raise UnsafeInputError(shown, f"resolves outside {str(root) or '.'!r}")
+        raise UnsafeInputError(shown, f"resolves outside {root_name or repr(str(root) or '.')}")
     try:
         # O_NONBLOCK: opening a FIFO with no writer must not wait; it is refused just below.
         fd = os.open(real, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
@@ -97,6 +94,46 @@ def read_bytes(path: str | Path, *, limit: int, root: str | Path | None = None) 
             raise UnsafeInputError(
                 shown, f"is {_size(info.st_size)}, over the {_size(limit)} limit"
             )
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd, info, shown
+
+
+def check_file(
+    path: str | Path,
+    *,
+    limit: int,
+    root: str | Path | None = None,
+    shown: str | None = None,
+    root_name: str | None = None,
+) -> int:
+    """:func:`read_bytes`' rules without reading: the size in bytes of the regular
+    file at ``path``, for files another library opens itself (USD layers, which
+    pxr reads). ``shown`` and ``root_name`` name the path and the folder in messages."""
+    fd, info, _ = _open_checked(path, limit, root, shown, root_name)
+    os.close(fd)
+    return info.st_size
+
+
+def read_bytes(
+    path: str | Path,
+    *,
+    limit: int,
+    root: str | Path | None = None,
+    shown: str | None = None,
+    root_name: str | None = None,
+) -> bytes:
+    """The bytes of the regular file at ``path``, at most ``limit`` of them.
+
+    ``root``: when given, the path with every symlink resolved must lie inside
+    it. Raises UnsafeInputError (a bad-input error, exit status 2) for a
+    missing or unreadable file, a folder, FIFO, socket or device, a file over
+    ``limit`` bytes, or one outside ``root``; the message names the path as given
+    (or as ``shown``) and the folder as ``root_name``.
+    """
+    fd, _, shown = _open_checked(path, limit, root, shown, root_name)
+    try:
         os.set_blocking(fd, True)
         chunks: list[bytes] = []
         total = 0

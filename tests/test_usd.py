@@ -568,7 +568,7 @@ def test_a_fifo_layer_is_a_finding_not_a_hang(tmp_path: Path) -> None:
     finally:
         done.set()
     assert found == [
-        "not opened: assets/box_cube.usdc: is not a regular file (a folder, device, FIFO or socket)"
+        "not opened: assets/box_cube.usdc: is not a regular file (a device, FIFO or socket)"
     ]
 
 
@@ -594,10 +594,10 @@ def test_guard_refuses_large_files_folders_and_missing_ones(tmp_path: Path) -> N
     path = tmp_path / "a.usda"
     path.write_bytes(b"#usda 1.0\n" + b" " * 100)
     guard(path, tmp_path, limit=200)
-    with pytest.raises(UnsafeInputError, match=r"a.usda: is 110 bytes, over the 100 limit"):
+    with pytest.raises(UnsafeInputError, match=r"a.usda: is 110 bytes, over the 100 bytes limit"):
         guard(path, tmp_path, limit=100)
     (tmp_path / "dir.usda").mkdir()
-    with pytest.raises(UnsafeInputError, match="not a regular file"):
+    with pytest.raises(UnsafeInputError, match="is a folder, not a file"):
         guard(tmp_path / "dir.usda", tmp_path)
     with pytest.raises(UnsafeInputError, match="no such file"):
         guard(tmp_path / "gone.usda", tmp_path)

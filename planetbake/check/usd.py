@@ -23,12 +23,11 @@ variant selection in braces where one was made, for example
 from __future__ import annotations
 
 import os
-import stat
 from pathlib import Path
 
 import numpy as np
 
-from ..guarded import LIMITS, UnsafeInputError, inside
+from ..guarded import LIMITS, UnsafeInputError, check_file
 from ..scene import Role
 from . import geometry as geo
 from .report import CheckRun
@@ -72,27 +71,12 @@ def _where(path: str, selection: dict[str, str]) -> str:
 
 
 def guard(path: Path, root: Path, limit: int = LIMITS["usd"]) -> None:
-    """``guarded.read_bytes``' rules without reading: ``path`` resolved lies in
-    ``root``, is a regular file (opened non-blocking, so a FIFO cannot hang) and
-    holds at most ``limit`` bytes. Raises UnsafeInputError naming ``path``
-    relative to ``root``."""
+    """``guarded.read_bytes``' rules without reading (pxr opens the file itself):
+    ``path`` resolved lies in ``root``, is a regular file (opened non-blocking, so
+    a FIFO cannot hang) and holds at most ``limit`` bytes. Raises UnsafeInputError
+    naming ``path`` relative to ``root``."""
     shown = os.path.relpath(path, root)
-    if not inside(path, root):
-        raise UnsafeInputError(shown, "resolves outside the bake folder")
-    try:
-        fd = os.open(os.path.realpath(path), os.O_RDONLY | os.O_NONBLOCK)
-    except FileNotFoundError:
-        raise UnsafeInputError(shown, "no such file") from None
-    except OSError as exc:
-        raise UnsafeInputError(shown, f"cannot be read: {exc.strerror}") from None
-    try:
-        info = os.fstat(fd)
-    finally:
-        os.close(fd)
-    if not stat.S_ISREG(info.st_mode):
-        raise UnsafeInputError(shown, "is not a regular file (a folder, device, FIFO or socket)")
-    if info.st_size > limit:
-        raise UnsafeInputError(shown, f"is {info.st_size:,} bytes, over the {limit:,} limit")
+    check_file(path, limit=limit, root=root, shown=shown, root_name="the bake folder")
 
 
 def guard_layers(path: Path, root: Path) -> list[str]:
