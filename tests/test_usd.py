@@ -658,9 +658,11 @@ with ThreadPoolExecutor(3) as pool:
 
 def test_usd_writers_on_threads_from_a_cold_pxr() -> None:
     # output.py writes the formats on threads; pxr's first import on several threads
-    # at once left pxr.Usd without Stage (3 of 3 runs before the import lock).
+    # at once left pxr.Usd without Stage (3 of 3 runs before the import lock), and
+    # two stages authored at once deadlocked (CI, 2026-12-15): writers run one at a time.
+    # Writers on threads once deadlocked inside pxr: the timeout turns a hang into a failure.
     proc = subprocess.run(
-        [sys.executable, "-c", THREADED], capture_output=True, text=True, cwd=ROOT
+        [sys.executable, "-c", THREADED], capture_output=True, text=True, cwd=ROOT, timeout=300
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip() == "[1, 6, 6]"  # usdz, then 6 layers each of usdc and usda

@@ -19,11 +19,13 @@ pxr is imported inside the functions: importing this module must stay cheap.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import struct
 import tempfile
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -55,10 +57,12 @@ _INPUTS = {
 _CUSTOM = ("ambient", "shininess")
 
 
-# pxr's lazy module loader is not thread-safe: two threads importing it at once
-# (output.py writes usdc and usdz on threads of their own) can leave pxr.Usd
-# without Stage. Every entry point imports the modules it uses under one lock first.
-_PXR_LOCK = threading.Lock()
+# pxr is not safe to drive from several Python threads at once: two threads
+# importing it left pxr.Usd without Stage, and two threads authoring stages at
+# once (output.py writes each format on a thread of its own, so usdc beside usdz)
+# deadlocked inside pxr with the GIL held. Every USD writer therefore runs under
+# one lock, which also covers the first import; glTF writing stays parallel.
+_PXR_LOCK = threading.RLock()
 _PXR_MODULES = ("Tf", "Gf", "Vt", "Sdf", "Kind", "Usd", "UsdGeom", "UsdShade", "UsdUtils")
 
 
@@ -66,6 +70,20 @@ def _import_pxr() -> None:
     with _PXR_LOCK:
         for name in _PXR_MODULES:
             importlib.import_module(f"pxr.{name}")
+
+
+def _one_at_a_time(
+    fn: Callable[[Scene, str], dict[str, bytes]],
+) -> Callable[[Scene, str], dict[str, bytes]]:
+    """``fn`` (a USD writer) run under the pxr lock, after pxr's modules are imported."""
+
+    @functools.wraps(fn)
+    def locked(scene: Scene, stem: str) -> dict[str, bytes]:
+        with _PXR_LOCK:
+            _import_pxr()
+            return fn(scene, stem)
+
+    return locked
 
 
 def _identifier(name: str) -> str:
@@ -467,16 +485,19 @@ def _layers_as_bytes(scene: Scene, stem: str, ext: str) -> dict[str, bytes]:
         return {rel: (Path(tmp) / rel).read_bytes() for rel in sorted(set(paths.values()))}
 
 
+@_one_at_a_time
 def to_usda(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.usda`` and its ``assets/*.usda`` layers."""
     return _layers_as_bytes(scene, stem, "usda")
 
 
+@_one_at_a_time
 def to_usdc(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.usdc`` and its ``assets/*.usdc`` layers."""
     return _layers_as_bytes(scene, stem, "usdc")
 
 
+@_one_at_a_time
 def to_usdz(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.usdz``: the .usdc layers in one package, the main layer first."""
     _import_pxr()
