@@ -114,14 +114,24 @@ def repo_files(root: Path) -> list[str]:
         cwd=root, capture_output=True, check=True,
     )  # fmt: skip
     names = [n for n in proc.stdout.decode().split("\0") if n]
-    return sorted({n for n in names if (root / n).is_file() and not n.startswith("node_modules/")})
+    return sorted(
+        n
+        for n in set(names)
+        if ((root / n).is_file() or (root / n).is_symlink()) and not n.startswith("node_modules/")
+    )
 
 
 def copy_repo(root: Path, dest: Path) -> None:
+    """The files of ``root``'s work tree under ``dest``; tracked symlinks (``presets``
+    points into the package) stay symlinks with the same target."""
+    root = root.resolve()
     for name in repo_files(root):
         target = dest / name
         target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(root / name, target)
+        if (root / name).is_symlink():
+            target.symlink_to(os.readlink(root / name))
+        else:
+            shutil.copy2(root / name, target)
     if (root / "node_modules").is_dir():  # the glTF validator the tests run
         (dest / "node_modules").symlink_to(root / "node_modules")
 
