@@ -105,8 +105,11 @@ ring:                    # a ring of instanced rocks
   size_range: [0.004, 0.03]  # rock diameters, in planet radii
   size_exponent: 3.0     # power-law exponent of sizes
   material: ring         # the built-in ring material
-output:                  # what files a bake writes
-  formats: [glb]         # glb, gltf, usda, usdc and/or usdz
+output:                  # what files a bake writes, for which engine
+  target: generic        # generic, web, unity, unreal, godot, blender (planetbake targets)
+  formats: [glb]         # glb, gltf, usda, usdc and/or usdz [default: the target's]
   lod_files: true        # glTF: also planet_LOD0.glb, planet_LOD1.glb, ...
   instancing: gpu        # gpu (EXT_mesh_gpu_instancing) or nodes (one node per instance)
+  compress: none         # none or meshopt (EXT_meshopt_compression) [default: the target's]
+  quantize: false        # KHR_mesh_quantization positions, normals, instances [default: the target's]
   asset_lods: [1.0, 0.5, 0.25]  # face ratio of each asset LOD (assets/<kind>_<variant>)

@@ -51,6 +51,28 @@ def format_option(help: str) -> Callable[..., Any]:
     )
 
 
+def target_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``--target NAME`` (the targets registry's keys) and its single switches
+    ``--compress`` and ``--quantize/--no-quantize``; unset means the preset's."""
+    fn = click.option(
+        "--quantize/--no-quantize",
+        default=None,
+        help="Quantise glTF positions, normals and instance transforms "
+        "(KHR_mesh_quantization) [default: the target's].",
+    )(fn)
+    fn = click.option(
+        "--compress",
+        type=click.Choice(["none", "meshopt"]),
+        help="glTF compression (meshopt: EXT_meshopt_compression) [default: the target's].",
+    )(fn)
+    return click.option(
+        "--target",
+        type=RegistryChoice("planetbake.targets", "TARGETS", metavar="TARGET"),
+        help="Bake target (engine profile); `planetbake targets` lists them "
+        "[default: the preset's, else generic].",
+    )(fn)
+
+
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Map planetbake's typed errors to one line on stderr and the exit status.
 
@@ -155,6 +177,7 @@ def main() -> None:
     help="Accept texture paths outside the preset file's folder.",
 )
 @format_option("Output format (repeatable); default from the preset.")
+@target_options
 @click.option(
     "--preview",
     "with_preview",
@@ -173,6 +196,9 @@ def build(
     lod,
     allow_external_textures,
     formats,
+    target,
+    compress,
+    quantize,
     quiet,
     as_json,
     with_preview=False,
@@ -192,6 +218,9 @@ def build(
             seed=seed,
             lod=lod,
             formats=formats,
+            target=target,
+            compress=compress,
+            quantize=quantize,
             allow_external_textures=allow_external_textures,
             progress=None if quiet or as_json else _progress,
             preview=with_preview,
@@ -237,6 +266,25 @@ def presets(as_json: bool) -> None:
         return
     for row in rows:
         click.echo(f"{row['name']:<14} {row['description']}")
+
+
+@main.command()
+@json_option
+@debug_option
+@handle_errors
+def targets(as_json: bool) -> None:
+    """List the bake targets and what each decides."""
+    from .commands import list_targets
+
+    rows = list_targets()
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    for row in rows:
+        click.echo(f"{row['name']}: {row['summary']}")
+        click.echo(f"  engine: {row['engine']}")
+        for key, (value, meaning) in row["decisions"].items():
+            click.echo(f"  {key + ':':<21}{value:<16}{meaning}")
 
 
 @main.command()

@@ -37,6 +37,9 @@ def bake_command(
     seed: int | None = None,
     lod: int | None = None,
     formats: tuple[str, ...] = (),
+    target: str | None = None,
+    compress: str | None = None,
+    quantize: bool | None = None,
     allow_external_textures: bool = False,
     progress: StageCallback | None = None,
     preview: bool = False,
@@ -57,7 +60,15 @@ def bake_command(
     preset = resolve_preset(
         preset_file, preset_name, allow_external_textures=allow_external_textures
     )
-    preset = with_overrides(preset, seed=seed, lod=lod, formats=formats or None)
+    preset = with_overrides(
+        preset,
+        seed=seed,
+        lod=lod,
+        formats=formats or None,
+        target=target,
+        compress=compress,
+        quantize=quantize,
+    )
     check_memory(preset, preview=preview)
     timings: dict[str, float] = {}
 
@@ -78,6 +89,35 @@ def bake_command(
 
 def _rounded(timings: dict[str, float]) -> dict[str, float]:
     return {k: round(v, 4) for k, v in timings.items()}
+
+
+def list_targets() -> list[dict]:
+    """Every bake target with its decisions: (value, meaning) by decision name."""
+    from .targets import CHOICES, TARGETS
+
+    rows = []
+    for t in TARGETS.values():
+        decisions: dict[str, tuple[str, str]] = {
+            "formats": (" ".join(t.formats), "written unless the preset or --format names others"),
+            "lod_files": ("yes" if t.lod_files else "no", "planet_LOD<n> glTF files, one per LOD"),
+        }
+        for key, meanings in CHOICES.items():
+            value = getattr(t, key)
+            decisions[key] = (value, meanings[value])
+        decisions["refuses"] = (
+            " ".join(sorted(t.refuses)) or "-",
+            "required extensions the engine rejects (refused with exit 2)",
+        )
+        rows.append(
+            {
+                "name": t.name,
+                "summary": t.summary,
+                "engine": t.engine,
+                "decisions": decisions,
+                "record": t.record(),
+            }
+        )
+    return rows
 
 
 def list_presets() -> list[dict]:

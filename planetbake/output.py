@@ -75,9 +75,10 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
     planet = scene.node("planet")
     main = scene.subset(scene.nodes, scene.name, scene.instancers)  # not the standalone assets
     jobs: list[Job] = []
-    for fmt in preset.output.formats:
+    target = scene.target
+    for fmt in target.formats:
         jobs.append((fmt, main, "planet"))
-        if preset.output.lod_files and fmt in PER_LOD_FORMATS:
+        if target.lod_files and fmt in PER_LOD_FORMATS:
             for i in range(len(planet.chain)):
                 jobs.append((fmt, scene.lod_scene("planet", i), f"planet_LOD{i}"))
         for node in scene.standalone:
@@ -173,6 +174,7 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
         "generator": f"planetbake {__version__}",
         "preset": scene.name,
         "seed": scene.metadata.get("seed"),
+        "target": scene.target.record(),
         "instancers": instancers,
         "files": [
             {"path": name, "bytes": size, "sha256": digest}

@@ -206,9 +206,13 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
                 role=Role.OCEAN,
             )
         )
+    target = preset.target
     metadata = {
         "generator": f"planetbake {__version__}",
         "seed": preset.seed,
+        # What every file of the bake promises (check verifies it); not the formats,
+        # which say what else was written beside the file.
+        "target": target.promises(),
         # Everything that shapes the geometry; not `output`, so a glb's bytes
         # do not depend on which other formats were written beside it.
         "preset": {k: v for k, v in preset.canonical().items() if k != "output"},
@@ -220,7 +224,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         metadata,
         tuple(st.standalone),
         tuple(st.instancers),
-        preset.output.instancing,
+        target,
     )
 
 

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
 from .assets.transforms import Instances
 from .geometry.mesh import TriMesh
 from .materials import Material
+from .targets import DEFAULT, TARGETS, Target
 
 
 class Role(StrEnum):
@@ -117,6 +119,25 @@ def make_instancer(
 
 
 @dataclass(frozen=True, eq=False)
+class Collider:
+    """Collision geometry standing for one render mesh; never drawn.
+
+    owner: the name of the MeshNode (for example "planet") or instancer
+    prototype it stands for; pieces: closed triangle meshes in the owner's
+    frame, one when ``convex`` is False (a simplified mesh), the convex
+    pieces otherwise; tolerance: the largest distance measured between the
+    pieces' surface and the owner's LOD0 surface, in planet radii. Writers
+    name the pieces after the target's collider naming
+    (``targets.colliders``) and mark them Role.COLLIDER.
+    """
+
+    owner: str
+    pieces: tuple[TriMesh, ...]
+    convex: bool
+    tolerance: float
+
+
+@dataclass(frozen=True, eq=False)
 class Scene:
     """What a bake produced.
 
@@ -125,7 +146,10 @@ class Scene:
     data for the asset's extras (preset, seed, generator) so any file can be
     regenerated; standalone: nodes written only as files of their own (for
     example the albedo-baked planet, each asset with its LODs), not part of
-    the main scene; instancers: scattered copies of prototype meshes.
+    the main scene; instancers: scattered copies of prototype meshes;
+    target: the resolved bake target whose choices the writers follow
+    (``planetbake.targets``); colliders: collision proxies of the planet and
+    of each prototype (``Collider``), written where ``target.colliders`` says.
     """
 
     name: str
@@ -134,7 +158,17 @@ class Scene:
     metadata: dict = field(default_factory=dict)
     standalone: tuple[MeshNode, ...] = ()
     instancers: tuple[Instancer, ...] = ()
-    instancing: str = "gpu"  # glTF: "gpu" (EXT_mesh_gpu_instancing) or "nodes" (plain nodes)
+    target: Target = field(default_factory=lambda: TARGETS[DEFAULT])
+    colliders: tuple[Collider, ...] = ()
+
+    @property
+    def instancing(self) -> str:
+        """glTF instancing: "gpu" (EXT_mesh_gpu_instancing) or "nodes" (plain nodes)."""
+        return self.target.instancing
+
+    def with_target(self, target: Target | None = None, **changes: Any) -> Scene:
+        """This scene for ``target`` (default: its own) with ``changes`` to the record."""
+        return replace(self, target=replace(target or self.target, **changes))
 
     def node(self, name: str) -> MeshNode:
         return next(n for n in (*self.nodes, *self.standalone) if n.name == name)
@@ -164,7 +198,7 @@ class Scene:
                 m = self.materials[m].base
         materials = {k: v for k, v in self.materials.items() if k in keep}
         return Scene(
-            name, nodes, materials, {**self.metadata, **metadata}, (), instancers, self.instancing
+            name, nodes, materials, {**self.metadata, **metadata}, (), instancers, self.target
         )
 
     def lod_scene(self, node_name: str, lod: int) -> Scene:

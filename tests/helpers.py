@@ -134,7 +134,8 @@ def cube_scene() -> Scene:
 def planet_scene(instancing: str = "gpu") -> Scene:
     """A two-LOD sphere, a cube and one instancer of two prototypes."""
     nodes = (two_lod_sphere(), MeshNode("cube", cube(0.3), "ground"))
-    return Scene("tiny", nodes, materials(), {"seed": 1}, (), (instancer(),), instancing)
+    scene = Scene("tiny", nodes, materials(), {"seed": 1}, (), (instancer(),))
+    return scene.with_target(instancing=instancing)
 
 
 SCENES = {"cube": cube_scene, "planet": planet_scene}

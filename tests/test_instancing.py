@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +45,7 @@ def scene() -> Scene:
 
 @pytest.mark.parametrize("mode", ["gpu", "nodes"])
 def test_gltf_instances_round_trip(scene: Scene, mode: str, tmp_path: Path, validate_gltf) -> None:
-    data = write("glb", replace(scene, instancing=mode), "t")["t.glb"]
+    data = write("glb", scene.with_target(instancing=mode), "t")["t.glb"]
     (tmp_path / "t.glb").write_bytes(data)
     (report,) = validate_gltf([tmp_path / "t.glb"])
     assert (report["numErrors"], report["numWarnings"]) == (0, 0), report["messages"]

@@ -50,7 +50,17 @@ def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
         assert lod["faces"] == 20 * 4 ** lod["level"]
         assert lod["vertices"] == 3 * lod["faces"]  # flat shaded: 3 corners per face
     assert manifest["seed"] == 7
-    assert set(manifest) == {"generator", "preset", "seed", "instancers", "files", "lods", "meshes"}
+    assert set(manifest) == {
+        "generator",
+        "preset",
+        "seed",
+        "target",
+        "instancers",
+        "files",
+        "lods",
+        "meshes",
+    }
+    assert manifest["target"]["name"] == "generic"
 
 
 def test_no_absolute_paths_or_timestamps_in_assets(tmp_path: Path) -> None:

@@ -315,7 +315,7 @@ def test_gpu_instances_look_like_plain_nodes(renderer, tmp_path: Path) -> None:
     scene, _ = instanced_scene()
     images = {}
     for mode in ("gpu", "nodes", "none"):
-        s = replace(scene, instancing="nodes" if mode == "nodes" else "gpu")
+        s = scene.with_target(instancing="nodes" if mode == "nodes" else "gpu")
         if mode == "none":
             s = replace(s, instancers=())
         (tmp_path / f"{mode}.glb").write_bytes(write("glb", s, "planet")["planet.glb"])

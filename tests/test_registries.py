@@ -27,6 +27,7 @@ from planetbake.noise.fractal import FRACTALS
 from planetbake.pipeline import bake
 from planetbake.preset.model import Preset, preset_model
 from planetbake.scene import Role
+from planetbake.targets import TARGETS
 from planetbake.writers import WRITERS
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
@@ -187,7 +188,9 @@ def test_schema_choices_are_the_registries() -> None:
     defs = schema["$defs"]
     assert defs["TreeLayer"]["properties"]["kind"]["enum"] == list(SPECIES)
     assert defs["NoiseLayer"]["properties"]["kind"]["enum"] == list(FRACTALS)
-    assert defs["Output"]["properties"]["formats"]["items"]["enum"] == list(WRITERS)
+    formats = defs["Output"]["properties"]["formats"]["anyOf"]  # a list, or null: the target's
+    assert next(f for f in formats if f["type"] == "array")["items"]["enum"] == list(WRITERS)
+    assert defs["Output"]["properties"]["target"]["enum"] == list(TARGETS)
     keys = list(schema["properties"])
     assert keys[keys.index("albedo") + 1 : keys.index("output")] == list(LAYERS)
 

@@ -63,7 +63,11 @@ class Job:
 
     @property
     def formats(self) -> tuple[str, ...]:
-        return tuple(self.preset["output"]["formats"])
+        """The formats the job writes: its preset's, else its target's."""
+        from ..targets import DEFAULT, TARGETS
+
+        output = self.preset["output"]
+        return tuple(output["formats"] or TARGETS[output.get("target") or DEFAULT].formats)
 
     def to_preset(self) -> Preset:
         """The job's Preset, through the same loader as a preset file (so it is

@@ -594,12 +594,17 @@ def with_overrides(
     seed: int | None = None,
     lod: int | None = None,
     formats: tuple[str, ...] | None = None,
+    target: str | None = None,
+    compress: str | None = None,
+    quantize: bool | None = None,
 ) -> Preset:
-    """``preset`` with the CLI's --seed and --lod applied, validated again.
+    """``preset`` with the CLI's --seed, --lod, --format, --target, --compress and
+    --quantize applied, validated again.
 
     ``lod`` becomes the most detailed level; the coarser levels keep their
-    distance below it, and levels that would fall below 0 are dropped. The
-    texture bytes read at load time carry over.
+    distance below it, and levels that would fall below 0 are dropped. A new
+    ``target`` keeps the preset's own output settings. The texture bytes read
+    at load time carry over.
     """
     from pydantic import ValidationError
 
@@ -613,11 +618,21 @@ def with_overrides(
         data["planet"]["lods"] = [n + shift for n in preset.planet.lods if n + shift >= 0]
     if formats:
         data["output"]["formats"] = list(dict.fromkeys(formats))
+    for key, value in (("target", target), ("compress", compress), ("quantize", quantize)):
+        if value is not None:
+            data["output"][key] = value
     try:
         out = Preset.model_validate(data)
     except ValidationError as exc:
+        error = exc.errors(include_url=False)[0]
+        if error["type"] == "target":
+            given = (("--target", target), ("--compress", compress), ("--format", formats))
+            flags = [f"{f} {' '.join(v) if isinstance(v, tuple) else v}" for f, v in given if v]
+            if quantize is not None:
+                flags.append("--quantize" if quantize else "--no-quantize")
+            raise PresetError(error["msg"], file=" ".join(flags) or "output") from None
         flag = "--lod" if lod is not None and "lods" in str(exc) else "--seed"
-        raise PresetError(exc.errors(include_url=False)[0]["msg"], file=flag) from None
+        raise PresetError(error["msg"], file=flag) from None
     out._source_dir = preset.source_dir
     out._textures = preset.textures
     return out

@@ -33,6 +33,9 @@ from ..layers.schema import Frozen as _Frozen
 from ..layers.vegetation import TreeLayer
 from ..noise.fractal import FRACTALS
 
+if TYPE_CHECKING:
+    from ..targets import Target
+
 Color = Annotated[
     tuple[float, float, float],
     BeforeValidator(parse_color),
@@ -266,22 +269,49 @@ def _writer_names() -> list[str]:
     return list(WRITERS)
 
 
-class Output(_Frozen):
-    """What files a bake writes."""
+def _target_names() -> list[str]:
+    from ..targets import names
 
-    formats: tuple[Annotated[str, Choice(_writer_names)], ...] = Field(
-        ("glb", "usdc"),
+    return names()
+
+
+class Output(_Frozen):
+    """What files a bake writes, for which engine (``planetbake targets``).
+
+    ``target`` decides everything left unset here (None: the target's choice);
+    a setting the target's engine cannot load is refused at its line.
+    """
+
+    target: Annotated[str, Choice(_target_names)] = Field(
+        "generic",
+        description="Bake target (engine profile): generic, web, unity, unreal, godot, "
+        "blender; `planetbake targets` lists what each decides",
+    )
+    formats: tuple[Annotated[str, Choice(_writer_names)], ...] | None = Field(
+        None,
         min_length=1,
         description="glb: binary glTF; gltf: JSON + .bin; usdc / usda: USD layers "
-        "(binary / text, assets in assets/); usdz: one USD package",
+        "(binary / text, assets in assets/); usdz: one USD package [default: the target's]",
     )
-    lod_files: Bool = Field(
-        True, description="glTF formats: also write planet_LOD<i> files, one per LOD"
+    lod_files: Bool | None = Field(
+        None,
+        description="glTF formats: also write planet_LOD<i> files, one per LOD "
+        "[default: the target's]",
     )
-    instancing: Literal["gpu", "nodes"] = Field(
-        "gpu",
+    instancing: Literal["gpu", "nodes"] | None = Field(
+        None,
         description="glTF instances: gpu (EXT_mesh_gpu_instancing) or nodes (one plain node "
-        "each, for engines without the extension); USD always uses a PointInstancer",
+        "each, for engines without the extension) [default: the target's]",
+    )
+    compress: Literal["none", "meshopt"] | None = Field(
+        None,
+        description="glTF compression: none or meshopt (EXT_meshopt_compression, required "
+        "by the file) [default: the target's]",
+    )
+    quantize: Bool | None = Field(
+        None,
+        description="glTF quantisation of positions, normals and instance transforms "
+        "(KHR_mesh_quantization, required by the file) [default: the target's]",
     )
     asset_lods: tuple[Float, ...] = Field(
         (1.0, 0.5, 0.25),
@@ -289,6 +319,28 @@ class Output(_Frozen):
         max_length=6,
         description="Face ratio of each asset LOD (assets/<kind>_<variant> files)",
     )
+
+    def resolved(self) -> Target:
+        """The target's record with this section's settings applied; raises ValueError
+        with the reason for a combination the target's engine cannot load."""
+        from ..targets import resolve
+
+        return resolve(
+            self.target,
+            formats=self.formats,
+            lod_files=self.lod_files,
+            instancing=self.instancing,
+            compression=self.compress,
+            quantize=self.quantize,
+        )
+
+    @model_validator(mode="after")
+    def _loadable(self) -> Output:
+        try:
+            self.resolved()
+        except ValueError as exc:
+            raise PydanticCustomError("target", "{reason}", {"reason": str(exc)}) from None
+        return self
 
 
 class PresetCore(_Frozen):
@@ -330,6 +382,12 @@ class PresetCore(_Frozen):
         for path, message in material_reference_problems(self):
             raise PydanticCustomError("reference", message, {"path": path})
         return self
+
+    @property
+    def target(self) -> Target:
+        """The resolved bake target (``output.target`` with the section's settings)."""
+        output: Output = getattr(self, "output")  # noqa: B009  (added by preset_model)
+        return output.resolved()
 
     def canonical(self) -> dict:
         """The preset as plain JSON data (every default filled in)."""

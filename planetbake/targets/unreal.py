@@ -1,0 +1,18 @@
+"""unreal: Unreal Engine 5's USD importer (LOD variant set) and Interchange glTF."""
+
+from . import Target, register
+
+register(
+    Target(
+        name="unreal",
+        summary="Unreal 5: USD 'LOD' variant sets, plain-node glTF instances, per-LOD glb, "
+        "UCX_ colliders",
+        engine="Unreal Engine 5 (USD importer, Interchange glTF)",
+        formats=("usdc", "glb"),
+        usd_lods="LOD",
+        instancing="nodes",
+        colors="unorm16",
+        colliders="unreal",
+        refuses=frozenset({"EXT_meshopt_compression"}),
+    )
+)
