@@ -278,11 +278,11 @@ def _usd_mesh(prim) -> ReadMesh:
     color = geom.GetDisplayColorPrimvar()
     colors = None
     if color.GetInterpolation() != "constant":  # constant: the material's colour, no COLOR_0
-        colors = _per_corner(color.Get(), color.GetInterpolation(), indices)
+        colors = _per_corner(color.ComputeFlattened(), color.GetInterpolation(), indices)
     st = UsdGeom.PrimvarsAPI(geom).GetPrimvar("st")
     uvs = None
     if st and st.HasAuthoredValue():
-        uvs = _per_corner(st.Get(), st.GetInterpolation(), indices).copy()
+        uvs = _per_corner(st.ComputeFlattened(), st.GetInterpolation(), indices).copy()
         uvs[:, 1] = np.float32(1.0) - uvs[:, 1]  # USD's t up the image, glTF's v down
     return ReadMesh(points[indices], normals, colors, uvs)
 

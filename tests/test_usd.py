@@ -163,7 +163,7 @@ def test_read_back_matches_the_scene(written, scenes, name: str) -> None:
         assert np.array_equal(extent, [mesh.positions.min(axis=0), mesh.positions.max(axis=0)])
         assert geom.GetSubdivisionSchemeAttr().Get() == "none"
         color = geom.GetDisplayColorPrimvar()
-        values = as_np(color.Get())
+        values = as_np(color.ComputeFlattened())
         material = scene.materials[node.material]
         if mesh.colors is not None:
             spread = per_corner(values, color.GetInterpolation(), indices)
@@ -427,7 +427,7 @@ def test_st_is_glTF_uv_with_t_flipped(tmp_path: Path) -> None:
     st = UsdGeom.PrimvarsAPI(geom).GetPrimvar("st")
     assert st.GetTypeName() == Sdf.ValueTypeNames.TexCoord2fArray
     assert st.GetInterpolation() == "vertex"  # an indexed mesh: one st per point
-    values = as_np(st.Get())
+    values = as_np(st.ComputeFlattened())
     assert np.array_equal(values[:, 0], mesh.uvs[:, 0])
     assert np.array_equal(values[:, 1], np.float32(1.0) - mesh.uvs[:, 1])
     # The cube's first side has v = 1 (the image's bottom) at its first corner: t = 0.

@@ -142,7 +142,8 @@ def check_folder(folder: str | Path) -> Report:
         if refused is not None:  # usd-core would open a FIFO and wait, or follow a symlink out
             report.runs.append(CheckRun("usd.open", rel, (Finding("usd.open", rel, "", refused),)))
             continue
-        report.runs.extend(check_usd(root, rel))
+        main_layer = "/" not in rel and manifest is not None  # the counts hold for the scene
+        report.runs.extend(check_usd(root, rel, manifest if main_layer else None))
     return report
 
 

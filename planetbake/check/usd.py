@@ -15,6 +15,17 @@ checked this way, layer by layer with Sdf, before the stage is composed, so a
 FIFO or a symlink out of the folder is a finding, never a hang or a read;
 textures the layers name are held to the same rules.
 
+What a layer's target promises (its customLayerData ``target``, written by
+writers/usd.py) is checked too (``usd.layout``): the LOD layout (the variant
+set's name, variants LOD0.. in order, each holding the one mesh where the layout
+puts it; for Unreal's ``LOD`` that mesh is the asset root's only Mesh child, named
+like the variant), the instancing style (PointInstancers, or groups of
+instanceable references and no PointInstancer), colliders (guide-purpose Meshes
+with UsdPhysics CollisionAPI and MeshCollisionAPI) and a contiguous model
+hierarchy (every component's ancestors groups or assemblies). With the bake's
+manifest, the main layer's planet faces per LOD and instances per instancer
+must match it (``usd.counts``).
+
 pxr is imported inside the functions. Elements are prim paths, with the
 variant selection in braces where one was made, for example
 ``/earthlike/planet{lod=LOD2}/Geom/mesh``.
@@ -29,12 +40,13 @@ import numpy as np
 
 from ..guarded import LIMITS, UnsafeInputError, check_file
 from ..scene import Role
+from ..writers.usd import APPROXIMATION, COLLIDERS, LOD_LAYOUTS, ROLE_KEY
 from . import geometry as geo
 from .report import CheckRun
 from .runner import Emit, fmt_point, once, run_check
 
-LOD_SET = "lod"
-ROLE_KEY = "planetbake:role"  # writers/usd.py's customData key
+LOD_SETS = tuple(layout.variant_set for layout in LOD_LAYOUTS.values())
+MODEL_PARENTS = ("group", "assembly")  # what a model's parent must be (USD's model hierarchy)
 USD_LAYERS = (".usd", ".usda", ".usdc", ".usdz")
 # Validator error types that fail the check (Info does not).
 FAILING = ("Error", "Warn")
@@ -44,29 +56,38 @@ SURFACE_TOLERANCE = 0.05
 SEA_TOLERANCE = 1e-5  # relative: float32 rounding of the ocean's radius
 
 
+def lod_prims(stage) -> list[tuple[object, str]]:
+    """(prim, variant set name) for every prim with a LOD variant set of any layout."""
+    out = []
+    for prim in stage.Traverse():
+        vsets = prim.GetVariantSets()
+        out += [(prim, name) for name in LOD_SETS if vsets.HasVariantSet(name)]
+    return out
+
+
 def _selections(stage):
     """Yield a label for every LOD variant, selecting it in the session layer first
-    ('' for the stage as authored, when no prim has a 'lod' variant set)."""
+    ('' for the stage as authored, when no prim has a LOD variant set)."""
     from pxr import Usd
 
-    prims = [p for p in stage.Traverse() if p.GetVariantSets().HasVariantSet(LOD_SET)]
+    prims = lod_prims(stage)
     if not prims:
         yield {}
         return
-    for prim in prims:
-        vset = prim.GetVariantSets().GetVariantSet(LOD_SET)
+    for prim, set_name in prims:
+        vset = prim.GetVariantSets().GetVariantSet(set_name)
         for name in vset.GetVariantNames():
             with Usd.EditContext(stage, stage.GetSessionLayer()):
                 vset.SetVariantSelection(name)
-            yield {str(prim.GetPath()): name}
+            yield {str(prim.GetPath()): (set_name, name)}
         with Usd.EditContext(stage, stage.GetSessionLayer()):
             vset.ClearVariantSelection()
 
 
-def _where(path: str, selection: dict[str, str]) -> str:
-    for prim, name in selection.items():
+def _where(path: str, selection: dict[str, tuple[str, str]]) -> str:
+    for prim, (set_name, name) in selection.items():
         if path == prim or path.startswith(prim + "/"):
-            return f"{prim}{{{LOD_SET}={name}}}{path[len(prim) :]}"
+            return f"{prim}{{{set_name}={name}}}{path[len(prim) :]}"
     return path
 
 
@@ -207,14 +228,26 @@ def _check_mesh(mesh, element: str, emit: Emit) -> None:
                 f"'{mesh.GetNormalsInterpolation()}'; expected {want}",
             )
     for primvar in UsdGeom.PrimvarsAPI(mesh).GetPrimvarsWithAuthoredValues():
-        if primvar.IsIndexed():
-            continue
-        n = len(_array(primvar.Get()))
         want = _expected_count(primvar.GetInterpolation(), len(points), faces, corners)
-        if want >= 0 and n != want:
+        values = len(_array(primvar.Get()))
+        name = f"{element}.{primvar.GetPrimvarName()}"
+        if primvar.IsIndexed():
+            # An indexed primvar: one index per element, each naming one of the values.
+            index = _array(primvar.GetIndices())
+            if want >= 0 and len(index) != want:
+                emit(
+                    name + ":indices",
+                    f"{len(index)} indices for interpolation "
+                    f"'{primvar.GetInterpolation()}'; expected {want}",
+                )
+            if len(index) and (index.min() < 0 or index.max() >= values):
+                emit(name + ":indices", f"an index is outside the {values} values")
+            continue
+        if want >= 0 and values != want:
             emit(
-                f"{element}.{primvar.GetPrimvarName()}",
-                f"{n} values for interpolation '{primvar.GetInterpolation()}'; expected {want}",
+                name,
+                f"{values} values for interpolation '{primvar.GetInterpolation()}'; "
+                f"expected {want}",
             )
     extent = _array(mesh.GetExtentAttr().Get())
     if points.size and np.isfinite(points).all():
@@ -261,6 +294,32 @@ def _check_instancer(inst, element: str, emit: Emit) -> np.ndarray | None:
     return _world_points(inst.GetPrim(), positions)
 
 
+def instance_group(prim) -> bool:
+    """True for a group of instanceable references (usd_instancing "instanceable"): a
+    prim, not a PointInstancer, whose own customData names an instancer Role."""
+    from pxr import UsdGeom
+
+    own = prim.GetCustomDataByKey(ROLE_KEY)
+    return own in INSTANCER_ROLES and not prim.IsA(UsdGeom.PointInstancer)
+
+
+def _instance_positions(group, element: str, emit: Emit) -> np.ndarray | None:
+    """World positions (k, 3) of the instances (children) of an instance group."""
+    from pxr import Usd, UsdGeom
+
+    cache = UsdGeom.XformCache(Usd.TimeCode.Default())
+    children = list(group.GetChildren())
+    if not children:
+        return None
+    world = np.array(
+        [np.array(cache.GetLocalToWorldTransform(c), dtype=np.float64)[3, :3] for c in children]
+    )
+    if not np.isfinite(world).all():
+        emit(element, "an instance's transform holds NaN or infinity; expected finite numbers")
+        return None
+    return world
+
+
 def role_of(prim) -> str | None:
     """The Role recorded on ``prim`` or its nearest ancestor (None when none has one)."""
     while prim and not prim.IsPseudoRoot():
@@ -303,7 +362,7 @@ def check_geometry(stage, emit: Emit) -> None:
                         f"has role {role!r} (customData {ROLE_KEY} on it or an "
                         f"ancestor); expected one of {sorted(known)}",
                     )
-                lod0 = all(v == "LOD0" for v in selection.values())
+                lod0 = all(v == "LOD0" for _, v in selection.values())
                 pts = _array(mesh.GetPointsAttr().Get())
                 if role == Role.PLANET and planet is None and lod0 and len(pts):
                     idx = _array(mesh.GetFaceVertexIndicesAttr().Get()).reshape(-1, 3)
@@ -322,6 +381,10 @@ def check_geometry(stage, emit: Emit) -> None:
                 world = _check_instancer(UsdGeom.PointInstancer(prim), element, emit)
                 if world is not None:
                     placed.setdefault(element, (role, world))
+            elif instance_group(prim):
+                world = _instance_positions(prim, element, emit)
+                if world is not None:
+                    placed.setdefault(element, (str(role_of(prim)), world))
     if planet is None or not placed:
         return
     verts, faces = geo.weld(planet.astype(np.float32))
@@ -363,8 +426,174 @@ def check_geometry(stage, emit: Emit) -> None:
                 )
 
 
-def check_usd(folder: Path, rel: str) -> list[CheckRun]:
-    """Every check of the USD layer ``folder / rel`` (opened as a stage of its own)."""
+def promised(stage) -> dict[str, str]:
+    """What the root layer says its target promises ({} for a layer without it)."""
+    data = stage.GetRootLayer().customLayerData.get("target")
+    return {str(k): str(v) for k, v in data.items()} if isinstance(data, dict) else {}
+
+
+def _check_lod_prim(stage, prim, set_name: str, emit: Emit) -> None:
+    """The LOD chain on ``prim`` follows its layout: variants LOD0..LOD<n-1> (LOD0 selected),
+    each holding exactly one mesh, at the layout's path; for a layout whose mesh is the
+    root's child (Unreal's ``LOD``), that mesh is the prim's only Mesh child."""
+    from pxr import Usd, UsdGeom
+
+    layout = next(v for v in LOD_LAYOUTS.values() if v.variant_set == set_name)
+    path = str(prim.GetPath())
+    vset = prim.GetVariantSets().GetVariantSet(set_name)
+    names = list(vset.GetVariantNames())
+    want = [f"LOD{i}" for i in range(len(names))]
+    if sorted(names) != sorted(want):
+        emit(path, f"variant set '{set_name}' holds {names}; expected {want}")
+        return
+    if vset.GetVariantSelection() != "LOD0":
+        emit(path, f"selects {set_name}={vset.GetVariantSelection()!r}; expected LOD0")
+    for i, name in enumerate(want):
+        with Usd.EditContext(stage, stage.GetSessionLayer()):
+            vset.SetVariantSelection(name)
+        here = f"{path}{{{set_name}={name}}}"
+        meshes = [
+            p for p in Usd.PrimRange(prim) if p.IsA(UsdGeom.Mesh) and role_of(p) != Role.COLLIDER
+        ]
+        mesh_path = prim.GetPath().AppendPath(layout.mesh_path(i))
+        if [p.GetPath() for p in meshes] != [mesh_path]:
+            emit(
+                here,
+                f"holds meshes {[str(p.GetPath()) for p in meshes]}; expected one, {mesh_path}",
+            )
+        if layout.holder is None:
+            children = [c.GetName() for c in prim.GetChildren() if c.IsA(UsdGeom.Mesh)]
+            if children != [name]:
+                emit(here, f"has Mesh children {children}; expected exactly [{name!r}]")
+    with Usd.EditContext(stage, stage.GetSessionLayer()):
+        vset.ClearVariantSelection()
+
+
+def _check_collider(prim, element: str, emit: Emit) -> None:
+    from pxr import UsdGeom, UsdPhysics
+
+    if not prim.IsA(UsdGeom.Mesh):
+        emit(element, f"is a {prim.GetTypeName() or 'typeless prim'}; expected a collider Mesh")
+        return
+    purpose = UsdGeom.Imageable(prim).GetPurposeAttr().Get()
+    if purpose != UsdGeom.Tokens.guide:
+        emit(element + ".purpose", f"is {purpose!r}; expected 'guide' (never drawn)")
+    for api in (UsdPhysics.CollisionAPI, UsdPhysics.MeshCollisionAPI):
+        if not prim.HasAPI(api):
+            emit(element, f"has no UsdPhysics {api.__name__}; expected it applied")
+    approximation = UsdPhysics.MeshCollisionAPI(prim).GetApproximationAttr().Get()
+    if prim.HasAPI(UsdPhysics.MeshCollisionAPI) and approximation not in APPROXIMATION.values():
+        emit(
+            element + ".physics:approximation",
+            f"is {approximation!r}; expected one of {sorted(APPROXIMATION.values())}",
+        )
+    if prim.GetParent().GetName() != COLLIDERS:
+        emit(element, f"is not in a {COLLIDERS!r} scope under the mesh's asset")
+
+
+def check_layout(stage, emit: Emit) -> None:
+    """The target's promises (layer customLayerData 'target'), and the model hierarchy:
+    LOD layout, instancing style, colliders' schemas, contiguous kinds."""
+    from pxr import Usd, UsdGeom
+
+    promise = promised(stage)
+    layout = LOD_LAYOUTS.get(promise.get("usd_lods", ""))
+    for prim, set_name in lod_prims(stage):
+        if layout is not None and set_name != layout.variant_set:
+            emit(
+                str(prim.GetPath()),
+                f"has a variant set '{set_name}'; target {promise.get('name')!r} promises "
+                f"usd_lods {promise['usd_lods']!r}, the set '{layout.variant_set}'",
+            )
+            continue
+        _check_lod_prim(stage, prim, set_name, emit)
+    style = promise.get("usd_instancing")
+    for selection in _selections(stage):
+        for prim in stage.Traverse():
+            element = _where(str(prim.GetPath()), selection)
+            if prim.IsA(UsdGeom.PointInstancer) and style == "instanceable":
+                emit(element, "is a PointInstancer; target promises instanceable references")
+            elif instance_group(prim):
+                if style == "point_instancer":
+                    emit(element, "is a group of references; target promises a PointInstancer")
+                for child in prim.GetChildren():
+                    if not child.IsInstance():
+                        emit(
+                            _where(str(child.GetPath()), selection),
+                            "is not an instance; expected an instanceable reference",
+                        )
+            if role_of(prim) == Role.COLLIDER and prim.IsA(UsdGeom.Mesh):
+                _check_collider(prim, element, once(emit))
+            model = Usd.ModelAPI(prim)
+            kind = model.GetKind()
+            if kind in ("component", "group", "assembly") and not prim.GetParent().IsPseudoRoot():
+                parent = Usd.ModelAPI(prim.GetParent()).GetKind()
+                if parent not in MODEL_PARENTS:
+                    emit(
+                        element,
+                        f"has kind {kind!r} under a prim of kind {parent!r}; expected "
+                        f"a group or assembly above every model (USD's model hierarchy)",
+                    )
+
+
+def _faces(mesh) -> int:
+    return len(_array(mesh.GetFaceVertexCountsAttr().Get()))
+
+
+def check_counts(stage, manifest: dict, emit: Emit) -> None:
+    """The main layer against the manifest: the planet's faces per LOD (``lods[i].faces``;
+    not vertices, which count the glTF soup's corners where USD stores welded points)
+    and each instancer's instances."""
+    from pxr import Usd, UsdGeom
+
+    root = stage.GetDefaultPrim()
+    if not root:
+        return
+    planet = next((p for p in root.GetChildren() if role_of(p) == Role.PLANET), None)
+    lods = manifest.get("lods")
+    if planet is not None and isinstance(lods, list):
+        sets = [n for n in LOD_SETS if planet.GetVariantSets().HasVariantSet(n)]
+        faces = []
+        for i in range(len(lods)):
+            if sets:
+                with Usd.EditContext(stage, stage.GetSessionLayer()):
+                    planet.GetVariantSets().GetVariantSet(sets[0]).SetVariantSelection(f"LOD{i}")
+            meshes = [
+                p
+                for p in Usd.PrimRange(planet)
+                if p.IsA(UsdGeom.Mesh) and role_of(p) == Role.PLANET
+            ]
+            faces.append(_faces(UsdGeom.Mesh(meshes[0])) if meshes else None)
+        if sets:
+            with Usd.EditContext(stage, stage.GetSessionLayer()):
+                planet.GetVariantSets().GetVariantSet(sets[0]).ClearVariantSelection()
+        for i, (entry, actual) in enumerate(zip(lods, faces, strict=True)):
+            if isinstance(entry, dict) and entry.get("faces") != actual:
+                emit(
+                    f"{planet.GetPath()} LOD{i}",
+                    f"has {actual} faces, the manifest {entry.get('faces')}",
+                )
+    for entry in manifest.get("instancers") or []:
+        if not isinstance(entry, dict):
+            continue
+        prim = root.GetChild(str(entry.get("name", "")))
+        if not prim:
+            emit(f"{root.GetPath()}/{entry.get('name')}", "is in the manifest, not in the stage")
+            continue
+        if prim.IsA(UsdGeom.PointInstancer):
+            count = len(_array(UsdGeom.PointInstancer(prim).GetProtoIndicesAttr().Get()))
+        else:
+            count = len(prim.GetChildren())
+        if count != entry.get("instances"):
+            emit(
+                str(prim.GetPath()),
+                f"holds {count} instances, the manifest {entry.get('instances')}",
+            )
+
+
+def check_usd(folder: Path, rel: str, manifest: dict | None = None) -> list[CheckRun]:
+    """Every check of the USD layer ``folder / rel`` (opened as a stage of its own);
+    ``manifest`` (the bake's, for its main layer) adds the count checks."""
     holder: dict = {}
 
     def opening(emit: Emit) -> None:
@@ -376,4 +605,7 @@ def check_usd(folder: Path, rel: str) -> list[CheckRun]:
         return runs
     runs.append(run_check("usd.validators", rel, lambda e: check_validators(stage, e)))
     runs.append(run_check("usd.geometry", rel, lambda e: check_geometry(stage, e)))
+    runs.append(run_check("usd.layout", rel, lambda e: check_layout(stage, e)))
+    if manifest is not None:
+        runs.append(run_check("usd.counts", rel, lambda e: check_counts(stage, manifest, e)))
     return runs

@@ -1,13 +1,23 @@
 """USD writer: .usda or .usdc layers, or one .usdz package.
 
 Layout (every asset path relative, every layer a stage of its own with upAxis Y,
-metersPerUnit 1 and a default prim, so a studio can reference any of them)::
+metersPerUnit 1, a default prim and the target's promises in its customLayerData,
+so a studio can reference any of them)::
 
     {stem}.{ext}                      /<Scene> Xform, kind assembly; one child per
                                       scene node, kind component, referencing:
-    assets/{stem}_{node}.{ext}        /<node> (component): Materials scope + Geom/mesh,
-                                      a 'lod' variant set LOD0.. when the node has LODs
+    assets/{stem}_{node}.{ext}        /<node> (component): Materials scope, the mesh
+                                      (LOD_LAYOUTS), Colliders scope when it has any
     assets/{stem}_materials.{ext}     /Materials: every scene material, UsdPreviewSurface
+
+``scene.target`` decides, and nothing else: ``usd_lods`` the LOD layout (``lod``:
+a variant set 'lod' with the mesh at Geom/mesh; ``LOD``: Unreal's rule, a variant
+set 'LOD' whose variants LOD0, LOD1, ... each hold one Mesh prim named after the
+variant, directly under the asset root), ``usd_instancing`` how instancers are
+written (INSTANCING: a PointInstancer group with a Prototypes group, or a group of
+instanceable references), and the collider naming. The kinds form one contiguous
+model hierarchy: the scene assembly, groups (instancers and their Prototypes), and
+component assets; nothing below a component is a model.
 
 Each asset layer references the materials layer into its own ``Materials`` scope, so
 the asset is self-contained (its binding stays inside its namespace) while every
@@ -26,17 +36,49 @@ import struct
 import tempfile
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
-from ..geometry.mesh import TriMesh
+from ..geometry.mesh import TriMesh, weld
 from ..materials import Material, roughness
-from ..scene import Instancer, MeshNode, Scene
+from ..scene import Collider, Instancer, MeshNode, Role, Scene
 from . import register
 
-LOD_SET = "lod"
+
+@dataclass(frozen=True)
+class LodLayout:
+    """Where an asset layer puts its mesh and LOD chain (a ``target.usd_lods`` value).
+
+    variant_set: the variant set's name, its variants LOD0, LOD1, ... (LOD0 most
+    detailed and selected); mesh: the mesh prim's path below the asset root for
+    LOD ``lod`` (``str.format`` field); holder: an Xform defined outside the
+    variants that holds the mesh, or None when the mesh is the root's child.
+    """
+
+    variant_set: str
+    mesh: str
+    holder: str | None = None
+
+    def mesh_path(self, lod: int) -> str:
+        return self.mesh.format(lod=lod)
+
+
+# target.usd_lods -> layout. "LOD" follows Unreal's USD importer (UsdUtils::
+# IterateLODMeshes, Interchange's GetLODMesh): a prim with a variant set named
+# exactly "LOD", whose variants are named LOD<N>, each holding one Mesh prim that
+# is the prim's child named like the variant; any other Mesh child is a warning.
+LOD_LAYOUTS: dict[str, LodLayout] = {
+    "lod": LodLayout("lod", "Geom/mesh", holder="Geom"),
+    "LOD": LodLayout("LOD", "LOD{lod}"),
+}
+LOD_SET = LOD_LAYOUTS["lod"].variant_set
+COLLIDERS = "Colliders"  # the Scope below an asset root holding its collision pieces
+# UsdPhysics.MeshCollisionAPI approximation by Collider.convex: a convex piece is
+# its own hull; a simplified mesh collides as it is.
+APPROXIMATION = {True: "convexHull", False: "none"}
 # customData key of every node's and instancer's Role (customData["planetbake"]["role"]):
 # what a prim is for, read by check and engines' import scripts instead of its name.
 ROLE_KEY = "planetbake:role"
@@ -63,7 +105,18 @@ _CUSTOM = ("ambient", "shininess")
 # deadlocked inside pxr with the GIL held. Every USD writer therefore runs under
 # one lock, which also covers the first import; glTF writing stays parallel.
 _PXR_LOCK = threading.RLock()
-_PXR_MODULES = ("Tf", "Gf", "Vt", "Sdf", "Kind", "Usd", "UsdGeom", "UsdShade", "UsdUtils")
+_PXR_MODULES = (
+    "Tf",
+    "Gf",
+    "Vt",
+    "Sdf",
+    "Kind",
+    "Usd",
+    "UsdGeom",
+    "UsdShade",
+    "UsdPhysics",
+    "UsdUtils",
+)
 
 
 def _import_pxr() -> None:
@@ -259,6 +312,7 @@ def _write_materials(path: Path, scene: Scene) -> None:
     stage = Usd.Stage.CreateNew(str(path))
     root = UsdGeom.Scope.Define(stage, "/Materials").GetPath()
     _stage_metadata(stage, "Materials")
+    stage.GetRootLayer().customLayerData = _layer_data(scene)
     textures = texture_paths(scene)
     for m in scene.materials.values():
         mpath = root.AppendChild(_identifier(m.name))
@@ -293,22 +347,22 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
     mesh has colours) and st (when it has uvs, t up) float32.
 
     An indexed mesh gives everything per point ("vertex"). A soup writes its
-    welded points when it knows them (``TriMesh.welded``), else its corners;
-    data equal on a face's three corners, as a flat-shaded soup's normals and
-    face colours are, is written once per face ("uniform", which USD names
-    for faceted shading), other corner data per face corner ("faceVarying";
-    "vertex" when the points are the corners). A level-8 planet is 45 MB
-    instead of 140.
+    welded points: the ones it knows (``TriMesh.welded``, the planet's), else
+    its corners merged by equal float32 position (``geometry.mesh.weld``, the
+    flat-shaded assets'); data equal on a face's three corners, as a
+    flat-shaded soup's normals and face colours are, is written once per face
+    ("uniform", which USD names for faceted shading, so the look stays
+    faceted), other corner data per face corner ("faceVarying"). A level-8
+    planet is 45 MB instead of 140.
     """
     out: dict[str, tuple[np.ndarray, str]] = {}
     corners = "vertex"
     if mesh.indices is not None:
         points, indices = mesh.positions, mesh.indices.reshape(-1)
-    elif mesh.welded is not None:
-        (points, faces), corners = mesh.welded, "faceVarying"
-        indices = faces.reshape(-1)
     else:
-        points, indices = mesh.positions, np.arange(mesh.vertex_count)
+        welded = mesh.welded if mesh.welded is not None else weld(mesh.triangles())
+        points, faces = welded
+        indices, corners = faces.reshape(-1), "faceVarying"
     out["points"] = (np.ascontiguousarray(points, dtype=np.float32), "vertex")
     out["faceVertexCounts"] = (np.full(mesh.face_count, 3, dtype=np.int32), "uniform")
     out["faceVertexIndices"] = (np.ascontiguousarray(indices, dtype=np.int32), "vertex")
@@ -325,11 +379,38 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
         if face is not None:
             out[name] = (face, "uniform")
         else:
-            out[name] = (data, "vertex" if mesh.indices is not None else corners)
+            out[name] = (data, corners)
     return out
 
 
-def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) -> None:
+def indexed(values: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``values`` (n, k) float32 as (distinct rows (d, k), indices (n,) int32) when
+    storing each distinct row once and an int32 index per element is smaller
+    than the n rows, else None. Rows compare as float32 bits' values, sorted, so
+    the output is a pure function of ``values`` (a planet's face colours are a
+    palette of a few dozen colours: 12 bytes a face become 4)."""
+    n, k = values.shape
+    distinct, inverse = np.unique(values, axis=0, return_inverse=True)
+    if distinct.shape[0] * k * 4 + n * 4 >= n * k * 4:
+        return None
+    return np.ascontiguousarray(distinct, dtype=np.float32), inverse.reshape(-1).astype(np.int32)
+
+
+def _set_primvar(primvar, values: np.ndarray, array_type) -> None:
+    """Author ``values`` on ``primvar``, indexed when that is smaller (``indexed``)."""
+    from pxr import Vt
+
+    packed = indexed(values)
+    if packed is None:
+        primvar.Set(array_type.FromNumpy(values))
+        return
+    distinct, indices = packed
+    primvar.Set(array_type.FromNumpy(distinct))
+    primvar.SetIndices(Vt.IntArray.FromNumpy(indices))
+
+
+def _define_mesh(stage, path, mesh: TriMesh, material: Material | None = None, material_path=None):
+    """A UsdGeom.Mesh at ``path``; bound to ``material`` (at ``material_path``) when given."""
     from pxr import Sdf, UsdGeom, UsdShade, Vt
 
     a = mesh_arrays(mesh)
@@ -339,16 +420,18 @@ def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) 
     geom.CreatePointsAttr(points)
     geom.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(a["faceVertexCounts"][0]))
     geom.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(a["faceVertexIndices"][0]))
-    normals, interpolation = a["normals"]
-    geom.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(normals))
-    geom.SetNormalsInterpolation(interpolation)
+    if "normals" in a:
+        # The attribute, not primvars:normals: every reader knows it, and indexing
+        # would not pay (a faceted mesh's face normals are all distinct).
+        normals, interpolation = a["normals"]
+        geom.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(normals))
+        geom.SetNormalsInterpolation(interpolation)
     # The float32 min and max of the points, in C++ (8x faster than numpy's axis-0 min/max).
     geom.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
     if "displayColor" in a:
         colors, interpolation = a["displayColor"]
-        primvar = geom.CreateDisplayColorPrimvar(interpolation)
-        primvar.Set(Vt.Vec3fArray.FromNumpy(colors))
-    else:
+        _set_primvar(geom.CreateDisplayColorPrimvar(interpolation), colors, Vt.Vec3fArray)
+    elif material is not None:
         # Viewers and Unity's default import read displayColor, not the material.
         diffuse = np.array([material.diffuse], dtype=np.float32)
         geom.CreateDisplayColorPrimvar("constant").Set(Vt.Vec3fArray.FromNumpy(diffuse))
@@ -360,20 +443,59 @@ def _define_mesh(stage, path, mesh: TriMesh, material: Material, material_path) 
         st = UsdGeom.PrimvarsAPI(geom).CreatePrimvar(
             "st", Sdf.ValueTypeNames.TexCoord2fArray, interpolation
         )
-        st.Set(Vt.Vec2fArray.FromNumpy(values))
-    target = UsdShade.Material(stage.GetPrimAtPath(material_path))
-    UsdShade.MaterialBindingAPI.Apply(geom.GetPrim()).Bind(target)
+        _set_primvar(st, values, Vt.Vec2fArray)
+    if material_path is not None:
+        target = UsdShade.Material(stage.GetPrimAtPath(material_path))
+        UsdShade.MaterialBindingAPI.Apply(geom.GetPrim()).Bind(target)
+    return geom
+
+
+def _layer_data(scene: Scene, **more: object) -> dict:
+    """customLayerData of every layer: what the bake's target promises (check reads it)."""
+    return {**more, "target": {k: str(v) for k, v in scene.target.promises().items()}}
+
+
+def collider_name(scene: Scene, collider: Collider, index: int) -> str:
+    """The prim name of piece ``index`` of ``collider`` (a valid identifier).
+
+    The one call site of the target's collider naming: until the target record
+    names pieces (helper "colliders"), every target gets ``collider_<nn>``.
+    """
+    return f"collider_{index:02d}"
+
+
+def _define_colliders(stage, root, scene: Scene, colliders: list[Collider]) -> None:
+    """/<root>/Colliders/<piece>: one guide-purpose Mesh per piece of each collider, with
+    UsdPhysics CollisionAPI and MeshCollisionAPI (convexHull for a convex piece, none
+    for a simplified mesh) and Role.COLLIDER in customData; in the owner's frame."""
+    from pxr import UsdGeom, UsdPhysics
+
+    scope = UsdGeom.Scope.Define(stage, root.AppendChild(COLLIDERS)).GetPrim()
+    for collider in colliders:
+        for i, piece in enumerate(collider.pieces):
+            name = _identifier(collider_name(scene, collider, i))
+            geom = _define_mesh(stage, scope.GetPath().AppendChild(name), piece)
+            geom.CreatePurposeAttr(UsdGeom.Tokens.guide)
+            prim = geom.GetPrim()
+            UsdPhysics.CollisionAPI.Apply(prim)
+            mesh_api = UsdPhysics.MeshCollisionAPI.Apply(prim)
+            mesh_api.CreateApproximationAttr(APPROXIMATION[collider.convex])
+            prim.SetCustomDataByKey(ROLE_KEY, str(Role.COLLIDER))
+            prim.SetCustomDataByKey("planetbake:tolerance", float(collider.tolerance))
 
 
 def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) -> None:
-    """/<node>: kind component, its Role in customData, Materials scope referencing ``materials_file``,
-    Geom/mesh, and for a LOD chain a 'lod' variant set with one mesh per level."""
+    """/<node>: kind component, its Role in customData, Materials scope referencing
+    ``materials_file``, the mesh where the target's LOD layout puts it (a variant per
+    level for a LOD chain), and the colliders that stand for it."""
     from pxr import Kind, Sdf, Usd, UsdGeom, Vt
 
+    layout = LOD_LAYOUTS[scene.target.usd_lods]
     stage = Usd.Stage.CreateNew(str(path))
     root = UsdGeom.Xform.Define(stage, "/" + _identifier(node.name))
     prim = root.GetPrim()
     _stage_metadata(stage, prim.GetName())
+    stage.GetRootLayer().customLayerData = _layer_data(scene)
     Usd.ModelAPI(prim).SetKind(Kind.Tokens.component)
     prim.SetCustomDataByKey(ROLE_KEY, str(node.role))
     if node.levels:
@@ -386,25 +508,31 @@ def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) 
     materials.GetReferences().AddReference(Sdf.Reference(materials_file))
     material = scene.materials[node.material]
     material_path = materials.GetPath().AppendChild(_identifier(material.name))
-    geom = UsdGeom.Xform.Define(stage, root.GetPath().AppendChild("Geom"))
-    mesh_path = geom.GetPath().AppendChild("mesh")
+    if layout.holder is not None:
+        UsdGeom.Xform.Define(stage, root.GetPath().AppendPath(layout.holder))
     chain = node.chain
     if len(chain) == 1:
+        mesh_path = root.GetPath().AppendPath(layout.mesh_path(0))
         _define_mesh(stage, mesh_path, chain[0], material, material_path)
     else:
-        vset = prim.GetVariantSets().AddVariantSet(LOD_SET)
+        vset = prim.GetVariantSets().AddVariantSet(layout.variant_set)
         for i, mesh in enumerate(chain):
             name = f"LOD{i}"
             vset.AddVariant(name)
             vset.SetVariantSelection(name)
             with vset.GetVariantEditContext():
+                mesh_path = root.GetPath().AppendPath(layout.mesh_path(i))
                 _define_mesh(stage, mesh_path, mesh, material, material_path)
         vset.SetVariantSelection("LOD0")
+    colliders = [c for c in scene.colliders if c.owner == node.name]
+    if colliders:
+        _define_colliders(stage, root.GetPath(), scene, colliders)
     stage.GetRootLayer().Save()
 
 
 def _write_main(path: Path, scene: Scene, paths: dict[str, str]) -> None:
-    """/<Scene> assembly with one referencing component per node.
+    """/<Scene> assembly with one referencing component per node, and a group per
+    instancer written the target's way (INSTANCING).
 
     Authored through Sdf on a stage masked to nothing, so writing it never
     composes (and loads) the asset layers.
@@ -418,27 +546,32 @@ def _write_main(path: Path, scene: Scene, paths: dict[str, str]) -> None:
         child = Sdf.PrimSpec(root, _identifier(node.name), Sdf.SpecifierDef, "Xform")
         child.kind = Kind.Tokens.component
         child.referenceList.Prepend(Sdf.Reference("./" + paths[node.name]))
+    write_instancer = INSTANCING[scene.target.usd_instancing]
     for inst in scene.instancers:
-        _point_instancer(root, inst, paths)
-    layer.customLayerData = {
-        "generator": f"planetbake {__version__}",
-        "seed": int(scene.metadata.get("seed", 0)),
-        "metadata": json.dumps(scene.metadata, sort_keys=True, separators=(",", ":")),
-    }
+        write_instancer(root, inst, paths)
+    layer.customLayerData = _layer_data(
+        scene,
+        generator=f"planetbake {__version__}",
+        seed=int(scene.metadata.get("seed", 0)),
+        metadata=json.dumps(scene.metadata, sort_keys=True, separators=(",", ":")),
+    )
     stage = Usd.Stage.OpenMasked(layer, Usd.StagePopulationMask())
     _stage_metadata(stage, root.name)
     layer.Save()
 
 
 def _point_instancer(root, inst: Instancer, paths: dict[str, str]) -> None:
-    """A UsdGeom.PointInstancer (authored as Sdf specs) whose prototypes reference the
-    prototypes' asset layers; orientations in half precision (quath), as USD wants."""
+    """A UsdGeom.PointInstancer (authored as Sdf specs, kind group) whose Prototypes
+    scope (kind group, so the component prototypes sit in a contiguous model
+    hierarchy) references the prototypes' asset layers; orientations in half
+    precision (quath), as USD wants."""
     from pxr import Kind, Sdf, Vt
 
     prim = Sdf.PrimSpec(root, _identifier(inst.name), Sdf.SpecifierDef, "PointInstancer")
     prim.kind = Kind.Tokens.group
     prim.customData = {"planetbake": {"role": str(inst.role)}}  # ROLE_KEY, as an Sdf dict
     protos = Sdf.PrimSpec(prim, "Prototypes", Sdf.SpecifierDef, "Scope")
+    protos.kind = Kind.Tokens.group
     targets = []
     for proto in inst.prototypes:
         spec = Sdf.PrimSpec(protos, _identifier(proto.name), Sdf.SpecifierDef, "Xform")
@@ -461,10 +594,65 @@ def _point_instancer(root, inst: Instancer, paths: dict[str, str]) -> None:
         attr.default = value
 
 
+XFORM_OPS = ("xformOp:translate", "xformOp:orient", "xformOp:scale")
+
+
+def instance_names(inst: Instancer) -> list[str]:
+    """The prim name of each instance of ``inst``, in instance order:
+    <prototype>_<index>, the index zero-padded to the instancer's count."""
+    width = len(str(max(inst.count - 1, 0)))
+    protos = [_identifier(p.name) for p in inst.prototypes]
+    return [f"{protos[k]}_{i:0{width}d}" for i, k in enumerate(inst.proto_indices.tolist())]
+
+
+def _instanceable_references(root, inst: Instancer, paths: dict[str, str]) -> None:
+    """An Xform group (kind group) with one Xform per instance, ``instanceable``, referencing
+    its prototype's asset layer, placed by translate (float3), orient (quatf: full
+    precision, where a PointInstancer holds half) and scale (float3) in that order,
+    which is the PointInstancer's own composition, so world transforms agree."""
+    from pxr import Gf, Kind, Sdf, Vt
+
+    group = Sdf.PrimSpec(root, _identifier(inst.name), Sdf.SpecifierDef, "Xform")
+    group.kind = Kind.Tokens.group
+    group.customData = {"planetbake": {"role": str(inst.role)}}  # ROLE_KEY, as an Sdf dict
+    refs = [Sdf.Reference("./" + paths[p.name]) for p in inst.prototypes]
+    order = Vt.TokenArray(XFORM_OPS)
+    positions = inst.positions.tolist()
+    rotations = inst.rotations.tolist()
+    scales = inst.scales.tolist()
+    for i, (name, k) in enumerate(
+        zip(instance_names(inst), inst.proto_indices.tolist(), strict=True)
+    ):
+        spec = Sdf.PrimSpec(group, name, Sdf.SpecifierDef, "Xform")
+        spec.instanceable = True
+        spec.referenceList.Prepend(refs[k])
+        x, y, z, w = rotations[i]
+        for op, type_name, value in (
+            ("xformOp:translate", Sdf.ValueTypeNames.Float3, Gf.Vec3f(*positions[i])),
+            ("xformOp:orient", Sdf.ValueTypeNames.Quatf, Gf.Quatf(w, x, y, z)),
+            ("xformOp:scale", Sdf.ValueTypeNames.Float3, Gf.Vec3f(*scales[i])),
+        ):
+            Sdf.AttributeSpec(spec, op, type_name).default = value
+        uniform = Sdf.VariabilityUniform
+        ops = Sdf.AttributeSpec(spec, "xformOpOrder", Sdf.ValueTypeNames.TokenArray, uniform)
+        ops.default = order
+
+
+# target.usd_instancing -> how an instancer is written below the scene root.
+INSTANCING: dict[str, Callable] = {
+    "point_instancer": _point_instancer,
+    "instanceable": _instanceable_references,
+}
+
+
 def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, str]:
     """Write every layer of ``scene`` below ``folder``; returns ``layer_paths``."""
     _import_pxr()
     paths = layer_paths(scene, stem, ext)
+    owners = {n.name for n in asset_nodes(scene)}
+    for collider in scene.colliders:
+        if collider.owner not in owners:
+            raise ValueError(f"collider of {collider.owner!r}: no such node or prototype")
     (folder / "assets").mkdir(parents=True, exist_ok=True)
     for m in scene.materials.values():
         key = f"@texture:{m.name}"
