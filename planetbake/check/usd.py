@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -56,10 +57,16 @@ SURFACE_TOLERANCE = 0.05
 SEA_TOLERANCE = 1e-5  # relative: float32 rounding of the ocean's radius
 
 
-def lod_prims(stage) -> list[tuple[object, str]]:
-    """(prim, variant set name) for every prim with a LOD variant set of any layout."""
+def lod_prims(stage) -> list[tuple[Any, str]]:
+    """(prim, variant set name) for every prim with a LOD variant set of any layout.
+
+    Instances (instanceable references) are left out: they share their asset's
+    prototype, whose variants the asset's own layer is checked on, and selecting a
+    variant on each of thousands would compose a prototype per selection."""
     out = []
     for prim in stage.Traverse():
+        if prim.IsInstance():
+            continue
         vsets = prim.GetVariantSets()
         out += [(prim, name) for name in LOD_SETS if vsets.HasVariantSet(name)]
     return out
@@ -162,14 +169,18 @@ def _open(path: Path, emit: Emit, root: Path | None = None):
 
 
 def check_validators(stage, emit: Emit) -> None:
-    """Every validator usd-core ships, on every LOD variant."""
-    from pxr import UsdValidation
+    """Every validator usd-core ships: on the whole stage as authored (instance proxies
+    included), then on the subtree of each prim with a LOD variant set, once per variant
+    (the rest of the stage does not change with the selection, and re-validating
+    thousands of instanceable references per variant would take minutes)."""
+    from pxr import Usd, UsdValidation
 
     validators = UsdValidation.ValidationRegistry().GetOrLoadAllValidators()
     context = UsdValidation.ValidationContext(validators)
     emit = once(emit)  # an error outside the variant sets repeats for every selection
-    for selection in _selections(stage):
-        for error in context.Validate(stage):
+
+    def report(errors, selection: dict[str, tuple[str, str]]) -> None:
+        for error in errors:
             if error.GetType().displayName not in FAILING:
                 continue
             sites = [s for s in error.GetSites() if s.IsValid()]
@@ -180,6 +191,11 @@ def check_validators(stage, emit: Emit) -> None:
                     sites[0].GetProperty().GetPath() if sites[0].IsProperty() else prim.GetPath()
                 )
             emit(_where(path, selection), f"{error.GetName()}: {error.GetMessage()}")
+
+    report(context.Validate(stage), {})
+    for selection in _selections(stage):
+        for path in selection:
+            report(context.Validate(Usd.PrimRange(stage.GetPrimAtPath(path))), selection)
 
 
 def _array(value) -> np.ndarray:
@@ -496,6 +512,7 @@ def check_layout(stage, emit: Emit) -> None:
     LOD layout, instancing style, colliders' schemas, contiguous kinds."""
     from pxr import Usd, UsdGeom
 
+    emit = once(emit)  # prims outside the variant sets repeat for every selection
     promise = promised(stage)
     layout = LOD_LAYOUTS.get(promise.get("usd_lods", ""))
     for prim, set_name in lod_prims(stage):
@@ -523,7 +540,7 @@ def check_layout(stage, emit: Emit) -> None:
                             "is not an instance; expected an instanceable reference",
                         )
             if role_of(prim) == Role.COLLIDER and prim.IsA(UsdGeom.Mesh):
-                _check_collider(prim, element, once(emit))
+                _check_collider(prim, element, emit)
             model = Usd.ModelAPI(prim)
             kind = model.GetKind()
             if kind in ("component", "group", "assembly") and not prim.GetParent().IsPseudoRoot():
