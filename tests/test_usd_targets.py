@@ -470,3 +470,24 @@ def test_orientation_ops_compose_as_the_point_instancer(tmp_path) -> None:
         * Gf.Matrix4d().SetTranslate(Gf.Vec3d(*(float(p) for p in inst.positions[1])))
     )
     assert np.allclose(np.array(m), np.array(want), atol=1e-6)
+
+
+@pytest.mark.parametrize("target", USD_TARGETS)
+def test_usdz_of_each_target_checks_clean(tmp_path, target) -> None:
+    # One package: the layouts, instances and colliders resolve inside it too.
+    scene = _collider_scene().with_target(TARGETS[target])
+    save(write("usdz", scene, "tiny"), tmp_path)
+    runs = check_usd(tmp_path, "tiny.usdz")
+    assert [r.check for r in runs] == ["usd.open", "usd.validators", "usd.geometry", "usd.layout"]
+    assert [f.message for r in runs for f in r.findings] == []
+    stage = Usd.Stage.Open(str(tmp_path / "tiny.usdz"))
+    pieces = [
+        p
+        for p in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies())
+        if p.GetCustomDataByKey("planetbake:role") == "collider"
+    ]
+    # The planet's one, and stone_a's two: once in a PointInstancer's prototypes, with
+    # every instance of it among instanceable references.
+    copies = int(np.count_nonzero(scene.instancers[0].proto_indices == 0))
+    per_instance = TARGETS[target].usd_instancing == "instanceable"
+    assert len(pieces) == 1 + 2 * (copies if per_instance else 1)
