@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import struct
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,19 +20,24 @@ from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, emissive_split, roughness, specular_color_factor
 from ..scene import Role, Scene
+from . import encode
 from .constants import (
     ARRAY_BUFFER,
+    BYTE,
     ELEMENT_ARRAY_BUFFER,
     FLOAT,
     LINEAR,
     LINEAR_MIPMAP_LINEAR,
     REPEAT,
     ROLE_KEY,
+    SHORT,
     TRIANGLES,
     UNSIGNED_INT,
     UNSIGNED_SHORT,
 )
 from .extensions import emissive_strength, gpu_instancing, msft_lod, specular
+from .extensions import ext_meshopt_compression as meshopt_ext
+from .extensions import khr_mesh_quantization as quantization
 
 
 class _Buffer:
@@ -40,26 +46,71 @@ class _Buffer:
     The views are kept as memoryviews of the arrays themselves, not copies:
     the file's bytes are joined once, at the end (a level-8 planet is about
     190 MB, and every copy of it costs a tenth of a second or more).
+    compress: views given a meshopt ``mode`` are stored compressed in buffer 0,
+    their plain form's place in the fallback buffer 1 (``fallback`` bytes long;
+    EXT_meshopt_compression).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, compress: bool = False) -> None:
         self.chunks: list[bytes | memoryview] = []
         self.length = 0
         self.views: list[dict] = []
         self.accessors: list[dict] = []
+        self.compress = compress
+        self.fallback = 0
 
-    def view(self, raw: bytes | memoryview, target: int | None = None) -> int:
-        """Append ``raw`` as a new buffer view (padded to 4 bytes); its index."""
+    def _append(self, raw: bytes | memoryview) -> int:
+        """Put ``raw`` in buffer 0 (padded to 4 bytes); its offset."""
         size = raw.nbytes if isinstance(raw, memoryview) else len(raw)
-        view = {"buffer": 0, "byteOffset": self.length, "byteLength": size}
-        if target is not None:
-            view["target"] = target
-        self.views.append(view)
+        offset = self.length
         pad = (-size) % 4
         self.chunks.append(raw)
         if pad:
             self.chunks.append(b"\0" * pad)
         self.length += size + pad
+        return offset
+
+    def view(self, raw: bytes | memoryview, target: int | None = None) -> int:
+        """Append ``raw`` as a new buffer view (padded to 4 bytes); its index."""
+        size = raw.nbytes if isinstance(raw, memoryview) else len(raw)
+        view = {"buffer": 0, "byteOffset": self._append(raw), "byteLength": size}
+        if target is not None:
+            view["target"] = target
+        self.views.append(view)
+        return len(self.views) - 1
+
+    def packed(self, rows: np.ndarray, target: int | None, mode: str, filt: str = "NONE") -> int:
+        """Append (count, ...) ``rows`` as a view with a row stride (vertex data and
+        instance attributes padded to 4-byte rows; flat indices), compressed in
+        ``mode`` when the buffer compresses; its index."""
+        rows = np.ascontiguousarray(rows)
+        count = int(rows.shape[0])
+        stride = rows.nbytes // max(count, 1)
+        if not self.compress:
+            index = self.view(rows.data.cast("B"), target)
+            if mode == "ATTRIBUTES":
+                self.views[index]["byteStride"] = stride
+            return index
+        stream = meshopt_ext.encode(rows, mode)
+        size = count * stride
+        view: dict = {"buffer": 1, "byteOffset": self.fallback, "byteLength": size}
+        if mode == "ATTRIBUTES":
+            view["byteStride"] = stride
+        if target is not None:
+            view["target"] = target
+        ext: dict = {
+            "buffer": 0,
+            "byteOffset": self._append(stream),
+            "byteLength": len(stream),
+            "byteStride": stride,
+            "mode": mode,
+            "count": count,
+        }
+        if filt != "NONE":
+            ext["filter"] = filt
+        view["extensions"] = {meshopt_ext.NAME: ext}
+        self.fallback += size + (-size) % 4
+        self.views.append(view)
         return len(self.views) - 1
 
     def add(self, data: np.ndarray, *, target: int | None, accessor: dict) -> int:
@@ -68,6 +119,67 @@ class _Buffer:
         self.accessors.append({"bufferView": self.view(raw, target), **accessor})
         return len(self.accessors) - 1
 
+    def add_rows(
+        self, rows: np.ndarray, accessor: dict, *, target: int | None, mode: str, filt="NONE"
+    ) -> int:
+        """Append ``rows`` (packed) with one accessor reading them; its index."""
+        view = self.packed(rows, target, mode, filt)
+        self.accessors.append({"bufferView": view, **accessor})
+        return len(self.accessors) - 1
+
+
+@dataclass(frozen=True)
+class _Encoding:
+    """The target's attribute encodings for one file (scene.target's record) and
+    the planet radius the position tolerance is measured in."""
+
+    positions: bool  # int16 on a grid, the node's scale dequantising
+    normals: bool  # snorm8
+    colors: bool  # unorm16 (COLOR_BITS significant)
+    instances: bool  # int16 translation, snorm16 rotation and scale
+    compress: bool  # EXT_meshopt_compression, welded and reordered
+    radius: float
+
+    @classmethod
+    def of(cls, scene: Scene) -> _Encoding:
+        t = scene.target
+        return cls(
+            positions=t.positions == "uint16",
+            normals=t.normals == "snorm8",
+            colors=t.colors == "unorm16",
+            instances=t.instance_transforms == "quantized",
+            compress=t.compression == "meshopt",
+            radius=_radius(scene),
+        )
+
+    @property
+    def plain(self) -> bool:
+        """True when nothing is quantised or compressed (the generic writer path)."""
+        return not (self.positions or self.normals or self.colors or self.compress)
+
+    @property
+    def quantized(self) -> bool:
+        """Whether KHR_mesh_quantization is used (and so required)."""
+        return self.positions or self.normals or self.instances
+
+
+def _radius(scene: Scene) -> float:
+    """The planet radius the bake was made with (its metadata), else the largest
+    coordinate of the scene's meshes (a scene made by hand)."""
+    planet = (scene.metadata.get("preset") or {}).get("planet") or {}
+    radius = planet.get("radius") if isinstance(planet, dict) else None
+    if isinstance(radius, int | float) and radius > 0:
+        return float(radius)
+    meshes = [m for n in scene.nodes for m in n.chain]
+    meshes += [p.mesh for inst in scene.instancers for p in inst.prototypes]
+    return max((_extent(m) for m in meshes), default=1.0) or 1.0
+
+
+def _extent(mesh: TriMesh) -> float:
+    """The largest |coordinate| of a mesh's positions (0 for an empty one)."""
+    low, high = mesh.bounds
+    return max((abs(v) for v in (*low, *high)), default=0.0)
+
 
 def _vec3(buf: _Buffer, a: np.ndarray) -> int:
     a = np.ascontiguousarray(a, dtype=np.float32)
@@ -75,7 +187,17 @@ def _vec3(buf: _Buffer, a: np.ndarray) -> int:
     return buf.add(a, target=ARRAY_BUFFER, accessor=acc)
 
 
-def _primitive(buf: _Buffer, mesh: TriMesh, material: int) -> dict:
+def _primitive(
+    buf: _Buffer,
+    mesh: TriMesh,
+    material: int,
+    enc: _Encoding | None = None,
+    step: float | None = None,
+) -> dict:
+    """The glTF primitive of ``mesh``; with an encoding that quantises or
+    compresses, its attributes encoded (``step``: the position grid step)."""
+    if enc is not None and not enc.plain:
+        return _compact_primitive(buf, mesh, material, enc, step)
     position = _vec3(buf, mesh.positions)
     low, high = mesh.bounds  # the exact float32 extremes, as the validator checks
     buf.accessors[position].update({"min": list(low), "max": list(high)})
@@ -102,6 +224,84 @@ def _primitive(buf: _Buffer, mesh: TriMesh, material: int) -> dict:
                 "type": "SCALAR",
             },
         )
+    prim["material"] = material
+    prim["mode"] = TRIANGLES
+    return prim
+
+
+def _compact_primitive(
+    buf: _Buffer, mesh: TriMesh, material: int, enc: _Encoding, step: float | None
+) -> dict:
+    """A primitive with the target's encodings (gltf/encode.py). Compressed, the
+    corners are welded on their encoded bytes (a flat-shaded soup becomes
+    indexed where corners repeat) and put in meshoptimizer's vertex-cache and
+    vertex-fetch order before the codec sees them."""
+    columns: dict[str, tuple[np.ndarray, dict, str]] = {}  # semantic -> rows, accessor, filter
+    if enc.positions:
+        assert step is not None
+        rows: np.ndarray = encode.quantize_positions(mesh.positions, step)
+        columns["POSITION"] = (rows, {"componentType": SHORT, "type": "VEC3"}, "NONE")
+    else:
+        rows = np.ascontiguousarray(mesh.positions, np.float32)
+        columns["POSITION"] = (rows, {"componentType": FLOAT, "type": "VEC3"}, "NONE")
+    if enc.normals and enc.compress:
+        rows, filt = meshopt_ext.octahedral(mesh.normals), "OCTAHEDRAL"
+        columns["NORMAL"] = (
+            rows,
+            {"componentType": BYTE, "normalized": True, "type": "VEC3"},
+            filt,
+        )
+    elif enc.normals:
+        rows = encode.snorm8_normals(mesh.normals)
+        columns["NORMAL"] = (
+            rows,
+            {"componentType": BYTE, "normalized": True, "type": "VEC3"},
+            "NONE",
+        )
+    else:
+        rows = np.ascontiguousarray(mesh.normals, np.float32)
+        columns["NORMAL"] = (rows, {"componentType": FLOAT, "type": "VEC3"}, "NONE")
+    if mesh.colors is not None and enc.colors:
+        rows = encode.pad4(encode.unorm16_colors(mesh.colors, encode.COLOR_BITS))
+        acc = {"componentType": UNSIGNED_SHORT, "normalized": True, "type": "VEC3"}
+        columns["COLOR_0"] = (rows, acc, "NONE")
+    elif mesh.colors is not None:
+        rows = np.ascontiguousarray(mesh.colors, np.float32)
+        columns["COLOR_0"] = (rows, {"componentType": FLOAT, "type": "VEC3"}, "NONE")
+    if mesh.uvs is not None:
+        rows = np.ascontiguousarray(mesh.uvs, np.float32)
+        columns["TEXCOORD_0"] = (rows, {"componentType": FLOAT, "type": "VEC2"}, "NONE")
+
+    indices = None if mesh.indices is None else mesh.indices.reshape(-1).astype(np.uint32)
+    if enc.compress and mesh.vertex_count:
+        first, inverse = encode.weld_rows(*(c[0] for c in columns.values()))
+        indices = inverse if indices is None else inverse[indices]
+        indices, source = encode.reorder(indices, first)
+        columns = {k: (rows[source], a, f) for k, (rows, a, f) in columns.items()}
+    attributes: dict = {}
+    for semantic, (rows, acc, filt) in columns.items():
+        count = int(rows.shape[0])
+        attributes[semantic] = buf.add_rows(
+            rows, {**acc, "count": count}, target=ARRAY_BUFFER, mode="ATTRIBUTES", filt=filt
+        )
+    position = buf.accessors[attributes["POSITION"]]
+    pos = columns["POSITION"][0][:, :3]
+    if len(pos):
+        if pos.dtype == np.float32:
+            low, high = pos.min(axis=0), pos.max(axis=0)
+            position.update({"min": [float(v) for v in low], "max": [float(v) for v in high]})
+        else:
+            position.update({"min": pos.min(axis=0).tolist(), "max": pos.max(axis=0).tolist()})
+    prim: dict = {"attributes": attributes}
+    if indices is not None:
+        small = int(columns["POSITION"][0].shape[0]) < 65536
+        idx = indices.astype(np.uint16 if small else np.uint32)
+        acc = {
+            "componentType": UNSIGNED_SHORT if small else UNSIGNED_INT,
+            "count": int(idx.shape[0]),
+            "type": "SCALAR",
+        }
+        prim["indices"] = buf.add_rows(idx, acc, target=ELEMENT_ARRAY_BUFFER, mode="TRIANGLES")
     prim["material"] = material
     prim["mode"] = TRIANGLES
     return prim
@@ -199,7 +399,8 @@ def _materials(scene: Scene, buf: _Buffer) -> tuple[dict, set[str], dict[str, in
 def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
     """The glTF JSON (without ``buffers``) and the binary buffer of ``scene``,
     as the pieces to join (4-byte aligned)."""
-    buf = _Buffer()
+    enc = _Encoding.of(scene)
+    buf = _Buffer(compress=enc.compress)
     material_parts, used, material_index = _materials(scene, buf)
 
     meshes: list[dict] = []
@@ -207,17 +408,16 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
     roots: list[int] = []
     for node in scene.nodes:
         chain = node.chain
+        # One grid for the whole chain: every level's node dequantises alike.
+        step = _chain_step(enc, chain)
         mesh_ids = []
         for i, mesh in enumerate(chain):
             suffix = f"_LOD{i}" if len(chain) > 1 else ""
-            meshes.append(
-                {
-                    "name": node.name + suffix,
-                    "primitives": [_primitive(buf, mesh, material_index[node.material])],
-                }
-            )
+            prim = _primitive(buf, mesh, material_index[node.material], enc, step)
+            meshes.append({"name": node.name + suffix, "primitives": [prim]})
             mesh_ids.append(len(meshes) - 1)
         top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": _role(node.role)}
+        _dequantize(top, step)
         roots.append(len(nodes))
         nodes.append(top)
         if len(chain) > 1:
@@ -227,6 +427,7 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
                 nodes.append(
                     {"name": f"{node.name}_LOD{i}", "mesh": mid, "extras": _role(node.role)}
                 )
+                _dequantize(nodes[-1], step)
             msft_lod.write(top, lod_ids, node.coverage)
             used.add(msft_lod.NAME)
 
@@ -238,16 +439,19 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
             sel = np.nonzero(inst.proto_indices == k)[0]
             if sel.size == 0:
                 continue
-            prim = _primitive(buf, proto.mesh, material_index[proto.material])
+            grid = _instance_grid(enc, proto.mesh, inst, sel, scene.instancing == "gpu")
+            step = grid.mesh_step if grid else _chain_step(enc, (proto.mesh,))
+            prim = _primitive(buf, proto.mesh, material_index[proto.material], enc, step)
             meshes.append({"name": proto.name, "primitives": [prim]})
             mesh_id = len(meshes) - 1
             if scene.instancing == "gpu":
                 parent["children"].append(len(nodes))
-                nodes.append(_gpu_instances(buf, f"{inst.name}_{proto.name}", mesh_id, inst, sel))
+                name = f"{inst.name}_{proto.name}"
+                nodes.append(_gpu_instances(buf, name, mesh_id, inst, sel, grid, step))
                 used.add(gpu_instancing.NAME)
             else:
                 first = len(nodes)
-                nodes.extend(_plain_instances(proto.name, mesh_id, inst, sel))
+                nodes.extend(_plain_instances(proto.name, mesh_id, inst, sel, step))
                 parent["children"].extend(range(first, len(nodes)))
 
     doc: dict = {
@@ -257,8 +461,24 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
             "extras": scene.metadata,
         },
     }
+    required = set()
+    if enc.quantized and any(_quantized(a) for a in buf.accessors):
+        required.add(quantization.NAME)
+    if any(meshopt_ext.view_extension(v) for v in buf.views):
+        required.add(meshopt_ext.NAME)
+    used |= required
     if used:
         doc["extensionsUsed"] = sorted(used)
+    if required:
+        doc["extensionsRequired"] = sorted(required)
+    if buf.fallback:
+        # The plain form of the compressed views has no bytes of its own (to_glb
+        # and to_gltf put buffer 0 before it).
+        fallback = {
+            "byteLength": buf.fallback,
+            "extensions": {meshopt_ext.NAME: {"fallback": True}},
+        }
+        doc["buffers"] = [{}, fallback]
     doc.update(
         {
             "scene": 0,
@@ -278,26 +498,97 @@ def _role(role: Role) -> dict:
     return {ROLE_KEY: role.value}
 
 
-def _gpu_instances(buf: _Buffer, name: str, mesh: int, inst, sel: np.ndarray) -> dict:
-    """One node drawing ``mesh`` at every selected instance (EXT_mesh_gpu_instancing)."""
-
-    def add(data: np.ndarray, accessor: dict) -> int:
-        return buf.add(data, target=None, accessor=accessor)
-
-    ext = gpu_instancing.write(add, inst.positions[sel], inst.rotations[sel], inst.scales[sel])
-    return {
-        "name": name,
-        "mesh": mesh,
-        "extensions": {gpu_instancing.NAME: ext},
-        "extras": _role(inst.role),
-    }
+def _chain_step(enc: _Encoding, chain) -> float | None:
+    """The position grid step of a node's LOD chain, None when positions are float."""
+    if not enc.positions:
+        return None
+    return encode.position_step(enc.radius, max(_extent(m) for m in chain))
 
 
-def _plain_instances(name: str, mesh: int, inst, sel: np.ndarray) -> list[dict]:
-    """One plain node per selected instance, for engines without the extension."""
+def _dequantize(node: dict, step: float | None) -> None:
+    """Give a node drawing a quantised mesh the scale that dequantises it."""
+    if step is not None:
+        node["scale"] = [step] * 3
+
+
+def _quantized(accessor: dict) -> bool:
+    """Whether an accessor needs KHR_mesh_quantization (an integer vertex or
+    instance attribute; colours and indices are core glTF)."""
+    return accessor.get("componentType") in (BYTE, SHORT)
+
+
+def _instance_grid(
+    enc: _Encoding, mesh: TriMesh, inst, sel: np.ndarray, gpu: bool
+) -> encode.InstanceGrid | None:
+    """The quantisation grid of a GPU-instancing node and its prototype, or None
+    when its transforms stay float (quantised instance transforms need quantised
+    positions: the node's scale dequantises the translation, so the mesh grid
+    must make up for it in the normalized instance scale)."""
+    if not (gpu and enc.instances and enc.positions):
+        return None
+    return encode.instance_grid(inst.positions[sel], inst.scales[sel], _extent(mesh), enc.radius)
+
+
+def _gpu_instances(
+    buf: _Buffer,
+    name: str,
+    mesh: int,
+    inst,
+    sel: np.ndarray,
+    grid: encode.InstanceGrid | None = None,
+    step: float | None = None,
+) -> dict:
+    """One node drawing ``mesh`` at every selected instance (EXT_mesh_gpu_instancing).
+
+    grid: the quantised transforms' grid (the node's scale dequantises the
+    translations); else float transforms, the instance scales multiplied by
+    the mesh's position ``step`` when it is quantised."""
+    node: dict = {"name": name, "mesh": mesh}
+    if grid is not None:
+        t, r, s = encode.quantize_instances(
+            inst.positions[sel], inst.rotations[sel], inst.scales[sel], grid
+        )
+        filt = "NONE"
+        if buf.compress:
+            r, filt = meshopt_ext.quaternion(inst.rotations[sel]), "QUATERNION"
+        k = int(t.shape[0])
+        attrs = {
+            "TRANSLATION": buf.add_rows(
+                t, {"componentType": SHORT, "count": k, "type": "VEC3"}, target=None,
+                mode="ATTRIBUTES",
+            ),
+            "ROTATION": buf.add_rows(
+                r, {"componentType": SHORT, "normalized": True, "count": k, "type": "VEC4"},
+                target=None, mode="ATTRIBUTES", filt=filt,
+            ),
+            "SCALE": buf.add_rows(
+                s, {"componentType": SHORT, "normalized": True, "count": k, "type": "VEC3"},
+                target=None, mode="ATTRIBUTES",
+            ),
+        }  # fmt: skip
+        node["scale"] = [grid.node_scale] * 3
+        node["extensions"] = {gpu_instancing.NAME: {"attributes": attrs}}
+    else:
+
+        def add(data: np.ndarray, accessor: dict) -> int:
+            return buf.add(data, target=None, accessor=accessor)
+
+        scales = inst.scales[sel] if step is None else inst.scales[sel] * np.float32(step)
+        ext = gpu_instancing.write(add, inst.positions[sel], inst.rotations[sel], scales)
+        node["extensions"] = {gpu_instancing.NAME: ext}
+    node["extras"] = _role(inst.role)
+    return node
+
+
+def _plain_instances(
+    name: str, mesh: int, inst, sel: np.ndarray, step: float | None = None
+) -> list[dict]:
+    """One plain node per selected instance, for engines without the extension
+    (the scales multiplied by the mesh's position ``step`` when it is quantised)."""
     t = inst.positions[sel].astype(np.float64).tolist()
     r = inst.rotations[sel].astype(np.float64).tolist()
-    s = inst.scales[sel].astype(np.float64).tolist()
+    scales = inst.scales[sel].astype(np.float64)
+    s = (scales if step is None else scales * step).tolist()
     return [
         {
             "name": f"{name}_{i}",
@@ -319,7 +610,8 @@ def to_glb(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.glb``: header, JSON chunk padded with spaces, BIN chunk padded with zeros."""
     doc, chunks = document(scene)
     size = sum(c.nbytes if isinstance(c, memoryview) else len(c) for c in chunks)
-    doc["buffers"] = [{"byteLength": size}]  # a multiple of 4: every view is padded
+    # a multiple of 4: every view is padded; a fallback buffer (meshopt) after it
+    doc["buffers"] = [{"byteLength": size}, *doc.get("buffers", [])[1:]]
     js = _json_bytes(doc)
     js += b" " * ((-len(js)) % 4)
     total = 12 + 8 + len(js) + 8 + size
@@ -337,6 +629,7 @@ def to_gltf(scene: Scene, stem: str) -> dict[str, bytes]:
     doc, chunks = document(scene)
     binary = b"".join(chunks)
     # The URI is relative to the .gltf itself: ``assets/tree_0`` is beside ``assets/tree_0.bin``.
-    doc["buffers"] = [{"uri": f"{stem.rsplit('/', 1)[-1]}.bin", "byteLength": len(binary)}]
+    main = {"uri": f"{stem.rsplit('/', 1)[-1]}.bin", "byteLength": len(binary)}
+    doc["buffers"] = [main, *doc.get("buffers", [])[1:]]
     js = json.dumps(doc, indent=1, allow_nan=False, ensure_ascii=True).encode() + b"\n"
     return {f"{stem}.gltf": js, f"{stem}.bin": binary}

@@ -10,10 +10,33 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import emissive_strength, gpu_instancing, msft_lod, specular
+from . import (
+    emissive_strength,
+    ext_meshopt_compression,
+    gpu_instancing,
+    khr_mesh_quantization,
+    msft_lod,
+    specular,
+)
 
 EXTENSIONS: dict[str, ModuleType] = {
-    m.NAME: m for m in (msft_lod, gpu_instancing, specular, emissive_strength)
+    m.NAME: m
+    for m in (
+        msft_lod,
+        gpu_instancing,
+        specular,
+        emissive_strength,
+        khr_mesh_quantization,
+        ext_meshopt_compression,
+    )
 }
 
-__all__ = ["EXTENSIONS", "emissive_strength", "gpu_instancing", "msft_lod", "specular"]
+__all__ = [
+    "EXTENSIONS",
+    "emissive_strength",
+    "ext_meshopt_compression",
+    "gpu_instancing",
+    "khr_mesh_quantization",
+    "msft_lod",
+    "specular",
+]

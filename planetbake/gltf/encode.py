@@ -1,0 +1,177 @@
+"""Attribute encodings per bake target: pure array functions, no glTF JSON.
+
+What a quantised file stores (KHR_mesh_quantization; INTEROP.md):
+
+- POSITION as signed 16-bit integers on a uniform grid ``step`` (no offset: the
+  grid's origin is the mesh's), the node's ``scale`` [step]*3 dequantising
+  them. The step comes from the tolerance: every corner within ``TOLERANCE``
+  planet radii (Euclidean) of the float bake, so step = 2 tol / sqrt(3) radii;
+  coarser only when a mesh is too large for 16 bits at that step.
+- NORMAL as 8-bit normalized (snorm8), rows padded to 4 bytes.
+- COLOR_0 as 16-bit normalized linear RGB keeping ``COLOR_BITS`` bits (the
+  low bits zero: they compress to nothing), the fewest bits with which every
+  sRGB8 level of every channel survives linear quantisation (``srgb8_bits``).
+- Instance transforms (EXT_mesh_gpu_instancing): TRANSLATION as signed 16-bit
+  integers dequantised by the instancing node's scale, ROTATION as snorm16
+  quaternions, SCALE as snorm16 divided by the largest instance scale; the
+  prototype mesh's grid is chosen so that the instance scale carries the
+  rest (``instance_grid``), because the instance transform applies before the
+  node's and so cannot carry the mesh's dequantisation itself.
+
+Rows of 3 components are padded to 4 (8 or 4 bytes): glTF wants vertex
+attribute strides in multiples of 4 bytes, and so does the meshopt codec.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..color import linear_to_srgb8, srgb_to_linear
+
+# Every quantised position within this many planet radii of the float bake.
+TOLERANCE = 1e-4
+INT16_MAX = 32767
+
+
+def srgb8_bits(lo: int = 8, hi: int = 16) -> int:
+    """The fewest bits b (lo..hi) with which all 256 sRGB8 levels, converted to
+    linear, quantised to b bits (in a 16-bit normalized value, the low 16 - b
+    bits zero) and read back, come back as themselves."""
+    levels = np.arange(256)
+    linear = srgb_to_linear(levels / 255.0).astype(np.float32)
+    for bits in range(lo, hi + 1):
+        back = unorm16_colors(linear[:, None], bits)[:, 0].astype(np.float64) / 65535.0
+        if np.array_equal(linear_to_srgb8(back), levels):
+            return bits
+    return hi
+
+
+def unorm16_colors(colors: np.ndarray, bits: int) -> np.ndarray:
+    """(n, k) linear colours in [0, 1] as uint16 normalized values with ``bits``
+    significant bits: the nearest multiple of 2^(16 - bits), at most 65535."""
+    unit = 1 << (16 - bits)
+    top = (65536 // unit - 1) * unit
+    c = np.clip(np.asarray(colors, np.float64), 0.0, 1.0)
+    q = np.rint(c * (65535.0 / unit)).astype(np.int64) * unit
+    return np.minimum(q, top).astype(np.uint16)
+
+
+COLOR_BITS = srgb8_bits()
+
+
+def pad4(rows: np.ndarray) -> np.ndarray:
+    """(n, 3) -> (n, 4) of the same dtype, the fourth column zero."""
+    out = np.zeros((rows.shape[0], 4), rows.dtype)
+    out[:, :3] = rows
+    return out
+
+
+def position_step(radius: float, extent: float, tolerance: float = TOLERANCE) -> float:
+    """The grid step for positions of a mesh reaching ``extent`` (max |coordinate|)
+    in a planet of ``radius``: 2 tol r / sqrt(3), or coarser when 16 bits cannot
+    span ``extent`` at that step. Positive, a float32 value (it is written as
+    the node's scale)."""
+    step = 2.0 * tolerance * radius / math.sqrt(3.0)
+    step = max(step, extent / INT16_MAX, 1e-30)
+    return float(np.float32(step) * np.float32(1 + 2**-20))  # rounding up keeps it in range
+
+
+def quantize_positions(positions: np.ndarray, step: float) -> np.ndarray:
+    """(n, 3) float positions as (n, 4) int16 grid coordinates round(p / step),
+    the fourth column zero. ``step`` must span the positions (position_step)."""
+    q = np.rint(np.asarray(positions, np.float64) / step)
+    if q.size and np.abs(q).max() > INT16_MAX:
+        raise ValueError(f"positions reach {np.abs(q).max():.0f} steps, over {INT16_MAX}")
+    return pad4(q.astype(np.int16))
+
+
+def snorm8_normals(normals: np.ndarray) -> np.ndarray:
+    """(n, 3) unit normals as (n, 4) int8 normalized values round(127 n), the
+    fourth column zero."""
+    return pad4(np.rint(np.clip(np.asarray(normals, np.float64), -1, 1) * 127).astype(np.int8))
+
+
+def snorm16(values: np.ndarray) -> np.ndarray:
+    """Values in [-1, 1] as int16 normalized values round(32767 v)."""
+    return np.rint(np.clip(np.asarray(values, np.float64), -1, 1) * INT16_MAX).astype(np.int16)
+
+
+@dataclass(frozen=True)
+class InstanceGrid:
+    """How one instancing node's transforms and its prototype mesh are quantised.
+
+    node_scale: the instancing node's uniform scale (the translation grid step);
+    mesh_step: the prototype's position grid step; scale_unit: the instance
+    scale a normalized SCALE of 1 stands for. A vertex v of instance i lands at
+    node_scale * (t_q + R (s_q * scale_unit / node_scale) (mesh_step * v_q)), which is
+    t + R (s v) when mesh_step = node_scale / scale_unit.
+    """
+
+    node_scale: float
+    mesh_step: float
+    scale_unit: float
+
+
+def instance_grid(
+    translations: np.ndarray, scales: np.ndarray, extent: float, radius: float
+) -> InstanceGrid:
+    """The grid for instances at (k, 3) ``translations`` with (k, 3) positive
+    ``scales`` of a prototype reaching ``extent``. Half the tolerance goes to
+    the translation and half to the mesh; coarser when 16 bits cannot span the
+    translations or the largest instance of the mesh."""
+    reach = float(np.abs(translations).max()) if len(translations) else 0.0
+    unit = float(np.abs(scales).max()) if len(scales) else 1.0
+    unit = float(np.float32(unit if unit > 0 else 1.0))
+    step = TOLERANCE * radius / math.sqrt(3.0)
+    node = max(step, reach / INT16_MAX, extent * unit / INT16_MAX, 1e-30)
+    node = float(np.float32(node) * np.float32(1 + 2**-20))
+    return InstanceGrid(node, node / unit, unit)
+
+
+def quantize_instances(
+    translations: np.ndarray, rotations: np.ndarray, scales: np.ndarray, grid: InstanceGrid
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(k, 4) int16 translation (grid coordinates), (k, 4) int16 normalized
+    rotation (xyzw), (k, 4) int16 normalized scale (divided by grid.scale_unit);
+    each padded to 8 bytes a row where it has 3 components."""
+    t = np.rint(np.asarray(translations, np.float64) / grid.node_scale)
+    q = np.asarray(rotations, np.float64)
+    q = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-30)
+    s = np.asarray(scales, np.float64) / grid.scale_unit
+    return pad4(t.astype(np.int16)), snorm16(q), pad4(snorm16(s))
+
+
+def weld_rows(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Identical vertices merged: ``columns`` are (n, ...) arrays of one vertex
+    each (the encoded attributes); returns (first, inverse): the index of each
+    distinct vertex's first occurrence, in order of first occurrence, (u,)
+    int64, and each vertex's new index, (n,) uint32."""
+    n = columns[0].shape[0]
+    raw = np.concatenate(
+        [np.ascontiguousarray(c).reshape(n, -1).view(np.uint8) for c in columns], axis=1
+    )
+    keys = np.ascontiguousarray(raw).view(np.dtype((np.void, raw.shape[1]))).reshape(-1)
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")  # number vertices by first use
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return first[order], rank[inverse.reshape(-1)].astype(np.uint32)
+
+
+def reorder(indices: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles in meshoptimizer's vertex-cache order, vertices in the order
+    they are first fetched (meshopt_optimizeVertexCache, then
+    meshopt_optimizeVertexFetchRemap). ``indices`` (3 m,) uint32 into the
+    vertices ``first`` (u,) names (each an index of the caller's rows); returns
+    (new indices (3 m,) uint32, (u',) int64 source row of each new vertex),
+    vertices no triangle uses dropped."""
+    import meshopt  # the binding is loaded by the files that compress only
+
+    new, remap, unique = meshopt.reorder_mesh(indices.astype(np.uint32), True, False)
+    used = remap < unique
+    source = np.empty(unique, np.int64)
+    source[remap[used]] = np.asarray(first)[used]
+    return np.asarray(new, np.uint32), source
