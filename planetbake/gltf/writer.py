@@ -79,10 +79,18 @@ class _Buffer:
         self.views.append(view)
         return len(self.views) - 1
 
-    def packed(self, rows: np.ndarray, target: int | None, mode: str, filt: str = "NONE") -> int:
+    def packed(
+        self,
+        rows: np.ndarray,
+        target: int | None,
+        mode: str,
+        filt: str = "NONE",
+        stream: bytes | None = None,
+    ) -> int:
         """Append (count, ...) ``rows`` as a view with a row stride (vertex data and
         instance attributes padded to 4-byte rows; flat indices), compressed in
-        ``mode`` when the buffer compresses; its index."""
+        ``mode`` when the buffer compresses (``stream``: the rows' compressed
+        bytes, when already made); its index."""
         rows = np.ascontiguousarray(rows)
         count = int(rows.shape[0])
         stride = rows.nbytes // max(count, 1)
@@ -91,7 +99,8 @@ class _Buffer:
             if mode == "ATTRIBUTES":
                 self.views[index]["byteStride"] = stride
             return index
-        stream = meshopt_ext.encode(rows, mode)
+        if stream is None:
+            stream = meshopt_ext.encode(rows, mode)
         size = count * stride
         view: dict = {"buffer": 1, "byteOffset": self.fallback, "byteLength": size}
         if mode == "ATTRIBUTES":
@@ -120,10 +129,17 @@ class _Buffer:
         return len(self.accessors) - 1
 
     def add_rows(
-        self, rows: np.ndarray, accessor: dict, *, target: int | None, mode: str, filt="NONE"
+        self,
+        rows: np.ndarray,
+        accessor: dict,
+        *,
+        target: int | None,
+        mode: str,
+        filt: str = "NONE",
+        stream: bytes | None = None,
     ) -> int:
         """Append ``rows`` (packed) with one accessor reading them; its index."""
-        view = self.packed(rows, target, mode, filt)
+        view = self.packed(rows, target, mode, filt, stream)
         self.accessors.append({"bufferView": view, **accessor})
         return len(self.accessors) - 1
 
@@ -273,16 +289,19 @@ def _compact_primitive(
         columns["TEXCOORD_0"] = (rows, {"componentType": FLOAT, "type": "VEC2"}, "NONE")
 
     indices = None if mesh.indices is None else mesh.indices.reshape(-1).astype(np.uint32)
+    streams: dict[str, bytes | None] = dict.fromkeys([*columns, "indices"])
     if enc.compress and mesh.vertex_count:
-        first, inverse = encode.weld_rows(*(c[0] for c in columns.values()))
-        indices = inverse if indices is None else inverse[indices]
-        indices, source = encode.reorder(indices, first)
-        columns = {k: (rows[source], a, f) for k, (rows, a, f) in columns.items()}
+        columns, indices, streams = _smallest_layout(columns, indices)
     attributes: dict = {}
     for semantic, (rows, acc, filt) in columns.items():
         count = int(rows.shape[0])
         attributes[semantic] = buf.add_rows(
-            rows, {**acc, "count": count}, target=ARRAY_BUFFER, mode="ATTRIBUTES", filt=filt
+            rows,
+            {**acc, "count": count},
+            target=ARRAY_BUFFER,
+            mode="ATTRIBUTES",
+            filt=filt,
+            stream=streams[semantic],
         )
     position = buf.accessors[attributes["POSITION"]]
     pos = columns["POSITION"][0][:, :3]
@@ -301,10 +320,37 @@ def _compact_primitive(
             "count": int(idx.shape[0]),
             "type": "SCALAR",
         }
-        prim["indices"] = buf.add_rows(idx, acc, target=ELEMENT_ARRAY_BUFFER, mode="TRIANGLES")
+        prim["indices"] = buf.add_rows(
+            idx, acc, target=ELEMENT_ARRAY_BUFFER, mode="TRIANGLES", stream=streams["indices"]
+        )
     prim["material"] = material
     prim["mode"] = TRIANGLES
     return prim
+
+
+def _smallest_layout(
+    columns: dict, indices: np.ndarray | None
+) -> tuple[dict, np.ndarray | None, dict]:
+    """The compressed layout of a primitive's encoded ``columns`` (semantic ->
+    (rows, accessor, filter)) that makes the fewest bytes: indexed (corners welded
+    on their encoded bytes, vertex-cache and vertex-fetch order) or, for a soup,
+    the soup as generated (a flat-shaded mesh repeats few corners, and the
+    generator's order is already coherent, so its index buffer can cost more
+    than welding saves). Returns (columns, indices or None, semantic ->
+    compressed stream, "indices" included)."""
+    first, inverse = encode.weld_rows(*(c[0] for c in columns.values()))
+    welded = inverse if indices is None else inverse[indices]
+    order, source = encode.reorder(welded, first)
+    small = source.size < 65536
+    best = {k: (rows[source], a, f) for k, (rows, a, f) in columns.items()}
+    best_idx = order.astype(np.uint16 if small else np.uint32)
+    streams = {k: meshopt_ext.encode(v[0], "ATTRIBUTES") for k, v in best.items()}
+    streams["indices"] = meshopt_ext.encode(best_idx, "TRIANGLES")
+    if indices is None:
+        soup = {k: meshopt_ext.encode(v[0], "ATTRIBUTES") for k, v in columns.items()}
+        if sum(map(len, soup.values())) < sum(map(len, streams.values())):
+            return columns, None, {**soup, "indices": None}
+    return best, order, streams
 
 
 def material_json(m: Material, texture: int | None = None) -> tuple[dict, list[str]]:

@@ -82,10 +82,10 @@ def decode(stream: bytes | memoryview, count: int, stride: int, mode: str, filt:
                 count,
                 stride,
                 "ATTRIBUTES",
-                None if filt == "NONE" else filt,  # type: ignore[arg-type]
+                None if filt == "NONE" else filt,
             )
         else:
-            out = meshopt.decode_gltf_buffer(data, count, stride, mode)  # type: ignore[arg-type]
+            out = meshopt.decode_gltf_buffer(data, count, stride, mode)
     except (ValueError, RuntimeError) as exc:
         raise MeshoptError(f"the {mode} stream does not decode: {exc}") from None
     raw = np.ascontiguousarray(out).tobytes()
