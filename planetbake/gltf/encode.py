@@ -175,3 +175,24 @@ def reorder(indices: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndar
     source = np.empty(unique, np.int64)
     source[remap[used]] = np.asarray(first)[used]
     return np.asarray(new, np.uint32), source
+
+
+def _collapses(triangles: np.ndarray, step: float) -> bool:
+    """Whether quantising (m, 3, 3) float corners to ``step`` makes a triangle of
+    non-zero area degenerate (two corners on one grid point, or collinear)."""
+    t = np.asarray(triangles, np.float64)
+    area = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    q = np.rint(t / step).astype(np.int64)
+    cross = np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+    return bool(((cross == 0).all(axis=1) & (area != 0).any(axis=1)).any())
+
+
+def keep_triangles(triangles: list[np.ndarray], step: float, extent: float) -> float:
+    """``step`` halved until quantising no triangle of ``triangles`` ((m, 3, 3)
+    float arrays, every mesh drawn on the grid) collapses, or until 16 bits span
+    only ``extent``. The coarsest such grid within the tolerance: finer grids
+    cost bytes, a collapsed triangle is a defect."""
+    finest = max(extent / INT16_MAX, 1e-30)
+    while step / 2 >= finest and any(_collapses(t, step) for t in triangles if len(t)):
+        step /= 2
+    return float(np.float32(step))

@@ -36,6 +36,8 @@ from .constants import (
     TYPE_WIDTHS,
 )
 from .extensions import emissive_strength, gpu_instancing, msft_lod, specular
+from .extensions import ext_meshopt_compression as meshopt_ext
+from .extensions import khr_mesh_quantization as quantization
 from .schema import validate
 
 GiB = 1 << 30
@@ -196,6 +198,8 @@ def load(path: str | Path, name: str | None = None, *, root: str | Path | None =
         if uri is None:
             if i == 0 and binary is not None:
                 buffers.append(binary)
+            elif isinstance(buf, dict) and meshopt_ext.is_fallback(buf):
+                buffers.append(None)  # no bytes: its views decode from another buffer
             else:
                 buffers.append(None)
                 problems.append((pointer, "has no uri and the file holds no BIN chunk for it"))
@@ -261,9 +265,14 @@ def layout_problems(gf: GltfFile) -> list[tuple[str, str]]:
     out: list[tuple[str, str]] = []
     buffers = _items(doc, "buffers")
     present: list[int | None] = []
+    # A meshopt fallback buffer has no bytes; its views are as long as they
+    # decode to (checked by meshopt_ext.view_problems against the streams).
+    virtual: list[int | None] = []
     for i, buf in enumerate(buffers):
         data = gf.buffers[i] if i < len(gf.buffers) else None
         declared = _int(buf, "byteLength") if isinstance(buf, dict) else None
+        fallback = isinstance(buf, dict) and meshopt_ext.is_fallback(buf)
+        virtual.append(declared if fallback else None)
         if data is None or declared is None:
             present.append(None)
             continue
@@ -305,6 +314,20 @@ def layout_problems(gf: GltfFile) -> list[tuple[str, str]]:
                 and length >= 0
             ):
                 size = present[b] if 0 <= b < len(present) else None
+                compressed = meshopt_ext.view_extension(view) is not None
+                if size is None and 0 <= b < len(virtual) and virtual[b] is not None:
+                    size = virtual[b]
+                    if not compressed:
+                        out.append(
+                            (
+                                f"/bufferViews/{j}/buffer",
+                                f"buffer {b} is a meshopt fallback with no bytes, and the "
+                                f"view is not compressed",
+                            )
+                        )
+                        size = None
+                if compressed:
+                    out.extend(meshopt_ext.view_problems(view, j, present))
                 if size is None:
                     pass  # no bytes for it: the container or reference problem says why
                 elif off + length > size:
@@ -445,6 +468,24 @@ def budget_problems(doc: dict, budget: int = READ_BUDGET) -> list[tuple[str, str
     accessors = _items(doc, "accessors")
     meshes = _items(doc, "meshes")
 
+    # Decoding a compressed view allocates what it decodes to, before any accessor.
+    total = 0
+    for j, view in enumerate(_items(doc, "bufferViews")):
+        ext = meshopt_ext.view_extension(view)
+        if ext is None:
+            continue
+        count, stride = _int(ext, "count"), _int(ext, "byteStride")
+        total += (count or 0) * (stride or 0)
+        if total > budget:
+            return [
+                (
+                    f"/bufferViews/{j}/extensions/{meshopt_ext.NAME}",
+                    f"decoding the compressed views up to this one needs "
+                    f"{total / GiB:,.1f} GiB, over the reader's budget of "
+                    f"{budget / GiB:,.1f} GiB",
+                )
+            ]
+
     def size(index) -> int:
         if not isinstance(index, int) or not 0 <= index < len(accessors):
             return 0
@@ -540,6 +581,7 @@ def _primitive_problems(doc: dict) -> list[tuple[str, str]]:
     float; indices are a scalar unsigned accessor."""
     accessors = doc.get("accessors") or []
     out: list[tuple[str, str]] = []
+    quantized = quantization.declared(doc)
     for m, mesh in enumerate(doc.get("meshes") or []):
         for p, prim in enumerate(mesh.get("primitives") or []):
             where = f"/meshes/{m}/primitives/{p}"
@@ -554,11 +596,13 @@ def _primitive_problems(doc: dict) -> list[tuple[str, str]]:
                     )
                 )
             for key, want in (("POSITION", "VEC3"), ("NORMAL", "VEC3")):
-                if key in attrs and (
-                    accessors[attrs[key]]["type"] != want
-                    or accessors[attrs[key]]["componentType"] != 5126
-                ):
-                    out.append((f"{where}/attributes/{key}", f"expected a {want} float accessor"))
+                if key not in attrs:
+                    continue
+                acc = accessors[attrs[key]]
+                kind = (acc["componentType"], bool(acc.get("normalized", False)))
+                if acc["type"] != want or kind not in quantization.allowed(key, quantized):
+                    what = "quantised or float" if quantized else "float"
+                    out.append((f"{where}/attributes/{key}", f"expected a {want} {what} accessor"))
             if "COLOR_0" in attrs and accessors[attrs["COLOR_0"]]["type"] not in ("VEC3", "VEC4"):
                 out.append((f"{where}/attributes/COLOR_0", "expected a VEC3 or VEC4 accessor"))
             if "indices" in prim:
@@ -626,8 +670,26 @@ def read_accessor(gf: GltfFile, index: int, *, normalize: bool = True) -> np.nda
 
 
 def _view(gf: GltfFile, index: int) -> tuple[memoryview, int]:
-    """(bytes of buffer view ``index``, its byteStride or 0) of a readable file."""
+    """(bytes of buffer view ``index``, its byteStride or 0) of a readable file;
+    a compressed view (EXT_meshopt_compression) decoded, once per file. Raises
+    GltfError when its stream does not decode."""
     view = gf.doc["bufferViews"][index]
+    ext = meshopt_ext.view_extension(view)
+    if ext is not None:
+        key = ("view", index)
+        if key not in gf._cache:
+            source = gf.buffers[ext["buffer"]]
+            assert source is not None  # readable() refused a stream outside the bytes
+            start = ext.get("byteOffset", 0)
+            stream = memoryview(source)[start : start + ext["byteLength"]]
+            try:
+                gf._cache[key] = meshopt_ext.decode(
+                    stream, ext["count"], ext["byteStride"], ext["mode"], ext.get("filter", "NONE")
+                )
+            except meshopt_ext.MeshoptError as exc:
+                pointer = f"/bufferViews/{index}/extensions/{meshopt_ext.NAME}"
+                raise GltfError(str(exc), pointer) from None
+        return memoryview(gf._cache[key]), view.get("byteStride", 0)
     data = gf.buffers[view["buffer"]]
     assert data is not None  # readable() refused a file with a missing buffer
     start = view.get("byteOffset", 0)

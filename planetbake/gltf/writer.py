@@ -548,7 +548,16 @@ def _chain_step(enc: _Encoding, chain) -> float | None:
     """The position grid step of a node's LOD chain, None when positions are float."""
     if not enc.positions:
         return None
-    return encode.position_step(enc.radius, max(_extent(m) for m in chain))
+    extent = max(_extent(m) for m in chain)
+    step = encode.position_step(enc.radius, extent)
+    return encode.keep_triangles([_triangles(m) for m in chain], step, extent)
+
+
+def _triangles(mesh: TriMesh) -> np.ndarray:
+    """(m, 3, 3) float32 corners of a mesh's triangles."""
+    if mesh.indices is None:
+        return mesh.positions[: mesh.vertex_count // 3 * 3].reshape(-1, 3, 3)
+    return mesh.positions[mesh.indices]
 
 
 def _dequantize(node: dict, step: float | None) -> None:
@@ -572,7 +581,10 @@ def _instance_grid(
     must make up for it in the normalized instance scale)."""
     if not (gpu and enc.instances and enc.positions):
         return None
-    return encode.instance_grid(inst.positions[sel], inst.scales[sel], _extent(mesh), enc.radius)
+    extent = _extent(mesh)
+    grid = encode.instance_grid(inst.positions[sel], inst.scales[sel], extent, enc.radius)
+    step = encode.keep_triangles([_triangles(mesh)], grid.mesh_step, extent)
+    return encode.InstanceGrid(grid.node_scale, step, grid.node_scale / step)
 
 
 def _gpu_instances(
