@@ -3,10 +3,13 @@
     constants.py   component types, accessor types, targets, modes, sampler enums, once
     extensions/    one module per extension written: MSFT_lod (with
                    MSFT_screencoverage), EXT_mesh_gpu_instancing,
-                   KHR_materials_specular, KHR_materials_emissive_strength;
+                   KHR_materials_specular, KHR_materials_emissive_strength,
+                   KHR_mesh_quantization, EXT_meshopt_compression;
                    each with its write, read and schema knowledge
+    encode.py      attribute encodings per target (quantisation grids, snorm/unorm)
     writer.py      Scene -> .glb / .gltf + .bin bytes (registered in planetbake.writers)
-    reader.py      bytes -> GltfFile, validated before anything is allocated
+    reader.py      bytes -> GltfFile, validated before anything is allocated; compressed
+                   views decoded, bounded
     walk.py        the one walk: nodes placed per LOD with their roles, and their draws
     schema.py      the compact JSON-schema check
     spec.py        the schema's property record

@@ -6,6 +6,11 @@ COLOR_0 as float VEC3, uint16 indices below 65,536 vertices, 4-byte aligned
 views with targets, LODs through MSFT_lod with the most detailed mesh as the
 node's own mesh, coarser LOD nodes kept out of ``scene.nodes``. No extension
 is required. Output is deterministic: keys in a fixed order, no timestamps.
+
+That is the ``generic`` target. The writer reads ``scene.target`` for the
+rest: 16-bit colours (``colors``), KHR_mesh_quantization (``positions``,
+``normals``, ``instance_transforms``) and EXT_meshopt_compression
+(``compression``), both then required; the encodings are gltf/encode.py's.
 """
 
 from __future__ import annotations
