@@ -435,3 +435,40 @@ def test_a_plain_view_on_the_fallback_buffer_is_refused(tmp_path):
     found = [(p, m) for _, p, m in problems(gf)]
     assert (f"/bufferViews/{j}/buffer", next(m for p, m in found if p.endswith("/buffer"))) in found
     assert any("meshopt fallback with no bytes" in m for _, m in found)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("--target", "unity"),  # 16-bit colours only
+        ("--target", "unity", "--quantize"),  # quantised, not compressed
+        ("--target", "unreal", "--quantize"),  # quantised meshes under plain instance nodes
+        ("--target", "web", "--compress", "none"),
+        ("--target", "web", "--no-quantize"),  # compressed floats
+        ("--target", "blender", "--compress", "meshopt"),
+    ],
+)
+def test_every_encoding_mix_validates_and_checks(tmp_path, validate_gltf, args):
+    """Each switch alone and together: Khronos 0/0 on every file, check passes (desert: no
+    ocean, see test_check_passes_a_web_bake), and extensionsRequired says exactly what the
+    file's accessors and views need."""
+    folder = bake(tmp_path, "--preset", "desert", "--format", "glb", *args) / "desert"
+    files = sorted(folder.rglob("*.glb"))
+    for path, report in zip(files, validate_gltf(files), strict=True):
+        assert (report["numErrors"], report["numWarnings"]) == (0, 0), (path, report["messages"])
+    result = run_cli("check", str(folder))
+    assert result.exit_code == 0, result.output
+    doc, _ = glb(folder / "planet.glb")
+    needs = set()
+    if any(a["componentType"] in (5120, 5122) for a in doc["accessors"]):
+        needs.add("KHR_mesh_quantization")
+    if any("extensions" in v for v in doc["bufferViews"]):
+        needs.add("EXT_meshopt_compression")
+    assert set(doc.get("extensionsRequired", [])) == needs
+    colours = [
+        doc["accessors"][p["attributes"]["COLOR_0"]]
+        for m in doc["meshes"]
+        for p in m["primitives"]
+        if "COLOR_0" in p["attributes"]
+    ]
+    assert colours and all(a["componentType"] == 5123 and a["normalized"] for a in colours)
