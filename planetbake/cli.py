@@ -456,6 +456,7 @@ def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
 @click.option("-o", "--out", default="out", show_default=True, help="Output root folder.")
 @lod_option()
 @format_option("Output format (repeatable) [default: glb].")
+@target_options
 @click.option("--no-preview", is_flag=True, help="Do not render preview.png.")
 @click.option(
     "--max-bakes",
@@ -465,7 +466,9 @@ def view(path, out_root, lod, size, pin, script_file, max_fps, shots) -> None:
 )
 @debug_option
 @handle_errors
-def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
+def watch(
+    preset_file, out, lod, formats, target, compress, quantize, no_preview, max_bakes
+) -> None:
     """Bake PRESET_FILE into OUT/<name>/ now and on every save of it or its textures,
     with preview.png; one line per bake. A bad save prints its error and keeps going."""
     from .live.rebake import watch_preset
@@ -476,6 +479,7 @@ def watch(preset_file, out, lod, formats, no_preview, max_bakes) -> None:
         click.echo,
         lod=lod,
         formats=formats or ("glb",),
+        target={"target": target, "compress": compress, "quantize": quantize},
         preview=not no_preview,
         max_bakes=max_bakes,
     )

@@ -72,3 +72,19 @@ def test_watch_rebakes_on_save_and_survives_a_bad_one(tmp_path: Path) -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait(timeout=10)
+
+
+def test_watch_takes_a_target_and_refuses_what_its_engine_cannot_load(tmp_path: Path) -> None:
+    from tests.conftest import run_cli
+
+    preset = tmp_path / "w.yaml"
+    preset.write_text("name: w\nplanet:\n  lods: [3, 2]\n")
+    args = ["watch", str(preset), "-o", str(tmp_path / "out"), "--max-bakes", "1", "--no-preview"]
+    bad = run_cli(*args, "--target", "godot", "--compress", "meshopt")
+    assert bad.exit_code == 2
+    assert "refuses a glTF that requires EXT_meshopt_compression" in bad.output
+    assert not (tmp_path / "out" / "w").exists()
+    good = run_cli(*args, "--target", "godot")
+    assert good.exit_code == 0, good.output
+    manifest = (tmp_path / "out" / "w" / "manifest.json").read_text()
+    assert '"name": "godot"' in manifest

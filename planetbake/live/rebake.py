@@ -41,10 +41,18 @@ def preset_textures(preset, folder: Path) -> tuple[Path, ...]:
 
 
 def bake_preset(
-    preset_path: Path, out_root: Path, *, lod: int | None = None, formats=("glb",)
+    preset_path: Path,
+    out_root: Path,
+    *,
+    lod: int | None = None,
+    formats=("glb",),
+    target: dict | None = None,
 ) -> BakeResult:
     """Load, bake and write ``preset_path`` into ``out_root/<name>/``; a bad preset or
-    an unwritable folder comes back as ``error`` (its one line), not raised."""
+    an unwritable folder comes back as ``error`` (its one line), not raised.
+
+    target: the command line's ``target``, ``compress`` and ``quantize`` (None: the preset's).
+    """
     from ..output import check_output_root, write_outputs
     from ..pipeline import bake
     from ..preset import load_preset
@@ -54,7 +62,7 @@ def bake_preset(
     try:
         preset = load_preset(preset_path)
         textures = preset_textures(preset, preset_path.parent)
-        preset = with_overrides(preset, lod=lod, formats=tuple(formats) or None)
+        preset = with_overrides(preset, lod=lod, formats=tuple(formats) or None, **(target or {}))
         root = check_output_root(out_root)
         timings: dict[str, float] = {}
         scene = bake(preset, lambda name, s: timings.__setitem__(name, s))
@@ -127,6 +135,7 @@ def watch_preset(
     *,
     lod: int | None = None,
     formats=("glb",),
+    target: dict | None = None,
     preview: bool = True,
     max_bakes: int | None = None,
     stop: threading.Event | None = None,
@@ -145,7 +154,7 @@ def watch_preset(
     def once() -> None:
         nonlocal textures, failures, bakes, baked
         before = stamp(watched(preset_path, ()))
-        result = bake_preset(preset_path, out_root, lod=lod, formats=formats)
+        result = bake_preset(preset_path, out_root, lod=lod, formats=formats, target=target)
         baked = (before, stamp(result.textures))
         bakes += 1
         note = None
