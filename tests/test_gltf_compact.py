@@ -472,3 +472,28 @@ def test_every_encoding_mix_validates_and_checks(tmp_path, validate_gltf, args):
         if "COLOR_0" in p["attributes"]
     ]
     assert colours and all(a["componentType"] == 5123 and a["normalized"] for a in colours)
+
+
+def test_damaged_streams_decode_or_fail_with_a_gltf_error(tmp_path):
+    """Bytes of every compressed stream overwritten at random places (seeded): each accessor
+    either reads or raises GltfError naming an element; nothing else escapes."""
+    doc, binary = tiny_web(tmp_path)
+    rng = np.random.default_rng(12)
+    streams = [
+        v["extensions"]["EXT_meshopt_compression"] for v in doc["bufferViews"] if "extensions" in v
+    ]
+    failed = 0
+    for trial in range(40):
+        data = bytearray(binary)
+        for ext in streams:
+            at = ext["byteOffset"] + rng.integers(0, ext["byteLength"], 3)
+            data[at[0] : at[0] + 1] = bytes([int(rng.integers(0, 256))])
+            data[at[1] : at[2]] = bytes(rng.integers(0, 256, max(0, int(at[2] - at[1]))).tolist())
+        gf = load(save_glb(tmp_path / f"damaged{trial}.glb", doc, bytes(data)))
+        for index in range(len(doc["accessors"])):
+            try:
+                read_accessor(gf, index)
+            except GltfError as exc:
+                assert exc.pointer.startswith("/bufferViews/")
+                failed += 1
+    assert failed  # some damage is caught by the decoder itself
