@@ -497,3 +497,14 @@ def test_damaged_streams_decode_or_fail_with_a_gltf_error(tmp_path):
                 assert exc.pointer.startswith("/bufferViews/")
                 failed += 1
     assert failed  # some damage is caught by the decoder itself
+
+
+def test_instance_types_need_the_quantization_extension(tmp_path):
+    """Without KHR_mesh_quantization declared, a 16-bit instance attribute is refused."""
+    doc, binary = tiny_web(tmp_path)
+    assert not problems(load(save_glb(tmp_path / "ok.glb", doc, binary)))
+    doc["extensionsUsed"].remove("KHR_mesh_quantization")
+    doc["extensionsRequired"].remove("KHR_mesh_quantization")
+    found = [(p, m) for _, p, m in problems(load(save_glb(tmp_path / "no.glb", doc, binary)))]
+    assert any(p.endswith("/attributes/ROTATION") and "expected float" in m for p, m in found)
+    assert any(p.endswith("/attributes/POSITION") for p, m in found)

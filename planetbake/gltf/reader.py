@@ -557,6 +557,7 @@ def problems(gf: GltfFile) -> list[tuple[str, str, str]]:
         for i in range(len(_items(gf.doc, "nodes"))):
             out += [("instancing", p, m) for p, m in gpu_instancing.problems(gf.doc, i)]
         out += [("counts", p, m) for p, m in _primitive_problems(gf.doc)]
+        out += [("instancing", p, m) for p, m in _instance_type_problems(gf.doc)]
         if not any(_blocks(x) for x in out):
             out += [("budget", p, m) for p, m in budget_problems(gf.doc)]
     gf._cache["problems"] = out
@@ -609,6 +610,32 @@ def _primitive_problems(doc: dict) -> list[tuple[str, str]]:
                 acc = accessors[prim["indices"]]
                 if acc["type"] != "SCALAR" or acc["componentType"] not in (5121, 5123, 5125):
                     out.append((f"{where}/indices", "expected a SCALAR unsigned integer accessor"))
+    return out
+
+
+def _instance_type_problems(doc: dict) -> list[tuple[str, str]]:
+    """EXT_mesh_gpu_instancing attributes of a component type the extension does not
+    allow: float, or with KHR_mesh_quantization declared the (normalized) bytes and
+    shorts of its table."""
+    accessors = doc.get("accessors") or []
+    quantized = quantization.declared(doc)
+    out: list[tuple[str, str]] = []
+    for i, node in enumerate(doc.get("nodes") or []):
+        ext = gpu_instancing.extension(node)
+        for key, index in ((ext or {}).get("attributes") or {}).items():
+            if key not in gpu_instancing.ATTRIBUTES:
+                continue
+            acc = accessors[index]
+            kind = (acc["componentType"], bool(acc.get("normalized", False)))
+            if kind not in quantization.allowed(key, quantized):
+                what = "float or KHR_mesh_quantization's types" if quantized else "float"
+                out.append(
+                    (
+                        f"/nodes/{i}/extensions/{gpu_instancing.NAME}/attributes/{key}",
+                        f"accessor {index} has componentType {acc['componentType']}"
+                        f"{' normalized' if kind[1] else ''}; expected {what}",
+                    )
+                )
     return out
 
 
