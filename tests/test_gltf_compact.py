@@ -200,9 +200,9 @@ def instance_world(t, r, s, points) -> np.ndarray:
 
 
 def test_instances_round_trip_with_the_binding(pair):
-    """planet.glb's instancing nodes: the same instance and face counts, translations within
-    half a grid step, rotations to 1e-4, and every vertex of the prototype at every instance
-    within the tolerance of where the float bake puts it."""
+    """planet.glb's instancing nodes: the same instance and face counts, translations (float,
+    exponential filter) within half the tolerance, snorm16 rotations to 1e-4, and every
+    vertex of the prototype at every instance within the tolerance of the float bake's."""
     generic, web = pair
     gdoc, gbin = glb(generic / "planet.glb")
     wdoc, wbin = glb(web / "planet.glb")
@@ -212,42 +212,37 @@ def test_instances_round_trip_with_the_binding(pair):
     assert sorted(gnodes) == sorted(wnodes) and len(gnodes) > 5
     for name, gn in gnodes.items():
         wn = wnodes[name]
+        assert "scale" not in wn  # nothing to dequantise at the node
         ga, wa = gn["extensions"][ext]["attributes"], wn["extensions"][ext]["attributes"]
         t, r, s = (
             plain_accessor(gdoc, gbin, ga[k]).astype(np.float64)
             for k in ("TRANSLATION", "ROTATION", "SCALE")
         )
-        unit = wn["scale"][0]
-        wt = accessor(wdoc, wbin, wa["TRANSLATION"]) * unit
-        wr = accessor(wdoc, wbin, wa["ROTATION"])
-        ws = accessor(wdoc, wbin, wa["SCALE"])
+        wt, wr, ws = (accessor(wdoc, wbin, wa[k]) for k in ("TRANSLATION", "ROTATION", "SCALE"))
+        assert wdoc["accessors"][wa["ROTATION"]]["componentType"] == 5122  # snorm16
         assert len(wt) == len(t), name
-        # Half the tolerance, unless 16 bits cannot reach the farthest instance at that step
-        # (the ring reaches 2.04 radii: its grid is 1/32767 of that).
-        reach = np.abs(t).max()
-        assert unit <= max(encode.TOLERANCE * RADIUS / 3**0.5, reach / 32767) * 1.0001, name
-        assert np.linalg.norm(wt - t, axis=1).max() <= 3**0.5 / 2 * unit, name
+        assert np.linalg.norm(wt - t, axis=1).max() <= encode.TOLERANCE * RADIUS / 2, name
         wr = wr / np.linalg.norm(wr, axis=1, keepdims=True)
         assert np.abs(np.abs(np.einsum("ij,ij->i", wr, r)) - 1).max() < 1e-4, name
-        # The prototype as every instance places it, in world space. The mesh's grid step
-        # is folded into the normalized SCALE: unit * s_q / s for every instance and axis.
+        # The prototype as every instance places it, in world space: the mesh's grid step
+        # is folded into the instance SCALE (ws / s, the same for every instance and axis).
         gprim = gdoc["meshes"][gn["mesh"]]["primitives"][0]
         points = plain_accessor(gdoc, gbin, gprim["attributes"]["POSITION"]).astype(np.float64)
         if "indices" in gprim:
             points = points[plain_accessor(gdoc, gbin, gprim["indices"]).reshape(-1)]
         wpoints = corners(wdoc, wbin, wn["mesh"])["POSITION"]
         assert wpoints.shape == points.shape, name  # the same faces
-        steps = unit * ws / s
-        step = float(np.median(steps))
-        assert np.abs(steps / step - 1).max() < 1e-3, name
-        a, b = by_grid(wpoints * step, step), by_grid(points, step)
-        got = unit * instance_world(wt / unit, wr, ws, wpoints[a])
+        # The grid the writer chose (half the tolerance), to pair the corners up.
+        extent = float(np.abs(points).max())
+        start = encode.position_step(RADIUS, extent, encode.TOLERANCE / 2)
+        step = encode.keep_triangles([points.reshape(-1, 3, 3)], start, extent)
+        assert np.abs(ws / s / step - 1).max() < 1e-4, name  # SCALE carries it
+        a, b = by_grid(wpoints, 1.0), by_grid(points, step)
+        assert np.array_equal(wpoints[a], np.rint(points[b] / step)), name
+        got = instance_world(wt, wr, ws, wpoints[a])
         want = instance_world(t, r, s, points[b])
         err = np.linalg.norm(got - want, axis=2).max()
-        # Half a step of the translation grid and at most half of the mesh's (scaled by
-        # the instance): the tolerance, or sqrt(3) steps where the grid is coarser; 5% for
-        # the rotation's and scale's own 16 bits.
-        assert err <= max(encode.TOLERANCE * RADIUS, 3**0.5 * unit) * 1.05, (name, err)
+        assert err <= encode.TOLERANCE * RADIUS, (name, err)
 
 
 @pytest.mark.parametrize("name", sorted(helpers.SCENES))
@@ -499,12 +494,17 @@ def test_damaged_streams_decode_or_fail_with_a_gltf_error(tmp_path):
     assert failed  # some damage is caught by the decoder itself
 
 
-def test_instance_types_need_the_quantization_extension(tmp_path):
-    """Without KHR_mesh_quantization declared, a 16-bit instance attribute is refused."""
+def test_instance_types_follow_the_instancing_extension(tmp_path):
+    """EXT_mesh_gpu_instancing allows normalized shorts for ROTATION only (KHR_mesh_quantization
+    does not widen it); quantised POSITION needs KHR_mesh_quantization declared."""
     doc, binary = tiny_web(tmp_path)
     assert not problems(load(save_glb(tmp_path / "ok.glb", doc, binary)))
+    node = next(n for n in doc["nodes"] if "EXT_mesh_gpu_instancing" in n.get("extensions", {}))
+    translation = node["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"]
+    doc["accessors"][translation]["componentType"] = 5122
     doc["extensionsUsed"].remove("KHR_mesh_quantization")
     doc["extensionsRequired"].remove("KHR_mesh_quantization")
     found = [(p, m) for _, p, m in problems(load(save_glb(tmp_path / "no.glb", doc, binary)))]
-    assert any(p.endswith("/attributes/ROTATION") and "expected float" in m for p, m in found)
+    assert any(p.endswith("/attributes/TRANSLATION") and "expected float" in m for p, m in found)
+    assert not any(p.endswith("/attributes/ROTATION") for p, m in found)
     assert any(p.endswith("/attributes/POSITION") for p, m in found)

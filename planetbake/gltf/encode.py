@@ -11,12 +11,12 @@ What a quantised file stores (KHR_mesh_quantization; INTEROP.md):
 - COLOR_0 as 16-bit normalized linear RGB keeping ``COLOR_BITS`` bits (the
   low bits zero: they compress to nothing), the fewest bits with which every
   sRGB8 level of every channel survives linear quantisation (``srgb8_bits``).
-- Instance transforms (EXT_mesh_gpu_instancing): TRANSLATION as signed 16-bit
-  integers dequantised by the instancing node's scale, ROTATION as snorm16
-  quaternions, SCALE as snorm16 divided by the largest instance scale; the
-  prototype mesh's grid is chosen so that the instance scale carries the
-  rest (``instance_grid``), because the instance transform applies before the
-  node's and so cannot carry the mesh's dequantisation itself.
+- Instance transforms (EXT_mesh_gpu_instancing): ROTATION as snorm16
+  quaternions, the one quantised type the extension allows; TRANSLATION and
+  SCALE stay float (compressed, through meshopt's EXPONENTIAL filter with
+  ``exponent_bits``). The instance transform applies before the node's, so a
+  quantised prototype's grid step is folded into the float instance SCALE;
+  half the tolerance goes to the mesh grid, half to the translations.
 
 Rows of 3 components are padded to 4 (8 or 4 bytes): glTF wants vertex
 attribute strides in multiples of 4 bytes, and so does the meshopt codec.
@@ -25,7 +25,6 @@ attribute strides in multiples of 4 bytes, and so does the meshopt codec.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -99,49 +98,15 @@ def snorm16(values: np.ndarray) -> np.ndarray:
     return np.rint(np.clip(np.asarray(values, np.float64), -1, 1) * INT16_MAX).astype(np.int16)
 
 
-@dataclass(frozen=True)
-class InstanceGrid:
-    """How one instancing node's transforms and its prototype mesh are quantised.
-
-    node_scale: the instancing node's uniform scale (the translation grid step);
-    mesh_step: the prototype's position grid step; scale_unit: the instance
-    scale a normalized SCALE of 1 stands for. A vertex v of instance i lands at
-    node_scale * (t_q + R (s_q * scale_unit / node_scale) (mesh_step * v_q)), which is
-    t + R (s v) when mesh_step = node_scale / scale_unit.
-    """
-
-    node_scale: float
-    mesh_step: float
-    scale_unit: float
-
-
-def instance_grid(
-    translations: np.ndarray, scales: np.ndarray, extent: float, radius: float
-) -> InstanceGrid:
-    """The grid for instances at (k, 3) ``translations`` with (k, 3) positive
-    ``scales`` of a prototype reaching ``extent``. Half the tolerance goes to
-    the translation and half to the mesh; coarser when 16 bits cannot span the
-    translations or the largest instance of the mesh."""
-    reach = float(np.abs(translations).max()) if len(translations) else 0.0
-    unit = float(np.abs(scales).max()) if len(scales) else 1.0
-    unit = float(np.float32(unit if unit > 0 else 1.0))
-    step = TOLERANCE * radius / math.sqrt(3.0)
-    node = max(step, reach / INT16_MAX, extent * unit / INT16_MAX, 1e-30)
-    node = float(np.float32(node) * np.float32(1 + 2**-20))
-    return InstanceGrid(node, node / unit, unit)
-
-
-def quantize_instances(
-    translations: np.ndarray, rotations: np.ndarray, scales: np.ndarray, grid: InstanceGrid
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(k, 4) int16 translation (grid coordinates), (k, 4) int16 normalized
-    rotation (xyzw), (k, 4) int16 normalized scale (divided by grid.scale_unit);
-    each padded to 8 bytes a row where it has 3 components."""
-    t = np.rint(np.asarray(translations, np.float64) / grid.node_scale)
-    q = np.asarray(rotations, np.float64)
-    q = q / np.maximum(np.linalg.norm(q, axis=1, keepdims=True), 1e-30)
-    s = np.asarray(scales, np.float64) / grid.scale_unit
-    return pad4(t.astype(np.int16)), snorm16(q), pad4(snorm16(s))
+def exponent_bits(values: np.ndarray, tolerance: float) -> int:
+    """The fewest mantissa bits (12..24) of meshopt's EXPONENTIAL filter (an exponent
+    per component) that keep (k, 3) ``values`` within ``tolerance`` (Euclidean): a
+    component v keeps |v| 2^-bits."""
+    reach = float(np.abs(values).max()) if len(values) else 0.0
+    if reach == 0.0:
+        return 12
+    bits = math.ceil(math.log2(math.sqrt(3.0) * reach / tolerance))
+    return min(max(bits, 12), 24)
 
 
 def weld_rows(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

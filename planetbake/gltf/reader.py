@@ -615,20 +615,18 @@ def _primitive_problems(doc: dict) -> list[tuple[str, str]]:
 
 def _instance_type_problems(doc: dict) -> list[tuple[str, str]]:
     """EXT_mesh_gpu_instancing attributes of a component type the extension does not
-    allow: float, or with KHR_mesh_quantization declared the (normalized) bytes and
-    shorts of its table."""
+    allow (float; ROTATION also normalized bytes or shorts)."""
     accessors = doc.get("accessors") or []
-    quantized = quantization.declared(doc)
     out: list[tuple[str, str]] = []
     for i, node in enumerate(doc.get("nodes") or []):
         ext = gpu_instancing.extension(node)
         for key, index in ((ext or {}).get("attributes") or {}).items():
-            if key not in gpu_instancing.ATTRIBUTES:
+            if key not in gpu_instancing.COMPONENT_TYPES:
                 continue
             acc = accessors[index]
             kind = (acc["componentType"], bool(acc.get("normalized", False)))
-            if kind not in quantization.allowed(key, quantized):
-                what = "float or KHR_mesh_quantization's types" if quantized else "float"
+            if kind not in gpu_instancing.COMPONENT_TYPES[key]:
+                what = "float or a normalized byte or short" if key == "ROTATION" else "float"
                 out.append(
                     (
                         f"/nodes/{i}/extensions/{gpu_instancing.NAME}/attributes/{key}",

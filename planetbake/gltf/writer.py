@@ -9,8 +9,9 @@ is required. Output is deterministic: keys in a fixed order, no timestamps.
 
 That is the ``generic`` target. The writer reads ``scene.target`` for the
 rest: 16-bit colours (``colors``), KHR_mesh_quantization (``positions``,
-``normals``, ``instance_transforms``) and EXT_meshopt_compression
-(``compression``), both then required; the encodings are gltf/encode.py's.
+``normals``), snorm16 instance rotations (``instance_transforms``) and
+EXT_meshopt_compression (``compression``), the two extensions then required;
+the encodings are gltf/encode.py's.
 """
 
 from __future__ import annotations
@@ -157,7 +158,7 @@ class _Encoding:
     positions: bool  # int16 on a grid, the node's scale dequantising
     normals: bool  # snorm8
     colors: bool  # unorm16 (COLOR_BITS significant)
-    instances: bool  # int16 translation, snorm16 rotation and scale
+    instances: bool  # snorm16 rotation; translation and scale float (filtered)
     compress: bool  # EXT_meshopt_compression, welded and reordered
     radius: float
 
@@ -177,11 +178,6 @@ class _Encoding:
     def plain(self) -> bool:
         """True when nothing is quantised or compressed (the generic writer path)."""
         return not (self.positions or self.normals or self.colors or self.compress)
-
-    @property
-    def quantized(self) -> bool:
-        """Whether KHR_mesh_quantization is used (and so required)."""
-        return self.positions or self.normals or self.instances
 
 
 def _radius(scene: Scene) -> float:
@@ -490,15 +486,15 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
             sel = np.nonzero(inst.proto_indices == k)[0]
             if sel.size == 0:
                 continue
-            grid = _instance_grid(enc, proto.mesh, inst, sel, scene.instancing == "gpu")
-            step = grid.mesh_step if grid else _chain_step(enc, (proto.mesh,))
+            # Half the tolerance for the mesh, half for the instance translations.
+            step = _chain_step(enc, (proto.mesh,), share=0.5)
             prim = _primitive(buf, proto.mesh, material_index[proto.material], enc, step)
             meshes.append({"name": proto.name, "primitives": [prim]})
             mesh_id = len(meshes) - 1
             if scene.instancing == "gpu":
                 parent["children"].append(len(nodes))
                 name = f"{inst.name}_{proto.name}"
-                nodes.append(_gpu_instances(buf, name, mesh_id, inst, sel, grid, step))
+                nodes.append(_gpu_instances(buf, name, mesh_id, inst, sel, enc, step))
                 used.add(gpu_instancing.NAME)
             else:
                 first = len(nodes)
@@ -513,7 +509,7 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
         },
     }
     required = set()
-    if enc.quantized and any(_quantized(a) for a in buf.accessors):
+    if (enc.positions or enc.normals) and meshes:
         required.add(quantization.NAME)
     if any(meshopt_ext.view_extension(v) for v in buf.views):
         required.add(meshopt_ext.NAME)
@@ -549,12 +545,13 @@ def _role(role: Role) -> dict:
     return {ROLE_KEY: role.value}
 
 
-def _chain_step(enc: _Encoding, chain) -> float | None:
-    """The position grid step of a node's LOD chain, None when positions are float."""
+def _chain_step(enc: _Encoding, chain, share: float = 1.0) -> float | None:
+    """The position grid step of a node's LOD chain (``share`` of the tolerance),
+    None when positions are float."""
     if not enc.positions:
         return None
     extent = max(_extent(m) for m in chain)
-    step = encode.position_step(enc.radius, extent)
+    step = encode.position_step(enc.radius, extent, encode.TOLERANCE * share)
     return encode.keep_triangles([_triangles(m) for m in chain], step, extent)
 
 
@@ -571,74 +568,50 @@ def _dequantize(node: dict, step: float | None) -> None:
         node["scale"] = [step] * 3
 
 
-def _quantized(accessor: dict) -> bool:
-    """Whether an accessor needs KHR_mesh_quantization (an integer vertex or
-    instance attribute; colours and indices are core glTF)."""
-    return accessor.get("componentType") in (BYTE, SHORT)
-
-
-def _instance_grid(
-    enc: _Encoding, mesh: TriMesh, inst, sel: np.ndarray, gpu: bool
-) -> encode.InstanceGrid | None:
-    """The quantisation grid of a GPU-instancing node and its prototype, or None
-    when its transforms stay float (quantised instance transforms need quantised
-    positions: the node's scale dequantises the translation, so the mesh grid
-    must make up for it in the normalized instance scale)."""
-    if not (gpu and enc.instances and enc.positions):
-        return None
-    extent = _extent(mesh)
-    grid = encode.instance_grid(inst.positions[sel], inst.scales[sel], extent, enc.radius)
-    step = encode.keep_triangles([_triangles(mesh)], grid.mesh_step, extent)
-    return encode.InstanceGrid(grid.node_scale, step, grid.node_scale / step)
-
-
 def _gpu_instances(
-    buf: _Buffer,
-    name: str,
-    mesh: int,
-    inst,
-    sel: np.ndarray,
-    grid: encode.InstanceGrid | None = None,
-    step: float | None = None,
+    buf: _Buffer, name: str, mesh: int, inst, sel: np.ndarray, enc: _Encoding, step: float | None
 ) -> dict:
     """One node drawing ``mesh`` at every selected instance (EXT_mesh_gpu_instancing).
 
-    grid: the quantised transforms' grid (the node's scale dequantises the
-    translations); else float transforms, the instance scales multiplied by
-    the mesh's position ``step`` when it is quantised."""
+    The instance scales are multiplied by the mesh's position grid ``step`` when it
+    is quantised (the instance transform applies before the node's, so no node
+    can dequantise it). With quantised instance transforms, ROTATION is snorm16
+    (meshopt's QUATERNION filter when compressed); TRANSLATION and SCALE stay
+    float, the only type the extension allows them, compressed through the
+    EXPONENTIAL filter with the mantissa bits that keep half the tolerance."""
     node: dict = {"name": name, "mesh": mesh}
-    if grid is not None:
-        t, r, s = encode.quantize_instances(
-            inst.positions[sel], inst.rotations[sel], inst.scales[sel], grid
-        )
-        filt = "NONE"
-        if buf.compress:
-            r, filt = meshopt_ext.quaternion(inst.rotations[sel]), "QUATERNION"
+    t = np.ascontiguousarray(inst.positions[sel], np.float32)
+    r = np.ascontiguousarray(inst.rotations[sel], np.float32)
+    s = inst.scales[sel] if step is None else inst.scales[sel] * np.float32(step)
+    s = np.ascontiguousarray(s, np.float32)
+    if enc.instances:
         k = int(t.shape[0])
+        float3 = {"componentType": FLOAT, "count": k, "type": "VEC3"}
+        rot = {"componentType": SHORT, "normalized": True, "count": k, "type": "VEC4"}
+        q = r / np.maximum(np.linalg.norm(r, axis=1, keepdims=True), 1e-30)
+        if buf.compress:
+            bits = encode.exponent_bits(t, encode.TOLERANCE * enc.radius / 2)
+            t_rows, s_rows = meshopt_ext.exponential(t, bits), meshopt_ext.exponential(s, bits)
+            r_rows, r_filter, ts_filter = meshopt_ext.quaternion(q), "QUATERNION", "EXPONENTIAL"
+        else:
+            t_rows, s_rows, r_rows = t, s, encode.snorm16(q)
+            r_filter = ts_filter = "NONE"
         attrs = {
             "TRANSLATION": buf.add_rows(
-                t, {"componentType": SHORT, "count": k, "type": "VEC3"}, target=None,
-                mode="ATTRIBUTES",
+                t_rows, float3, target=None, mode="ATTRIBUTES", filt=ts_filter
             ),
-            "ROTATION": buf.add_rows(
-                r, {"componentType": SHORT, "normalized": True, "count": k, "type": "VEC4"},
-                target=None, mode="ATTRIBUTES", filt=filt,
-            ),
+            "ROTATION": buf.add_rows(r_rows, rot, target=None, mode="ATTRIBUTES", filt=r_filter),
             "SCALE": buf.add_rows(
-                s, {"componentType": SHORT, "normalized": True, "count": k, "type": "VEC3"},
-                target=None, mode="ATTRIBUTES",
+                s_rows, dict(float3), target=None, mode="ATTRIBUTES", filt=ts_filter
             ),
-        }  # fmt: skip
-        node["scale"] = [grid.node_scale] * 3
+        }
         node["extensions"] = {gpu_instancing.NAME: {"attributes": attrs}}
     else:
 
         def add(data: np.ndarray, accessor: dict) -> int:
             return buf.add(data, target=None, accessor=accessor)
 
-        scales = inst.scales[sel] if step is None else inst.scales[sel] * np.float32(step)
-        ext = gpu_instancing.write(add, inst.positions[sel], inst.rotations[sel], scales)
-        node["extensions"] = {gpu_instancing.NAME: ext}
+        node["extensions"] = {gpu_instancing.NAME: gpu_instancing.write(add, t, r, s)}
     node["extras"] = _role(inst.role)
     return node
 

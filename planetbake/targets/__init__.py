@@ -64,8 +64,9 @@ CHOICES: dict[str, dict[str, str]] = {
     },
     "instance_transforms": {
         "float": "float32 instance translation, rotation and scale",
-        "quantized": "16-bit normalized instance rotation and scale, translation "
-        "dequantised by the node (KHR_mesh_quantization, required)",
+        "quantized": "16-bit normalized instance rotation (the one quantised type "
+        "EXT_mesh_gpu_instancing allows); translation and scale float, compressed "
+        "through meshopt's exponential filter within half the position tolerance",
     },
     "colliders": {
         "files": "collision proxies in files of their own (colliders/), never in the scene",
@@ -80,7 +81,6 @@ REQUIRES: dict[tuple[str, str], str] = {
     ("compression", "meshopt"): "EXT_meshopt_compression",
     ("positions", "uint16"): "KHR_mesh_quantization",
     ("normals", "snorm8"): "KHR_mesh_quantization",
-    ("instance_transforms", "quantized"): "KHR_mesh_quantization",
 }
 
 # The single switches a preset (output.<key>) or the command line may override,

@@ -69,6 +69,14 @@ def quaternion(rotations: np.ndarray) -> np.ndarray:
     return meshopt.encode_filter_quat(np.asarray(rotations, np.float32), 8, 16).view(np.int16)
 
 
+def exponential(values: np.ndarray, bits: int) -> np.ndarray:
+    """(k, n) floats as the EXPONENTIAL filter's (k, 4 n) byte rows, ``bits`` of
+    mantissa and an exponent per component: decoded, float32."""
+    import meshopt
+
+    return meshopt.encode_filter_exp(np.asarray(values, np.float32), bits, "Separate")
+
+
 def decode(stream: bytes | memoryview, count: int, stride: int, mode: str, filt: str) -> bytes:
     """The decoded bytes (count * stride) of a stream; MeshoptError when the
     decoder refuses it. The caller has bounded count * stride."""

@@ -12,13 +12,20 @@ from collections.abc import Callable
 import numpy as np
 
 from ...geometry.instances import Instances
-from ..constants import FLOAT
+from ..constants import BYTE, FLOAT, SHORT
 from ..spec import P
 
 NAME = "EXT_mesh_gpu_instancing"
 SCHEMA = {"attributes": P("map", True, ref="accessors")}
 # Attribute -> (accessor type, components); the only ones planetbake reads.
 ATTRIBUTES = {"TRANSLATION": ("VEC3", 3), "ROTATION": ("VEC4", 4), "SCALE": ("VEC3", 3)}
+# Attribute -> the (componentType, normalized) pairs the extension allows (its table;
+# KHR_mesh_quantization does not widen it): only ROTATION may be normalized integers.
+COMPONENT_TYPES = {
+    "TRANSLATION": frozenset({(FLOAT, False)}),
+    "ROTATION": frozenset({(FLOAT, False), (BYTE, True), (SHORT, True)}),
+    "SCALE": frozenset({(FLOAT, False)}),
+}
 
 
 def write(add: Callable[[np.ndarray, dict], int], translation, rotation, scale) -> dict:

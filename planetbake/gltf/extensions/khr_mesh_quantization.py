@@ -16,7 +16,7 @@ NAME = "KHR_mesh_quantization"
 SCHEMA: dict = {}
 
 # Semantic -> the (componentType, normalized) pairs allowed with the extension
-# (the extension's table; EXT_mesh_gpu_instancing's for the instance attributes).
+# (its table; it does not widen EXT_mesh_gpu_instancing's, see gpu_instancing).
 ALLOWED: dict[str, frozenset[tuple[int, bool]]] = {
     "POSITION": frozenset(
         {(FLOAT, False)}
@@ -30,13 +30,6 @@ ALLOWED: dict[str, frozenset[tuple[int, bool]]] = {
         {(FLOAT, False), (UNSIGNED_BYTE, True), (UNSIGNED_SHORT, True)}
         | {(t, n) for t in (BYTE, UNSIGNED_BYTE, SHORT, UNSIGNED_SHORT) for n in (False, True)}
     ),
-    "TRANSLATION": frozenset(
-        {(FLOAT, False), (BYTE, False), (BYTE, True), (SHORT, False), (SHORT, True)}
-    ),  # fmt: skip
-    "ROTATION": frozenset({(FLOAT, False), (BYTE, True), (SHORT, True)}),
-    "SCALE": frozenset(
-        {(FLOAT, False), (BYTE, False), (BYTE, True), (SHORT, False), (SHORT, True)}
-    ),  # fmt: skip
 }
 # Without the extension: float only.
 CORE = frozenset({(FLOAT, False)})
