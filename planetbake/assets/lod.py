@@ -101,7 +101,9 @@ def nearest_faces(points: np.ndarray, tri: np.ndarray, chunk: int = 1 << 21) -> 
     triangle). The exact distance runs on the survivors only. Ties go to the
     lower index.
     """
-    from . import _kernels  # numba: imported where it is used
+    from .._native import kernels
+
+    _kernels = kernels("assets")  # compiled C, or numba's
 
     centroid = np.ascontiguousarray(tri.mean(axis=1), dtype=np.float64)
     reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1).astype(np.float64)

@@ -125,7 +125,9 @@ def poisson_sphere(
         c = np.floor((p + 1.0) / cell).astype(np.int64) + pad
         return (c[:, 0] * dim + c[:, 1]) * dim + c[:, 2]
 
-    from . import _kernels  # numba: imported where it is used
+    from .._native import kernels
+
+    _kernels = kernels("assets")  # compiled C, or numba's
 
     offsets = np.ascontiguousarray(offsets, dtype=np.int64)
 

@@ -67,8 +67,9 @@ def icosahedron() -> Icosphere:
 def _split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One subdivision step on arrays: (V + E, 3) float64 vertices, (4F, 3) int64 faces.
 
-    Plain Python that numba compiles on first use (``_split_kernel``); the
-    tests run it as Python too.
+    Plain Python that numba compiles on first use (``_split_kernel``), the
+    reference of the C kernel (``_native/kernels.c::pb_split``) that bakes run
+    when it is built; the tests run it as Python too.
     """
     n_vertices = v.shape[0]
     n_faces = f.shape[0]
@@ -155,7 +156,12 @@ def subdivide(sphere: Icosphere) -> Icosphere:
     """
     f = np.ascontiguousarray(sphere.faces, dtype=np.int64)
     v = np.ascontiguousarray(sphere.vertices, dtype=np.float64)
-    vertices, faces = _split_kernel(v, f)
+    from .. import _native
+
+    if _native.backend() == "native":
+        vertices, faces = _native.kernels("geometry").split(v, f)
+    else:
+        vertices, faces = _split_kernel(v, f)
     return Icosphere(vertices, faces, sphere.level + 1)
 
 

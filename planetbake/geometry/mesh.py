@@ -135,7 +135,9 @@ def normalize(v: np.ndarray) -> np.ndarray:
     v = np.ascontiguousarray(v)
     if _compiled(v, len(v)):
         out = np.empty(v.shape, dtype=np.float64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.normalize_rows(v, out)
         return out
@@ -152,7 +154,9 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     if _compiled(vertices, len(faces)):
         out = np.empty((len(faces), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.face_normals_rows(np.ascontiguousarray(vertices), idx, out)
         return out
@@ -170,7 +174,9 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     if _compiled(vertices, len(faces)):
         sums = np.zeros((3, len(vertices), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.vertex_normal_sums(np.ascontiguousarray(vertices), idx, sums)
         return normalize((sums[0] + sums[1]) + sums[2])
@@ -202,7 +208,9 @@ def flat_shade(
         positions = np.empty((3 * m, 3), dtype=np.float64)
         normals = np.empty((3 * m, 3), dtype=np.float64)
         values = np.empty((3 * m, vals.shape[1]), dtype=np.float64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.soup_rows(v, idx, vals, np.zeros((m, 0)), positions, normals, values)
         return positions, normals, None if vertex_values is None else values

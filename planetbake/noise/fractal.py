@@ -61,7 +61,9 @@ def _octaves(params: FractalParams) -> tuple[np.ndarray, np.ndarray, float]:
 
 def fbm(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.ndarray:
     """Fractional Brownian motion: sum a_i n_i / sum a_i, in [-1, 1]."""
-    from . import _kernels
+    from .._native import kernels
+
+    _kernels = kernels("noise")  # compiled C, or numba's
 
     pts = as_points(points)
     freqs, amps, norm = _octaves(params)
@@ -78,7 +80,9 @@ def hetero(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.nd
     sea level (h = 0): lowlands stay smooth, high ground turns jagged (the
     paper's section 4). Divided by sum a_i, in [-1, 1].
     """
-    from . import _kernels
+    from .._native import kernels
+
+    _kernels = kernels("noise")  # compiled C, or numba's
 
     pts = as_points(points)
     freqs, amps, norm = _octaves(params)
@@ -94,7 +98,9 @@ def ridged(points: np.ndarray, perm: np.ndarray, params: FractalParams) -> np.nd
     r = sum a_i s_i. With offset >= 1 each s_i lies in [0, offset^2], so
     2 r / (offset^2 sum a_i) - 1 lies in [-1, 1]: ridges are the high values.
     """
-    from . import _kernels
+    from .._native import kernels
+
+    _kernels = kernels("noise")  # compiled C, or numba's
 
     pts = as_points(points)
     freqs, amps, norm = _octaves(params)

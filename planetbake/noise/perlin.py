@@ -53,7 +53,9 @@ def perlin3(points: np.ndarray, perm: np.ndarray, out: np.ndarray | None = None)
         out = np.empty(pts.shape[0], dtype=np.float64)
     elif out.shape != (pts.shape[0],) or out.dtype != np.float64 or not out.flags.c_contiguous:
         raise ValueError(f"out must be a contiguous ({pts.shape[0]},) float64 array")
-    from . import _kernels
+    from .._native import kernels
+
+    _kernels = kernels("noise")  # compiled C, or numba's
 
     _kernels.perlin(pts, p, out)
     return out

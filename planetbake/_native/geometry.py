@@ -1,0 +1,90 @@
+"""The mesh kernels of ``kernels.c``, with geometry/_kernels.py's functions and arguments,
+and ``split``, geometry/icosphere.py's subdivision step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import lib
+from ._arrays import address, check, indices
+
+
+def normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
+    """out[i] = v[i] / |v[i]| for (n, 3) rows."""
+    n = v.shape[0]
+    src = address(v, np.float64, "v", (n, 3))
+    check(lib().pb_normalize_rows(src, n, address(out, np.float64, "out", (n, 3), out=True)), "normalize")
+
+
+def face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
+    """out[i] = normalize(np.cross(b - a, c - a)) of face i."""
+    v = address(vertices, np.float64, "vertices", (None, 3))
+    f = indices(faces, vertices.shape[0])
+    m = f.shape[0]
+    address(f, np.int64, "faces", (m, 3))
+    status = lib().pb_face_normals_rows(v, f.ctypes.data, m, address(out, np.float64, "out", (m, 3), out=True))
+    check(status, "face normals")
+
+
+def soup_rows(vertices, faces, vertex_values, face_values, positions, normals, corner_values) -> None:  # type: ignore[no-untyped-def]
+    """Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
+    vertex_values[faces[i, k]] and face_values[i] side by side. The outputs are
+    all float64 or all float32."""
+    kv, kf = vertex_values.shape[1], face_values.shape[1]
+    rows = vertices.shape[0] if kv == 0 else min(vertices.shape[0], vertex_values.shape[0])
+    f = indices(faces, rows)
+    m = f.shape[0]
+    address(f, np.int64, "faces", (m, 3))
+    if kf and face_values.shape[0] < m:
+        raise IndexError(f"face_values has {face_values.shape[0]} rows for {m} faces")
+    dtype = positions.dtype if isinstance(positions, np.ndarray) else None
+    if dtype not in (np.float64, np.float32):
+        raise TypeError(f"the soup's outputs must be float64 or float32, got {dtype}")
+    fn = lib().pb_soup_rows_f64 if dtype == np.float64 else lib().pb_soup_rows_f32
+    status = fn(
+        address(vertices, np.float64, "vertices", (None, 3)),
+        f.ctypes.data,
+        m,
+        address(vertex_values, np.float64, "vertex_values", (None, kv)),
+        kv,
+        address(face_values, np.float64, "face_values", (None, kf)),
+        kf,
+        address(positions, dtype, "positions", (3 * m, 3), out=True),
+        address(normals, dtype, "normals", (3 * m, 3), out=True),
+        address(corner_values, dtype, "corner_values", (3 * m, kv + kf), out=True),
+    )
+    check(status, "soup")
+
+
+def vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray) -> None:
+    """sums[k, v] += the area vector of every face whose corner k is v, in face order."""
+    n = vertices.shape[0]
+    v = address(vertices, np.float64, "vertices", (n, 3))
+    f = indices(faces, n)
+    m = f.shape[0]
+    address(f, np.int64, "faces", (m, 3))
+    s = address(sums, np.float64, "sums", (3, n, 3), out=True)
+    check(lib().pb_vertex_normal_sums(v, n, f.ctypes.data, m, s), "vertex normals")
+
+
+def split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One subdivision step: (V + E, 3) float64 vertices, (4F, 3) int64 faces
+    (geometry/icosphere.py::_split, which documents the numbering)."""
+    n_vertices, n_faces = v.shape[0], f.shape[0]
+    vp = address(v, np.float64, "v", (n_vertices, 3))
+    fp = address(f, np.int64, "f", (n_faces, 3))
+    if f.size and (int(f.min()) < 0 or int(f.max()) >= n_vertices):
+        raise IndexError(f"faces index outside the {n_vertices} vertices")
+    start = np.empty(n_vertices + 1, np.int64)
+    n_edges = lib().pb_split_count(fp, n_faces, n_vertices, start.ctypes.data)
+    upper = np.empty(n_edges, np.int64)
+    vertices = np.empty((n_vertices + n_edges, 3), np.float64)
+    faces = np.empty((4 * n_faces, 3), np.int64)
+    status = lib().pb_split(
+        vp, n_vertices, fp, n_faces, start.ctypes.data, upper.ctypes.data,
+        vertices.ctypes.data, faces.ctypes.data,
+    )
+    if status == -4:
+        raise ValueError("subdivide needs a closed, consistently oriented mesh")
+    check(status, "subdivide")
+    return vertices, faces

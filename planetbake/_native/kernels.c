@@ -1,0 +1,503 @@
+/* planetbake's compiled kernels: the numba kernels of noise/_kernels.py,
+ * geometry/_kernels.py, assets/_kernels.py and geometry/icosphere.py::_split,
+ * in C, loaded through ctypes (planetbake/_native/__init__.py).
+ *
+ * Bit-identical to the numba kernels, which stay as the reference the tests
+ * compare against: the same IEEE basic operations in the same order. Built
+ * with -O2 -ffp-contract=off and without -ffast-math (build.py), so nothing is
+ * reassociated or fused into a multiply-add, on x86-64 and aarch64 alike.
+ *
+ * Arrays arrive C-contiguous with the dtypes the Python wrappers check; face
+ * indices are checked against their range there too. Every function returns
+ * 0, or a negative code the wrapper turns into an exception. Parallel kernels
+ * split their blocks of points over threads (pthreads); every output depends
+ * on its own point only, so the results do not depend on the thread count.
+ */
+
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define BLOCK 256 /* points per block: the scratch arrays (17 KiB) stay in L1 */
+#define MAX_THREADS 64
+#define INT64_LIMIT 9.223372036854775808e18 /* 2**63 */
+
+/* --------------------------------------------------------------- Perlin noise */
+
+/* Perlin's gradient per hash & 15 as 2-bit fields holding g + 1 (see _packed). */
+static int64_t gpack[3];
+
+static const int GRADIENTS[16][3] = {
+    {1, 1, 0},  {-1, 1, 0}, {1, -1, 0}, {-1, -1, 0}, {1, 0, 1},  {-1, 0, 1},
+    {1, 0, -1}, {-1, 0, -1}, {0, 1, 1},  {0, -1, 1},  {0, 1, -1}, {0, -1, -1},
+    {1, 1, 0},  {0, -1, 1}, {-1, 1, 0}, {0, -1, -1},
+};
+
+static pthread_once_t gpack_once = PTHREAD_ONCE_INIT;
+
+static void gpack_init(void) {
+    for (int axis = 0; axis < 3; axis++) {
+        int64_t v = 0;
+        for (int h = 0; h < 16; h++) v += (int64_t)(GRADIENTS[h][axis] + 1) << (2 * h);
+        gpack[axis] = v;
+    }
+}
+
+static inline int32_t cell(double f) {
+    /* floor(x) wrapped to 0..255; 0 for a NaN or beyond int64 */
+    if (-INT64_LIMIT <= f && f < INT64_LIMIT) return (int32_t)(((int64_t)f) & 255);
+    return 0;
+}
+
+static inline double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+
+static inline double lerp(double t, double a, double b) { return a + t * (b - a); }
+
+static inline double grad(int32_t h, double x, double y, double z, const int64_t *g) {
+    int s = h << 1;
+    double gx = (double)(((g[0] >> s) & 3) - 1);
+    double gy = (double)(((g[1] >> s) & 3) - 1);
+    double gz = (double)(((g[2] >> s) & 3) - 1);
+    return gx * x + gy * y + gz * z;
+}
+
+static inline double clip(double x, double lo, double hi) {
+    /* as np.clip: a NaN and -0.0 pass through unchanged */
+    if (x < lo) return lo;
+    if (x > hi) return hi;
+    return x;
+}
+
+typedef struct {
+    int32_t cells[3][BLOCK];
+    double frac[3][BLOCK];
+    int32_t hashes[8][BLOCK];
+    double values[BLOCK];
+    double acc[BLOCK];
+    double weight[BLOCK];
+} scratch_t;
+
+/* values[j] = noise(pts[start + j] * freq) for j < count */
+static void noise_block(const double *pts, int64_t start, int64_t count, double freq,
+                        const int32_t *p, scratch_t *s, double *values) {
+    const int64_t *g = gpack;
+    for (int64_t j = 0; j < count; j++) {
+        double x = pts[3 * (start + j)] * freq;
+        double y = pts[3 * (start + j) + 1] * freq;
+        double z = pts[3 * (start + j) + 2] * freq;
+        double fx = floor(x), fy = floor(y), fz = floor(z);
+        s->cells[0][j] = cell(fx);
+        s->cells[1][j] = cell(fy);
+        s->cells[2][j] = cell(fz);
+        s->frac[0][j] = x - fx;
+        s->frac[1][j] = y - fy;
+        s->frac[2][j] = z - fz;
+    }
+    for (int64_t j = 0; j < count; j++) {
+        int32_t xi = s->cells[0][j], yi = s->cells[1][j], zi = s->cells[2][j];
+        int32_t a = p[xi] + yi;
+        int32_t aa = p[a] + zi;
+        int32_t ab = p[a + 1] + zi;
+        int32_t b = p[xi + 1] + yi;
+        int32_t ba = p[b] + zi;
+        int32_t bb = p[b + 1] + zi;
+        s->hashes[0][j] = p[aa] & 15;
+        s->hashes[1][j] = p[ba] & 15;
+        s->hashes[2][j] = p[ab] & 15;
+        s->hashes[3][j] = p[bb] & 15;
+        s->hashes[4][j] = p[aa + 1] & 15;
+        s->hashes[5][j] = p[ba + 1] & 15;
+        s->hashes[6][j] = p[ab + 1] & 15;
+        s->hashes[7][j] = p[bb + 1] & 15;
+    }
+    for (int64_t j = 0; j < count; j++) {
+        double x = s->frac[0][j], y = s->frac[1][j], z = s->frac[2][j];
+        double u = fade(x), v = fade(y), w = fade(z);
+        double x1 = x - 1.0, y1 = y - 1.0, z1 = z - 1.0;
+        values[j] = lerp(
+            w,
+            lerp(v, lerp(u, grad(s->hashes[0][j], x, y, z, g), grad(s->hashes[1][j], x1, y, z, g)),
+                 lerp(u, grad(s->hashes[2][j], x, y1, z, g), grad(s->hashes[3][j], x1, y1, z, g))),
+            lerp(v,
+                 lerp(u, grad(s->hashes[4][j], x, y, z1, g), grad(s->hashes[5][j], x1, y, z1, g)),
+                 lerp(u, grad(s->hashes[6][j], x, y1, z1, g),
+                      grad(s->hashes[7][j], x1, y1, z1, g))));
+    }
+}
+
+enum { K_PERLIN, K_FBM, K_HETERO, K_RIDGED };
+
+typedef struct {
+    int kind;
+    const double *pts;
+    int64_t n;
+    const int32_t *p;
+    const double *freqs;
+    const double *amps;
+    int64_t octaves;
+    double a1, a2, a3; /* fbm: norm; hetero: shift, norm; ridged: offset, gain, denom */
+    double *out;
+    int64_t first_block, end_block;
+} noise_job_t;
+
+static void noise_range(const noise_job_t *job) {
+    scratch_t *s = malloc(sizeof(scratch_t));
+    if (s == NULL) abort(); /* 31 KiB per thread */
+    const double *pts = job->pts;
+    const int32_t *p = job->p;
+    for (int64_t k = job->first_block; k < job->end_block; k++) {
+        int64_t start = k * BLOCK;
+        int64_t count = job->n - start < BLOCK ? job->n - start : BLOCK;
+        double *out = job->out + start;
+        if (job->kind == K_PERLIN) {
+            noise_block(pts, start, count, 1.0, p, s, out);
+        } else if (job->kind == K_FBM) {
+            double *total = s->acc;
+            for (int64_t j = 0; j < count; j++) total[j] = 0.0;
+            for (int64_t o = 0; o < job->octaves; o++) {
+                noise_block(pts, start, count, job->freqs[o], p, s, s->values);
+                double a = job->amps[o];
+                for (int64_t j = 0; j < count; j++) total[j] += a * s->values[j];
+            }
+            for (int64_t j = 0; j < count; j++) out[j] = clip(total[j] / job->a1, -1.0, 1.0);
+        } else if (job->kind == K_HETERO) {
+            double *h = s->acc;
+            double shift = job->a1;
+            noise_block(pts, start, count, job->freqs[0], p, s, h);
+            for (int64_t o = 1; o < job->octaves; o++) {
+                noise_block(pts, start, count, job->freqs[o], p, s, s->values);
+                double a = job->amps[o];
+                for (int64_t j = 0; j < count; j++) {
+                    double w = clip(h[j] + shift, 0.0, 1.0);
+                    h[j] = h[j] + a * w * s->values[j];
+                }
+            }
+            for (int64_t j = 0; j < count; j++) out[j] = clip(h[j] / job->a2, -1.0, 1.0);
+        } else {
+            double *result = s->acc;
+            double *weight = s->weight;
+            double offset = job->a1, gain = job->a2;
+            for (int64_t j = 0; j < count; j++) result[j] = 0.0;
+            for (int64_t o = 0; o < job->octaves; o++) {
+                noise_block(pts, start, count, job->freqs[o], p, s, s->values);
+                double a = job->amps[o];
+                for (int64_t j = 0; j < count; j++) {
+                    double signal = offset - fabs(s->values[j]);
+                    signal = signal * signal;
+                    if (o > 0) signal = signal * weight[j];
+                    weight[j] = clip(signal * gain, 0.0, 1.0);
+                    result[j] += a * signal;
+                }
+            }
+            for (int64_t j = 0; j < count; j++)
+                out[j] = clip(2.0 * result[j] / job->a3 - 1.0, -1.0, 1.0);
+        }
+    }
+    free(s);
+}
+
+static void *noise_thread(void *arg) {
+    noise_range((const noise_job_t *)arg);
+    return NULL;
+}
+
+/* The blocks split into `threads` contiguous runs, one per thread. */
+static int run_noise(noise_job_t job, int threads) {
+    pthread_once(&gpack_once, gpack_init);
+    int64_t blocks = (job.n + BLOCK - 1) / BLOCK;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > blocks) threads = (int)blocks;
+    if (threads <= 1) {
+        job.first_block = 0;
+        job.end_block = blocks;
+        noise_range(&job);
+        return 0;
+    }
+    noise_job_t jobs[MAX_THREADS];
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS];
+    for (int t = 0; t < threads; t++) {
+        jobs[t] = job;
+        jobs[t].first_block = blocks * t / threads;
+        jobs[t].end_block = blocks * (t + 1) / threads;
+        started[t] = t > 0 && pthread_create(&ids[t], NULL, noise_thread, &jobs[t]) == 0;
+    }
+    noise_range(&jobs[0]);
+    for (int t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(ids[t], NULL);
+        else
+            noise_range(&jobs[t]); /* no thread to be had: this one does it */
+    }
+    return 0;
+}
+
+int pb_perlin(const double *pts, int64_t n, const int32_t *p, double *out, int threads) {
+    noise_job_t job = {K_PERLIN, pts, n, p, NULL, NULL, 0, 0.0, 0.0, 0.0, out, 0, 0};
+    return run_noise(job, threads);
+}
+
+int pb_fbm(const double *pts, int64_t n, const int32_t *p, const double *freqs,
+           const double *amps, int64_t octaves, double norm, double *out, int threads) {
+    noise_job_t job = {K_FBM, pts, n, p, freqs, amps, octaves, norm, 0.0, 0.0, out, 0, 0};
+    return run_noise(job, threads);
+}
+
+int pb_hetero(const double *pts, int64_t n, const int32_t *p, const double *freqs,
+              const double *amps, int64_t octaves, double shift, double norm, double *out,
+              int threads) {
+    if (octaves < 1) return -3;
+    noise_job_t job = {K_HETERO, pts, n, p, freqs, amps, octaves, shift, norm, 0.0, out, 0, 0};
+    return run_noise(job, threads);
+}
+
+int pb_ridged(const double *pts, int64_t n, const int32_t *p, const double *freqs,
+              const double *amps, int64_t octaves, double offset, double gain, double denom,
+              double *out, int threads) {
+    noise_job_t job = {K_RIDGED, pts, n, p, freqs, amps, octaves, offset, gain, denom, out, 0, 0};
+    return run_noise(job, threads);
+}
+
+/* --------------------------------------------------------------- mesh normals */
+
+/* x*x + z*z + y*y is the order numpy's einsum("ij,ij->i") sums three products
+ * in on x86-64 (see geometry/_kernels.py). A zero row stays zero. */
+static inline void unit(double x, double y, double z, double *ux, double *uy, double *uz) {
+    double length = sqrt(x * x + z * z + y * y);
+    if (length == 0.0) length = 1.0;
+    *ux = x / length;
+    *uy = y / length;
+    *uz = z / length;
+}
+
+/* np.cross(b - a, c - a) of face i: twice its area, along its normal */
+static inline void area_vector(const double *v, const int64_t *f, int64_t i, double *x, double *y,
+                               double *z) {
+    const double *a = v + 3 * f[3 * i], *b = v + 3 * f[3 * i + 1], *c = v + 3 * f[3 * i + 2];
+    double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    double wx = c[0] - a[0], wy = c[1] - a[1], wz = c[2] - a[2];
+    *x = uy * wz - uz * wy;
+    *y = uz * wx - ux * wz;
+    *z = ux * wy - uy * wx;
+}
+
+/* 0 when every index lies in 0..n-1, 1 when some lie in -n..-1 (wrap them,
+ * as numpy's indexing does), -1 when one lies outside -n..n-1. */
+int pb_index_range(const int64_t *idx, int64_t count, int64_t n) {
+    int negative = 0;
+    for (int64_t i = 0; i < count; i++) {
+        int64_t k = idx[i];
+        if (k < -n || k >= n) return -1;
+        negative |= k < 0;
+    }
+    return negative;
+}
+
+int pb_normalize_rows(const double *v, int64_t n, double *out) {
+    for (int64_t i = 0; i < n; i++)
+        unit(v[3 * i], v[3 * i + 1], v[3 * i + 2], &out[3 * i], &out[3 * i + 1], &out[3 * i + 2]);
+    return 0;
+}
+
+int pb_face_normals_rows(const double *v, const int64_t *f, int64_t m, double *out) {
+    for (int64_t i = 0; i < m; i++) {
+        double x, y, z;
+        area_vector(v, f, i, &x, &y, &z);
+        unit(x, y, z, &out[3 * i], &out[3 * i + 1], &out[3 * i + 2]);
+    }
+    return 0;
+}
+
+/* Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
+ * vertex_values[faces[i, k]] (kv wide) and face_values[i] (kf wide). */
+#define SOUP_ROWS(NAME, T)                                                                      \
+    int NAME(const double *v, const int64_t *f, int64_t m, const double *vv, int64_t kv,       \
+             const double *fv, int64_t kf, T *positions, T *normals, T *values) {              \
+        int64_t width = kv + kf;                                                                \
+        for (int64_t i = 0; i < m; i++) {                                                       \
+            double x, y, z, nx, ny, nz;                                                         \
+            area_vector(v, f, i, &x, &y, &z);                                                   \
+            unit(x, y, z, &nx, &ny, &nz);                                                       \
+            for (int k = 0; k < 3; k++) {                                                       \
+                int64_t j = 3 * i + k, a = f[3 * i + k];                                        \
+                positions[3 * j] = (T)v[3 * a];                                                 \
+                positions[3 * j + 1] = (T)v[3 * a + 1];                                         \
+                positions[3 * j + 2] = (T)v[3 * a + 2];                                         \
+                normals[3 * j] = (T)nx;                                                         \
+                normals[3 * j + 1] = (T)ny;                                                     \
+                normals[3 * j + 2] = (T)nz;                                                     \
+                for (int64_t c = 0; c < kv; c++) values[width * j + c] = (T)vv[kv * a + c];     \
+                for (int64_t c = 0; c < kf; c++) values[width * j + kv + c] = (T)fv[kf * i + c]; \
+            }                                                                                   \
+        }                                                                                       \
+        return 0;                                                                               \
+    }
+
+SOUP_ROWS(pb_soup_rows_f64, double)
+SOUP_ROWS(pb_soup_rows_f32, float)
+
+/* sums[k, v] += the area vector of every face whose corner k is v, in face
+ * order from 0.0 (each of the three sums its own array, so one pass over the
+ * faces adds in the same order as three). sums is (3, n, 3). */
+int pb_vertex_normal_sums(const double *v, int64_t n, const int64_t *f, int64_t m, double *sums) {
+    for (int64_t i = 0; i < m; i++) {
+        double x, y, z;
+        area_vector(v, f, i, &x, &y, &z);
+        for (int k = 0; k < 3; k++) {
+            double *s = sums + 3 * (k * n + f[3 * i + k]);
+            s[0] += x;
+            s[1] += y;
+            s[2] += z;
+        }
+    }
+    return 0;
+}
+
+/* --------------------------------------------------------------- icosphere split */
+
+/* One subdivision step (geometry/icosphere.py::_split), in two calls: count
+ * the edges (start (n + 1,) is filled, the edge count returned), then, with
+ * the arrays of that size, split. */
+int64_t pb_split_count(const int64_t *f, int64_t n_faces, int64_t n_vertices, int64_t *start) {
+    memset(start, 0, sizeof(int64_t) * (size_t)(n_vertices + 1));
+    for (int64_t i = 0; i < n_faces; i++)
+        for (int k = 0; k < 3; k++) {
+            int64_t a = f[3 * i + k], b = f[3 * i + (k + 1) % 3];
+            if (a < b) start[a + 1] += 1;
+        }
+    for (int64_t a = 0; a < n_vertices; a++) start[a + 1] += start[a];
+    return start[n_vertices];
+}
+
+int pb_split(const double *v, int64_t n_vertices, const int64_t *f, int64_t n_faces,
+             const int64_t *start, int64_t *upper, double *vertices, int64_t *faces) {
+    int64_t *fill = malloc(sizeof(int64_t) * (size_t)(n_vertices ? n_vertices : 1));
+    if (fill == NULL) return -2;
+    memcpy(fill, start, sizeof(int64_t) * (size_t)n_vertices);
+    for (int64_t i = 0; i < n_faces; i++)
+        for (int k = 0; k < 3; k++) {
+            int64_t a = f[3 * i + k], b = f[3 * i + (k + 1) % 3];
+            if (a < b) upper[fill[a]++] = b;
+        }
+    free(fill);
+    /* each vertex's (at most six) upper neighbours in order: edges numbered (lo, hi) */
+    for (int64_t a = 0; a < n_vertices; a++)
+        for (int64_t e = start[a] + 1; e < start[a + 1]; e++) {
+            int64_t b = upper[e], j = e - 1;
+            while (j >= start[a] && upper[j] > b) {
+                upper[j + 1] = upper[j];
+                j -= 1;
+            }
+            upper[j + 1] = b;
+        }
+    memcpy(vertices, v, sizeof(double) * 3 * (size_t)n_vertices);
+    for (int64_t a = 0; a < n_vertices; a++)
+        for (int64_t e = start[a]; e < start[a + 1]; e++) {
+            int64_t b = upper[e];
+            double x = v[3 * a] + v[3 * b];
+            double y = v[3 * a + 1] + v[3 * b + 1];
+            double z = v[3 * a + 2] + v[3 * b + 2];
+            double length = sqrt(x * x + z * z + y * y);
+            double *out = vertices + 3 * (n_vertices + e);
+            out[0] = x / length;
+            out[1] = y / length;
+            out[2] = z / length;
+        }
+    for (int64_t i = 0; i < n_faces; i++) {
+        int64_t mids[3];
+        for (int k = 0; k < 3; k++) {
+            int64_t a = f[3 * i + k], b = f[3 * i + (k + 1) % 3];
+            int64_t lo = a < b ? a : b, hi = a < b ? b : a;
+            int64_t e = start[lo];
+            while (e < start[lo + 1] && upper[e] != hi) e += 1;
+            if (e == start[lo + 1]) return -4; /* only the high-to-low half of this edge */
+            mids[k] = n_vertices + e;
+        }
+        int64_t a = f[3 * i], b = f[3 * i + 1], c = f[3 * i + 2];
+        int64_t ab = mids[0], bc = mids[1], ca = mids[2];
+        int64_t *o = faces + 12 * i;
+        o[0] = a, o[1] = ab, o[2] = ca;
+        o[3] = b, o[4] = bc, o[5] = ab;
+        o[6] = c, o[7] = ca, o[8] = bc;
+        o[9] = ab, o[10] = bc, o[11] = ca;
+    }
+    return 0;
+}
+
+/* --------------------------------------------------------------- assets */
+
+#define WIDEN (1.0 + 1e-12) /* the squared pruning bound, widened against rounding */
+
+/* assets/_kernels.py::candidate_pairs in two calls: bounds and counts per
+ * point (the total returned), then the pairs by point then triangle. */
+int64_t pb_candidate_count(const double *points, int64_t n, const double *centroid, int64_t m,
+                           const double *reach, double slack, double *bound) {
+    int64_t total = 0;
+    for (int64_t i = 0; i < n; i++) {
+        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
+        double best = INFINITY;
+        for (int64_t t = 0; t < m; t++) {
+            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
+                   dz = pz - centroid[3 * t + 2];
+            double d2 = dx * dx + dy * dy + dz * dz;
+            if (d2 < best) best = d2;
+        }
+        bound[i] = sqrt(best) + slack;
+        for (int64_t t = 0; t < m; t++) {
+            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
+                   dz = pz - centroid[3 * t + 2];
+            double lim = bound[i] + reach[t];
+            if (dx * dx + dy * dy + dz * dz <= lim * lim * WIDEN) total += 1;
+        }
+    }
+    return total;
+}
+
+int pb_candidate_pairs(const double *points, int64_t n, const double *centroid, int64_t m,
+                       const double *reach, const double *bound, int64_t *pi, int64_t *ti) {
+    int64_t k = 0;
+    for (int64_t i = 0; i < n; i++) {
+        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
+        for (int64_t t = 0; t < m; t++) {
+            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
+                   dz = pz - centroid[3 * t + 2];
+            double lim = bound[i] + reach[t];
+            if (dx * dx + dy * dy + dz * dz <= lim * lim * WIDEN) {
+                pi[k] = i;
+                ti[k] = t;
+                k += 1;
+            }
+        }
+    }
+    return 0;
+}
+
+/* ok[i] = no point pts[grid[keys[i] + o]] (grid entries >= 0) lies within r of
+ * q[i]; squared distances summed x, z, y and compared with <. A cell outside
+ * the grid is an error (-1), as numba's bounds check raises. */
+int pb_free_darts(const int64_t *keys, int64_t m, const int32_t *grid, int64_t cells,
+                  const int64_t *offsets, int64_t k, const double *pts, int64_t n_pts,
+                  const double *q, double r2, uint8_t *ok) {
+    for (int64_t i = 0; i < m; i++) {
+        uint8_t good = 1;
+        for (int64_t o = 0; o < k; o++) {
+            int64_t c = keys[i] + offsets[o];
+            if (c < 0 || c >= cells) return -1;
+            int64_t j = grid[c];
+            if (j >= 0) {
+                if (j >= n_pts) return -1;
+                double dx = pts[3 * j] - q[3 * i];
+                double dy = pts[3 * j + 1] - q[3 * i + 1];
+                double dz = pts[3 * j + 2] - q[3 * i + 2];
+                if (dx * dx + dz * dz + dy * dy < r2) {
+                    good = 0;
+                    break;
+                }
+            }
+        }
+        ok[i] = good;
+    }
+    return 0;
+}

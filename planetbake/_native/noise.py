@@ -1,0 +1,62 @@
+"""The noise kernels of ``kernels.c``, with noise/_kernels.py's functions and arguments."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import lib, threads
+from ._arrays import address, check
+
+BLOCK = 256  # as kernels.c: points per block
+_MIN_BLOCKS_PER_THREAD = 4  # a thread for fewer blocks costs more than it saves
+
+
+def _threads(n: int) -> int:
+    blocks = (n + BLOCK - 1) // BLOCK
+    return max(1, min(threads(), blocks // _MIN_BLOCKS_PER_THREAD))
+
+
+def _common(pts: np.ndarray, p: np.ndarray, out: np.ndarray) -> tuple[int, int, int, int]:
+    n = pts.shape[0] if pts.ndim == 2 else -1
+    return (
+        address(pts, np.float64, "pts", (None, 3)),
+        n,
+        address(p, np.int32, "p", (512,)),
+        address(out, np.float64, "out", (n,), out=True),
+    )
+
+
+def _octaves(freqs: np.ndarray, amps: np.ndarray) -> tuple[int, int, int]:
+    k = freqs.shape[0]
+    return address(freqs, np.float64, "freqs", (k,)), address(amps, np.float64, "amps", (k,)), k
+
+
+def perlin(pts: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """out (n,) = improved noise at pts (n, 3) float64 with the doubled table p (512,) int32."""
+    a, n, t, o = _common(pts, p, out)
+    check(lib().pb_perlin(a, n, t, o, _threads(n)), "perlin")
+
+
+def fbm(pts, p, freqs, amps, norm, out) -> None:  # type: ignore[no-untyped-def]
+    """out = clip(sum_i amps[i] * noise(pts * freqs[i]) / norm, -1, 1)."""
+    a, n, t, o = _common(pts, p, out)
+    f, w, k = _octaves(freqs, amps)
+    check(lib().pb_fbm(a, n, t, f, w, k, float(norm), o, _threads(n)), "fbm")
+
+
+def hetero(pts, p, freqs, amps, shift, norm, out) -> None:  # type: ignore[no-untyped-def]
+    """Heterogeneous multifractal (see fractal.hetero), shift = offset - 1."""
+    a, n, t, o = _common(pts, p, out)
+    f, w, k = _octaves(freqs, amps)
+    if k < 1:
+        raise IndexError("hetero needs at least one octave")
+    check(lib().pb_hetero(a, n, t, f, w, k, float(shift), float(norm), o, _threads(n)), "hetero")
+
+
+def ridged(pts, p, freqs, amps, offset, gain, denom, out) -> None:  # type: ignore[no-untyped-def]
+    """Ridged multifractal (see fractal.ridged), denom = bound * sum(amps)."""
+    a, n, t, o = _common(pts, p, out)
+    f, w, k = _octaves(freqs, amps)
+    status = lib().pb_ridged(a, n, t, f, w, k, float(offset), float(gain), float(denom), o,
+                             _threads(n))
+    check(status, "ridged")

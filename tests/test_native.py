@@ -1,0 +1,284 @@
+"""The compiled C kernels (planetbake/_native) against the numba kernels they stand in for, bit for bit.
+
+numba stays the reference: each C kernel gets the same random inputs as its
+numba twin (awkward values included: NaN, infinities, -0.0, numbers beyond
+int64, block edges) and must give the same bytes. The library must be built
+(``python -m planetbake._native.build``, the Makefile's install step): these
+tests fail, never skip, without it.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planetbake import _native
+from planetbake._native import assets as c_assets
+from planetbake._native import geometry as c_geometry
+from planetbake._native import noise as c_noise
+from planetbake.assets import _kernels as nb_assets
+from planetbake.geometry import _kernels as nb_geometry
+from planetbake.geometry import icosphere as icosphere_module
+from planetbake.noise import _kernels as nb_noise
+from planetbake.noise.perlin import doubled
+from planetbake.rng import permutation
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_library_is_built_and_chosen() -> None:
+    assert _native.library() is not None, "run `python -m planetbake._native.build`"
+    assert _native.backend() == "native"
+
+
+def awkward_points(n: int, seed: int) -> np.ndarray:
+    """(n, 3) float64: mostly ordinary coordinates, some NaN, inf, -0.0, huge and lattice values."""
+    g = np.random.default_rng(seed)
+    pts = g.uniform(-300.0, 300.0, (n, 3))
+    specials = np.array([np.nan, np.inf, -np.inf, -0.0, 0.0, 1e19, -1e19, 9.3e18, 255.0, -256.0])
+    mask = g.random((n, 3)) < 0.02
+    pts[mask] = g.choice(specials, mask.sum())
+    lattice = g.random(n) < 0.02
+    pts[lattice] = np.round(pts[lattice])  # on the lattice: zero fractions
+    return pts
+
+
+@pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 1023, 5000, 70_001])
+def test_perlin_matches_numba(n: int) -> None:
+    pts = awkward_points(n, n)
+    p = doubled(permutation(n, "native"))
+    want, got = np.empty(n), np.empty(n)
+    nb_noise.perlin(pts, p, want)
+    c_noise.perlin(pts, p, got)
+    assert got.tobytes() == want.tobytes()
+
+
+FRACTAL_ARGS = [
+    # (octaves, frequency, lacunarity, persistence, offset, gain)
+    (1, 1.0, 2.0, 0.5, 1.0, 2.0),
+    (7, 1.5, 2.0, 0.5, 1.0, 2.0),
+    (5, 0.37, 2.3, 0.61, 0.8, 1.7),
+    (12, 3.0, 1.9, 0.45, 1.25, 3.0),
+]
+
+
+def _octaves(octaves, frequency, lacunarity, persistence):  # type: ignore[no-untyped-def]
+    freqs = frequency * lacunarity ** np.arange(octaves, dtype=np.float64)
+    amps = persistence ** np.arange(octaves, dtype=np.float64)
+    return np.ascontiguousarray(freqs), np.ascontiguousarray(amps), float(amps.sum())
+
+
+@pytest.mark.parametrize("args", FRACTAL_ARGS)
+@pytest.mark.parametrize("n", [1, 300, 20_000])
+def test_fractals_match_numba(args: tuple, n: int) -> None:
+    octaves, freq, lac, pers, offset, gain = args
+    pts = awkward_points(n, octaves * 7 + n) * 0.05
+    p = doubled(permutation(octaves, "fractal"))
+    freqs, amps, norm = _octaves(octaves, freq, lac, pers)
+    calls = {
+        "fbm": lambda k, out: k.fbm(pts, p, freqs, amps, norm, out),
+        "hetero": lambda k, out: k.hetero(pts, p, freqs, amps, offset - 1.0, norm, out),
+        "ridged": lambda k, out: k.ridged(pts, p, freqs, amps, offset, gain, 1.3 * norm, out),
+    }
+    for name, call in calls.items():
+        want, got = np.empty(n), np.empty(n)
+        call(nb_noise, want)
+        call(c_noise, got)
+        assert got.tobytes() == want.tobytes(), name
+
+
+def test_noise_threads_do_not_change_bits() -> None:
+    pts = awkward_points(100_003, 3)
+    p = doubled(permutation(3, "threads"))
+    freqs, amps, norm = _octaves(6, 1.0, 2.0, 0.5)
+    runs = []
+    try:
+        for threads in (1, 2, 3, 7):
+            _native.set_num_threads(threads)
+            out = np.empty(len(pts))
+            c_noise.ridged(pts, p, freqs, amps, 1.0, 2.0, norm, out)
+            runs.append(out.tobytes())
+    finally:
+        _native.set_num_threads(0)
+    assert all(r == runs[0] for r in runs)
+
+
+def mesh(level: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A jittered icosphere: (V, 3) float64 vertices, (F, 3) int64 faces."""
+    s = icosphere_module.icosphere_levels([level])[level]
+    g = np.random.default_rng(seed)
+    v = s.vertices * g.uniform(0.5, 1.5, (len(s.vertices), 1)) + g.normal(0, 1e-3, s.vertices.shape)
+    v[:3] = v[0]  # a degenerate face or two: zero area vectors stay zero
+    return np.ascontiguousarray(v), np.ascontiguousarray(s.faces)
+
+
+@pytest.mark.parametrize("level", [0, 2, 5])
+def test_mesh_kernels_match_numba(level: int) -> None:
+    v, f = mesh(level, level)
+    g = np.random.default_rng(level)
+    rows = g.normal(size=(len(v) + 5, 3)) * g.uniform(1e-6, 1e6, (len(v) + 5, 1))
+    rows[::4] = 0.0
+    rows[1::9] = -0.0
+    for fn, args, shape in [
+        ("normalize_rows", (rows,), rows.shape),
+        ("face_normals_rows", (v, f), f.shape),
+    ]:
+        want, got = np.empty(shape), np.empty(shape)
+        getattr(nb_geometry, fn)(*args, want)
+        getattr(c_geometry, fn)(*args, got)
+        assert got.tobytes() == want.tobytes(), fn
+    want, got = np.zeros((3, len(v), 3)), np.zeros((3, len(v), 3))
+    nb_geometry.vertex_normal_sums(v, f, want)
+    c_geometry.vertex_normal_sums(v, f, got)
+    assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+@pytest.mark.parametrize(("kv", "kf"), [(0, 0), (3, 0), (0, 3), (4, 2)])
+def test_soup_rows_match_numba(dtype: type, kv: int, kf: int) -> None:
+    v, f = mesh(4, kv * 10 + kf)
+    g = np.random.default_rng(kv + kf)
+    vv, fv = g.random((len(v), kv)) * 7.3, g.random((len(f), kf)) * 1e30
+    outs = []
+    for k in (nb_geometry, c_geometry):
+        m = len(f)
+        out = (np.empty((3 * m, 3), dtype), np.empty((3 * m, 3), dtype), np.empty((3 * m, kv + kf), dtype))
+        k.soup_rows(v, f, vv, fv, *out)
+        outs.append(b"".join(a.tobytes() for a in out))
+    assert outs[1] == outs[0]
+
+
+def test_negative_face_indices_wrap_as_numba_does() -> None:
+    v, f = mesh(2, 1)
+    wrapped = np.where(f % 5 == 0, f - len(v), f)  # the same corners, some counted from the end
+    want, got = np.empty(f.shape), np.empty(f.shape)
+    nb_geometry.face_normals_rows(v, wrapped, want)
+    c_geometry.face_normals_rows(v, wrapped, got)
+    assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("bad", [-10_000, 10_000])
+def test_out_of_range_faces_raise_index_error(bad: int) -> None:
+    v, f = mesh(2, 2)
+    f = f.copy()
+    f[7, 2] = bad
+    for call in (
+        lambda: c_geometry.face_normals_rows(v, f, np.empty(f.shape)),
+        lambda: c_geometry.vertex_normal_sums(v, f, np.zeros((3, len(v), 3))),
+        lambda: c_geometry.split(v, f),
+    ):
+        with pytest.raises(IndexError):
+            call()
+
+
+def test_wrong_dtypes_and_layouts_are_refused_not_misread() -> None:
+    v, f = mesh(1, 3)
+    with pytest.raises(TypeError, match="float64"):
+        c_geometry.face_normals_rows(v.astype(np.float32), f, np.empty(f.shape))
+    with pytest.raises(ValueError, match="contiguous"):
+        c_geometry.normalize_rows(np.repeat(v, 2, axis=1)[:, ::2], np.empty(v.shape))
+    with pytest.raises(ValueError, match="shape"):
+        c_geometry.normalize_rows(v, np.empty((len(v) - 1, 3)))
+    read_only = np.empty(len(v))
+    read_only.setflags(write=False)
+    with pytest.raises(ValueError, match="writeable"):
+        c_noise.perlin(v, doubled(permutation(0, "x")), read_only)
+
+
+@pytest.mark.parametrize("level", [0, 1, 4, 6])
+def test_split_matches_numba(level: int) -> None:
+    v, f = mesh(level, level + 11)
+    want = icosphere_module._split_kernel(v, f)
+    got = c_geometry.split(v, f)
+    assert got[0].tobytes() == want[0].tobytes()
+    assert got[1].tobytes() == want[1].tobytes()
+
+
+def test_split_refuses_an_open_mesh() -> None:
+    with pytest.raises(ValueError, match="closed"):
+        c_geometry.split(np.eye(3), np.array([[0, 1, 2]], np.int64))
+
+
+@pytest.mark.parametrize(("n", "m"), [(0, 5), (1, 1), (40, 200), (333, 17)])
+def test_candidate_pairs_match_numba(n: int, m: int) -> None:
+    g = np.random.default_rng(n * 31 + m)
+    points = g.normal(size=(n, 3))
+    centroid = g.normal(size=(m, 3))
+    reach = g.uniform(0.0, 0.5, m)
+    want = nb_assets.candidate_pairs(points, centroid, reach, 1e-9)
+    got = c_assets.candidate_pairs(points, centroid, reach, 1e-9)
+    assert got[0].tobytes() == want[0].tobytes()
+    assert got[1].tobytes() == want[1].tobytes()
+
+
+def test_free_darts_match_numba() -> None:
+    g = np.random.default_rng(5)
+    dim, r = 12, 0.3
+    grid = np.full(dim**3, -1, np.int32)
+    pts = g.uniform(-1, 1, (400, 3))
+    cells = g.choice(np.arange(2 * dim * dim, dim**3 - 2 * dim * dim), 400, replace=False)
+    grid[cells] = np.arange(400, dtype=np.int32)
+    offsets = np.array([(i * dim + j) * dim + k for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], np.int64)
+    q = g.uniform(-1, 1, (2000, 3))
+    keys = g.integers(2 * dim * dim, dim**3 - 2 * dim * dim, 2000).astype(np.int64)
+    want, got = np.empty(2000, bool), np.empty(2000, bool)
+    nb_assets.free_darts(keys, grid, offsets, pts, q, r * r, want)
+    c_assets.free_darts(keys, grid, offsets, pts, q, r * r, got)
+    assert got.tobytes() == want.tobytes()
+    assert 0 < got.sum() < len(got)  # both answers occur
+    with pytest.raises(IndexError):
+        c_assets.free_darts(keys + dim**3, grid, offsets, pts, q, r * r, got)
+
+
+def test_a_library_of_another_source_is_not_loaded(tmp_path: Path) -> None:
+    # A changed kernels.c has another digest: the library built from the old one
+    # is ignored (numba runs), and PLANETBAKE_KERNELS=native says what to do.
+    code = (
+        "import planetbake._native as n\n"
+        "n.SOURCE = n.Path(__import__('sys').argv[1])\n"
+        "print(n.library() is None, n.backend())\n"
+        "import os; os.environ['PLANETBAKE_KERNELS'] = 'native'\n"
+        "try:\n    n.backend()\nexcept n.NativeError as e:\n    print('refused:', e)\n"
+    )
+    changed = tmp_path / "kernels.c"
+    changed.write_bytes(_native.SOURCE.read_bytes() + b"\n/* changed */\n")
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(changed)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT), "PLANETBAKE_KERNELS": "auto"},
+    )
+    lines = out.stdout.splitlines()
+    assert lines[0] == "True numba"
+    assert lines[1].startswith("refused: PLANETBAKE_KERNELS=native but _kernels-")
+
+
+def test_numba_backend_gives_the_same_bake_bytes() -> None:
+    # The whole pipeline on each backend, a small bake with every layer: the same glb bytes.
+    code = (
+        "import hashlib, sys\n"
+        "from planetbake.pipeline import bake\n"
+        "from planetbake.preset import Preset\n"
+        "from planetbake.preset.loader import with_overrides\n"
+        "from planetbake.writers import write\n"
+        "scene = bake(with_overrides(Preset(), lod=5))\n"
+        "files = write('glb', scene, 'planet')\n"
+        "print(hashlib.sha256(b''.join(files[k] for k in sorted(files))).hexdigest())\n"
+    )
+    digests = []
+    for backend in ("native", "numba"):
+        out = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONPATH": str(ROOT), "PLANETBAKE_KERNELS": backend},
+        )
+        digests.append(out.stdout.strip())
+    assert digests[0] == digests[1]
