@@ -48,6 +48,19 @@ def awkward_points(n: int, seed: int) -> np.ndarray:
     return pts
 
 
+def same_bits(got: np.ndarray, want: np.ndarray) -> bool:
+    """The same bits wherever ``want`` is a number, and NaN exactly where it is NaN.
+
+    A NaN's sign and payload are not the arithmetic's (IEEE leaves which
+    operand's NaN propagates to the implementation, and vectorised code picks
+    differently); every other value, -0.0 included, must match bit for bit.
+    """
+    nan = np.isnan(want)
+    if not np.array_equal(np.isnan(got), nan):
+        return False
+    return got[~nan].tobytes() == want[~nan].tobytes()
+
+
 @pytest.mark.parametrize("n", [0, 1, 255, 256, 257, 1023, 5000, 70_001])
 def test_perlin_matches_numba(n: int) -> None:
     pts = awkward_points(n, n)
@@ -55,7 +68,8 @@ def test_perlin_matches_numba(n: int) -> None:
     want, got = np.empty(n), np.empty(n)
     nb_noise.perlin(pts, p, want)
     c_noise.perlin(pts, p, got)
-    assert got.tobytes() == want.tobytes()
+    assert same_bits(got, want)
+    assert n == 0 or np.isfinite(want).mean() > 0.9  # mostly ordinary values compared
 
 
 FRACTAL_ARGS = [
@@ -89,7 +103,7 @@ def test_fractals_match_numba(args: tuple, n: int) -> None:
         want, got = np.empty(n), np.empty(n)
         call(nb_noise, want)
         call(c_noise, got)
-        assert got.tobytes() == want.tobytes(), name
+        assert same_bits(got, want), name
 
 
 def test_noise_threads_do_not_change_bits() -> None:

@@ -29,7 +29,8 @@ SOURCE = HERE / "kernels.c"
 # target has FMA, aarch64 among them); no -ffast-math: no reassociation.
 # -fno-math-errno lets sqrt be one instruction (the result is the same).
 CFLAGS = (
-    "-O2",
+    "-O3",
+    "-march=native",  # built where it runs; the digest names the CPU (see digest)
     "-std=c11",
     "-fPIC",
     "-shared",
@@ -48,10 +49,33 @@ class NativeError(RuntimeError):
     """``PLANETBAKE_KERNELS=native`` without a library built from this source."""
 
 
+def cpu() -> str:
+    """The machine and its instruction-set extensions (Linux's cpuinfo flags).
+
+    Part of the digest because of ``-march=native``: a folder copied to
+    another CPU finds no library of its own and runs numba until it is built
+    there, instead of crashing on an instruction the CPU lacks.
+    """
+    import platform
+
+    flags = ""
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith(("flags", "Features")):
+                    flags = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{platform.machine()}:{flags}"
+
+
+@functools.cache
 def digest() -> str:
-    """16 hex digits naming the library built from this ``kernels.c`` with ``CFLAGS``."""
+    """16 hex digits naming the library built from this ``kernels.c`` with ``CFLAGS`` for this CPU."""
     h = hashlib.sha256(SOURCE.read_bytes())
     h.update("\0".join(CFLAGS + LIBS).encode())
+    h.update(cpu().encode())
     return h.hexdigest()[:16]
 
 

@@ -5,7 +5,9 @@
  * Bit-identical to the numba kernels, which stay as the reference the tests
  * compare against: the same IEEE basic operations in the same order. Built
  * with -O2 -ffp-contract=off and without -ffast-math (build.py), so nothing is
- * reassociated or fused into a multiply-add, on x86-64 and aarch64 alike.
+ * reassociated or fused into a multiply-add, on x86-64 and aarch64 alike;
+ * -march=native lets the compiler use this machine's vector instructions,
+ * which compute every element exactly as the scalar ones do.
  *
  * Arrays arrive C-contiguous with the dtypes the Python wrappers check; face
  * indices are checked against their range there too. Every function returns
@@ -45,17 +47,19 @@ static void gpack_init(void) {
     }
 }
 
-static inline int32_t cell(double f) {
-    /* floor(x) wrapped to 0..255; 0 for a NaN or beyond int64 */
-    if (-INT64_LIMIT <= f && f < INT64_LIMIT) return (int32_t)(((int64_t)f) & 255);
-    return 0;
+static inline __attribute__((always_inline)) int32_t cell(double f) {
+    /* floor(x) wrapped to 0..255; 0 for a NaN or beyond int64 (what numpy's
+     * cast gave on x86). A select, then the cast: no branch, and never a cast
+     * of a value outside int64 (undefined in C). */
+    double in_range = (-INT64_LIMIT <= f && f < INT64_LIMIT) ? f : 0.0;
+    return (int32_t)(((int64_t)in_range) & 255);
 }
 
-static inline double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
+static inline __attribute__((always_inline)) double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
 
-static inline double lerp(double t, double a, double b) { return a + t * (b - a); }
+static inline __attribute__((always_inline)) double lerp(double t, double a, double b) { return a + t * (b - a); }
 
-static inline double grad(int32_t h, double x, double y, double z, const int64_t *g) {
+static inline __attribute__((always_inline)) double grad(int32_t h, double x, double y, double z, const int64_t *g) {
     int s = h << 1;
     double gx = (double)(((g[0] >> s) & 3) - 1);
     double gy = (double)(((g[1] >> s) & 3) - 1);
@@ -63,7 +67,7 @@ static inline double grad(int32_t h, double x, double y, double z, const int64_t
     return gx * x + gy * y + gz * z;
 }
 
-static inline double clip(double x, double lo, double hi) {
+static inline __attribute__((always_inline)) double clip(double x, double lo, double hi) {
     /* as np.clip: a NaN and -0.0 pass through unchanged */
     if (x < lo) return lo;
     if (x > hi) return hi;
@@ -80,50 +84,52 @@ typedef struct {
 } scratch_t;
 
 /* values[j] = noise(pts[start + j] * freq) for j < count */
-static void noise_block(const double *pts, int64_t start, int64_t count, double freq,
-                        const int32_t *p, scratch_t *s, double *values) {
-    const int64_t *g = gpack;
+static inline __attribute__((always_inline)) void noise_block(const double *restrict pts, int64_t start, int64_t count,
+                               double freq, const int32_t *restrict p, scratch_t *restrict s,
+                               double *restrict values) {
+    const int64_t g[3] = {gpack[0], gpack[1], gpack[2]};
+    int32_t *restrict cx = s->cells[0], *restrict cy = s->cells[1], *restrict cz = s->cells[2];
+    double *restrict rx = s->frac[0], *restrict ry = s->frac[1], *restrict rz = s->frac[2];
+    int32_t(*restrict hs)[BLOCK] = s->hashes;
+    pts += 3 * start;
     for (int64_t j = 0; j < count; j++) {
-        double x = pts[3 * (start + j)] * freq;
-        double y = pts[3 * (start + j) + 1] * freq;
-        double z = pts[3 * (start + j) + 2] * freq;
+        double x = pts[3 * j] * freq;
+        double y = pts[3 * j + 1] * freq;
+        double z = pts[3 * j + 2] * freq;
         double fx = floor(x), fy = floor(y), fz = floor(z);
-        s->cells[0][j] = cell(fx);
-        s->cells[1][j] = cell(fy);
-        s->cells[2][j] = cell(fz);
-        s->frac[0][j] = x - fx;
-        s->frac[1][j] = y - fy;
-        s->frac[2][j] = z - fz;
+        cx[j] = cell(fx);
+        cy[j] = cell(fy);
+        cz[j] = cell(fz);
+        rx[j] = x - fx;
+        ry[j] = y - fy;
+        rz[j] = z - fz;
     }
     for (int64_t j = 0; j < count; j++) {
-        int32_t xi = s->cells[0][j], yi = s->cells[1][j], zi = s->cells[2][j];
+        int32_t xi = cx[j], yi = cy[j], zi = cz[j];
         int32_t a = p[xi] + yi;
         int32_t aa = p[a] + zi;
         int32_t ab = p[a + 1] + zi;
         int32_t b = p[xi + 1] + yi;
         int32_t ba = p[b] + zi;
         int32_t bb = p[b + 1] + zi;
-        s->hashes[0][j] = p[aa] & 15;
-        s->hashes[1][j] = p[ba] & 15;
-        s->hashes[2][j] = p[ab] & 15;
-        s->hashes[3][j] = p[bb] & 15;
-        s->hashes[4][j] = p[aa + 1] & 15;
-        s->hashes[5][j] = p[ba + 1] & 15;
-        s->hashes[6][j] = p[ab + 1] & 15;
-        s->hashes[7][j] = p[bb + 1] & 15;
+        hs[0][j] = p[aa] & 15;
+        hs[1][j] = p[ba] & 15;
+        hs[2][j] = p[ab] & 15;
+        hs[3][j] = p[bb] & 15;
+        hs[4][j] = p[aa + 1] & 15;
+        hs[5][j] = p[ba + 1] & 15;
+        hs[6][j] = p[ab + 1] & 15;
+        hs[7][j] = p[bb + 1] & 15;
     }
     for (int64_t j = 0; j < count; j++) {
-        double x = s->frac[0][j], y = s->frac[1][j], z = s->frac[2][j];
+        double x = rx[j], y = ry[j], z = rz[j];
         double u = fade(x), v = fade(y), w = fade(z);
         double x1 = x - 1.0, y1 = y - 1.0, z1 = z - 1.0;
-        values[j] = lerp(
-            w,
-            lerp(v, lerp(u, grad(s->hashes[0][j], x, y, z, g), grad(s->hashes[1][j], x1, y, z, g)),
-                 lerp(u, grad(s->hashes[2][j], x, y1, z, g), grad(s->hashes[3][j], x1, y1, z, g))),
-            lerp(v,
-                 lerp(u, grad(s->hashes[4][j], x, y, z1, g), grad(s->hashes[5][j], x1, y, z1, g)),
-                 lerp(u, grad(s->hashes[6][j], x, y1, z1, g),
-                      grad(s->hashes[7][j], x1, y1, z1, g))));
+        values[j] = lerp(w,
+                         lerp(v, lerp(u, grad(hs[0][j], x, y, z, g), grad(hs[1][j], x1, y, z, g)),
+                              lerp(u, grad(hs[2][j], x, y1, z, g), grad(hs[3][j], x1, y1, z, g))),
+                         lerp(v, lerp(u, grad(hs[4][j], x, y, z1, g), grad(hs[5][j], x1, y, z1, g)),
+                              lerp(u, grad(hs[6][j], x, y1, z1, g), grad(hs[7][j], x1, y1, z1, g))));
     }
 }
 
@@ -264,7 +270,7 @@ int pb_ridged(const double *pts, int64_t n, const int32_t *p, const double *freq
 
 /* x*x + z*z + y*y is the order numpy's einsum("ij,ij->i") sums three products
  * in on x86-64 (see geometry/_kernels.py). A zero row stays zero. */
-static inline void unit(double x, double y, double z, double *ux, double *uy, double *uz) {
+static inline __attribute__((always_inline)) void unit(double x, double y, double z, double *ux, double *uy, double *uz) {
     double length = sqrt(x * x + z * z + y * y);
     if (length == 0.0) length = 1.0;
     *ux = x / length;
@@ -273,7 +279,7 @@ static inline void unit(double x, double y, double z, double *ux, double *uy, do
 }
 
 /* np.cross(b - a, c - a) of face i: twice its area, along its normal */
-static inline void area_vector(const double *v, const int64_t *f, int64_t i, double *x, double *y,
+static inline __attribute__((always_inline)) void area_vector(const double *v, const int64_t *f, int64_t i, double *x, double *y,
                                double *z) {
     const double *a = v + 3 * f[3 * i], *b = v + 3 * f[3 * i + 1], *c = v + 3 * f[3 * i + 2];
     double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
