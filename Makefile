@@ -20,9 +20,18 @@ $(VENV)/.runtime: pyproject.toml requirements/runtime.lock
 	$(PIP) install --no-deps -e .
 	@touch $@
 
-# numba's kernel cache, filled once by small in-memory bakes (planetbake/_warm.py), so the
-# first bake after `make demo` or `make test` loads its kernels instead of compiling them
-# (about 20 s on 2 cores). Again whenever a kernel's source changes (numba keys on it).
+# The bake's kernels, compiled with the machine's C compiler into planetbake/_native/
+# (a library named after its source, flags and CPU; about 3 s). Without a compiler the
+# bakes run numba's kernels instead, so numba's cache is filled in its place.
+NATIVE_SOURCES := planetbake/_native/kernels.c planetbake/_native/__init__.py planetbake/_native/build.py
+
+$(VENV)/.native: $(VENV)/.runtime $(NATIVE_SOURCES)
+	$(PY) -m planetbake._native.build || $(PY) -m planetbake._warm
+	@touch $@
+
+# numba's kernel cache (the tests' reference kernels), filled once by small in-memory bakes
+# on the numba kernels (planetbake/_warm.py), so the tests load them instead of compiling
+# them (about 20 s on 2 cores). Again whenever a kernel's source changes (numba keys on it).
 KERNEL_SOURCES := $(wildcard planetbake/_jit.py planetbake/_warm.py planetbake/*/_kernels.py planetbake/geometry/icosphere.py)
 
 $(VENV)/.kernels: $(VENV)/.runtime $(KERNEL_SOURCES)
@@ -73,10 +82,10 @@ node_modules/.installed: package.json package-lock.json
 	npm ci --no-audit --no-fund --silent
 	@touch $@
 
-demo: $(VENV)/.kernels ## set up .venv and bake the embedded default preset into ./out
+demo: $(VENV)/.native ## set up .venv and bake the embedded default preset into ./out
 	$(VENV)/bin/planetbake build -o $(OUT)
 
-test: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.gl $(VENV)/.xvfb $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Xvfb, Chromium if missing), run lint and the whole suite
+test: $(VENV)/.dev $(VENV)/.native $(VENV)/.kernels $(VENV)/.gl $(VENV)/.xvfb $(VENV)/.chromium node_modules/.installed ## install test tools from the lock files (and EGL + Mesa, Xvfb, Chromium if missing), run lint and the whole suite
 	$(VENV)/bin/ruff check planetbake tests benchmarks examples tools
 	$(VENV)/bin/ruff format --check planetbake tests benchmarks examples tools
 	$(VENV)/bin/mypy planetbake
@@ -91,7 +100,7 @@ format: $(VENV)/.dev ## reformat the code with ruff
 	$(VENV)/bin/ruff format planetbake tests benchmarks examples tools
 	$(VENV)/bin/ruff check --fix planetbake tests benchmarks examples tools
 
-bench: $(VENV)/.dev $(VENV)/.kernels $(VENV)/.xvfb ## benchmarks beside the peer libraries; JSON into benchmarks/results/
+bench: $(VENV)/.dev $(VENV)/.native $(VENV)/.kernels $(VENV)/.xvfb ## benchmarks beside the peer libraries; JSON into benchmarks/results/
 	$(PY) benchmarks/run.py
 
 mutate: $(VENV)/.dev node_modules/.installed ## plant tools/mutations.toml's bugs one at a time; report caught/survived (slow, not in CI)
@@ -104,7 +113,7 @@ golden: $(VENV)/.dev $(VENV)/.gl ## re-render tests/golden/*.png and re-hash eve
 	$(PY) tools/golden.py
 	$(PY) tools/golden_hashes.py
 
-presets: $(VENV)/.kernels ## bake every built-in preset into ./out
+presets: $(VENV)/.native ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
 		$(VENV)/bin/planetbake build --preset $$p -o $(OUT) --quiet || exit 1; echo "baked $(OUT)/$$p"; done
 

@@ -1,9 +1,12 @@
 """Fill numba's kernel cache at install time: ``python -m planetbake._warm``.
 
-The Makefile's install step runs this once after ``pip install``, so the
-first bake after ``make demo`` or ``make test`` on a fresh machine loads
-every kernel from the cache (about 0.1 s each) instead of compiling it (about
-20 s in all on a 2-core machine).
+Bakes run the C kernels (planetbake/_native) when they are built; numba's
+kernels are their reference in the tests, and what a bake runs where no C
+compiler was found. The Makefile runs this once for ``make test`` and
+``make bench`` (and for ``make demo`` when the C build failed), so the first
+numba use on a fresh machine loads every kernel from the cache (about 0.1 s
+each) instead of compiling it (about 20 s in all on a 2-core machine). The
+bakes below run with ``PLANETBAKE_KERNELS=numba``, whatever is built.
 
 What it runs is small bakes, not a list of signatures: every built-in preset
 and the embedded default at a low level, and the default with smooth shading
@@ -15,6 +18,8 @@ read-only install) makes this a slow no-op, never an error.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import sys
 import time
 from collections.abc import Iterator
@@ -37,16 +42,33 @@ def warm_presets() -> Iterator[tuple[str, object]]:
     yield "default-smooth", Preset.model_validate(data)
 
 
+@contextlib.contextmanager
+def numba_kernels() -> Iterator[None]:
+    """``PLANETBAKE_KERNELS=numba`` inside, the variable as it was after."""
+    from ._native import ENV
+
+    before = os.environ.get(ENV)
+    os.environ[ENV] = "numba"
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[ENV]
+        else:
+            os.environ[ENV] = before
+
+
 def warm(verbose: bool = False) -> float:
-    """Bake every warm-up preset in memory (no files); returns the seconds taken."""
+    """Bake every warm-up preset in memory (no files) on the numba kernels; the seconds taken."""
     from .pipeline import bake
 
     t0 = time.perf_counter()
-    for name, preset in warm_presets():
-        t = time.perf_counter()
-        bake(preset)  # type: ignore[arg-type]
-        if verbose:
-            print(f"  kernels for {name:<16} {time.perf_counter() - t:6.2f} s", file=sys.stderr)
+    with numba_kernels():
+        for name, preset in warm_presets():
+            t = time.perf_counter()
+            bake(preset)  # type: ignore[arg-type]
+            if verbose:
+                print(f"  kernels for {name:<16} {time.perf_counter() - t:6.2f} s", file=sys.stderr)
     return time.perf_counter() - t0
 
 

@@ -117,6 +117,8 @@ COVERAGE = textwrap.dedent(
 
     _warm.warm()
     after_warm = signatures()
+    import os
+    os.environ["PLANETBAKE_KERNELS"] = "numba"  # the fallback's kernels, which the warm-up fills
     smooth = Preset().canonical()
     smooth["planet"] = {**smooth["planet"], "shading": "smooth", "lods": [6]}
     smooth["palette"] = {**smooth["palette"], "per_face": False}
@@ -142,3 +144,14 @@ def test_install_warm_up_compiles_every_kernel_a_bake_uses() -> None:
     # noise (perlin and three fractals), icosphere, shading, normals, assets
     assert sum(n > 0 for n in warm.values()) >= 9, warm
     assert bakes == warm  # no kernel, and no signature of one, that the warm-up missed
+
+
+def test_a_bake_with_the_native_kernels_never_imports_numba(tmp_path: Path) -> None:
+    # The C library (built by the install step) runs every kernel: numba's import
+    # and set-up (about 0.5 s of a fresh process) are never paid.
+    from planetbake import _native
+
+    assert _native.backend() == "native", "run `python -m planetbake._native.build`"
+    heavy = imported("build", "--lod", "5", "--format", "glb", "-o", str(tmp_path), "-q")
+    assert "numba" not in heavy and "llvmlite" not in heavy
+    assert "numpy" in heavy  # the probe sees what a bake imports

@@ -108,9 +108,10 @@ def make_mesh(
     return TriMesh(pos, nrm, col, idx, uv, welded=shared)
 
 
-# The compiled kernels (geometry/_kernels.py, numba, cached on disk) serve many
-# float64 rows, the bake's case; the numpy formulas below serve small arrays (no
-# numba start-up for them) and other dtypes and shapes, with the same bits.
+# The compiled kernels (planetbake/_native's C, or geometry/_kernels.py's numba
+# where the C library is not built) serve many float64 rows, the bake's case; the
+# numpy formulas below serve small arrays and other dtypes and shapes, with the
+# same bits.
 COMPILED_MIN_ROWS = 4096
 
 
@@ -253,7 +254,9 @@ def flat_mesh(
     normals = np.empty((3 * m, 3), dtype=np.float32)
     colors = np.empty((3 * m, width), dtype=np.float32)
     idx = np.ascontiguousarray(faces, dtype=np.int64)
-    from . import _kernels
+    from .._native import kernels
+
+    _kernels = kernels("geometry")  # compiled C, or numba's
 
     _kernels.soup_rows(np.ascontiguousarray(vertices), idx, *values, positions, normals, colors)
     return make_mesh(positions, normals, colors if width else None, welded=(vertices, idx))
