@@ -16,7 +16,7 @@ once before anything is timed; section 7 reports what that costs.
 2. Noise throughput, samples per second, on the same 1,000,000 random points
    (float64, ``numpy.random.default_rng(0)``, uniform in [-50, 50]^3), best of
    9, the candidates interleaved: ``planetbake.noise.perlin3`` on one thread
-   (``numba.set_num_threads(1)``) and on all cores, pyfastnoiselite's Perlin
+   (``planetbake._native.set_num_threads(1)``) and on all cores, pyfastnoiselite's Perlin
    (single-threaded C++; frequency 1, one octave, fed the points as a (3, n)
    float32 array, converted outside the timing) and the ``noise`` package's
    scalar ``pnoise3`` called in a Python loop over the first 100,000 points.
@@ -86,6 +86,7 @@ from noise import pnoise3
 from pyfastnoiselite.pyfastnoiselite import FastNoiseLite, FractalType, NoiseType
 
 import planetbake
+import planetbake._native
 from planetbake.geometry.icosphere import MAX_LEVEL, counts, icosphere_levels
 from planetbake.noise import FRACTALS, perlin3
 from planetbake.noise.fractal import FractalParams
@@ -165,10 +166,11 @@ def interleaved_best(
 
 
 def on_threads(n: int, fn: Callable[[], Any]) -> Callable[[], Any]:
-    """``fn`` run with numba limited to ``n`` threads."""
+    """``fn`` run with the kernels (the C ones and numba's) limited to ``n`` threads."""
 
     def run() -> Any:
         numba.set_num_threads(n)
+        planetbake._native.set_num_threads(n)
         return fn()
 
     return run
@@ -305,6 +307,7 @@ def bench_noise(points: np.ndarray, scalar_points: int = SCALAR_POINTS) -> dict:
         NOISE_REPEATS,
     )
     numba.set_num_threads(cores)
+    planetbake._native.set_num_threads(0)
     assert values["one"].tobytes() == values["all"].tobytes(), "thread count changed the noise"
 
     subset = points[:scalar_points].tolist()
@@ -322,6 +325,7 @@ def bench_noise(points: np.ndarray, scalar_points: int = SCALAR_POINTS) -> dict:
         {"one": on_threads(1, big), "all": on_threads(cores, big)}, LARGE_NOISE_REPEATS
     )
     numba.set_num_threads(cores)
+    planetbake._native.set_num_threads(0)
     del large
 
     one = _throughput(n, times["one"], values["one"])
@@ -367,6 +371,7 @@ def bench_fractals(points: np.ndarray, octaves: int = FRACTAL_OCTAVES) -> dict:
         )
     times, _ = interleaved_best(fns, FRACTAL_REPEATS)
     numba.set_num_threads(cores)
+    planetbake._native.set_num_threads(0)
     one = times.pop("perlin3")
     return {
         "octaves": octaves,
@@ -696,8 +701,15 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
         rows = median_probes(
             {
                 "naive": naive,
-                "like_for_like": planetbake_command("build", str(small), "-o", str(root), "-q"),
-                "default": planetbake_command("build", "--lod", str(level), "-o", str(root), "-q"),
+                # Each into its own folder, as the naive script overwrites its own file:
+                # in one folder (both presets are named "default") every run would
+                # first delete the other's bake (427 MiB for the default one).
+                "like_for_like": planetbake_command(
+                    "build", str(small), "-o", str(root / "like-for-like"), "-q"
+                ),
+                "default": planetbake_command(
+                    "build", "--lod", str(level), "-o", str(root / "default"), "-q"
+                ),
             },
             repeats,
         )
@@ -715,30 +727,38 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
     }
 
 
-def bench_first_run(level: int = E2E_LEVEL, without_warm_up: bool = True) -> dict:
+def bench_first_run(level: int = E2E_LEVEL, without_install: bool = True) -> dict:
     """The first bake after installation against a warm one, as fresh processes.
 
     A fresh machine is an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
-    folder). The install step (``python -m planetbake._warm``, which the
-    Makefile runs) fills it; then the default bake at ``--lod level`` runs
-    twice: the first run after installation, and a warm run. With
-    ``without_warm_up``, the same first bake on a second empty cache: what a
-    first bake cost before the install step filled the cache.
+    folder) and no compiled kernels. The install step (``python -m
+    planetbake._native.build``, which the Makefile runs; ``--force`` here, so it
+    compiles again into the same library) builds the C kernels, which need no
+    cache; then the default bake at ``--lod level`` runs twice: the first run
+    after installation, and a warm run. With ``without_install``, the first
+    bake of a machine where nothing was built: the numba kernels
+    (``PLANETBAKE_KERNELS=numba``) on a second empty cache, compiling.
     """
     out: dict = {"level": level, "load_average": load_average()}
     with tempfile.TemporaryDirectory(prefix="planetbake-install-") as tmp:
         root = Path(tmp)
         env = {**os.environ, "NUMBA_CACHE_DIR": str(root / "cache")}
         bake_cmd = planetbake_command("build", "--lod", str(level), "-o", str(root / "out"), "-q")
-        out["install_warm_up"] = probe([sys.executable, "-m", "planetbake._warm"], env)
+        out["install_step"] = probe(
+            [sys.executable, "-m", "planetbake._native.build", "--force"], env
+        )
         out["first"] = probe(bake_cmd, env)
         out["warm"] = probe(bake_cmd, env)
         out["first_over_warm"] = out["first"]["wall_seconds"] / out["warm"]["wall_seconds"]
-        if without_warm_up:
-            env = {**env, "NUMBA_CACHE_DIR": str(root / "cache-without-warm-up")}
-            out["first_without_warm_up"] = probe(bake_cmd, env)
-            out["without_warm_up_over_warm"] = (
-                out["first_without_warm_up"]["wall_seconds"] / out["warm"]["wall_seconds"]
+        if without_install:
+            env = {
+                **env,
+                "NUMBA_CACHE_DIR": str(root / "cache-without-install"),
+                "PLANETBAKE_KERNELS": "numba",
+            }
+            out["first_without_install"] = probe(bake_cmd, env)
+            out["without_install_over_warm"] = (
+                out["first_without_install"]["wall_seconds"] / out["warm"]["wall_seconds"]
             )
     return out
 
@@ -1065,10 +1085,10 @@ def fresh_rows(results: dict) -> tuple[list[str], list[list[str]]]:
         level = first["level"]
         rows.append(
             [
-                "install step: `python -m planetbake._warm` (empty numba cache)",
-                f"{first['install_warm_up']['wall_seconds']:.2f}",
-                f"{first['install_warm_up']['cpu_seconds']:.2f}",
-                _mib(first["install_warm_up"]["peak_bytes"]),
+                "install step: `python -m planetbake._native.build` (compiles the C kernels)",
+                f"{first['install_step']['wall_seconds']:.2f}",
+                f"{first['install_step']['cpu_seconds']:.2f}",
+                _mib(first["install_step"]["peak_bytes"]),
                 "",
                 "",
             ]
@@ -1093,15 +1113,15 @@ def fresh_rows(results: dict) -> tuple[list[str], list[list[str]]]:
                 "",
             ]
         )
-        if "first_without_warm_up" in first:
-            r = first["first_without_warm_up"]
+        if "first_without_install" in first:
+            r = first["first_without_install"]
             rows.append(
                 [
-                    f"first `build --lod {level}` without the install step (compiles)",
+                    f"first `build --lod {level}` with nothing built (numba compiles)",
                     f"{r['wall_seconds']:.2f}",
                     f"{r['cpu_seconds']:.2f}",
                     _mib(r["peak_bytes"]),
-                    f"{first['without_warm_up_over_warm']:.2f} x warm",
+                    f"{first['without_install_over_warm']:.2f} x warm",
                     "",
                 ]
             )
@@ -1327,7 +1347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         flush=True,
     )
     results["fresh"] = bench_fresh(args.e2e_level)
-    results["first_run"] = bench_first_run(args.e2e_level, without_warm_up=not args.quick)
+    results["first_run"] = bench_first_run(args.e2e_level, without_install=not args.quick)
     results["commands"] = bench_commands()
     print(text_table(*fresh_rows(results)), flush=True)
     print(load_line(results), end="\n\n", flush=True)

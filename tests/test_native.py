@@ -150,6 +150,14 @@ def test_mesh_kernels_match_numba(level: int) -> None:
     nb_geometry.vertex_normal_sums(v, f, want)
     c_geometry.vertex_normal_sums(v, f, got)
     assert got.tobytes() == want.tobytes()
+    fused_nb, fused_c = np.empty(v.shape), np.empty(v.shape)
+    nb_geometry.vertex_normals_rows(v, f, fused_nb)
+    c_geometry.vertex_normals_rows(v, f, fused_c)
+    assert fused_c.tobytes() == fused_nb.tobytes()
+    # and both are the two-step formula: the sums combined, then normalised
+    two_step = np.empty(v.shape)
+    nb_geometry.normalize_rows((want[0] + want[1]) + want[2], two_step)
+    assert fused_nb.tobytes() == two_step.tobytes()
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
@@ -161,7 +169,11 @@ def test_soup_rows_match_numba(dtype: type, kv: int, kf: int) -> None:
     outs = []
     for k in (nb_geometry, c_geometry):
         m = len(f)
-        out = (np.empty((3 * m, 3), dtype), np.empty((3 * m, 3), dtype), np.empty((3 * m, kv + kf), dtype))
+        out = (
+            np.empty((3 * m, 3), dtype),
+            np.empty((3 * m, 3), dtype),
+            np.empty((3 * m, kv + kf), dtype),
+        )
         k.soup_rows(v, f, vv, fv, *out)
         outs.append(b"".join(a.tobytes() for a in out))
     assert outs[1] == outs[0]
@@ -237,7 +249,10 @@ def test_free_darts_match_numba() -> None:
     pts = g.uniform(-1, 1, (400, 3))
     cells = g.choice(np.arange(2 * dim * dim, dim**3 - 2 * dim * dim), 400, replace=False)
     grid[cells] = np.arange(400, dtype=np.int32)
-    offsets = np.array([(i * dim + j) * dim + k for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)], np.int64)
+    offsets = np.array(
+        [(i * dim + j) * dim + k for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)],
+        np.int64,
+    )
     q = g.uniform(-1, 1, (2000, 3))
     keys = g.integers(2 * dim * dim, dim**3 - 2 * dim * dim, 2000).astype(np.int64)
     want, got = np.empty(2000, bool), np.empty(2000, bool)

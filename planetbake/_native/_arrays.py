@@ -8,8 +8,14 @@ import numpy as np
 from . import lib
 
 
-def address(a: np.ndarray, dtype: type, name: str, shape: tuple[int | None, ...] | None = None,
-            *, out: bool = False) -> int:
+def address(
+    a: np.ndarray,
+    dtype: type | np.dtype,
+    name: str,
+    shape: tuple[int | None, ...] | None = None,
+    *,
+    out: bool = False,
+) -> int:
     """The data address of C-contiguous ``a`` of ``dtype`` (and ``shape``; None = any length)."""
     if not isinstance(a, np.ndarray) or a.dtype != np.dtype(dtype):
         got = a.dtype if isinstance(a, np.ndarray) else type(a).__name__
@@ -19,7 +25,8 @@ def address(a: np.ndarray, dtype: type, name: str, shape: tuple[int | None, ...]
     if out and not a.flags.writeable:
         raise ValueError(f"{name} must be writeable")
     if shape is not None and (
-        a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape))
+        a.ndim != len(shape)
+        or any(s is not None and s != d for s, d in zip(shape, a.shape, strict=True))
     ):
         raise ValueError(f"{name} has shape {a.shape}, expected {shape}")
     return int(a.ctypes.data)

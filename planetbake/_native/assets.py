@@ -24,11 +24,22 @@ def candidate_pairs(
     k = lib().pb_candidate_count(p, n, c, m, r, float(slack), bound.ctypes.data)
     pi = np.empty(k, np.int64)
     ti = np.empty(k, np.int64)
-    check(lib().pb_candidate_pairs(p, n, c, m, r, bound.ctypes.data, pi.ctypes.data, ti.ctypes.data), "candidates")
+    check(
+        lib().pb_candidate_pairs(p, n, c, m, r, bound.ctypes.data, pi.ctypes.data, ti.ctypes.data),
+        "candidates",
+    )
     return pi, ti
 
 
-def free_darts(keys, grid, offsets, pts, q, r2, ok) -> None:  # type: ignore[no-untyped-def]
+def free_darts(
+    keys: np.ndarray,
+    grid: np.ndarray,
+    offsets: np.ndarray,
+    pts: np.ndarray,
+    q: np.ndarray,
+    r2: float,
+    ok: np.ndarray,
+) -> None:
     """ok[i] = no point pts[grid[keys[i] + o]] (grid entries >= 0) lies within r of q[i]."""
     m = q.shape[0]
     status = lib().pb_free_darts(

@@ -13,7 +13,10 @@ def normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
     """out[i] = v[i] / |v[i]| for (n, 3) rows."""
     n = v.shape[0]
     src = address(v, np.float64, "v", (n, 3))
-    check(lib().pb_normalize_rows(src, n, address(out, np.float64, "out", (n, 3), out=True)), "normalize")
+    check(
+        lib().pb_normalize_rows(src, n, address(out, np.float64, "out", (n, 3), out=True)),
+        "normalize",
+    )
 
 
 def face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
@@ -22,11 +25,21 @@ def face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) 
     f = indices(faces, vertices.shape[0])
     m = f.shape[0]
     address(f, np.int64, "faces", (m, 3))
-    status = lib().pb_face_normals_rows(v, f.ctypes.data, m, address(out, np.float64, "out", (m, 3), out=True))
+    status = lib().pb_face_normals_rows(
+        v, f.ctypes.data, m, address(out, np.float64, "out", (m, 3), out=True)
+    )
     check(status, "face normals")
 
 
-def soup_rows(vertices, faces, vertex_values, face_values, positions, normals, corner_values) -> None:  # type: ignore[no-untyped-def]
+def soup_rows(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    vertex_values: np.ndarray,
+    face_values: np.ndarray,
+    positions: np.ndarray,
+    normals: np.ndarray,
+    corner_values: np.ndarray,
+) -> None:
     """Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
     vertex_values[faces[i, k]] and face_values[i] side by side. The outputs are
     all float64 or all float32."""
@@ -67,6 +80,20 @@ def vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray
     check(lib().pb_vertex_normal_sums(v, n, f.ctypes.data, m, s), "vertex normals")
 
 
+def vertex_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
+    """out[v] = the unit of (sums[0, v] + sums[1, v]) + sums[2, v] (see vertex_normal_sums)."""
+    n = vertices.shape[0]
+    v = address(vertices, np.float64, "vertices", (n, 3))
+    f = indices(faces, n)
+    m = f.shape[0]
+    address(f, np.int64, "faces", (m, 3))
+    o = address(out, np.float64, "out", (n, 3), out=True)
+    sums = np.zeros((3, n, 3))
+    check(
+        lib().pb_vertex_normals_rows(v, n, f.ctypes.data, m, sums.ctypes.data, o), "vertex normals"
+    )
+
+
 def split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One subdivision step: (V + E, 3) float64 vertices, (4F, 3) int64 faces
     (geometry/icosphere.py::_split, which documents the numbering)."""
@@ -81,8 +108,14 @@ def split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vertices = np.empty((n_vertices + n_edges, 3), np.float64)
     faces = np.empty((4 * n_faces, 3), np.int64)
     status = lib().pb_split(
-        vp, n_vertices, fp, n_faces, start.ctypes.data, upper.ctypes.data,
-        vertices.ctypes.data, faces.ctypes.data,
+        vp,
+        n_vertices,
+        fp,
+        n_faces,
+        start.ctypes.data,
+        upper.ctypes.data,
+        vertices.ctypes.data,
+        faces.ctypes.data,
     )
     if status == -4:
         raise ValueError("subdivide needs a closed, consistently oriented mesh")

@@ -361,6 +361,23 @@ int pb_vertex_normal_sums(const double *v, int64_t n, const int64_t *f, int64_t 
     return 0;
 }
 
+/* out[v] = unit((sums[0, v] + sums[1, v]) + sums[2, v]) with the sums above: the
+ * formula of mesh.vertex_normals in one call, without its (n, 3) temporaries.
+ * sums (3, n, 3) zeros from the caller (numpy's large allocations get huge
+ * pages: a fraction of the page faults of a calloc here). */
+int pb_vertex_normals_rows(const double *v, int64_t n, const int64_t *f, int64_t m, double *sums,
+                           double *out) {
+    pb_vertex_normal_sums(v, n, f, m, sums);
+    const double *s0 = sums, *s1 = sums + 3 * n, *s2 = sums + 6 * n;
+    for (int64_t i = 0; i < n; i++) {
+        double x = (s0[3 * i] + s1[3 * i]) + s2[3 * i];
+        double y = (s0[3 * i + 1] + s1[3 * i + 1]) + s2[3 * i + 1];
+        double z = (s0[3 * i + 2] + s1[3 * i + 2]) + s2[3 * i + 2];
+        unit(x, y, z, &out[3 * i], &out[3 * i + 1], &out[3 * i + 2]);
+    }
+    return 0;
+}
+
 /* --------------------------------------------------------------- icosphere split */
 
 /* One subdivision step (geometry/icosphere.py::_split), in two calls: count

@@ -37,14 +37,29 @@ def perlin(pts: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     check(lib().pb_perlin(a, n, t, o, _threads(n)), "perlin")
 
 
-def fbm(pts, p, freqs, amps, norm, out) -> None:  # type: ignore[no-untyped-def]
+def fbm(
+    pts: np.ndarray,
+    p: np.ndarray,
+    freqs: np.ndarray,
+    amps: np.ndarray,
+    norm: float,
+    out: np.ndarray,
+) -> None:
     """out = clip(sum_i amps[i] * noise(pts * freqs[i]) / norm, -1, 1)."""
     a, n, t, o = _common(pts, p, out)
     f, w, k = _octaves(freqs, amps)
     check(lib().pb_fbm(a, n, t, f, w, k, float(norm), o, _threads(n)), "fbm")
 
 
-def hetero(pts, p, freqs, amps, shift, norm, out) -> None:  # type: ignore[no-untyped-def]
+def hetero(
+    pts: np.ndarray,
+    p: np.ndarray,
+    freqs: np.ndarray,
+    amps: np.ndarray,
+    shift: float,
+    norm: float,
+    out: np.ndarray,
+) -> None:
     """Heterogeneous multifractal (see fractal.hetero), shift = offset - 1."""
     a, n, t, o = _common(pts, p, out)
     f, w, k = _octaves(freqs, amps)
@@ -53,10 +68,20 @@ def hetero(pts, p, freqs, amps, shift, norm, out) -> None:  # type: ignore[no-un
     check(lib().pb_hetero(a, n, t, f, w, k, float(shift), float(norm), o, _threads(n)), "hetero")
 
 
-def ridged(pts, p, freqs, amps, offset, gain, denom, out) -> None:  # type: ignore[no-untyped-def]
+def ridged(
+    pts: np.ndarray,
+    p: np.ndarray,
+    freqs: np.ndarray,
+    amps: np.ndarray,
+    offset: float,
+    gain: float,
+    denom: float,
+    out: np.ndarray,
+) -> None:
     """Ridged multifractal (see fractal.ridged), denom = bound * sum(amps)."""
     a, n, t, o = _common(pts, p, out)
     f, w, k = _octaves(freqs, amps)
-    status = lib().pb_ridged(a, n, t, f, w, k, float(offset), float(gain), float(denom), o,
-                             _threads(n))
+    status = lib().pb_ridged(
+        a, n, t, f, w, k, float(offset), float(gain), float(denom), o, _threads(n)
+    )
     check(status, "ridged")

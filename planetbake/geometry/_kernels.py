@@ -90,3 +90,17 @@ def vertex_normal_sums(vertices, faces, sums):
             sums[k, v, 0] += x
             sums[k, v, 1] += y
             sums[k, v, 2] += z
+
+
+@jit(**_OPTIONS)
+def vertex_normals_rows(vertices, faces, out):
+    """out[v] = the unit of (sums[0, v] + sums[1, v]) + sums[2, v] with ``vertex_normal_sums``'
+    three sums: mesh.vertex_normals' formula in one call, without its (n, 3) temporaries."""
+    n = vertices.shape[0]
+    sums = np.zeros((3, n, 3))
+    vertex_normal_sums(vertices, faces, sums)
+    for i in range(n):
+        x = (sums[0, i, 0] + sums[1, i, 0]) + sums[2, i, 0]
+        y = (sums[0, i, 1] + sums[1, i, 1]) + sums[2, i, 1]
+        z = (sums[0, i, 2] + sums[1, i, 2]) + sums[2, i, 2]
+        out[i, 0], out[i, 1], out[i, 2] = _unit(x, y, z)

@@ -172,6 +172,16 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     products (b - a) x (c - a) (twice the area, along the normal) of its faces,
     corner 0 of every face first, then corners 1 and 2, as three bincounts would.
     """
+    if _compiled(vertices, len(faces)) and len(vertices) >= COMPILED_MIN_ROWS:
+        # The sums and normalize below in one kernel (normalize takes its kernel
+        # path from COMPILED_MIN_ROWS rows on: the same bits).
+        out = np.empty((len(vertices), 3), dtype=np.float64)
+        from .._native import kernels
+
+        kernels("geometry").vertex_normals_rows(
+            np.ascontiguousarray(vertices), np.ascontiguousarray(faces, dtype=np.int64), out
+        )
+        return out
     if _compiled(vertices, len(faces)):
         sums = np.zeros((3, len(vertices), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
