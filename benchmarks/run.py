@@ -891,8 +891,8 @@ def lod_rows(lods: list[dict]) -> tuple[list[str], list[list[str]]]:
 
 
 NOISE_LABELS = {
-    "planetbake_perlin3_one_thread": "planetbake perlin3 (numba, float64), 1 thread",
-    "planetbake_perlin3_all_threads": "planetbake perlin3 (numba, float64), all cores",
+    "planetbake_perlin3_one_thread": "planetbake perlin3 (compiled, float64), 1 thread",
+    "planetbake_perlin3_all_threads": "planetbake perlin3 (compiled, float64), all cores",
     "pyfastnoiselite_perlin": "pyfastnoiselite Perlin (C++, float32), 1 thread",
     "noise_pnoise3_loop": "noise pnoise3 (C, Python loop)",
 }
@@ -1283,6 +1283,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "noise_seed": NOISE_SEED,
             "preset_seed": Preset().seed,
             "threads": numba.config.NUMBA_NUM_THREADS,
+            "kernels": planetbake._native.backend(),  # "native" (C) or "numba"
             "timer": "time.perf_counter, best of 3 (1 from level 8); noise best of 9",
         },
     }

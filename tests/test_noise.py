@@ -621,19 +621,24 @@ def test_block_edges(perm, n):
 def test_independent_of_thread_count(perm):
     import numba
 
+    from planetbake import _native
+
     pts = np.random.default_rng(61).uniform(-100, 100, (300_001, 3))
     params = FractalParams(octaves=4)
     before = numba.get_num_threads()
     try:
         runs = []
-        for threads in sorted({1, 2, before}):
+        for threads in sorted({1, 2, 3, before}):
+            # Both kernel sets: the C ones (what a bake runs) and numba's.
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            _native.set_num_threads(threads)
             runs.append(
                 [perlin3(pts, perm).tobytes()]
                 + [fn(pts, perm, params).tobytes() for fn in FRACTALS.values()]
             )
     finally:
         numba.set_num_threads(before)
+        _native.set_num_threads(0)
     assert all(r == runs[0] for r in runs[1:])
 
 

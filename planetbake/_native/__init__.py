@@ -154,7 +154,11 @@ def lib() -> ctypes.CDLL:
 
 def threads() -> int:
     """Threads a parallel kernel may use: this process's CPUs, or ``set_num_threads``'s."""
-    return _threads[0] or len(os.sched_getaffinity(0))
+    if _threads[0]:
+        return _threads[0]
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 _threads = [0]  # 0: every CPU this process may run on
