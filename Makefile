@@ -117,5 +117,5 @@ presets: $(VENV)/.native ## bake every built-in preset into ./out
 	for p in $$($(VENV)/bin/planetbake presets --json | $(PY) -c 'import json,sys; print(" ".join(r["name"] for r in json.load(sys.stdin)[1:]))'); do \
 		$(VENV)/bin/planetbake build --preset $$p -o $(OUT) --quiet || exit 1; echo "baked $(OUT)/$$p"; done
 
-clean: ## remove the virtualenv, node_modules and ./out
-	rm -rf $(VENV) node_modules $(OUT) .pytest_cache .ruff_cache
+clean: ## remove the virtualenv, node_modules, ./out and the compiled kernels
+	rm -rf $(VENV) node_modules $(OUT) .pytest_cache .ruff_cache planetbake/_native/_kernels-*.so
