@@ -29,6 +29,8 @@ MiB = 1 << 20
 # (numpy, pydantic, usd-core, numba with LLVM and the loaded kernels) and 598
 # bytes per face of the finest LOD; the coarser LODs and the default ocean are
 # inside the per-face term. Both rounded up a little, so the guard errs on the safe side.
+# Measured with the numba kernels; the C kernels (planetbake/_native) leave numba and
+# LLVM unimported, about 100 MiB less, which the guard still counts (the safe side).
 BYTES_PER_FACE = 600
 BASE_BYTES = 300 * MiB
 # The ocean sphere: level 8 added 176 MiB, level 9 576 MiB to a `--lod 4` bake

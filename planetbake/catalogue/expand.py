@@ -98,12 +98,12 @@ class Job:
 
 @lru_cache(maxsize=1)
 def code_hash(root: str | None = None) -> str:
-    """sha256 hex of planetbake's source: every .py and built-in preset under ``root``
+    """sha256 hex of planetbake's source: every .py, .c and built-in preset under ``root``
     (default the installed package), by relative path, in sorted order."""
     base = Path(root) if root else Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
     files = sorted(
-        p for p in base.rglob("*") if p.suffix in (".py", ".yaml") and "__pycache__" not in p.parts
+        p for p in base.rglob("*") if p.suffix in (".py", ".c", ".yaml") and "__pycache__" not in p.parts
     )
     for p in files:
         rel = p.relative_to(base).as_posix().encode()
