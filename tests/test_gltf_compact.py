@@ -508,3 +508,18 @@ def test_instance_types_follow_the_instancing_extension(tmp_path):
     assert any(p.endswith("/attributes/TRANSLATION") and "expected float" in m for p, m in found)
     assert not any(p.endswith("/attributes/ROTATION") for p, m in found)
     assert any(p.endswith("/attributes/POSITION") for p, m in found)
+
+
+def test_weld_by_hash_matches_the_exact_weld():
+    """The hashed weld gives the exact weld's vertices and indices (rows drawn from a few
+    distinct ones, so most repeat), numbered by first use."""
+    rng = np.random.default_rng(5)
+    pool = rng.integers(-3, 3, (40, 4)).astype(np.int16)
+    rows = pool[rng.integers(0, 40, 5000)]
+    colours = (rng.integers(0, 2, (5000, 4)) * 4096).astype(np.uint16)
+    first, inverse = encode.weld_rows(rows, colours)
+    raw = np.concatenate([rows.view(np.uint8), colours.view(np.uint8)], axis=1)
+    exact = encode._weld_sorted(raw)
+    assert np.array_equal(first, exact[0]) and np.array_equal(inverse, exact[1])
+    assert np.array_equal(np.sort(first), first)  # first use order
+    assert np.array_equal(raw[first][inverse], raw)  # every row is its vertex

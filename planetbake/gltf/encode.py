@@ -52,10 +52,10 @@ def unorm16_colors(colors: np.ndarray, bits: int) -> np.ndarray:
     """(n, k) linear colours in [0, 1] as uint16 normalized values with ``bits``
     significant bits: the nearest multiple of 2^(16 - bits), at most 65535."""
     unit = 1 << (16 - bits)
-    top = (65536 // unit - 1) * unit
-    c = np.clip(np.asarray(colors, np.float64), 0.0, 1.0)
-    q = np.rint(c * (65535.0 / unit)).astype(np.int64) * unit
-    return np.minimum(q, top).astype(np.uint16)
+    levels = 65536 // unit - 1  # the largest multiple of unit that fits
+    c = np.clip(np.asarray(colors, np.float32), 0.0, 1.0)
+    q = np.minimum(np.rint(c * np.float32(65535.0 / unit)), levels).astype(np.uint16)
+    return q * np.uint16(unit)
 
 
 COLOR_BITS = srgb8_bits()
@@ -113,14 +113,46 @@ def weld_rows(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Identical vertices merged: ``columns`` are (n, ...) arrays of one vertex
     each (the encoded attributes); returns (first, inverse): the index of each
     distinct vertex's first occurrence, in order of first occurrence, (u,)
-    int64, and each vertex's new index, (n,) uint32."""
+    int64, and each vertex's new index, (n,) uint32.
+
+    Rows are grouped by a 64-bit hash of their bytes (sorting 20-byte rows as
+    such is ten times slower at a level-8 planet's 4 million corners); rows
+    that share a hash are compared byte for byte, and a collision falls back
+    to sorting the rows themselves."""
     n = columns[0].shape[0]
     raw = np.concatenate(
         [np.ascontiguousarray(c).reshape(n, -1).view(np.uint8) for c in columns], axis=1
     )
+    pad = (-raw.shape[1]) % 8
+    if pad:
+        raw = np.concatenate([raw, np.zeros((n, pad), np.uint8)], axis=1)
+    words = np.ascontiguousarray(raw).view(np.uint64)
+    h = np.zeros(n, np.uint64)
+    for j in range(words.shape[1]):  # a multiply-xorshift mix per 8-byte word
+        h = (h ^ words[:, j]) * np.uint64(0x9E3779B97F4A7C15)
+        h ^= h >> np.uint64(29)
+    order = np.argsort(h)
+    ranked = h[order]
+    new = np.ones(n, bool)
+    np.not_equal(ranked[1:], ranked[:-1], out=new[1:])
+    repeat = np.flatnonzero(~new)  # each row whose hash its predecessor shares
+    if repeat.size and not (words[order[repeat]] == words[order[repeat - 1]]).all():
+        return _weld_sorted(raw)
+    firsts = np.minimum.reduceat(order, np.flatnonzero(new)) if n else order
+    group = np.empty(n, np.int64)
+    group[order] = np.cumsum(new) - 1
+    # Number the vertices by first use: a first occurrence's rank among all of them.
+    first = np.zeros(n, bool)
+    first[firsts] = True
+    rank = np.cumsum(first) - 1
+    return np.flatnonzero(first), rank[firsts][group].astype(np.uint32)
+
+
+def _weld_sorted(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """weld_rows by sorting (n, w) byte rows themselves (slow, exact)."""
     keys = np.ascontiguousarray(raw).view(np.dtype((np.void, raw.shape[1]))).reshape(-1)
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")  # number vertices by first use
+    order = np.argsort(first, kind="stable")
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
     return first[order], rank[inverse.reshape(-1)].astype(np.uint32)
