@@ -103,7 +103,9 @@ def code_hash(root: str | None = None) -> str:
     base = Path(root) if root else Path(__file__).resolve().parent.parent
     h = hashlib.sha256()
     files = sorted(
-        p for p in base.rglob("*") if p.suffix in (".py", ".c", ".yaml") and "__pycache__" not in p.parts
+        p
+        for p in base.rglob("*")
+        if p.suffix in (".py", ".c", ".yaml") and "__pycache__" not in p.parts
     )
     for p in files:
         rel = p.relative_to(base).as_posix().encode()
