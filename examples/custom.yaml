@@ -113,3 +113,5 @@ output:                  # what files a bake writes, for which engine
   compress: none         # none or meshopt (EXT_meshopt_compression) [default: the target's]
   quantize: false        # KHR_mesh_quantization positions, normals, instances [default: the target's]
   asset_lods: [1.0, 0.5, 0.25]  # face ratio of each asset LOD (assets/<kind>_<variant>)
+  colliders: true        # collision proxies of the planet and every prototype (README: Colliders)
+  collider_faces: 20480  # the planet proxy's face budget: the finest icosphere level within it

@@ -28,7 +28,7 @@ import socket
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from . import __version__
@@ -36,7 +36,8 @@ from .errors import BakeError, PlanetbakeError, ResourceError
 from .guarded import UnsafeInputError, clip, parse_json, read_bytes
 from .interrupts import Interrupted, critical
 from .preset.model import Preset
-from .scene import Scene
+from .scene import Collider, Scene
+from .targets.colliders import naming
 from .writers import write
 
 MANIFEST = "manifest.json"
@@ -76,6 +77,10 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
     main = scene.subset(scene.nodes, scene.name, scene.instancers)  # not the standalone assets
     jobs: list[Job] = []
     target = scene.target
+    placement = naming(target.colliders).placement
+    # The main scene always carries the colliders (USD authors them as guides); the
+    # glTF writer puts them in the scene only where the target's naming says so.
+    main = replace(main, colliders=scene.colliders)
     for fmt in target.formats:
         jobs.append((fmt, main, "planet"))
         if target.lod_files and fmt in PER_LOD_FORMATS:
@@ -88,7 +93,28 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
             # scatter themselves (USD already has a layer per asset in assets/).
             for proto in scene.prototypes():
                 jobs.append((fmt, scene.subset((proto,), proto.name), f"assets/{proto.name}"))
+            if placement == "files":
+                # Files of their own, so that no viewer ignoring the naming draws them.
+                for collider in scene.colliders:
+                    jobs.append((fmt, collider_scene(scene, collider), collider_stem(collider)))
     return jobs
+
+
+def collider_stem(collider: Collider) -> str:
+    """The file stem of ``collider``'s own file (targets whose colliders go in files)."""
+    return f"colliders/{collider.owner}"
+
+
+def collider_scene(scene: Scene, collider: Collider) -> Scene:
+    """A scene of ``collider`` alone (no drawn node, no material), for its own file."""
+    return Scene(
+        f"{collider.owner}_collider",
+        (),
+        {},
+        scene.metadata,
+        target=scene.target,
+        colliders=(collider,),
+    )
 
 
 def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
@@ -153,7 +179,9 @@ def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
 
 def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
     """The manifest: files with size and sha256 (``files``: path -> (bytes, sha256
-    hex), listed sorted), counts per LOD and mesh, instancers, seed.
+    hex), listed sorted), counts per LOD and mesh, instancers, seed, and every
+    collider (owner, pieces, faces, convex, tolerance in planet radii, the piece
+    names the target gives them and, for targets that put them in files, the files).
 
     A pure function of the scene and the bytes: two bakes of one preset and seed
     give the same manifest bytes (stage timings go to ``--json`` and stderr)."""
@@ -170,6 +198,22 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
         {"name": i.name, "instances": i.count, "prototypes": [p.name for p in i.prototypes]}
         for i in scene.instancers
     ]
+    scheme = naming(scene.target.colliders)
+    gltf = [fmt for fmt in scene.target.formats if fmt in PER_LOD_FORMATS]
+    colliders = [
+        {
+            "owner": c.owner,
+            "pieces": len(c.pieces),
+            "faces": sum(p.face_count for p in c.pieces),
+            "convex": c.convex,
+            "tolerance": c.tolerance,
+            "names": scheme.names(c.owner, len(c.pieces), c.convex),
+            "files": [f"{collider_stem(c)}.{fmt}" for fmt in gltf]
+            if scheme.placement == "files"
+            else [],
+        }
+        for c in scene.colliders
+    ]
     return {
         "generator": f"planetbake {__version__}",
         "preset": scene.name,
@@ -182,6 +226,7 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
         ],
         "lods": lods,
         "meshes": meshes,
+        "colliders": colliders,
     }
 
 

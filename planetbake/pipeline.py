@@ -21,7 +21,7 @@ from .geometry.uv import with_uvs
 from .materials import Material, Texture, resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
-from .scene import Instancer, MeshNode, Role, Scene
+from .scene import Collider, Instancer, MeshNode, Role, Scene
 from .terrain.height import altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
 from .texturing.albedo import bake_albedo
@@ -40,6 +40,7 @@ class BakeState:
     materials: dict[str, Material] = field(default_factory=dict)
     instancers: list[Instancer] = field(default_factory=list)
     standalone: list[MeshNode] = field(default_factory=list)
+    colliders: list[Collider] = field(default_factory=list)
     scene: Scene | None = None
 
 
@@ -131,6 +132,53 @@ def _stage_decorate(preset: Preset, st: BakeState) -> None:
     ground = needs_surface(preset)
     surface = st.planet_lods[0].triangles() if ground else np.zeros((0, 3, 3), np.float32)
     st.instancers = list(decorate(preset, surface, top, level))
+
+
+def collider_level(faces: int, lod0: int) -> int:
+    """The finest icosphere level with at most ``faces`` faces (20 * 4**n), at most
+    ``lod0`` (a proxy is never finer than the render mesh)."""
+    level = 0
+    while level < lod0 and 20 * 4 ** (level + 1) <= faces:
+        level += 1
+    return level
+
+
+# Convex pieces (targets whose engine reads only those): one per face of the
+# icosphere this many levels above the proxy's, 16 proxy faces each.
+PIECE_LEVELS = 2
+
+
+def _stage_colliders(preset: Preset, st: BakeState) -> None:
+    # The planet's proxy and one convex hull per prototype, in the planet's radii
+    # (Collider.tolerance); how they are named and placed is the writers' (target).
+    from .geometry import collider as geo
+    from .targets.colliders import naming
+
+    st.colliders = []
+    if not preset.output.colliders:
+        return
+    assert st.altitude is not None  # the terrain stage ran
+    lod0 = preset.planet.lods[0]
+    sphere = st.spheres[lod0]
+    level = collider_level(preset.output.collider_faces, lod0)
+    radius = preset.planet.radius
+    if naming(preset.target.colliders).convex_only:
+        patch = max(0, level - PIECE_LEVELS)
+        pieces, gap = geo.planet_pieces(
+            sphere.vertices, sphere.faces, st.altitude, lod0, level, patch
+        )
+        st.colliders.append(Collider("planet", tuple(pieces), True, gap / radius))
+    else:
+        mesh, gap = geo.planet_trimesh(sphere.vertices, sphere.faces, st.altitude, lod0, level)
+        st.colliders.append(Collider("planet", (mesh,), False, gap / radius))
+    seen: set[str] = set()
+    for inst in st.instancers:
+        for proto in inst.prototypes:
+            if proto.name in seen:
+                continue
+            seen.add(proto.name)
+            hull, gap = geo.hull_mesh(proto.mesh)
+            st.colliders.append(Collider(proto.name, (hull,), True, gap / radius))
 
 
 def _stage_materials(preset: Preset, st: BakeState) -> None:
@@ -225,6 +273,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         tuple(st.standalone),
         tuple(st.instancers),
         target,
+        tuple(st.colliders),
     )
 
 
@@ -234,6 +283,7 @@ STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
     ("shade", _stage_shade),
     ("ocean", _stage_ocean),
     ("decorate", _stage_decorate),
+    ("colliders", _stage_colliders),
     ("materials", _stage_materials),
     ("texcoords", _stage_texcoords),
     ("albedo", _stage_albedo),

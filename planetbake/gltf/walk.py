@@ -193,9 +193,10 @@ def instances(gf: GltfFile, node_index: int) -> Instances | None:
     )
 
 
-def draws(gf: GltfFile, lod: int | None = 0) -> list[Draw]:
+def draws(gf: GltfFile, lod: int | None = 0, *, colliders: bool = False) -> list[Draw]:
     """Every triangle primitive of the default scene at level ``lod`` (None: every
-    node at any level, once), in walk order.
+    node at any level, once), in walk order; nodes of role collider (never drawn)
+    only with ``colliders``.
 
     Raises GltfError, naming the element, for a file with problems
     (``reader.problems``) or a primitive that cannot be read.
@@ -205,7 +206,7 @@ def draws(gf: GltfFile, lod: int | None = 0) -> list[Draw]:
     doc = gf.doc
     for place in placements(doc, lod):
         node = doc["nodes"][place.node]
-        if "mesh" not in node:
+        if "mesh" not in node or (place.role == Role.COLLIDER and not colliders):
             continue
         mesh_index = node["mesh"]
         inst = instances(gf, place.node)

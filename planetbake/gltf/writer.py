@@ -19,6 +19,7 @@ from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, emissive_split, roughness, specular_color_factor
 from ..scene import Role, Scene
+from . import colliders
 from .constants import (
     ARRAY_BUFFER,
     ELEMENT_ARRAY_BUFFER,
@@ -250,6 +251,7 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
                 nodes.extend(_plain_instances(proto.name, mesh_id, inst, sel))
                 parent["children"].extend(range(first, len(nodes)))
 
+    colliders.write(scene, buf, nodes, meshes, roots)  # never drawn (role collider)
     doc: dict = {
         "asset": {
             "version": "2.0",

@@ -319,6 +319,19 @@ class Output(_Frozen):
         max_length=6,
         description="Face ratio of each asset LOD (assets/<kind>_<variant> files)",
     )
+    colliders: Bool = Field(
+        True,
+        description="Collision proxies of the planet and of every asset prototype, named "
+        "and placed as the target says (colliders/<owner>.glb, Godot's -colonly nodes, "
+        "Unreal's UCX_ pieces)",
+    )
+    collider_faces: Int = Field(
+        20480,
+        ge=20,
+        le=20 * 4**10,
+        description="Face budget of the planet's collision proxy: the finest icosphere "
+        "level within it (20 * 4^n faces), at most the planet's LOD0",
+    )
 
     def resolved(self) -> Target:
         """The target's record with this section's settings applied; raises ValueError

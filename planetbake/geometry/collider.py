@@ -1,0 +1,214 @@
+"""Collision proxies: pure array functions from render geometry to closed meshes.
+
+Three kinds, each closed (every edge shared by two faces, wound opposite ways),
+wound counter-clockwise seen from outside, with the largest distance to the
+render surface measured here and returned beside it:
+
+- ``planet_trimesh``: the planet at a coarser icosphere level of the same
+  displacement (every vertex of a coarser level is a vertex of LOD0, so the
+  proxy's corners lie on the render surface), one concave mesh;
+- ``planet_pieces``: the same proxy cut into patches (the faces of a coarser
+  icosphere level) and each patch's convex hull with the planet's centre, so
+  that their union is star-shaped and covers the proxy (engines that take
+  convex pieces only: Unreal's ``UCX_``);
+- ``convex_hull``: one convex hull of a mesh's vertices (asset prototypes).
+
+The distances: both planet proxies and the render LOD0 are star-shaped about
+the centre, so the gap along each ray from the centre bounds the two-sided
+(Hausdorff) distance between the surfaces; it is sampled at every LOD0 vertex
+and face centre. A hull's distance is measured both ways: every render vertex
+and face centre to the hull's boundary, and every hull vertex, edge middle and
+face centre to the render triangles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .mesh import TriMesh, make_mesh, vertex_normals
+
+# A point within this fraction of the points' extent counts as on the hull.
+HULL_EPS = 1e-7
+# A piece's face whose plane passes this close to the centre (a fraction of the
+# planet's reach) is a side of its cone; the surface faces pass far from it.
+SIDE = 1e-3
+# Hull faces the kernel may create per input point before it is retried larger.
+_CAPACITY = 16
+
+
+def parent_faces(count: int, fine: int, coarse: int) -> np.ndarray:
+    """(count,) int64: the level-``coarse`` face holding each of the first ``count``
+    faces of level ``fine`` (subdivision numbers face i's children 4i .. 4i + 3)."""
+    if coarse > fine:
+        raise ValueError(f"level {coarse} is not coarser than level {fine}")
+    return np.arange(count, dtype=np.int64) >> (2 * (fine - coarse))
+
+
+def indexed(points: np.ndarray, faces: np.ndarray) -> TriMesh:
+    """An indexed TriMesh of ``faces`` (k, 3) over ``points`` (n, 3), unused points
+    dropped (their order kept), float32 positions, area-weighted vertex normals."""
+    used, inverse = np.unique(faces.reshape(-1), return_inverse=True)
+    pts = np.asarray(points, np.float64)[used]
+    tri = inverse.reshape(-1, 3)
+    return make_mesh(pts, vertex_normals(pts, tri), None, tri)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Faces (k, 3) int64 into ``points`` (n, 3) of their convex hull, counter-clockwise
+    from outside. Raises ValueError for points that span no volume."""
+    p = np.ascontiguousarray(points, dtype=np.float64)
+    if len(p) < 4 or not np.isfinite(p).all():
+        raise ValueError(f"a convex hull needs 4 or more finite points, got {len(p)}")
+    from . import _hull
+
+    eps = HULL_EPS * max(float(np.ptp(p, axis=0).max()), 1e-30)
+    capacity = _CAPACITY * len(p) + 64
+    for _ in range(4):
+        faces = _hull.hull_faces(p, eps, capacity)
+        if len(faces):
+            return faces
+        capacity *= 4
+    raise ValueError(f"the {len(p)} points span no volume (flat or collinear)")
+
+
+def _radial_gap(samples: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """(n,) |r_render - r_proxy| along the rays through ``samples`` (n, 3), where the
+    proxy's radius along each ray is where it leaves the planes (n, k, 3) with
+    offsets (n, k) facing it (inf offsets pad)."""
+    r = np.sqrt(np.einsum("ij,ij->i", samples, samples))
+    d = samples / r[:, None]
+    facing = np.einsum("ikj,ij->ik", normals, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where((facing > 0) & (offsets > 0), offsets / facing, np.inf)
+    return np.abs(t.min(axis=1) - r)
+
+
+def _lod0_samples(
+    unit: np.ndarray, faces: np.ndarray, altitude: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points on the render LOD0 (its float32 vertices, then its face centres) and the
+    LOD0 face each lies on: ((V + F, 3) float64, (V + F,) int64)."""
+    corners = (unit * altitude[:, None]).astype(np.float32).astype(np.float64)
+    owner = np.empty(len(corners), np.int64)
+    owner[faces.reshape(-1)] = np.repeat(np.arange(len(faces), dtype=np.int64), 3)
+    centres = corners[faces].mean(axis=1)
+    return np.concatenate([corners, centres]), np.concatenate(
+        [owner, np.arange(len(faces), dtype=np.int64)]
+    )
+
+
+def planet_trimesh(
+    unit: np.ndarray, faces: np.ndarray, altitude: np.ndarray, fine: int, level: int
+) -> tuple[TriMesh, float]:
+    """The planet at icosphere ``level`` over the LOD0 at level ``fine``, and its
+    largest radial gap to LOD0 (scene units).
+
+    unit: (V, 3) float64 unit vertices of level ``fine`` (a coarser level's are
+    their prefix); faces: (F, 3) int64 of level ``fine``; altitude: (V,) float64
+    distance of each vertex from the centre. Every proxy vertex is a LOD0 vertex.
+    """
+    parent = parent_faces(len(faces), fine, level)
+    coarse = _coarse_faces(faces, fine, level)
+    corners = unit * altitude[:, None]
+    mesh = indexed(corners, coarse)
+    a = mesh.positions[mesh.indices].astype(np.float64)
+    n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    h = np.einsum("ij,ij->i", n, a[:, 0])
+    samples, on = _lod0_samples(unit, faces, altitude)
+    c = parent[on]
+    gap = _radial_gap(samples, n[c][:, None, :], h[c][:, None])
+    return mesh, float(gap.max())
+
+
+def _coarse_faces(faces: np.ndarray, fine: int, level: int) -> np.ndarray:
+    """Faces (F / 4**(fine - level), 3) of icosphere ``level`` from those of ``fine``:
+    face (a, b, c) split into (a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca), so
+    its corners are the first corners of its children 0, 1 and 2."""
+    out = np.asarray(faces, np.int64)
+    for _ in range(fine - level):
+        out = out.reshape(-1, 4, 3)[:, :3, 0]
+    return np.ascontiguousarray(out)
+
+
+def planet_pieces(
+    unit: np.ndarray,
+    faces: np.ndarray,
+    altitude: np.ndarray,
+    fine: int,
+    level: int,
+    patch: int,
+) -> tuple[list[TriMesh], float]:
+    """Convex pieces covering the planet: for each face of icosphere ``patch``, the
+    convex hull of the level-``level`` proxy vertices on it (its edges included) and
+    the centre; and the largest radial gap between their union and LOD0.
+
+    Arguments as ``planet_trimesh``; patch <= level <= fine. Each piece lies in the
+    cone of its patch, so along a ray only its own patch's piece counts.
+    """
+    if not patch <= level <= fine:
+        raise ValueError(f"need patch {patch} <= level {level} <= LOD0 level {fine}")
+    coarse = _coarse_faces(faces, fine, level)
+    owner = parent_faces(len(coarse), level, patch)
+    # (patch, vertex) once each, sorted by patch: the points of every piece.
+    pairs = np.unique(np.stack([np.repeat(owner, 3), coarse.reshape(-1)], axis=1), axis=0)
+    starts = np.searchsorted(pairs[:, 0], np.arange(20 * 4**patch + 1))
+    # The float32 corners the pieces store: a hull of them stays convex once written.
+    corners = (unit * altitude[:, None]).astype(np.float32).astype(np.float64)
+    reach = float(np.sqrt(np.einsum("ij,ij->i", corners, corners)).max())
+    pieces: list[TriMesh] = []
+    planes_n: list[np.ndarray] = []
+    planes_h: list[np.ndarray] = []
+    for k in range(len(starts) - 1):  # one hull per piece (20 * 4**patch of them)
+        idx = pairs[starts[k] : starts[k + 1], 1]
+        pts = np.concatenate([np.zeros((1, 3)), corners[idx]])
+        hull = convex_hull(pts)
+        mesh = indexed(pts, hull)
+        pieces.append(mesh)
+        a = mesh.positions[mesh.indices].astype(np.float64)
+        n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        planes_n.append(n)
+        # Faces on the cone's sides (planes through the centre, within float32
+        # rounding) are never where a ray from the centre leaves the piece.
+        h = np.einsum("ij,ij->i", n, a[:, 0])
+        planes_h.append(np.where(h < SIDE * reach, -1.0, h))
+    width = max(len(n) for n in planes_n)
+    normals = np.zeros((len(pieces), width, 3))
+    offsets = np.full((len(pieces), width), np.inf)
+    for k, (n, h) in enumerate(zip(planes_n, planes_h, strict=True)):
+        normals[k, : len(n)] = n
+        offsets[k, : len(h)] = h
+    samples, on = _lod0_samples(unit, faces, altitude)
+    piece = parent_faces(len(faces), fine, patch)[on]
+    gap = np.zeros(len(samples))
+    step = 1 << 16
+    for s in range(0, len(samples), step):  # bounded memory: (step, width) at a time
+        sl = slice(s, s + step)
+        gap[sl] = _radial_gap(samples[sl], normals[piece[sl]], offsets[piece[sl]])
+    return pieces, float(gap.max())
+
+
+def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
+    """The convex hull of ``mesh``'s vertices as an indexed mesh, and the two-sided
+    distance between it and ``mesh``'s surface (mesh units).
+
+    Render to hull: each render vertex and face centre lies inside the hull, its
+    distance to the boundary the nearest face plane's. Hull to render: each hull
+    vertex, edge middle and face centre to the nearest render triangle.
+    """
+    tri = mesh.triangles().astype(np.float64)
+    points = np.unique(tri.reshape(-1, 3), axis=0)
+    hull = indexed(points, convex_hull(points))
+    a = hull.positions[hull.indices].astype(np.float64)
+    n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    h = np.einsum("ij,ij->i", n, a[:, 0])
+    render = np.concatenate([points, tri.mean(axis=1)])
+    inward = (h[None, :] - render @ n.T).min(axis=1)
+    middles = ((a + np.roll(a, -1, axis=1)) / 2).reshape(-1, 3)
+    hull_samples = np.concatenate([hull.positions.astype(np.float64), a.mean(axis=1), middles])
+    from . import _hull
+
+    outward = _hull.nearest_distances(np.ascontiguousarray(hull_samples), np.ascontiguousarray(tri))
+    return hull, float(max(np.abs(inward).max(), outward.max()))

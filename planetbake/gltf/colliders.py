@@ -1,0 +1,122 @@
+"""Collider nodes in a glTF document: ``scene.colliders`` named and placed as the
+target's collider naming says (``targets.colliders``).
+
+Every piece is one mesh (POSITION and indices only: it is never drawn, so it has
+no normals and no material) and every node using it carries ``extras.role`` =
+"collider", which ``walk.draws`` (check, preview) leaves out. Placement:
+
+- "files": one root node per piece, in a document that holds nothing else (a
+  collider file, ``output.collider_scene``); a scene with drawn nodes gets none;
+- "root": one root node per piece (Unreal's ``UCX_`` pieces must not be
+  children of their body);
+- "owner": a child of the owner's root node, and of each plain instance node of
+  a prototype, so that Godot's ``StaticBody3D`` follows what it stands for
+  (GPU-instanced prototypes have no node to follow: their colliders stay out).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..geometry.mesh import TriMesh
+from ..scene import Role, Scene
+from ..targets.colliders import naming
+from .constants import (
+    ARRAY_BUFFER,
+    ELEMENT_ARRAY_BUFFER,
+    FLOAT,
+    ROLE_KEY,
+    TRIANGLES,
+    UNSIGNED_INT,
+    UNSIGNED_SHORT,
+)
+
+
+class Buffer(Protocol):
+    def add(self, data: np.ndarray, *, target: int | None, accessor: dict) -> int: ...
+
+
+def _primitive(buf: Buffer, mesh: TriMesh) -> dict:
+    positions = np.ascontiguousarray(mesh.positions, dtype=np.float32)
+    low, high = mesh.bounds  # the exact float32 extremes, as the validator checks
+    position = buf.add(
+        positions,
+        target=ARRAY_BUFFER,
+        accessor={
+            "componentType": FLOAT,
+            "count": int(positions.shape[0]),
+            "type": "VEC3",
+            "min": list(low),
+            "max": list(high),
+        },
+    )
+    tri = mesh.indices if mesh.indices is not None else np.arange(mesh.vertex_count)
+    small = mesh.vertex_count < 65536
+    idx = np.ascontiguousarray(tri, dtype=np.uint16 if small else np.uint32).reshape(-1)
+    indices = buf.add(
+        idx,
+        target=ELEMENT_ARRAY_BUFFER,
+        accessor={
+            "componentType": UNSIGNED_SHORT if small else UNSIGNED_INT,
+            "count": int(idx.shape[0]),
+            "type": "SCALAR",
+        },
+    )
+    return {"attributes": {"POSITION": position}, "indices": indices, "mode": TRIANGLES}
+
+
+def _instance_nodes(scene: Scene, nodes: list[dict], roots: list[int]) -> dict[str, list[int]]:
+    """Prototype name -> the plain instance nodes drawing it (instancing "nodes").
+
+    The writer makes one root node per instancer whose children are its
+    instances, prototype by prototype, each in instance order."""
+    out: dict[str, list[int]] = {}
+    if scene.instancing != "nodes":
+        return out
+    by_name = {nodes[r].get("name"): r for r in roots}
+    for inst in scene.instancers:
+        root = by_name.get(inst.name)
+        if root is None:
+            continue
+        children = list(nodes[root].get("children", []))
+        order = [
+            (proto.name, int(n))
+            for k, proto in enumerate(inst.prototypes)
+            for n in [np.count_nonzero(inst.proto_indices == k)]
+        ]
+        if sum(n for _, n in order) != len(children):
+            raise ValueError(f"{inst.name}: {len(children)} instance nodes for {inst.count}")
+        at = 0
+        for name, n in order:
+            out.setdefault(name, []).extend(children[at : at + n])
+            at += n
+    return out
+
+
+def write(scene: Scene, buf: Buffer, nodes: list[dict], meshes: list[dict], roots: list[int]):
+    """Append ``scene.colliders``' meshes and nodes to the document being built."""
+    scheme = naming(scene.target.colliders)
+    if not scene.colliders or (scheme.placement == "files" and (scene.nodes or scene.instancers)):
+        return
+    role: dict[str, Any] = {ROLE_KEY: Role.COLLIDER.value}
+    owners = {nodes[r].get("name"): r for r in roots}
+    instances = _instance_nodes(scene, nodes, roots) if scheme.placement == "owner" else {}
+    for collider in scene.colliders:
+        names = scheme.names(collider.owner, len(collider.pieces), collider.convex)
+        mesh_ids = []
+        for name, piece in zip(names, collider.pieces, strict=True):
+            meshes.append({"name": name, "primitives": [_primitive(buf, piece)]})
+            mesh_ids.append(len(meshes) - 1)
+        if scheme.placement != "owner":
+            for name, mid in zip(names, mesh_ids, strict=True):
+                roots.append(len(nodes))
+                nodes.append({"name": name, "mesh": mid, "extras": dict(role)})
+            continue
+        parents = [owners[collider.owner]] if collider.owner in owners else []
+        for parent in (*parents, *instances.get(collider.owner, ())):
+            kids = nodes[parent].setdefault("children", [])
+            for name, mid in zip(names, mesh_ids, strict=True):
+                kids.append(len(nodes))
+                nodes.append({"name": name, "mesh": mid, "extras": dict(role)})
