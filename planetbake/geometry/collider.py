@@ -16,9 +16,10 @@ render surface measured here and returned beside it:
 The distances: both planet proxies and the render LOD0 are star-shaped about
 the centre, so the gap along each ray from the centre bounds the two-sided
 (Hausdorff) distance between the surfaces; it is sampled at every LOD0 vertex
-and face centre. A hull's distance is measured both ways: every render vertex
-and face centre to the hull's boundary, and every hull vertex, edge middle and
-face centre to the render triangles.
+and face centre. A hull's distance is bounded both ways on a grid over every
+triangle, with each grid cell's size added (a distance changes no faster than
+the point moves): render surface to the hull's boundary, hull surface to the
+render triangles.
 """
 
 from __future__ import annotations
@@ -189,13 +190,33 @@ def planet_pieces(
     return pieces, float(gap.max())
 
 
-def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
-    """The convex hull of ``mesh``'s vertices as an indexed mesh, and the two-sided
-    distance between it and ``mesh``'s surface (mesh units).
+# Hull distances are taken on a grid of this many steps along each triangle's
+# edges: the render mesh's triangles are small, the hull's large.
+RENDER_GRID = 2
+HULL_GRID = 6
 
-    Render to hull: each render vertex and face centre lies inside the hull, its
-    distance to the boundary the nearest face plane's. Hull to render: each hull
-    vertex, edge middle and face centre to the nearest render triangle.
+
+def grid_samples(tri: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points of a barycentric grid on each triangle (m, 3, 3) and each point's slack:
+    every point of its triangle lies within ``slack`` of a grid point (the longest
+    edge / steps), so a 1-Lipschitz distance's maximum over the surface is at most
+    the grid's maximum plus the slack. Returns ((m * g, 3), (m * g,)) float64."""
+    i, j = np.meshgrid(np.arange(steps + 1), np.arange(steps + 1), indexing="ij")
+    keep = i + j <= steps
+    w = np.stack([steps - i[keep] - j[keep], i[keep], j[keep]], axis=1) / steps
+    points = np.einsum("gk,mkj->mgj", w, tri).reshape(-1, 3)
+    edges = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2).max(axis=1)
+    return points, np.repeat(edges / steps, len(w))
+
+
+def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
+    """The convex hull of ``mesh``'s vertices as an indexed mesh, and an upper bound
+    of the two-sided distance between it and ``mesh``'s surface (mesh units).
+
+    Both ways on a grid over every triangle (``grid_samples``, the slack added):
+    render to hull, each render point's distance to the hull's boundary (the
+    nearest face plane: it lies inside); hull to render, each hull point's distance
+    to the nearest render triangle.
     """
     tri = mesh.triangles().astype(np.float64)
     points = np.unique(tri.reshape(-1, 3), axis=0)
@@ -204,11 +225,10 @@ def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
     n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
     n /= np.linalg.norm(n, axis=1)[:, None]
     h = np.einsum("ij,ij->i", n, a[:, 0])
-    render = np.concatenate([points, tri.mean(axis=1)])
-    inward = (h[None, :] - render @ n.T).min(axis=1)
-    middles = ((a + np.roll(a, -1, axis=1)) / 2).reshape(-1, 3)
-    hull_samples = np.concatenate([hull.positions.astype(np.float64), a.mean(axis=1), middles])
+    render, render_slack = grid_samples(tri, RENDER_GRID)
+    inward = np.abs((h[None, :] - render @ n.T).min(axis=1)) + render_slack
+    hull_points, hull_slack = grid_samples(a, HULL_GRID)
     from . import _hull
 
-    outward = _hull.nearest_distances(np.ascontiguousarray(hull_samples), np.ascontiguousarray(tri))
-    return hull, float(max(np.abs(inward).max(), outward.max()))
+    outward = _hull.nearest_distances(np.ascontiguousarray(hull_points), np.ascontiguousarray(tri))
+    return hull, float(max(inward.max(), (outward + hull_slack).max()))
