@@ -59,6 +59,7 @@ def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
         "files",
         "lods",
         "meshes",
+        "colliders",
     }
     assert manifest["target"]["name"] == "generic"
 
