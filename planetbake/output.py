@@ -92,7 +92,11 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
             # Each prototype on its own, LODs through MSFT_lod, for engines that
             # scatter themselves (USD already has a layer per asset in assets/).
             for proto in scene.prototypes():
-                jobs.append((fmt, scene.subset((proto,), proto.name), f"assets/{proto.name}"))
+                asset = scene.subset((proto,), proto.name)
+                if placement != "files":  # its collider beside it, as in the scene
+                    own = tuple(c for c in scene.colliders if c.owner == proto.name)
+                    asset = replace(asset, colliders=own)
+                jobs.append((fmt, asset, f"assets/{proto.name}"))
             if placement == "files":
                 # Files of their own, so that no viewer ignoring the naming draws them.
                 for collider in scene.colliders:

@@ -259,14 +259,25 @@ def test_every_target_carries_colliders_where_its_record_says(bakes, name) -> No
         names = {n["name"] for n in in_scene}
         assert names == {name for c in listed for name in c["names"]}
         assert not (folder / "colliders").exists()
+        for c in listed[1:]:  # each asset file carries its prototype's collider too
+            own = load(folder / f"assets/{c['owner']}.{gltf[0]}")
+            assert [n["name"] for n in _collider_nodes(own.doc)] == c["names"]
+            assert not [d for d in draws(own, 0) if d.role == Role.COLLIDER]
     assert not [d for d in draws(main, 0) if d.role == Role.COLLIDER]
 
 
 def test_collider_files_and_engine_scenes_validate(bakes, validate_gltf) -> None:
     files = sorted((bakes["generic"] / "colliders").glob("*.glb"))[:6]
-    files += [bakes["godot"] / "planet.glb", bakes["unreal"] / "planet.glb"]
+    for name in ("godot", "unreal"):
+        files += [bakes[name] / "planet.glb", *sorted((bakes[name] / "assets").glob("*.glb"))[:2]]
     for report in validate_gltf(files):
         assert (report["numErrors"], report["numWarnings"]) == (0, 0), report
+
+
+@pytest.mark.parametrize("name", ["generic", "godot", "unreal"])
+def test_check_passes_on_bakes_with_colliders(bakes, name) -> None:
+    result = run_cli("check", str(bakes[name]))
+    assert result.exit_code == 0, result.output
 
 
 def test_godot_colliders_follow_the_planet_and_every_plain_instance(bakes) -> None:

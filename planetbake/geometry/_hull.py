@@ -211,46 +211,77 @@ def _segment_point(px, py, pz, ax, ay, az, bx, by, bz):
     return dx * dx + dy * dy + dz * dz
 
 
+@jit(**_INLINE)
+def _triangle_d2(px, py, pz, tri, f):
+    """Squared distance from point p to triangle ``tri[f]``: inside the triangle's
+    prism the distance to its plane, else the distance to its nearest edge."""
+    ax, ay, az = tri[f, 0, 0], tri[f, 0, 1], tri[f, 0, 2]
+    bx, by, bz = tri[f, 1, 0], tri[f, 1, 1], tri[f, 1, 2]
+    cx, cy, cz = tri[f, 2, 0], tri[f, 2, 1], tri[f, 2, 2]
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    vx, vy, vz = cx - ax, cy - ay, cz - az
+    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    nn = nx * nx + ny * ny + nz * nz
+    wx, wy, wz = px - ax, py - ay, pz - az
+    inside = False
+    d2 = np.inf
+    if nn > 0.0:
+        # Barycentric sides: p projects inside when it is left of every edge.
+        s0 = nx * (uy * wz - uz * wy) + ny * (uz * wx - ux * wz) + nz * (ux * wy - uy * wx)
+        qx, qy, qz = px - bx, py - by, pz - bz
+        ex, ey, ez = cx - bx, cy - by, cz - bz
+        s1 = nx * (ey * qz - ez * qy) + ny * (ez * qx - ex * qz) + nz * (ex * qy - ey * qx)
+        rx, ry, rz = px - cx, py - cy, pz - cz
+        gx, gy, gz = ax - cx, ay - cy, az - cz
+        s2 = nx * (gy * rz - gz * ry) + ny * (gz * rx - gx * rz) + nz * (gx * ry - gy * rx)
+        if s0 >= 0.0 and s1 >= 0.0 and s2 >= 0.0:
+            inside = True
+            h = nx * wx + ny * wy + nz * wz
+            d2 = h * h / nn
+    if not inside:
+        d2 = min(
+            _segment_point(px, py, pz, ax, ay, az, bx, by, bz),
+            _segment_point(px, py, pz, bx, by, bz, cx, cy, cz),
+            _segment_point(px, py, pz, cx, cy, cz, ax, ay, az),
+        )
+    return d2
+
+
 @jit(**_OPTIONS)
 def nearest_distances(points, tri):
     """(n,) float64 distance from each of ``points`` (n, 3) to the nearest of the
-    triangles ``tri`` (m, 3, 3): inside the triangle's prism the distance to its
-    plane, else the distance to its nearest edge."""
+    triangles ``tri`` (m, 3, 3). Each triangle's bounding sphere (centroid, farthest
+    corner) skips it when it cannot be nearer than the best so far, which starts
+    at the triangle whose sphere is nearest."""
     n, m = points.shape[0], tri.shape[0]
     out = np.empty(n, np.float64)
+    centre = np.empty((m, 3), np.float64)
+    reach = np.empty(m, np.float64)
+    for f in range(m):
+        for j in range(3):
+            centre[f, j] = (tri[f, 0, j] + tri[f, 1, j] + tri[f, 2, j]) / 3.0
+        r = 0.0
+        for k in range(3):
+            dx = tri[f, k, 0] - centre[f, 0]
+            dy = tri[f, k, 1] - centre[f, 1]
+            dz = tri[f, k, 2] - centre[f, 2]
+            r = max(r, np.sqrt(dx * dx + dy * dy + dz * dz))
+        reach[f] = r
     for i in range(n):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        best = np.inf
+        first, low = 0, np.inf
         for f in range(m):
-            ax, ay, az = tri[f, 0, 0], tri[f, 0, 1], tri[f, 0, 2]
-            bx, by, bz = tri[f, 1, 0], tri[f, 1, 1], tri[f, 1, 2]
-            cx, cy, cz = tri[f, 2, 0], tri[f, 2, 1], tri[f, 2, 2]
-            ux, uy, uz = bx - ax, by - ay, bz - az
-            vx, vy, vz = cx - ax, cy - ay, cz - az
-            nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
-            nn = nx * nx + ny * ny + nz * nz
-            wx, wy, wz = px - ax, py - ay, pz - az
-            inside = False
-            d2 = np.inf
-            if nn > 0.0:
-                # Barycentric sides: p projects inside when it is left of every edge.
-                s0 = nx * (uy * wz - uz * wy) + ny * (uz * wx - ux * wz) + nz * (ux * wy - uy * wx)
-                qx, qy, qz = px - bx, py - by, pz - bz
-                ex, ey, ez = cx - bx, cy - by, cz - bz
-                s1 = nx * (ey * qz - ez * qy) + ny * (ez * qx - ex * qz) + nz * (ex * qy - ey * qx)
-                rx, ry, rz = px - cx, py - cy, pz - cz
-                gx, gy, gz = ax - cx, ay - cy, az - cz
-                s2 = nx * (gy * rz - gz * ry) + ny * (gz * rx - gx * rz) + nz * (gx * ry - gy * rx)
-                if s0 >= 0.0 and s1 >= 0.0 and s2 >= 0.0:
-                    inside = True
-                    h = nx * wx + ny * wy + nz * wz
-                    d2 = h * h / nn
-            if not inside:
-                d2 = min(
-                    _segment_point(px, py, pz, ax, ay, az, bx, by, bz),
-                    _segment_point(px, py, pz, bx, by, bz, cx, cy, cz),
-                    _segment_point(px, py, pz, cx, cy, cz, ax, ay, az),
-                )
+            dx, dy, dz = px - centre[f, 0], py - centre[f, 1], pz - centre[f, 2]
+            bound = np.sqrt(dx * dx + dy * dy + dz * dz) - reach[f]
+            if bound < low:
+                first, low = f, bound
+        best = _triangle_d2(px, py, pz, tri, first)
+        for f in range(m):
+            dx, dy, dz = px - centre[f, 0], py - centre[f, 1], pz - centre[f, 2]
+            bound = np.sqrt(dx * dx + dy * dy + dz * dz) - reach[f]
+            if bound > 0.0 and bound * bound >= best:
+                continue
+            d2 = _triangle_d2(px, py, pz, tri, f)
             if d2 < best:
                 best = d2
         out[i] = np.sqrt(best)

@@ -192,21 +192,24 @@ def planet_pieces(
 
 # Hull distances are taken on a grid of this many steps along each triangle's
 # edges: the render mesh's triangles are small, the hull's large.
-RENDER_GRID = 2
+RENDER_GRID = 4
 HULL_GRID = 6
 
 
 def grid_samples(tri: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
     """Points of a barycentric grid on each triangle (m, 3, 3) and each point's slack:
-    every point of its triangle lies within ``slack`` of a grid point (the longest
-    edge / steps), so a 1-Lipschitz distance's maximum over the surface is at most
-    the grid's maximum plus the slack. Returns ((m * g, 3), (m * g,)) float64."""
+    every point of its triangle lies within ``slack`` of a grid point, so a
+    1-Lipschitz distance's maximum over the surface is at most the grid's maximum
+    plus the slack. A grid cell's points are within its circumradius of a corner
+    when it is acute, half its longest edge when not: at most longest / sqrt(3)
+    (the equilateral's), the cell's longest edge being the triangle's / steps.
+    Returns ((m * g, 3), (m * g,)) float64."""
     i, j = np.meshgrid(np.arange(steps + 1), np.arange(steps + 1), indexing="ij")
     keep = i + j <= steps
     w = np.stack([steps - i[keep] - j[keep], i[keep], j[keep]], axis=1) / steps
     points = np.einsum("gk,mkj->mgj", w, tri).reshape(-1, 3)
     edges = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2).max(axis=1)
-    return points, np.repeat(edges / steps, len(w))
+    return points, np.repeat(edges / (steps * np.sqrt(3.0)), len(w))
 
 
 def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
