@@ -43,6 +43,10 @@ OCEAN_BYTES_PER_FACE = 140
 ALBEDO_BASE_BYTES = 200 * MiB
 ALBEDO_BYTES_PER_TEXEL = 140
 ALBEDO_BYTES_PER_FACE = 400
+# The colliders stage (output.colliders): its samples of the LOD0 surface and the
+# proxy's planes, float64. `--lod 8` peaked at 1070 MiB with it against 928 MiB
+# without (1.3 M faces): 111 bytes per face of the finest LOD.
+COLLIDER_BYTES_PER_FACE = 120
 # A preview render after the bake: the GL context (Mesa llvmpipe, its threads)
 # and the scene read back from the files, and per pixel the multisampled
 # colour, depth and read-back buffers. `build --preview` peaked at 1096 MiB at
@@ -85,10 +89,11 @@ def estimate_stages(
     preset: Preset, *, preview: bool = False, preview_pixels: int = 512 * 512
 ) -> dict[str, int]:
     """Estimated peak bytes by stage: 'planet' (imports, LODs, decorations,
-    writing), 'ocean', 'albedo', and 'preview' when ``preview``. The bake's
+    colliders, writing), 'ocean', 'albedo', and 'preview' when ``preview``. The bake's
     stages stay in memory together; the preview runs after the bake's memory is freed."""
     finest = faces(preset.planet.lods[0])
-    stages = {"planet": BASE_BYTES + BYTES_PER_FACE * finest}
+    per_face = BYTES_PER_FACE + (COLLIDER_BYTES_PER_FACE if preset.output.colliders else 0)
+    stages = {"planet": BASE_BYTES + per_face * finest}
     if preset.ocean.enabled:
         stages["ocean"] = OCEAN_BYTES_PER_FACE * faces(preset.ocean.level)
     if preset.albedo.enabled:

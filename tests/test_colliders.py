@@ -335,3 +335,12 @@ def test_collider_budget_out_of_range_names_its_line(tmp_path) -> None:
     assert "bad.yaml:2: output.collider_faces" in result.stderr
     assert not (tmp_path / "out").exists()
     assert load_preset_text("output:\n  collider_faces: 80\n").output.collider_faces == 80
+
+
+def test_memory_guard_counts_the_colliders_stage() -> None:
+    from planetbake.resources import COLLIDER_BYTES_PER_FACE, estimate_peak_bytes
+
+    on = with_overrides(Preset(), lod=8)
+    off = on.model_copy(update={"output": on.output.model_copy(update={"colliders": False})})
+    extra = estimate_peak_bytes(on) - estimate_peak_bytes(off)
+    assert extra == COLLIDER_BYTES_PER_FACE * 20 * 4**8
