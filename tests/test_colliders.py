@@ -344,3 +344,12 @@ def test_memory_guard_counts_the_colliders_stage() -> None:
     off = on.model_copy(update={"output": on.output.model_copy(update={"colliders": False})})
     extra = estimate_peak_bytes(on) - estimate_peak_bytes(off)
     assert extra == COLLIDER_BYTES_PER_FACE * 20 * 4**8
+
+
+def test_live_viewer_keeps_colliders_in_their_own_hidden_group(bakes) -> None:
+    from planetbake.live.scene import load_live_scene
+
+    scene = load_live_scene(bakes["godot"] / "planet.glb")
+    groups = [item.group for item in scene.items]
+    doc = load(bakes["godot"] / "planet.glb").doc
+    assert groups.count("colliders") == len(_collider_nodes(doc))  # X shows them, one each

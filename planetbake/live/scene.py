@@ -140,9 +140,9 @@ def _read(path: Path) -> GltfFile:
         raise InputError(f"{path}: {exc}") from None
 
 
-def _draws(gf: GltfFile, lod: int) -> list[Draw]:
+def _draws(gf: GltfFile, lod: int, colliders: bool = False) -> list[Draw]:
     try:
-        return draws(gf, lod)
+        return draws(gf, lod, colliders=colliders)
     except GltfError as exc:
         raise InputError(f"{gf.name}: {exc}") from None
 
@@ -174,7 +174,7 @@ def load_live_scene(scene_path: Path) -> LiveScene:
     doc = gf.doc
     nodes = doc.get("nodes") or []
     owner = _owners(doc)
-    base = _draws(gf, 0)
+    base = _draws(gf, 0, colliders=True)  # the "colliders" group, hidden until X
     items: list[Item] = []
     for d in base:
         node = nodes[d.node]
