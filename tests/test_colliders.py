@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from planetbake.assets import ASSET_KINDS, SPECIES, asset_lods
 from planetbake.geometry import collider as geo
 from planetbake.gltf.reader import load
 from planetbake.gltf.walk import draws, node_role
@@ -114,6 +115,25 @@ def test_hull_of_random_points_holds_them_and_is_closed() -> None:
     # Every point that is on no face plane is strictly inside: the hull is minimal.
     corners = np.unique(faces)
     assert (outside[corners].max(axis=1) > -1e-9).all()
+
+
+@pytest.mark.parametrize("kind", sorted({*ASSET_KINDS, *SPECIES}))
+def test_hull_of_every_asset_kind_holds_its_mesh(kind) -> None:
+    # Asset meshes are full of coplanar and collinear corners (an ice rock once lost a
+    # corner 1.4 units outside its hull); every variant's hull must hold every corner.
+    for seed in (1, 2, 3):
+        mesh = asset_lods(kind, seed, seed % 3)[0]
+        hull, gap = geo.hull_mesh(mesh)
+        tri = hull.positions[hull.indices].astype(np.float64)
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        assert (np.linalg.norm(n, axis=1) > 0).all()  # no face of zero area
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        h = np.einsum("ij,ij->i", n, tri[:, 0])
+        size = float(np.abs(mesh.positions).max())
+        corners = mesh.positions.astype(np.float64)
+        assert (corners @ n.T - h).max() < 1e-5 * size, (kind, seed)
+        assert _edges_closed(hull.indices) == (True, True)
+        assert 0 < gap < 2 * size
 
 
 def test_hull_refuses_flat_points() -> None:

@@ -36,8 +36,8 @@ def hull_faces(p, eps, capacity):
     capacity ran out: the caller retries with more).
 
     Quickhull's order: the point farthest outside the current hull is added next,
-    the faces it sees removed and its horizon coned to it; a point within ``eps``
-    of the hull counts as inside.
+    the faces it sees (or lies on) removed and its horizon coned to it; a point
+    within ``eps`` of the hull counts as inside.
     """
     n = p.shape[0]
     empty = np.zeros((0, 3), np.int64)
@@ -112,7 +112,9 @@ def hull_faces(p, eps, capacity):
         for f in range(count):
             if alive[f]:
                 d = planes[f, 0] * p[far, 0] + planes[f, 1] * p[far, 1] + planes[f, 2] * p[far, 2]
-                if d - planes[f, 3] > eps:
+                # Faces ``far`` lies on (within eps) go too: coning their edges to
+                # it would make faces of no area, whose planes see nothing.
+                if d - planes[f, 3] > -eps:
                     visible[nvis] = f
                     nvis += 1
         # Keep the seen faces edge-connected to the face that holds ``far``: where
