@@ -225,7 +225,7 @@ def test_resume_skips_complete_jobs_and_rebakes_broken_ones(tmp_path):
     out = tmp_path / "out"
     first = run_catalogue(path, out, executor="serial", pictures=False)
     assert [r["status"] for r in first["results"]] == ["ok"] * 3 and first["exit_status"] == 0
-    stamps = {p: p.stat().st_mtime_ns for p in out.rglob("planet.glb")}
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/tiny/planet.glb")}  # not colliders/
     hashes = bake_hashes(out, first)
     # A bake whose bytes no longer match its manifest is not complete.
     broken = out / first["results"][1]["folder"] / "tiny" / "planet.glb"
@@ -236,7 +236,7 @@ def test_resume_skips_complete_jobs_and_rebakes_broken_ones(tmp_path):
         assert (p.stat().st_mtime_ns == stamp) == (p != broken)
     assert bake_hashes(out, second) == hashes  # the re-bake made the same bytes
     record = json.loads((out / "catalogue.json").read_text())
-    assert record["results"][1]["files"][0]["path"] == "planet.glb"
+    assert "planet.glb" in [f["path"] for f in record["results"][1]["files"]]
     assert record["results"][1]["bytes"] > 0 and record["results"][0]["status"] == "skipped"
 
 

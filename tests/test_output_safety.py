@@ -280,8 +280,9 @@ def test_bake_folders_get_the_umasks_mode(tmp_path: Path, mask: int) -> None:
         os.umask(old)
     for folder in (tmp_path / "o", tmp_path / "o" / "tiny"):
         assert folder.stat().st_mode & 0o777 == 0o777 & ~mask, folder
-    for f in (tmp_path / "o" / "tiny").iterdir():
-        assert f.stat().st_mode & 0o777 == 0o666 & ~mask, f
+    for f in (tmp_path / "o" / "tiny").rglob("*"):  # colliders/ is a folder of the bake
+        want = 0o777 if f.is_dir() else 0o666
+        assert f.stat().st_mode & 0o777 == want & ~mask, f
 
 
 def _dead_pid() -> int:
