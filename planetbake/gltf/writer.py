@@ -26,7 +26,7 @@ from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, emissive_split, roughness, specular_color_factor
 from ..scene import Role, Scene
-from . import encode
+from . import colliders, encode
 from .constants import (
     ARRAY_BUFFER,
     BYTE,
@@ -501,6 +501,7 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
                 nodes.extend(_plain_instances(proto.name, mesh_id, inst, sel, step))
                 parent["children"].extend(range(first, len(nodes)))
 
+    colliders.write(scene, buf, nodes, meshes, roots)  # never drawn (role collider)
     doc: dict = {
         "asset": {
             "version": "2.0",
