@@ -21,6 +21,7 @@ from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
 from planetbake.scene import Collider, Role, Scene
 from planetbake.targets import TARGETS
+from planetbake.targets.colliders import naming
 from planetbake.writers import write
 from planetbake.writers.usd import indexed, instance_names
 from tests.conftest import run_cli
@@ -278,12 +279,15 @@ def test_unity_instances_are_instanceable_references_placed_like_the_point_insta
 # --- colliders ------------------------------------------------------------------
 
 
-def _collider_scene() -> Scene:
+def _collider_scene(target: str = "generic") -> Scene:
+    """A planet collider (convex when the target's engine takes convex pieces only) and
+    a prototype's two convex pieces."""
     scene = planet_scene()
     box = cube(0.05)
     shifted = make_mesh(box.positions + np.float32(0.01), box.normals, indices=box.indices)
+    convex_only = naming(TARGETS[target].colliders).convex_only
     colliders = (
-        Collider("planet", (sphere(1),), convex=False, tolerance=0.01),
+        Collider("planet", (sphere(1),), convex=convex_only, tolerance=0.01),
         Collider("stone_a", (box, shifted), convex=True, tolerance=0.002),
     )
     return replace(scene, colliders=colliders)
@@ -291,10 +295,11 @@ def _collider_scene() -> Scene:
 
 @pytest.mark.parametrize("target", USD_TARGETS)
 def test_colliders_are_guide_meshes_with_physics_schemas(tmp_path, target) -> None:
-    scene = _collider_scene()
+    scene = _collider_scene(target)
     main = written(scene, target, tmp_path)
+    scheme = naming(TARGETS[target].colliders)
     expected = {
-        "planet": ("none", [sphere(1)]),
+        "planet": ("convexHull" if scheme.convex_only else "none", [sphere(1)]),
         "stone_a": ("convexHull", [c for c in scene.colliders[1].pieces]),
     }
     for owner, (approximation, pieces) in expected.items():
@@ -303,7 +308,9 @@ def test_colliders_are_guide_meshes_with_physics_schemas(tmp_path, target) -> No
         scope = root.GetChild("Colliders")
         assert scope.IsA(UsdGeom.Scope)
         prims = list(scope.GetChildren())
-        assert [p.GetName() for p in prims] == [f"collider_{i:02d}" for i in range(len(pieces))]
+        convex = approximation == "convexHull"
+        names = [scheme.name(owner, i, len(pieces), convex) for i in range(len(pieces))]
+        assert [p.GetName() for p in prims] == names  # the target's naming
         for prim, piece in zip(prims, pieces, strict=True):
             geom = UsdGeom.Mesh(prim)
             assert geom.GetPurposeAttr().Get() == "guide"
@@ -328,25 +335,26 @@ def test_colliders_are_guide_meshes_with_physics_schemas(tmp_path, target) -> No
         for p in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies())
         if p.GetCustomDataByKey("planetbake:role") == "collider"
     ]
-    assert "/planet/planet/Colliders/collider_00" not in colliders  # the scene root is "tiny"
-    assert "/tiny/planet/Colliders/collider_00" in colliders and len(colliders) > 1
+    planet_piece = scheme.name("planet", 0, 1, scheme.convex_only)
+    assert f"/planet/planet/Colliders/{planet_piece}" not in colliders  # the scene root is "tiny"
+    assert f"/tiny/planet/Colliders/{planet_piece}" in colliders and len(colliders) > 1
     for layer in [main, *sorted((tmp_path / "assets").glob("*.usdc"))]:
         rel = str(layer.relative_to(tmp_path))
         assert [f for r in check_usd(tmp_path, rel) for f in r.findings] == [], rel
 
 
 def test_a_collider_without_its_physics_schema_is_a_finding(tmp_path) -> None:
-    written(_collider_scene(), "unreal", tmp_path)
+    written(_collider_scene("unreal"), "unreal", tmp_path)
     path = tmp_path / "assets" / "planet_stone_a.usdc"
     stage = Usd.Stage.Open(str(path))
-    prim = stage.GetPrimAtPath("/stone_a/Colliders/collider_01")
+    prim = stage.GetPrimAtPath("/stone_a/Colliders/UCX_stone_a_01")
     prim.RemoveAPI(UsdPhysics.CollisionAPI)
     UsdGeom.Imageable(prim).GetPurposeAttr().Set("default")
     stage.GetRootLayer().Save()
     runs = {r.check: r for r in check_usd(tmp_path, "assets/planet_stone_a.usdc")}
     assert [f"{f.element}: {f.message}" for f in runs["usd.layout"].findings] == [
-        "/stone_a/Colliders/collider_01.purpose: is 'default'; expected 'guide' (never drawn)",
-        "/stone_a/Colliders/collider_01: has no UsdPhysics CollisionAPI; expected it applied",
+        "/stone_a/Colliders/UCX_stone_a_01.purpose: is 'default'; expected 'guide' (never drawn)",
+        "/stone_a/Colliders/UCX_stone_a_01: has no UsdPhysics CollisionAPI; expected it applied",
     ]
 
 
@@ -475,7 +483,7 @@ def test_orientation_ops_compose_as_the_point_instancer(tmp_path) -> None:
 @pytest.mark.parametrize("target", USD_TARGETS)
 def test_usdz_of_each_target_checks_clean(tmp_path, target) -> None:
     # One package: the layouts, instances and colliders resolve inside it too.
-    scene = _collider_scene().with_target(TARGETS[target])
+    scene = _collider_scene(target).with_target(TARGETS[target])
     save(write("usdz", scene, "tiny"), tmp_path)
     runs = check_usd(tmp_path, "tiny.usdz")
     assert [r.check for r in runs] == ["usd.open", "usd.validators", "usd.geometry", "usd.layout"]

@@ -456,12 +456,14 @@ def _layer_data(scene: Scene, **more: object) -> dict:
 
 
 def collider_name(scene: Scene, collider: Collider, index: int) -> str:
-    """The prim name of piece ``index`` of ``collider`` (a valid identifier).
+    """The prim name of piece ``index`` of ``collider``: the target's collider naming
+    (``targets.colliders``: ``UCX_planet_00`` for Unreal, ``planet_collider`` ...),
+    made a valid identifier."""
+    from ..targets.colliders import naming
 
-    The one call site of the target's collider naming: until the target record
-    names pieces (helper "colliders"), every target gets ``collider_<nn>``.
-    """
-    return f"collider_{index:02d}"
+    scheme = naming(scene.target.colliders)
+    count = len(collider.pieces)
+    return _identifier(scheme.name(collider.owner, index, count, collider.convex))
 
 
 def _define_colliders(stage, root, scene: Scene, colliders: list[Collider]) -> None:
