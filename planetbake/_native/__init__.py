@@ -107,6 +107,8 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_candidate_count": ((_P, _I64, _P, _I64, _P, _D, _P), _I64),
     "pb_candidate_pairs": ((_P, _I64, _P, _I64, _P, _P, _P, _P), _INT),
     "pb_free_darts": ((_P, _I64, _P, _I64, _P, _I64, _P, _I64, _P, _D, _P), _INT),
+    "pb_hull_faces": ((_P, _I64, _D, _I64, _P), _I64),
+    "pb_nearest_distances": ((_P, _I64, _P, _I64, _P), _INT),
 }
 
 
@@ -175,11 +177,12 @@ _NUMBA = {
     "noise": "planetbake.noise._kernels",
     "geometry": "planetbake.geometry._kernels",
     "assets": "planetbake.assets._kernels",
+    "hull": "planetbake.geometry._hull",
 }
 
 
 def kernels(family: str) -> Any:
-    """The kernel module of ``family`` (noise, geometry, assets) that ``backend()`` chose.
+    """The kernel module of ``family`` (noise, geometry, assets, hull) that ``backend()`` chose.
 
     Both modules have the same functions with the same arguments: the
     ``planetbake._native.<family>`` wrappers, or the numba module.

@@ -1,6 +1,6 @@
 /* planetbake's compiled kernels: the numba kernels of noise/_kernels.py,
- * geometry/_kernels.py, assets/_kernels.py and geometry/icosphere.py::_split,
- * in C, loaded through ctypes (planetbake/_native/__init__.py).
+ * geometry/_kernels.py, assets/_kernels.py, geometry/_hull.py and
+ * geometry/icosphere.py::_split, in C, loaded through ctypes (planetbake/_native/__init__.py).
  *
  * Bit-identical to the numba kernels, which stay as the reference the tests
  * compare against: the same IEEE basic operations in the same order. Built
@@ -522,5 +522,313 @@ int pb_free_darts(const int64_t *keys, int64_t m, const int32_t *grid, int64_t c
         }
         ok[i] = good;
     }
+    return 0;
+}
+
+/* --------------------------------------------------------------- collider hulls */
+
+/* max(acc, v) and min(acc, v) as Python's (and numba's) builtins: v only when it
+ * compares greater (less), so a NaN or an equal v keeps acc. */
+static inline __attribute__((always_inline)) double py_max(double acc, double v) { return v > acc ? v : acc; }
+
+static inline __attribute__((always_inline)) double py_min(double acc, double v) { return v < acc ? v : acc; }
+
+/* geometry/_hull.py::_plane: unit normal and offset of the plane through p[a],
+ * p[b], p[c] (counter-clockwise) into pl[0..3]. */
+static inline __attribute__((always_inline)) void hull_plane(const double *p, int64_t a, int64_t b, int64_t c,
+                                                             double *pl) {
+    const double *pa = p + 3 * a, *pb = p + 3 * b, *pc = p + 3 * c;
+    double ux = pb[0] - pa[0], uy = pb[1] - pa[1], uz = pb[2] - pa[2];
+    double wx = pc[0] - pa[0], wy = pc[1] - pa[1], wz = pc[2] - pa[2];
+    double nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
+    double length = sqrt(nx * nx + ny * ny + nz * nz);
+    if (length == 0.0) length = 1.0;
+    nx = nx / length;
+    ny = ny / length;
+    nz = nz / length;
+    pl[0] = nx;
+    pl[1] = ny;
+    pl[2] = nz;
+    pl[3] = nx * pa[0] + ny * pa[1] + nz * pa[2];
+}
+
+/* planes[f] . p[i] - offset: point i's height above face f's plane */
+static inline __attribute__((always_inline)) double hull_height(const double *planes, int64_t f, const double *p,
+                                                                int64_t i) {
+    const double *pl = planes + 4 * f, *q = p + 3 * i;
+    double d = pl[0] * q[0] + pl[1] * q[1] + pl[2] * q[2];
+    return d - pl[3];
+}
+
+/* Does face g hold edge (b, a), the twin of face f's edge (a, b)? */
+static inline __attribute__((always_inline)) int hull_twin(const int64_t *faces, int64_t g, int64_t a, int64_t b) {
+    const int64_t *fg = faces + 3 * g;
+    return (fg[0] == b && fg[1] == a) || (fg[1] == b && fg[2] == a) || (fg[2] == b && fg[0] == a);
+}
+
+/* geometry/_hull.py::hull_faces: the convex hull's faces of p (n, 3), outward
+ * and counter-clockwise, written to the prefix of faces (capacity, 3), which is
+ * also the kernel's face list while it runs; the number of faces returned, 0
+ * when the points span no volume or the capacity ran out (the caller retries
+ * with more). -1 where numba's bounds check raises (a capacity below the first
+ * tetrahedron's four faces, a horizon longer than the capacity), -2 out of
+ * memory, -3 a negative capacity (numpy's "negative dimensions"). */
+int64_t pb_hull_faces(const double *p, int64_t n, double eps, int64_t capacity, int64_t *faces) {
+    if (n < 4) return 0;
+    /* The first tetrahedron: the extremes in x, the point farthest from their
+     * line, the point farthest from their plane. */
+    int64_t i0 = 0;
+    for (int64_t i = 0; i < n; i++)
+        if (p[3 * i] < p[3 * i0]) i0 = i;
+    int64_t i1 = i0;
+    double best = -1.0;
+    for (int64_t i = 0; i < n; i++) {
+        double dx = p[3 * i] - p[3 * i0], dy = p[3 * i + 1] - p[3 * i0 + 1], dz = p[3 * i + 2] - p[3 * i0 + 2];
+        double d = dx * dx + dy * dy + dz * dz;
+        if (d > best) i1 = i, best = d;
+    }
+    if (best <= eps * eps) return 0;
+    double ex = p[3 * i1] - p[3 * i0], ey = p[3 * i1 + 1] - p[3 * i0 + 1], ez = p[3 * i1 + 2] - p[3 * i0 + 2];
+    int64_t i2 = i0;
+    best = -1.0;
+    for (int64_t i = 0; i < n; i++) {
+        double vx = p[3 * i] - p[3 * i0], vy = p[3 * i + 1] - p[3 * i0 + 1], vz = p[3 * i + 2] - p[3 * i0 + 2];
+        double cx = vy * ez - vz * ey, cy = vz * ex - vx * ez, cz = vx * ey - vy * ex;
+        double d = cx * cx + cy * cy + cz * cz;
+        if (d > best) i2 = i, best = d;
+    }
+    if (best <= (eps * eps) * (ex * ex + ey * ey + ez * ez)) return 0;
+    double base[4];
+    hull_plane(p, i0, i1, i2, base);
+    int64_t i3 = i0;
+    best = -1.0;
+    for (int64_t i = 0; i < n; i++) {
+        double d = fabs(base[0] * p[3 * i] + base[1] * p[3 * i + 1] + base[2] * p[3 * i + 2] - base[3]);
+        if (d > best) i3 = i, best = d;
+    }
+    if (best <= eps) return 0;
+    if (capacity < 0) return -3;
+    if (capacity < 4) return -1;
+
+    /* planes (capacity, 4), visible, cand (capacity,), horizon (capacity, 2),
+     * dist (n,), owner (n,), alive, reached (capacity,): one block. */
+    size_t cap = (size_t)capacity, un = (size_t)n;
+    char *block = calloc(1, sizeof(double) * (4 * cap + un) + sizeof(int64_t) * (4 * cap + un) + 2 * cap);
+    if (block == NULL) return -2;
+    double *planes = (double *)block;
+    double *dist = planes + 4 * cap;
+    int64_t *visible = (int64_t *)(dist + un);
+    int64_t *cand = visible + cap;
+    int64_t *horizon = cand + cap;
+    int64_t *owner = horizon + 2 * cap;
+    uint8_t *alive = (uint8_t *)(owner + un);
+    uint8_t *reached = alive + cap;
+
+    int64_t count = 0;
+    if (base[0] * p[3 * i3] + base[1] * p[3 * i3 + 1] + base[2] * p[3 * i3 + 2] - base[3] > 0) {
+        int64_t t = i1; /* i3 must lie behind face (i0, i1, i2) */
+        i1 = i2;
+        i2 = t;
+    }
+    const int64_t first[4][3] = {{i0, i1, i2}, {i0, i3, i1}, {i1, i3, i2}, {i2, i3, i0}};
+    for (int k = 0; k < 4; k++) {
+        faces[3 * count] = first[k][0];
+        faces[3 * count + 1] = first[k][1];
+        faces[3 * count + 2] = first[k][2];
+        hull_plane(p, first[k][0], first[k][1], first[k][2], planes + 4 * count);
+        alive[count] = 1;
+        count += 1;
+    }
+
+    /* owner[i]: a face point i lies outside of, -1 once it is inside or a hull vertex. */
+    for (int64_t i = 0; i < n; i++) {
+        owner[i] = -1;
+        for (int64_t f = 0; f < count; f++) {
+            double d = hull_height(planes, f, p, i);
+            if (d > eps && d > dist[i]) owner[i] = f, dist[i] = d;
+        }
+    }
+    owner[i0] = owner[i1] = owner[i2] = owner[i3] = -1;
+
+    int64_t status = 0;
+    for (;;) {
+        int64_t far = -1;
+        best = 0.0;
+        for (int64_t i = 0; i < n; i++)
+            if (owner[i] >= 0 && dist[i] > best) far = i, best = dist[i];
+        if (far < 0) break;
+        int64_t nvis = 0;
+        for (int64_t f = 0; f < count; f++)
+            /* Faces far lies on (within eps) go too: coning their edges to it
+             * would make faces of no area, whose planes see nothing. */
+            if (alive[f] && hull_height(planes, f, p, far) > -eps) visible[nvis++] = f;
+        /* Keep the seen faces edge-connected to the face that holds far: where
+         * rounding splits the faces far is (nearly) coplanar with, one region. */
+        int64_t seed = owner[far];
+        memcpy(cand, visible, sizeof(int64_t) * (size_t)nvis);
+        memset(reached, 0, (size_t)nvis);
+        for (int64_t j = 0; j < nvis; j++)
+            if (cand[j] == seed) {
+                reached[j] = 1;
+                visible[0] = seed;
+            }
+        int64_t kept = 1, head = 0;
+        while (head < kept) {
+            int64_t f = visible[head++];
+            for (int64_t j = 0; j < nvis; j++) {
+                if (reached[j]) continue;
+                int64_t g = cand[j];
+                int shared = 0;
+                for (int k = 0; k < 3 && !shared; k++)
+                    shared = hull_twin(faces, g, faces[3 * f + k], faces[3 * f + (k + 1) % 3]);
+                if (shared) {
+                    reached[j] = 1;
+                    visible[kept++] = g;
+                }
+            }
+        }
+        nvis = kept;
+        /* The horizon: edges of seen faces whose twin belongs to an unseen face. */
+        int64_t nh = 0;
+        for (int64_t j = 0; j < nvis; j++) {
+            int64_t f = visible[j];
+            for (int k = 0; k < 3; k++) {
+                int64_t a = faces[3 * f + k], b = faces[3 * f + (k + 1) % 3];
+                int twin_seen = 0;
+                for (int64_t jj = 0; jj < nvis && !twin_seen; jj++) twin_seen = hull_twin(faces, visible[jj], a, b);
+                if (!twin_seen) {
+                    if (nh >= capacity) {
+                        status = -1;
+                        goto done;
+                    }
+                    horizon[2 * nh] = a;
+                    horizon[2 * nh + 1] = b;
+                    nh += 1;
+                }
+            }
+        }
+        if (count + nh > capacity) goto done; /* status 0: retried with more */
+        for (int64_t j = 0; j < nvis; j++) alive[visible[j]] = 0;
+        for (int64_t h = 0; h < nh; h++) {
+            int64_t a = horizon[2 * h], b = horizon[2 * h + 1];
+            faces[3 * count] = a;
+            faces[3 * count + 1] = b;
+            faces[3 * count + 2] = far;
+            hull_plane(p, a, b, far, planes + 4 * count);
+            alive[count] = 1;
+            count += 1;
+        }
+        owner[far] = -1;
+        /* The points the removed faces held go to a face they are outside of, or
+         * in (every live face is asked, not only the new ones: rounding may leave
+         * a point outside an old face next to the new ones). */
+        for (int64_t i = 0; i < n; i++) {
+            int64_t f = owner[i];
+            if (f >= 0 && !alive[f]) {
+                owner[i] = -1;
+                dist[i] = 0.0;
+                for (int64_t g = 0; g < count; g++) {
+                    if (!alive[g]) continue;
+                    double d = hull_height(planes, g, p, i);
+                    if (d > eps && d > dist[i]) owner[i] = g, dist[i] = d;
+                }
+            }
+        }
+    }
+    for (int64_t f = 0; f < count; f++)
+        if (alive[f]) {
+            faces[3 * status] = faces[3 * f];
+            faces[3 * status + 1] = faces[3 * f + 1];
+            faces[3 * status + 2] = faces[3 * f + 2];
+            status += 1;
+        }
+done:
+    free(block);
+    return status;
+}
+
+/* geometry/_hull.py::_segment_point: squared distance from p to segment ab. */
+static inline __attribute__((always_inline)) double segment_d2(double px, double py, double pz, const double *a,
+                                                               const double *b) {
+    double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    double wx = px - a[0], wy = py - a[1], wz = pz - a[2];
+    double uu = ux * ux + uy * uy + uz * uz;
+    double t = uu == 0.0 ? 0.0 : (wx * ux + wy * uy + wz * uz) / uu;
+    t = py_min(1.0, py_max(0.0, t));
+    double dx = wx - t * ux, dy = wy - t * uy, dz = wz - t * uz;
+    return dx * dx + dy * dy + dz * dz;
+}
+
+/* geometry/_hull.py::_triangle_d2: squared distance from p to triangle t (3, 3):
+ * inside its prism the distance to its plane, else to its nearest edge. */
+static inline __attribute__((always_inline)) double triangle_d2(double px, double py, double pz, const double *t) {
+    const double *a = t, *b = t + 3, *c = t + 6;
+    double ax = a[0], ay = a[1], az = a[2];
+    double bx = b[0], by = b[1], bz = b[2];
+    double cx = c[0], cy = c[1], cz = c[2];
+    double ux = bx - ax, uy = by - ay, uz = bz - az;
+    double vx = cx - ax, vy = cy - ay, vz = cz - az;
+    double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+    double nn = nx * nx + ny * ny + nz * nz;
+    double wx = px - ax, wy = py - ay, wz = pz - az;
+    if (nn > 0.0) {
+        /* Barycentric sides: p projects inside when it is left of every edge. */
+        double s0 = nx * (uy * wz - uz * wy) + ny * (uz * wx - ux * wz) + nz * (ux * wy - uy * wx);
+        double qx = px - bx, qy = py - by, qz = pz - bz;
+        double ex = cx - bx, ey = cy - by, ez = cz - bz;
+        double s1 = nx * (ey * qz - ez * qy) + ny * (ez * qx - ex * qz) + nz * (ex * qy - ey * qx);
+        double rx = px - cx, ry = py - cy, rz = pz - cz;
+        double gx = ax - cx, gy = ay - cy, gz = az - cz;
+        double s2 = nx * (gy * rz - gz * ry) + ny * (gz * rx - gx * rz) + nz * (gx * ry - gy * rx);
+        if (s0 >= 0.0 && s1 >= 0.0 && s2 >= 0.0) {
+            double h = nx * wx + ny * wy + nz * wz;
+            return h * h / nn;
+        }
+    }
+    return py_min(py_min(segment_d2(px, py, pz, a, b), segment_d2(px, py, pz, b, c)), segment_d2(px, py, pz, c, a));
+}
+
+/* geometry/_hull.py::nearest_distances: out[i] = the distance from points[i]
+ * (n, 3) to the nearest of the triangles tri (m, 3, 3), each skipped when its
+ * bounding sphere (centroid, farthest corner) cannot hold a nearer point than
+ * the best so far, which starts at the triangle whose sphere is nearest. -1
+ * for points and no triangle (numba's bounds check), -2 out of memory. */
+int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out) {
+    if (n == 0) return 0;
+    if (m == 0) return -1;
+    double *centre = malloc(sizeof(double) * 4 * (size_t)m);
+    if (centre == NULL) return -2;
+    double *reach = centre + 3 * m;
+    for (int64_t f = 0; f < m; f++) {
+        const double *t = tri + 9 * f;
+        double *c = centre + 3 * f;
+        for (int j = 0; j < 3; j++) c[j] = (t[j] + t[3 + j] + t[6 + j]) / 3.0;
+        double r = 0.0;
+        for (int k = 0; k < 3; k++) {
+            double dx = t[3 * k] - c[0], dy = t[3 * k + 1] - c[1], dz = t[3 * k + 2] - c[2];
+            r = py_max(r, sqrt(dx * dx + dy * dy + dz * dz));
+        }
+        reach[f] = r;
+    }
+    for (int64_t i = 0; i < n; i++) {
+        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
+        int64_t first = 0;
+        double low = INFINITY;
+        for (int64_t f = 0; f < m; f++) {
+            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
+            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
+            if (bound < low) first = f, low = bound;
+        }
+        double best = triangle_d2(px, py, pz, tri + 9 * first);
+        for (int64_t f = 0; f < m; f++) {
+            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
+            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
+            if (bound > 0.0 && bound * bound >= best) continue;
+            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
+            if (d2 < best) best = d2;
+        }
+        out[i] = sqrt(best);
+    }
+    free(centre);
     return 0;
 }

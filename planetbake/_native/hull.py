@@ -1,0 +1,43 @@
+"""The collider kernels of ``kernels.c``, with geometry/_hull.py's functions and arguments."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import lib
+from ._arrays import address, check
+
+
+def hull_faces(p: np.ndarray, eps: float, capacity: int) -> np.ndarray:
+    """Faces (k, 3) int64 into ``p`` (n, 3) float64 of its convex hull, outward and
+    counter-clockwise; an empty array when the points span no volume (or the face
+    capacity ran out: the caller retries with more). ``capacity`` bounds the faces
+    the kernel keeps while it runs, as in the numba kernel."""
+    n = p.shape[0] if isinstance(p, np.ndarray) else 0
+    src = address(p, np.float64, "p", (n, 3))
+    capacity = int(capacity)
+    # The kernel's face list, its hull faces in the prefix at the end; nothing is
+    # allocated for the points that span no volume (n < 4 returns at once).
+    work = np.empty((max(capacity, 0) if n >= 4 else 0, 3), np.int64)
+    kept = lib().pb_hull_faces(src, n, float(eps), capacity, work.ctypes.data)
+    if kept == -3:
+        raise ValueError(f"negative dimensions are not allowed (capacity {capacity})")
+    check(kept, "hull")
+    return work[:kept].copy()
+
+
+def nearest_distances(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """(n,) float64 distance from each of ``points`` (n, 3) to the nearest of the
+    triangles ``tri`` (m, 3, 3)."""
+    n = points.shape[0] if isinstance(points, np.ndarray) else 0
+    m = tri.shape[0] if isinstance(tri, np.ndarray) else 0
+    out = np.empty(n, np.float64)
+    status = lib().pb_nearest_distances(
+        address(points, np.float64, "points", (n, 3)),
+        n,
+        address(tri, np.float64, "tri", (m, 3, 3)),
+        m,
+        out.ctypes.data,
+    )
+    check(status, "nearest distances")
+    return out
