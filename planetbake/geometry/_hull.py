@@ -2,8 +2,11 @@
 (quickhull's farthest-point order) and brute-force point-to-triangle distances.
 
 Compiled (and cached on disk) when this module is imported: ``geometry.collider``
-imports it inside the functions that need it, so ``planetbake --help`` never
-loads numba. Every loop here runs in machine code; the callers pass whole arrays.
+reaches it through ``_native.kernels("hull")`` inside the functions that need it,
+and only on the numba backend (the C twins in ``_native/kernels.c`` otherwise), so
+neither ``planetbake --help`` nor a native bake loads numba. These stay the
+reference the C kernels are compared with, bit for bit (tests/test_native.py).
+Every loop here runs in machine code; the callers pass whole arrays.
 """
 
 from __future__ import annotations

@@ -60,8 +60,9 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     p = np.ascontiguousarray(points, dtype=np.float64)
     if len(p) < 4 or not np.isfinite(p).all():
         raise ValueError(f"a convex hull needs 4 or more finite points, got {len(p)}")
-    from . import _hull
+    from .._native import kernels
 
+    _hull = kernels("hull")  # compiled C, or numba's (geometry/_hull.py)
     eps = HULL_EPS * max(float(np.ptp(p, axis=0).max()), 1e-30)
     capacity = _CAPACITY * len(p) + 64
     for _ in range(4):
@@ -231,7 +232,9 @@ def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
     render, render_slack = grid_samples(tri, RENDER_GRID)
     inward = np.abs((h[None, :] - render @ n.T).min(axis=1)) + render_slack
     hull_points, hull_slack = grid_samples(a, HULL_GRID)
-    from . import _hull
+    from .._native import kernels
 
-    outward = _hull.nearest_distances(np.ascontiguousarray(hull_points), np.ascontiguousarray(tri))
+    outward = kernels("hull").nearest_distances(
+        np.ascontiguousarray(hull_points), np.ascontiguousarray(tri)
+    )
     return hull, float(max(inward.max(), (outward + hull_slack).max()))
