@@ -1,6 +1,6 @@
 """The compiled C kernels (planetbake/_native) against the numba kernels they stand in for, bit for bit.
 
-numba stays the reference: each C kernel gets the same random inputs as its
+numba stays the reference: each C kernel (the collider hull kernels included) gets the same random inputs as its
 numba twin (awkward values included: NaN, infinities, -0.0, numbers beyond
 int64, block edges) and must give the same bytes. The library must be built
 (``python -m planetbake._native.build``, the Makefile's install step): these
@@ -20,9 +20,13 @@ import pytest
 from planetbake import _native
 from planetbake._native import assets as c_assets
 from planetbake._native import geometry as c_geometry
+from planetbake._native import hull as c_hull
 from planetbake._native import noise as c_noise
+from planetbake.assets import ASSET_KINDS, SPECIES, asset_lods
 from planetbake.assets import _kernels as nb_assets
+from planetbake.geometry import _hull as nb_hull
 from planetbake.geometry import _kernels as nb_geometry
+from planetbake.geometry import collider
 from planetbake.geometry import icosphere as icosphere_module
 from planetbake.noise import _kernels as nb_noise
 from planetbake.noise.perlin import doubled
@@ -311,3 +315,191 @@ def test_numba_backend_gives_the_same_bake_bytes() -> None:
         )
         digests.append(out.stdout.strip())
     assert digests[0] == digests[1]
+
+
+# --- collider kernels (geometry/_hull.py) -----------------------------------------------
+
+
+def outcome(fn, *args):  # type: ignore[no-untyped-def]
+    """("ok", dtype, shape, bytes) of ``fn(*args)``, or ("raise", exception type)."""
+    try:
+        r = fn(*args)
+    except Exception as exc:  # the same exception type on both sides is the contract
+        return ("raise", type(exc))
+    return ("ok", str(r.dtype), r.shape, r.tobytes())
+
+
+def hull_args(p: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """``p`` C-contiguous float64 with the eps and first capacity collider.convex_hull uses."""
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    extent = float(np.ptp(p, axis=0).max()) if len(p) else 0.0
+    return p, collider.HULL_EPS * max(extent, 1e-30), collider._CAPACITY * len(p) + 64
+
+
+def point_clouds() -> dict[str, np.ndarray]:
+    """(n, 3) clouds, ordinary and degenerate: flat, collinear, repeated, on a lattice, tiny."""
+    g = np.random.default_rng(41)
+    sphere = g.normal(size=(600, 3))
+    sphere /= np.linalg.norm(sphere, axis=1)[:, None]
+    base = g.uniform(-1, 1, (200, 3)) * [1, 1, 0]
+    lattice = np.stack(np.meshgrid(*[np.arange(5.0)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    cube = np.array([(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)], float)
+    few = g.normal(size=(40, 3))
+    clouds = {
+        "normal": g.normal(size=(500, 3)),
+        "cube": g.uniform(-3, 3, (3000, 3)),
+        "sphere": sphere,  # every point on the hull: many faces
+        "sphere-f32": (sphere * 7.0).astype(np.float32).astype(np.float64),
+        "far-offset": g.normal(size=(300, 3)) * 1e-3 + 1e6,  # rounding in every plane
+        "flat": base,
+        "pyramid": np.concatenate([base, [[0.0, 0.0, 1.0]]]),  # a coplanar base and an apex
+        "collinear": np.outer(g.uniform(-1, 1, 50), [1.0, 2.0, 3.0]),
+        "one-point": np.repeat([[1.0, 2.0, 3.0]], 30, axis=0),
+        "repeated": g.permutation(np.repeat(few, 4, axis=0)),
+        "lattice": lattice,  # coplanar faces, collinear edges, ties in every extreme
+        "cube-27": cube,
+        "cube-27-twice": np.concatenate([cube, cube[::-1]]),
+        "cone-with-centre": np.concatenate([np.zeros((1, 3)), sphere[sphere[:, 2] > 0.8]]),
+        "signed-zeros": np.where(g.random((60, 3)) < 0.3, -0.0, g.normal(size=(60, 3))),
+        "tetrahedron": np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float),
+        "flat-four": np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float),
+    }
+    for n in range(7):
+        clouds[f"tiny-{n}"] = g.normal(size=(n, 3))
+    return clouds
+
+
+@pytest.mark.parametrize("name", sorted(point_clouds()))
+def test_hull_faces_match_numba(name: str) -> None:
+    p, eps, capacity = hull_args(point_clouds()[name])
+    for e in (1e-3, 0.0, eps):
+        want = outcome(nb_hull.hull_faces, p, e, capacity)
+        assert outcome(c_hull.hull_faces, p, e, capacity) == want, e
+    # with convex_hull's eps the degenerate clouds give no hull, the others one
+    flat = {"flat", "collinear", "one-point", "flat-four", "tiny-0", "tiny-1", "tiny-2", "tiny-3"}
+    assert want[0] == "ok" and (len(want[3]) == 0) == (name in flat)
+
+
+def test_hull_faces_match_numba_on_many_small_clouds() -> None:
+    # Hundreds of small clouds, half of them snapped to a coarse grid (ties in every
+    # extreme, coplanar and collinear points, duplicates), half near a sphere.
+    g = np.random.default_rng(47)
+    hulls = 0
+    for k in range(400):
+        n = int(g.integers(4, 80))
+        p = g.normal(size=(n, 3))
+        if k % 2:
+            p = np.round(p * 2.0) / 2.0
+        else:
+            p /= np.linalg.norm(p, axis=1)[:, None] + g.uniform(0, 1e-6, (n, 1))
+        p, eps, capacity = hull_args(p)
+        want = outcome(nb_hull.hull_faces, p, eps, capacity)
+        assert outcome(c_hull.hull_faces, p, eps, capacity) == want, k
+        hulls += len(want[3]) > 0
+    assert hulls > 350
+
+
+@pytest.mark.parametrize("name", ["normal", "sphere", "lattice", "pyramid", "tiny-5"])
+def test_hull_capacity_paths_match_numba(name: str) -> None:
+    # Below 4 faces both raise IndexError (numba's bounds check), a negative capacity
+    # ValueError; a capacity that runs out gives an empty array (the caller retries).
+    p, eps, capacity = hull_args(point_clouds()[name])
+    seen = set()
+    for cap in [-1, 0, 3, 4, 5, 8, 13, 21, 34, 55, 89, 144, capacity]:
+        want = outcome(nb_hull.hull_faces, p, eps, cap)
+        assert outcome(c_hull.hull_faces, p, eps, cap) == want, cap
+        seen.add(want[1] if want[0] == "raise" else bool(want[3]))
+    assert seen == {ValueError, IndexError, False, True}  # every path taken
+
+
+def test_hull_faces_refuse_what_they_cannot_read() -> None:
+    p = np.random.default_rng(3).normal(size=(20, 3))
+    with pytest.raises(TypeError, match="float64"):
+        c_hull.hull_faces(p.astype(np.float32), 1e-7, 400)
+    with pytest.raises(ValueError, match="contiguous"):
+        c_hull.hull_faces(np.asfortranarray(p), 1e-7, 400)
+    with pytest.raises(ValueError, match="shape"):
+        c_hull.hull_faces(p[:, :2].copy(), 1e-7, 400)
+
+
+def triangle_sets() -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """(points (n, 3), triangles (m, 3, 3)): ordinary, degenerate, points on corners,
+    edges and planes, the empty cases."""
+    g = np.random.default_rng(43)
+    tri = g.normal(size=(150, 3, 3))
+    tri[::10, 1] = tri[::10, 0]  # an edge of no length
+    tri[1::10] = tri[1::10, :1]  # a triangle that is a point
+    tri[2::10, 2] = 0.5 * (tri[2::10, 0] + tri[2::10, 1])  # collinear corners
+    tri[3::10] = tri[4::10]  # the same triangle twice
+    corners = tri.reshape(-1, 3)
+    mids = 0.5 * (tri[:, 0] + tri[:, 1])
+    inside = tri.mean(axis=1)
+    pts = np.concatenate([g.normal(size=(2000, 3)) * 2.0, corners, mids, inside, -inside])
+    pts[::17] = np.where(pts[::17] == 0.0, -0.0, pts[::17])
+    sets = {
+        "mixed": (pts, tri),
+        "one-triangle": (g.normal(size=(300, 3)), tri[5:6].copy()),
+        "one-point": (g.normal(size=(1, 3)), tri),
+        "far": (g.normal(size=(200, 3)) * 1e4, tri),
+        "no-points": (np.zeros((0, 3)), tri),
+        "nothing": (np.zeros((0, 3)), np.zeros((0, 3, 3))),
+        "no-triangles": (g.normal(size=(5, 3)), np.zeros((0, 3, 3))),
+    }
+    return sets
+
+
+@pytest.mark.parametrize("name", sorted(triangle_sets()))
+def test_nearest_distances_match_numba(name: str) -> None:
+    pts, tri = triangle_sets()[name]
+    want = outcome(nb_hull.nearest_distances, pts, tri)
+    assert outcome(c_hull.nearest_distances, pts, tri) == want
+    assert want[0] == ("raise" if name == "no-triangles" else "ok")
+
+
+PROTOTYPES = sorted({*ASSET_KINDS, *SPECIES})
+
+
+@pytest.mark.parametrize("kind", PROTOTYPES)
+def test_hull_kernels_match_numba_on_prototype_meshes(kind: str) -> None:
+    # What collider.hull_mesh passes: every prototype's unique corners (coplanar and
+    # collinear ones galore), then the hull's grid samples against its triangles.
+    for seed in (1, 2):
+        mesh = asset_lods(kind, seed, seed % 3)[0]
+        tri = mesh.triangles().astype(np.float64)
+        p, eps, capacity = hull_args(np.unique(tri.reshape(-1, 3), axis=0))
+        want = nb_hull.hull_faces(p, eps, capacity)
+        got = c_hull.hull_faces(p, eps, capacity)
+        assert len(want) and got.tobytes() == want.tobytes(), (kind, seed)
+        samples, _ = collider.grid_samples(p[want], collider.HULL_GRID)
+        samples = np.ascontiguousarray(samples)
+        want_d = nb_hull.nearest_distances(samples, tri)
+        assert c_hull.nearest_distances(samples, tri).tobytes() == want_d.tobytes(), (kind, seed)
+
+
+def _collider_bytes(meshes, gap: float) -> bytes:  # type: ignore[no-untyped-def]
+    parts = [np.float64(gap).tobytes()]
+    for m in meshes:
+        parts += [m.positions.tobytes(), m.normals.tobytes(), m.indices.tobytes()]
+    return b"".join(parts)
+
+
+def test_colliders_are_the_same_bytes_on_either_backend(monkeypatch: pytest.MonkeyPatch) -> None:
+    # The call sites (collider.convex_hull, hull_mesh, planet_pieces) through kernels("hull"):
+    # real prototype hulls and a planet's convex pieces, once per backend.
+    sphere = icosphere_module.icosphere_levels([4])[4]
+    g = np.random.default_rng(7)
+    altitude = 1.0 + 0.05 * g.random(len(sphere.vertices))
+    runs = []
+    for backend in ("native", "numba"):
+        monkeypatch.setenv(_native.ENV, backend)
+        assert _native.kernels("hull").__name__.endswith(
+            "_native.hull" if backend == "native" else "_hull"
+        )
+        out = []
+        for kind in PROTOTYPES[::3]:
+            hull, gap = collider.hull_mesh(asset_lods(kind, 4)[0])
+            out.append(_collider_bytes([hull], gap))
+        pieces, gap = collider.planet_pieces(sphere.vertices, sphere.faces, altitude, 4, 3, 1)
+        out.append(_collider_bytes(pieces, gap))
+        runs.append(out)
+    assert runs[0] == runs[1]
