@@ -1,8 +1,9 @@
 """The compiled C kernels (planetbake/_native) against the numba kernels they stand in for, bit for bit.
 
-numba stays the reference: each C kernel (the collider hull kernels included) gets the same random inputs as its
+numba stays the reference: each C kernel gets the same random inputs as its
 numba twin (awkward values included: NaN, infinities, -0.0, numbers beyond
-int64, block edges) and must give the same bytes. The library must be built
+int64, block edges; flat, collinear and repeated points for the collider
+hulls) and must give the same bytes. The library must be built
 (``python -m planetbake._native.build``, the Makefile's install step): these
 tests fail, never skip, without it.
 """
