@@ -32,7 +32,7 @@ $(VENV)/.native: $(VENV)/.runtime $(NATIVE_SOURCES)
 # numba's kernel cache (the tests' reference kernels), filled once by small in-memory bakes
 # on the numba kernels (planetbake/_warm.py), so the tests load them instead of compiling
 # them (about 20 s on 2 cores). Again whenever a kernel's source changes (numba keys on it).
-KERNEL_SOURCES := $(wildcard planetbake/_jit.py planetbake/_warm.py planetbake/*/_kernels.py planetbake/geometry/icosphere.py)
+KERNEL_SOURCES := $(wildcard planetbake/_jit.py planetbake/_warm.py planetbake/*/_kernels.py planetbake/geometry/_hull.py planetbake/geometry/icosphere.py)
 
 $(VENV)/.kernels: $(VENV)/.runtime $(KERNEL_SOURCES)
 	$(PY) -m planetbake._warm
