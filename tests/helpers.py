@@ -210,8 +210,7 @@ def save(files: dict[str, bytes], folder: Path) -> Path:
 def read_gltf(path: Path) -> ReadBack:
     """A .glb or .gltf read with planetbake.readers.gltf."""
     from planetbake.gltf.reader import load, read_accessor
-    from planetbake.gltf.walk import instances, primitive_arrays
-    from planetbake.readers.gltf import lod_ids
+    from planetbake.gltf.walk import instances, lod_groups, primitive_arrays
 
     gf = load(path)
     doc = gf.doc
@@ -234,10 +233,12 @@ def read_gltf(path: Path) -> ReadBack:
             at(arrays["positions"]), at(arrays["normals"]), at(arrays["colors"]), at(uvs)
         )
 
+    # LOD chains by the levels the walk finds (any target's layout), named by the group.
+    groups = {g.node: g.levels for g in lod_groups(doc)}
     for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
         node = doc["nodes"][root]
-        if "mesh" in node:
-            chain = [node] + [doc["nodes"][i] for i in lod_ids(node)]
+        if root in groups or "mesh" in node:
+            chain = [doc["nodes"][i] for i in groups.get(root, (root,))]
             meshes[node["name"]] = [mesh_of(n) for n in chain]
             continue
         for child in node.get("children", []):

@@ -20,10 +20,9 @@ import numpy as np
 
 from ..gltf import reader
 from ..gltf.constants import TRIANGLES
-from ..gltf.extensions import msft_lod
 from ..gltf.reader import GltfError, GltfFile, accessor_usage, load, read_accessor
 from ..gltf.transforms import transform_points
-from ..gltf.walk import Draw, draws
+from ..gltf.walk import Draw, draws, lod_groups
 from ..guarded import clip
 from ..scene import Role
 from . import geometry as geo
@@ -136,10 +135,10 @@ def check_buffers(gf: GltfFile, emit: Emit) -> None:
 
 def check_reader(gf: GltfFile, emit: Emit) -> None:
     """What the reader refuses beyond the schema and the layout: MSFT_lod id lists it
-    cannot follow, instancing attributes of the wrong type or count, primitives
+    cannot follow, recorded LOD levels that disagree with the layout, instancing attributes of the wrong type or count, primitives
     whose attributes disagree, a scene over the memory budget."""
     for kind, pointer, message in reader.problems(gf):
-        if kind in ("lod", "instancing", "counts", "budget"):
+        if kind in ("lod", "levels", "instancing", "counts", "budget"):
             emit(pointer, message)
 
 
@@ -343,9 +342,10 @@ def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
     """
     by_node = {it.node: it for it in items if it.lod is not None}
     owners = {it.lod[0] for it in items if it.lod is not None and it.role in PLANETS}
-    nodes = gf.doc.get("nodes") or []
-    for owner in sorted(owners):
-        chain = [owner, *msft_lod.ids(nodes[owner])]
+    for group in lod_groups(gf.doc):
+        if group.node not in owners:
+            continue
+        chain = list(group.levels)
         if len(chain) < 2:
             continue
         for level in range(len(chain) - 1):

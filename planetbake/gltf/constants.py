@@ -56,3 +56,7 @@ CHUNK_BIN = b"BIN\0"
 
 # The node ``extras`` key holding a planetbake Role (planet, ocean, ground, ...).
 ROLE_KEY = "role"
+# The node ``extras`` key holding the LOD level a node draws (0 the most detailed),
+# on every level of a LOD group whatever the layout (targets' ``gltf_lods``), so
+# that readers find the levels by record, never by a ``_LOD<n>`` name.
+LOD_KEY = "lod"

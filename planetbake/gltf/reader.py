@@ -513,6 +513,9 @@ def problems(gf: GltfFile) -> list[tuple[str, str, str]]:
     out += [("lod", p, m) for p, m in msft_lod.problems(gf.doc)]
     blocking = [x for x in out if _blocks(x)]
     if not blocking:
+        from .walk import level_problems  # the walk needs no arrays; no cycle at import
+
+        out += [("levels", p, m) for p, m in level_problems(gf.doc)]
         for i in range(len(_items(gf.doc, "nodes"))):
             out += [("instancing", p, m) for p, m in gpu_instancing.problems(gf.doc, i)]
         out += [("counts", p, m) for p, m in _primitive_problems(gf.doc)]
@@ -530,8 +533,8 @@ def _blocks(problem: tuple[str, str, str]) -> bool:
     primitive's dangling material (drawn with glTF's default material), so the
     geometry of such a file is still checked."""
     kind, pointer, message = problem
-    if message == "unexpected property":
-        return False
+    if message == "unexpected property" or kind == "levels":
+        return False  # recorded LOD levels that disagree: the walk still follows the layout
     return not (kind == "reference" and _MATERIAL_REF.fullmatch(pointer))
 
 

@@ -3,35 +3,40 @@
 What the Khronos validator and engines expect (../shared/INTEROP.md): exact
 POSITION min/max from the float32 data written, unit NORMAL always, linear
 COLOR_0 as float VEC3, uint16 indices below 65,536 vertices, 4-byte aligned
-views with targets, LODs through MSFT_lod with the most detailed mesh as the
-node's own mesh, coarser LOD nodes kept out of ``scene.nodes``. No extension
-is required. Output is deterministic: keys in a fixed order, no timestamps.
+views with targets. LOD chains follow the target's ``gltf_lods`` layout
+(``LOD_LAYOUTS``: MSFT_lod with the coarser nodes out of ``scene.nodes``, the
+same under a ``<name>`` parent for Unity, or plain ``<name>_LOD<n>`` children
+for Godot), every level node recording its level in ``extras`` (``LOD_KEY``).
+No extension is required. Output is deterministic: keys in a fixed order, no
+timestamps.
 """
 
 from __future__ import annotations
 
 import json
 import struct
+from collections.abc import Callable
 
 import numpy as np
 
 from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, emissive_split, roughness, specular_color_factor
-from ..scene import Role, Scene
+from ..scene import MeshNode, Role, Scene
 from .constants import (
     ARRAY_BUFFER,
     ELEMENT_ARRAY_BUFFER,
     FLOAT,
     LINEAR,
     LINEAR_MIPMAP_LINEAR,
+    LOD_KEY,
     REPEAT,
     ROLE_KEY,
     TRIANGLES,
     UNSIGNED_INT,
     UNSIGNED_SHORT,
 )
-from .extensions import emissive_strength, gpu_instancing, msft_lod, specular
+from .extensions import emissive_strength, gpu_instancing, msft_lod, node_visibility, specular
 
 
 class _Buffer:
@@ -205,11 +210,11 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
     meshes: list[dict] = []
     nodes: list[dict] = []
     roots: list[int] = []
+    layout = LOD_LAYOUTS[scene.target.gltf_lods]
     for node in scene.nodes:
-        chain = node.chain
         mesh_ids = []
-        for i, mesh in enumerate(chain):
-            suffix = f"_LOD{i}" if len(chain) > 1 else ""
+        for i, mesh in enumerate(node.chain):
+            suffix = f"_LOD{i}" if node.lods else ""
             meshes.append(
                 {
                     "name": node.name + suffix,
@@ -217,18 +222,11 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
                 }
             )
             mesh_ids.append(len(meshes) - 1)
-        top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": _role(node.role)}
-        roots.append(len(nodes))
-        nodes.append(top)
-        if len(chain) > 1:
-            lod_ids = []
-            for i, mid in enumerate(mesh_ids[1:], start=1):
-                lod_ids.append(len(nodes))
-                nodes.append(
-                    {"name": f"{node.name}_LOD{i}", "mesh": mid, "extras": _role(node.role)}
-                )
-            msft_lod.write(top, lod_ids, node.coverage)
-            used.add(msft_lod.NAME)
+        if node.lods:
+            roots.append(layout(node, mesh_ids, nodes, used))
+        else:
+            roots.append(len(nodes))
+            nodes.append({"name": node.name, "mesh": mesh_ids[0], "extras": _role(node.role)})
 
     for inst in scene.instancers:
         roots.append(len(nodes))
@@ -276,6 +274,84 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
 def _role(role: Role) -> dict:
     """The node ``extras`` recording ``role`` (README: "Roles in the files")."""
     return {ROLE_KEY: role.value}
+
+
+def _level(node: MeshNode, level: int, mesh: int) -> dict:
+    """The node drawing LOD ``level`` of ``node``, named ``<name>_LOD<level>``, with its
+    role and level recorded."""
+    return {
+        "name": f"{node.name}_LOD{level}",
+        "mesh": mesh,
+        "extras": {**_role(node.role), LOD_KEY: level},
+    }
+
+
+def _msft_lod(node: MeshNode, mesh_ids: list[int], nodes: list[dict], used: set[str]) -> int:
+    """``msft_lod``: the node draws LOD0 itself and switches to alternates LOD1, LOD2,
+    ... kept out of the scene (MSFT_lod); the scene node's index."""
+    top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": {**_role(node.role), LOD_KEY: 0}}
+    index = len(nodes)
+    nodes.append(top)
+    alternates = []
+    for level, mesh in enumerate(mesh_ids[1:], start=1):
+        alternates.append(len(nodes))
+        nodes.append(_level(node, level, mesh))
+    msft_lod.write(top, alternates, node.coverage)
+    used.add(msft_lod.NAME)
+    return index
+
+
+def _msft_lod_named(node: MeshNode, mesh_ids: list[int], nodes: list[dict], used: set[str]) -> int:
+    """``msft_lod+names``: a mesh-less ``<name>`` whose one child ``<name>_LOD0`` draws
+    LOD0, switching through MSFT_lod to ``<name>_LOD1``, ... kept out of the scene.
+
+    UnityGLTF's MSFT_lod import puts the LODGroup on ``<name>``, takes LOD0's
+    renderers from its children and re-parents each alternate under it, so Unity
+    gets ``<name>`` with children ``<name>_LOD0``, ``<name>_LOD1``, ... (its own
+    LOD naming); a client ignoring MSFT_lod (glTFast) draws ``<name>_LOD0`` once.
+    """
+    top: dict = {"name": node.name, "children": [], "extras": _role(node.role)}
+    index = len(nodes)
+    nodes.append(top)
+    top["children"].append(len(nodes))
+    nodes.append(_level(node, 0, mesh_ids[0]))
+    alternates = []
+    for level, mesh in enumerate(mesh_ids[1:], start=1):
+        alternates.append(len(nodes))
+        nodes.append(_level(node, level, mesh))
+    msft_lod.write(top, alternates, node.coverage)
+    used.add(msft_lod.NAME)
+    return index
+
+
+def _level_nodes(node: MeshNode, mesh_ids: list[int], nodes: list[dict], used: set[str]) -> int:
+    """``nodes``: a mesh-less ``<name>`` with every level as a child ``<name>_LOD<n>``,
+    nothing required. Levels above 0 carry KHR_node_visibility ``visible: false``
+    (used, not required), so Godot 4.5+ shows LOD0 alone until an import script
+    sets visibility ranges; the coverage thresholds stay in ``<name>``'s extras."""
+    top: dict = {
+        "name": node.name,
+        "children": [],
+        "extras": {**_role(node.role), msft_lod.COVERAGE_KEY: [float(c) for c in node.coverage]},
+    }
+    index = len(nodes)
+    nodes.append(top)
+    for level, mesh in enumerate(mesh_ids):
+        top["children"].append(len(nodes))
+        child = _level(node, level, mesh)
+        node_visibility.write(child, visible=level == 0)
+        nodes.append(child)
+    used.add(node_visibility.NAME)
+    return index
+
+
+# The target's ``gltf_lods`` decision -> the function laying out one node's LOD chain
+# (appends its nodes, adds the extensions it uses, returns the scene node's index).
+LOD_LAYOUTS: dict[str, Callable[[MeshNode, list[int], list[dict], set[str]], int]] = {
+    "msft_lod": _msft_lod,
+    "msft_lod+names": _msft_lod_named,
+    "nodes": _level_nodes,
+}
 
 
 def _gpu_instances(buf: _Buffer, name: str, mesh: int, inst, sel: np.ndarray) -> dict:

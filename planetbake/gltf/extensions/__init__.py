@@ -10,10 +10,17 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import emissive_strength, gpu_instancing, msft_lod, specular
+from . import emissive_strength, gpu_instancing, msft_lod, node_visibility, specular
 
 EXTENSIONS: dict[str, ModuleType] = {
-    m.NAME: m for m in (msft_lod, gpu_instancing, specular, emissive_strength)
+    m.NAME: m for m in (msft_lod, gpu_instancing, specular, emissive_strength, node_visibility)
 }
 
-__all__ = ["EXTENSIONS", "emissive_strength", "gpu_instancing", "msft_lod", "specular"]
+__all__ = [
+    "EXTENSIONS",
+    "emissive_strength",
+    "gpu_instancing",
+    "msft_lod",
+    "node_visibility",
+    "specular",
+]
