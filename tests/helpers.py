@@ -87,10 +87,11 @@ def cube(size: float = 1.0) -> TriMesh:
 
 
 def sphere(level: int, radius: float = 1.0) -> TriMesh:
-    """An indexed icosphere, smooth normals, colours by height (y)."""
+    """An indexed icosphere, smooth normals, colours by height (y), all in [0, 1]
+    (the validator refuses linear COLOR_0 outside it)."""
     s = icosphere(level)
     v = np.asarray(s.vertices, dtype=np.float64)
-    colors = np.stack([0.2 + 0.3 * (v[:, 1] + 1), np.full(len(v), 0.5), 0.8 - 0.3 * v[:, 1]], 1)
+    colors = np.stack([0.2 + 0.3 * (v[:, 1] + 1), np.full(len(v), 0.5), 0.7 - 0.2 * v[:, 1]], 1)
     return make_mesh(v * radius, v, colors, np.asarray(s.faces))
 
 
