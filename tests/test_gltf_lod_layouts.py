@@ -333,3 +333,18 @@ def test_check_reports_levels_that_disagree(bakes, tmp_path: Path) -> None:
     result = run_cli("check", str(folder))
     assert result.exit_code == 1
     assert "2 children record LOD0" in result.output
+
+
+@pytest.mark.parametrize("target", list(TARGETS))
+def test_live_viewer_switches_every_level_of_every_layout(target: str, bakes) -> None:
+    from planetbake.live.scene import load_live_scene
+
+    folder = bakes[target]
+    live = load_live_scene(folder / "planet.glb")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    (planet,) = [it for it in live.items if it.group == "planet"]
+    assert [lv.face_count for lv in planet.levels] == [e["faces"] for e in manifest["lods"]]
+    assert planet.written  # the coverage hints were found on the group node
+    # Instances (GPU or one plain node each) take their chains from assets/<prototype>.glb.
+    placed = [it for it in live.items if it.levels[0].role in (Role.GROUND, Role.AIRBORNE)]
+    assert placed and all(len(it.levels) > 1 for it in placed)

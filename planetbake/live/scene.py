@@ -1,7 +1,8 @@
 """A bake folder as the viewer draws it: items that switch LOD, grouped for toggles.
 
-An item is one thing an engine would switch as a unit: a node with MSFT_lod
-(the planet) or the instances of one prototype, whose LOD chain is in
+An item is one thing an engine would switch as a unit: a LOD group (the
+planet; MSFT_lod or ``<name>_LOD<n>`` children, as ``gltf.walk.lod_groups``
+finds them) or the instances of one prototype, whose LOD chain is in
 ``assets/<prototype>.glb`` (the scene file holds only each prototype's LOD0).
 Everything is read from the files written, like the preview's stills.
 """
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..gltf.walk import lod_groups
 from ..readers.gltf import (
     Draw,
     GltfError,
@@ -147,24 +149,43 @@ def _draws(gf: GltfFile, lod: int) -> list[Draw]:
         raise InputError(f"{gf.name}: {exc}") from None
 
 
-def _asset_chain(folder: Path, d: Draw, mesh_name: str) -> tuple[tuple[Draw, ...], tuple, bool]:
-    """The LOD chain of an instanced draw's prototype from assets/<mesh name>.glb: each
-    level's geometry under the scene draw's placement; just LOD0 without the file."""
+# Roles of instance draws (GPU instances or, for the "nodes" instancing of Godot and
+# Unreal targets, one plain node per instance): their chains are in assets/.
+INSTANCE_ROLES = (Role.GROUND, Role.AIRBORNE, Role.RING)
+Chain = tuple[tuple[Draw, ...], tuple, bool]
+
+
+def _asset_levels(folder: Path, mesh_name: str) -> tuple[list[Draw], tuple, bool] | None:
+    """Levels 1.. of prototype ``mesh_name`` from assets/<mesh name>.glb, with the
+    coverage thresholds of every level; None without the file."""
     path = folder / "assets" / f"{mesh_name}.glb"
     if not path.is_file():
-        return (d,), (0.0,), True
+        return None
     agf = _read(path)
+    groups = lod_groups(agf.doc)
     roots = scene_roots(agf.doc)
-    node = agf.doc["nodes"][roots[0]] if roots else {}
-    n = 1 + len(lod_ids(node))
-    levels = [d]
+    # The group node holds the coverage hints, whichever layout the target chose.
+    owner = groups[0].node if groups else roots[0] if roots else None
+    node = agf.doc["nodes"][owner] if owner is not None else {}
+    n = len(groups[0].levels) if groups else 1
+    coarser = []
     for k in range(1, n):
-        (a,) = [x for x in _draws(agf, k) if x.instances is None][:1] or [d]
-        levels.append(
-            replace(d, positions=a.positions, normals=a.normals, colors=a.colors, indices=a.indices)
-        )
+        coarser += [x for x in _draws(agf, k) if x.instances is None][:1]
     thresholds, written = chain_thresholds(node, n)
-    return tuple(levels), thresholds, written
+    return coarser, thresholds, written
+
+
+def _asset_chain(d: Draw, found: tuple[list[Draw], tuple, bool] | None) -> Chain:
+    """The LOD chain of an instance draw: each level's geometry (``found`` by
+    :func:`_asset_levels`) under the scene draw's placement; just LOD0 without it."""
+    if found is None:
+        return (d,), (0.0,), True
+    coarser, thresholds, written = found
+    levels = [d] + [
+        replace(d, positions=a.positions, normals=a.normals, colors=a.colors, indices=a.indices)
+        for a in coarser
+    ]
+    return tuple(levels), thresholds[: len(levels)], written
 
 
 def load_live_scene(scene_path: Path) -> LiveScene:
@@ -174,21 +195,27 @@ def load_live_scene(scene_path: Path) -> LiveScene:
     doc = gf.doc
     nodes = doc.get("nodes") or []
     owner = _owners(doc)
+    groups = {g.node: g for g in lod_groups(doc)}
+    assets: dict[str, tuple[list[Draw], tuple, bool] | None] = {}
     base = _draws(gf, 0)
     items: list[Item] = []
     for d in base:
         node = nodes[d.node]
         group = _group(doc, owner.get(d.node, d.node), d.node)
-        ids = lod_ids(node)
-        if ids:
+        lod_group = groups.get(d.lod[0]) if d.lod is not None else None
+        if lod_group is not None and len(lod_group.levels) > 1:
+            # Every level by the walk's groups (MSFT_lod or <name>_LOD<n> children).
             chain = [d]
-            for k, alt in enumerate(ids, start=1):
-                chain += [x for x in _draws(gf, k) if x.node == alt and x.pointer != d.pointer][:1]
-            thresholds, written = chain_thresholds(node, len(chain))
+            for k, level in enumerate(lod_group.levels[1:], start=1):
+                found = [x for x in _draws(gf, k) if x.node == level and x.pointer != d.pointer]
+                chain += found[:1]
+            thresholds, written = chain_thresholds(nodes[lod_group.node], len(chain))
             levels: tuple[Draw, ...] = tuple(chain)
-        elif d.instances is not None:
+        elif d.instances is not None or d.role in INSTANCE_ROLES:
             mesh_name = str(doc["meshes"][node["mesh"]].get("name", ""))
-            levels, thresholds, written = _asset_chain(scene_path.parent, d, mesh_name)
+            if mesh_name not in assets:  # each prototype's file read once
+                assets[mesh_name] = _asset_levels(scene_path.parent, mesh_name)
+            levels, thresholds, written = _asset_chain(d, assets[mesh_name])
         else:
             levels, thresholds, written = (d,), (0.0,), True
         centre, radius = _sphere(d)
