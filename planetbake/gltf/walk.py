@@ -147,11 +147,11 @@ def placements(doc: dict, lod: int | None = None, *, worlds: bool = True) -> Ite
         levels = {v for v in recorded.values() if v is not None}
         chosen = None if lod is None or not levels else _pick(levels, lod)
         for child in reversed(children):
-            level = recorded.get(child)
-            if level is None:
+            child_level = recorded.get(child)
+            if child_level is None:
                 stack.append((child, world, role, owner, False))
-            elif chosen is None or level == chosen:
-                stack.append((child, world, role, (index, level), False))
+            elif chosen is None or child_level == chosen:
+                stack.append((child, world, role, (index, child_level), False))
 
 
 def lod_groups(doc: dict) -> list[LodGroup]:
