@@ -348,3 +348,8 @@ def test_live_viewer_switches_every_level_of_every_layout(target: str, bakes) ->
     # Instances (GPU or one plain node each) take their chains from assets/<prototype>.glb.
     placed = [it for it in live.items if it.levels[0].role in (Role.GROUND, Role.AIRBORNE)]
     assert placed and all(len(it.levels) > 1 for it in placed)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_layout_bytes_are_the_same_twice(layout: str) -> None:
+    assert to_glb(tiny(layout, "nodes"), "a") == to_glb(tiny(layout, "nodes"), "a")
