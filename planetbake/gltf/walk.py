@@ -113,8 +113,11 @@ def placements(doc: dict, lod: int | None = None, *, worlds: bool = True) -> Ite
     the coarsest), the alternate taking the place of the node it replaces, with
     its own children; a node whose children record levels (``extras.lod``)
     draws, at level i, the children recording the coarsest level up to i, and
-    its other children always. Linear in nodes plus LOD ids: nothing is visited
-    twice. worlds: False leaves every ``world`` the identity (for counting).
+    its other children always. KHR_node_visibility is not applied: the level
+    decides what is drawn (the Godot layout hides levels above 0 only for
+    engines without a LOD switch). Linear in nodes plus LOD ids: nothing is
+    visited twice. worlds: False leaves every ``world`` the identity (for
+    counting).
     """
     nodes = doc.get("nodes") or []
     count = len(nodes)

@@ -1,7 +1,7 @@
 """Preview images of a bake, rendered from the files written (not the in-memory scene).
 
     render_still(gf, options, renderer)       one (h, w, 3|4) uint8 image
-    render_lod_sheet(gf, options, renderer)   every MSFT_lod level side by side, labelled
+    render_lod_sheet(gf, options, renderer)   every LOD level side by side, labelled
     render_turntable(gf, options, renderer)   frames of a full turn
 
 ``preview_bytes(path, ...)`` ties them to a file format (.png, animated .png,
@@ -127,7 +127,8 @@ def render_turntable(gf: GltfFile, options: PreviewOptions, renderer: Renderer) 
 
 
 def lod_faces(gf: GltfFile, ds: list[Draw]) -> int:
-    """Faces drawn by the MSFT_lod nodes (the planet), or by everything without MSFT_lod."""
+    """Faces drawn by the LOD groups' levels (the planet, whichever layout the target
+    chose: gltf.walk finds them by recorded level), or by everything without a group."""
     chosen = [d for d in ds if d.lod is not None] or ds
     return sum(d.face_count * (d.instances.count if d.instances else 1) for d in chosen)
 
@@ -152,7 +153,9 @@ def _label_layout(labels: list[tuple[str, str]], width: int, scale: int):
 
 def render_lod_sheet(gf: GltfFile, options: PreviewOptions, renderer: Renderer) -> np.ndarray:
     """Every LOD level side by side (4 to a row), each labelled 'LOD<i>  <faces> FACES'
-    below the picture; all cells share the framing of LOD0, so sizes compare."""
+    below the picture; all cells share the framing of LOD0, so sizes compare. The levels
+    are the walk's (``lod_count``, ``draws(gf, i)``): MSFT_lod or ``<name>_LOD<n>``
+    children alike, each level drawn once."""
     n = lod_count(gf.doc)
     levels = [_draws(gf, i) for i in range(n)]
     views = _views(levels[0], options, [options.yaw])

@@ -26,10 +26,12 @@ CHOICES: dict[str, dict[str, str]] = {
     "gltf_lods": {
         "msft_lod": "MSFT_lod on the planet node, coarser levels as alternate nodes "
         "outside the scene (UnityGLTF reads it; others show LOD0)",
-        "msft_lod+names": "MSFT_lod, and every level a node named <name>_LOD<n> under "
-        "<name> (Unity's LODGroup naming)",
-        "nodes": "every level a node named <name>_LOD<n> under <name>, nothing required "
-        "(Godot; an import script keeps or hides levels)",
+        "msft_lod+names": "a mesh-less <name> owning MSFT_lod, its child <name>_LOD0 "
+        "drawing LOD0, <name>_LOD1... outside the scene: UnityGLTF builds a LODGroup over "
+        "children named <name>_LOD<n> (Unity's naming), glTFast draws LOD0 once",
+        "nodes": "every level a node named <name>_LOD<n> under <name>, levels above 0 "
+        "hidden by KHR_node_visibility (not required), nothing required (Godot; an import "
+        "script sets visibility ranges)",
     },
     "usd_lods": {
         "lod": "a variant set 'lod' (LOD0, LOD1, ...) on each asset, the mesh at Geom/mesh",
