@@ -3,31 +3,49 @@
     constants.py   component types, accessor types, targets, modes, sampler enums, once
     extensions/    one module per extension written: MSFT_lod (with
                    MSFT_screencoverage), EXT_mesh_gpu_instancing,
-                   KHR_materials_specular, KHR_materials_emissive_strength;
-                   each with its write, read and schema knowledge
-    writer.py      Scene -> .glb / .gltf + .bin bytes (registered in planetbake.writers)
+                   KHR_materials_specular, KHR_materials_emissive_strength,
+                   KHR_node_visibility; each with its write, read and schema
+                   knowledge
+    writer.py      Scene -> .glb / .gltf + .bin bytes (registered in planetbake.writers),
+                   LOD chains in the target's layout (LOD_LAYOUTS)
     reader.py      bytes -> GltfFile, validated before anything is allocated
-    walk.py        the one walk: nodes placed per LOD with their roles, and their draws
+    walk.py        the one walk: nodes placed per LOD with their roles, the LOD groups
+                   with their levels in order, and their draws
     schema.py      the compact JSON-schema check
     spec.py        the schema's property record
 
 Roles: every node a planetbake writer makes carries ``extras.role``, one of
-planetbake.scene.Role's values; ``check`` and ``preview`` read it, never names.
+planetbake.scene.Role's values, and every node drawing one level of a LOD
+chain ``extras.lod`` (0 the most detailed); ``check`` and ``preview`` read
+them, never names.
 """
 
 from __future__ import annotations
 
 from .reader import GltfError, GltfFile, load, problems, read_accessor, readable
-from .walk import Draw, Placement, draws, lod_count, node_role, placements
+from .walk import (
+    Draw,
+    LodGroup,
+    Placement,
+    draws,
+    lod_count,
+    lod_groups,
+    node_level,
+    node_role,
+    placements,
+)
 
 __all__ = [
     "Draw",
     "GltfError",
     "GltfFile",
+    "LodGroup",
     "Placement",
     "draws",
     "load",
     "lod_count",
+    "lod_groups",
+    "node_level",
     "node_role",
     "placements",
     "problems",
