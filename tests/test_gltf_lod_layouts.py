@@ -353,3 +353,14 @@ def test_live_viewer_switches_every_level_of_every_layout(target: str, bakes) ->
 @pytest.mark.parametrize("layout", LAYOUTS)
 def test_layout_bytes_are_the_same_twice(layout: str) -> None:
     assert to_glb(tiny(layout, "nodes"), "a") == to_glb(tiny(layout, "nodes"), "a")
+
+
+@pytest.mark.parametrize("target", ["unity", "godot"])
+def test_preview_lods_cli_shows_every_level(target: str, bakes, tmp_path: Path) -> None:
+    from tests.test_preview import read_png
+
+    out = tmp_path / f"{target}.png"
+    result = run_cli("preview", str(bakes[target]), "--lods", "--size", "80", "-o", str(out))
+    assert result.exit_code == 0, result.output
+    image = read_png(out.read_bytes())
+    assert image.shape[1] == 80 * (BAKE_LOD + 1)  # one cell per level, in one row
