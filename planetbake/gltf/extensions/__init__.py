@@ -10,16 +10,35 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import emissive_strength, gpu_instancing, msft_lod, node_visibility, specular
+from . import (
+    emissive_strength,
+    ext_meshopt_compression,
+    gpu_instancing,
+    khr_mesh_quantization,
+    msft_lod,
+    node_visibility,
+    specular,
+)
 
 EXTENSIONS: dict[str, ModuleType] = {
-    m.NAME: m for m in (msft_lod, gpu_instancing, specular, emissive_strength, node_visibility)
+    m.NAME: m
+    for m in (
+        msft_lod,
+        gpu_instancing,
+        specular,
+        emissive_strength,
+        khr_mesh_quantization,
+        ext_meshopt_compression,
+        node_visibility,
+    )
 }
 
 __all__ = [
     "EXTENSIONS",
     "emissive_strength",
+    "ext_meshopt_compression",
     "gpu_instancing",
+    "khr_mesh_quantization",
     "msft_lod",
     "node_visibility",
     "specular",
