@@ -374,3 +374,25 @@ def test_preview_lods_cli_shows_every_level(target: str, bakes, tmp_path: Path) 
     assert result.exit_code == 0, result.output
     image = read_png(out.read_bytes())
     assert image.shape[1] == 80 * (BAKE_LOD + 1)  # one cell per level, in one row
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_quantised_compressed_layout_dequantises_every_level(
+    layout: str, tmp_path: Path, validate_gltf
+) -> None:
+    scene = tiny(layout).with_target(
+        positions="uint16", normals="snorm8", instance_transforms="quantized", compression="meshopt"
+    )
+    path = save(to_glb(scene, "tiny"), tmp_path)
+    (report,) = validate_gltf([path])
+    assert (report["numErrors"], report["numWarnings"]) == (0, 0), report["messages"]
+    gf = load(path)
+    doc = gf.doc
+    assert doc["extensionsRequired"] == ["EXT_meshopt_compression", "KHR_mesh_quantization"]
+    (group,) = lod_groups(doc)
+    scales = [doc["nodes"][i].get("scale") for i in group.levels]
+    assert all(s is not None and s == scales[0] for s in scales)  # one grid for the chain
+    chain = scene.node("planet").chain
+    for lod in (0, 1):
+        (planet,) = [d for d in draws(gf, lod) if d.role == Role.PLANET]
+        assert planet.face_count == chain[lod].face_count
