@@ -16,6 +16,7 @@ from . import (
     gpu_instancing,
     khr_mesh_quantization,
     msft_lod,
+    node_visibility,
     specular,
 )
 
@@ -28,6 +29,7 @@ EXTENSIONS: dict[str, ModuleType] = {
         emissive_strength,
         khr_mesh_quantization,
         ext_meshopt_compression,
+        node_visibility,
     )
 }
 
@@ -38,5 +40,6 @@ __all__ = [
     "gpu_instancing",
     "khr_mesh_quantization",
     "msft_lod",
+    "node_visibility",
     "specular",
 ]
