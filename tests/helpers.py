@@ -87,10 +87,11 @@ def cube(size: float = 1.0) -> TriMesh:
 
 
 def sphere(level: int, radius: float = 1.0) -> TriMesh:
-    """An indexed icosphere, smooth normals, colours by height (y)."""
+    """An indexed icosphere, smooth normals, colours by height (y), all in [0, 1]
+    (the validator refuses linear COLOR_0 outside it)."""
     s = icosphere(level)
     v = np.asarray(s.vertices, dtype=np.float64)
-    colors = np.stack([0.2 + 0.3 * (v[:, 1] + 1), np.full(len(v), 0.5), 0.8 - 0.3 * v[:, 1]], 1)
+    colors = np.stack([0.2 + 0.3 * (v[:, 1] + 1), np.full(len(v), 0.5), 0.7 - 0.2 * v[:, 1]], 1)
     return make_mesh(v * radius, v, colors, np.asarray(s.faces))
 
 
@@ -210,8 +211,7 @@ def save(files: dict[str, bytes], folder: Path) -> Path:
 def read_gltf(path: Path) -> ReadBack:
     """A .glb or .gltf read with planetbake.readers.gltf."""
     from planetbake.gltf.reader import load, read_accessor
-    from planetbake.gltf.walk import instances, primitive_arrays
-    from planetbake.readers.gltf import lod_ids
+    from planetbake.gltf.walk import instances, lod_groups, primitive_arrays
 
     gf = load(path)
     doc = gf.doc
@@ -234,10 +234,12 @@ def read_gltf(path: Path) -> ReadBack:
             at(arrays["positions"]), at(arrays["normals"]), at(arrays["colors"]), at(uvs)
         )
 
+    # LOD chains by the levels the walk finds (any target's layout), named by the group.
+    groups = {g.node: g.levels for g in lod_groups(doc)}
     for root in doc["scenes"][doc.get("scene", 0)]["nodes"]:
         node = doc["nodes"][root]
-        if "mesh" in node:
-            chain = [node] + [doc["nodes"][i] for i in lod_ids(node)]
+        if root in groups or "mesh" in node:
+            chain = [doc["nodes"][i] for i in groups.get(root, (root,))]
             meshes[node["name"]] = [mesh_of(n) for n in chain]
             continue
         for child in node.get("children", []):

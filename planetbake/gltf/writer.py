@@ -3,9 +3,12 @@
 What the Khronos validator and engines expect (../shared/INTEROP.md): exact
 POSITION min/max from the float32 data written, unit NORMAL always, linear
 COLOR_0 as float VEC3, uint16 indices below 65,536 vertices, 4-byte aligned
-views with targets, LODs through MSFT_lod with the most detailed mesh as the
-node's own mesh, coarser LOD nodes kept out of ``scene.nodes``. No extension
-is required. Output is deterministic: keys in a fixed order, no timestamps.
+views with targets. LOD chains follow the target's ``gltf_lods`` layout
+(``LOD_LAYOUTS``: MSFT_lod with the coarser nodes out of ``scene.nodes``, the
+same under a ``<name>`` parent for Unity, or plain ``<name>_LOD<n>`` children
+for Godot), every level node recording its level in ``extras`` (``LOD_KEY``).
+No extension is required. Output is deterministic: keys in a fixed order, no
+timestamps.
 
 That is the ``generic`` target. The writer reads ``scene.target`` for the
 rest: 16-bit colours (``colors``), KHR_mesh_quantization (``positions``,
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import json
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +29,7 @@ import numpy as np
 from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, emissive_split, roughness, specular_color_factor
-from ..scene import Role, Scene
+from ..scene import MeshNode, Role, Scene
 from . import colliders, encode
 from .constants import (
     ARRAY_BUFFER,
@@ -34,6 +38,7 @@ from .constants import (
     FLOAT,
     LINEAR,
     LINEAR_MIPMAP_LINEAR,
+    LOD_KEY,
     REPEAT,
     ROLE_KEY,
     SHORT,
@@ -41,7 +46,13 @@ from .constants import (
     UNSIGNED_INT,
     UNSIGNED_SHORT,
 )
-from .extensions import emissive_strength, gpu_instancing, msft_lod, specular
+from .extensions import (
+    emissive_strength,
+    gpu_instancing,
+    msft_lod,
+    node_visibility,
+    specular,
+)
 from .extensions import ext_meshopt_compression as meshopt_ext
 from .extensions import khr_mesh_quantization as quantization
 
@@ -453,30 +464,24 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
     meshes: list[dict] = []
     nodes: list[dict] = []
     roots: list[int] = []
+    layout = LOD_LAYOUTS[scene.target.gltf_lods]
     for node in scene.nodes:
         chain = node.chain
         # One grid for the whole chain: every level's node dequantises alike.
         step = _chain_step(enc, chain)
         mesh_ids = []
         for i, mesh in enumerate(chain):
-            suffix = f"_LOD{i}" if len(chain) > 1 else ""
+            suffix = f"_LOD{i}" if node.lods else ""
             prim = _primitive(buf, mesh, material_index[node.material], enc, step)
             meshes.append({"name": node.name + suffix, "primitives": [prim]})
             mesh_ids.append(len(meshes) - 1)
-        top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": _role(node.role)}
-        _dequantize(top, step)
-        roots.append(len(nodes))
-        nodes.append(top)
-        if len(chain) > 1:
-            lod_ids = []
-            for i, mid in enumerate(mesh_ids[1:], start=1):
-                lod_ids.append(len(nodes))
-                nodes.append(
-                    {"name": f"{node.name}_LOD{i}", "mesh": mid, "extras": _role(node.role)}
-                )
-                _dequantize(nodes[-1], step)
-            msft_lod.write(top, lod_ids, node.coverage)
-            used.add(msft_lod.NAME)
+        if node.lods:
+            roots.append(layout(node, mesh_ids, step, nodes, used))
+        else:
+            top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": _role(node.role)}
+            _dequantize(top, step)
+            roots.append(len(nodes))
+            nodes.append(top)
 
     for inst in scene.instancers:
         roots.append(len(nodes))
@@ -544,6 +549,94 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
 def _role(role: Role) -> dict:
     """The node ``extras`` recording ``role`` (README: "Roles in the files")."""
     return {ROLE_KEY: role.value}
+
+
+def _level(node: MeshNode, level: int, mesh: int, step: float | None) -> dict:
+    """The node drawing LOD ``level`` of ``node``, named ``<name>_LOD<level>``, with its
+    role and level recorded (and the scale dequantising a quantised mesh)."""
+    out = {
+        "name": f"{node.name}_LOD{level}",
+        "mesh": mesh,
+        "extras": {**_role(node.role), LOD_KEY: level},
+    }
+    _dequantize(out, step)
+    return out
+
+
+def _msft_lod(
+    node: MeshNode, mesh_ids: list[int], step: float | None, nodes: list[dict], used: set[str]
+) -> int:
+    """``msft_lod``: the node draws LOD0 itself and switches to alternates LOD1, LOD2,
+    ... kept out of the scene (MSFT_lod); the scene node's index."""
+    top: dict = {"name": node.name, "mesh": mesh_ids[0], "extras": {**_role(node.role), LOD_KEY: 0}}
+    _dequantize(top, step)
+    index = len(nodes)
+    nodes.append(top)
+    alternates = []
+    for level, mesh in enumerate(mesh_ids[1:], start=1):
+        alternates.append(len(nodes))
+        nodes.append(_level(node, level, mesh, step))
+    msft_lod.write(top, alternates, node.coverage)
+    used.add(msft_lod.NAME)
+    return index
+
+
+def _msft_lod_named(
+    node: MeshNode, mesh_ids: list[int], step: float | None, nodes: list[dict], used: set[str]
+) -> int:
+    """``msft_lod+names``: a mesh-less ``<name>`` whose one child ``<name>_LOD0`` draws
+    LOD0, switching through MSFT_lod to ``<name>_LOD1``, ... kept out of the scene.
+
+    UnityGLTF's MSFT_lod import puts the LODGroup on ``<name>``, takes LOD0's
+    renderers from its children and re-parents each alternate under it, so Unity
+    gets ``<name>`` with children ``<name>_LOD0``, ``<name>_LOD1``, ... (its own
+    LOD naming); a client ignoring MSFT_lod (glTFast) draws ``<name>_LOD0`` once.
+    """
+    top: dict = {"name": node.name, "children": [], "extras": _role(node.role)}
+    index = len(nodes)
+    nodes.append(top)
+    top["children"].append(len(nodes))
+    nodes.append(_level(node, 0, mesh_ids[0], step))
+    alternates = []
+    for level, mesh in enumerate(mesh_ids[1:], start=1):
+        alternates.append(len(nodes))
+        nodes.append(_level(node, level, mesh, step))
+    msft_lod.write(top, alternates, node.coverage)
+    used.add(msft_lod.NAME)
+    return index
+
+
+def _level_nodes(
+    node: MeshNode, mesh_ids: list[int], step: float | None, nodes: list[dict], used: set[str]
+) -> int:
+    """``nodes``: a mesh-less ``<name>`` with every level as a child ``<name>_LOD<n>``,
+    nothing required. Levels above 0 carry KHR_node_visibility ``visible: false``
+    (used, not required), so Godot 4.5+ shows LOD0 alone until an import script
+    sets visibility ranges; the coverage thresholds stay in ``<name>``'s extras."""
+    top: dict = {
+        "name": node.name,
+        "children": [],
+        "extras": {**_role(node.role), msft_lod.COVERAGE_KEY: [float(c) for c in node.coverage]},
+    }
+    index = len(nodes)
+    nodes.append(top)
+    for level, mesh in enumerate(mesh_ids):
+        top["children"].append(len(nodes))
+        child = _level(node, level, mesh, step)
+        node_visibility.write(child, visible=level == 0)
+        nodes.append(child)
+    used.add(node_visibility.NAME)
+    return index
+
+
+# The target's ``gltf_lods`` decision -> the function laying out one node's LOD chain
+# (mesh indices LOD0 first, the chain's position grid step or None; appends its nodes,
+# adds the extensions it uses, returns the scene node's index).
+LOD_LAYOUTS: dict[str, Callable[[MeshNode, list[int], float | None, list[dict], set[str]], int]] = {
+    "msft_lod": _msft_lod,
+    "msft_lod+names": _msft_lod_named,
+    "nodes": _level_nodes,
+}
 
 
 def _chain_step(enc: _Encoding, chain, share: float = 1.0) -> float | None:
