@@ -28,7 +28,7 @@ import socket
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from . import __version__
@@ -78,9 +78,9 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
     jobs: list[Job] = []
     target = scene.target
     placement = naming(target.colliders).placement
-    # The main scene always carries the colliders (USD authors them as guides); the
-    # glTF writer puts them in the scene only where the target's naming says so.
-    main = replace(main, colliders=scene.colliders)
+    # Every scene carries its nodes' and prototypes' colliders (Scene.subset; USD
+    # authors them as guides); the glTF writer puts them in a scene only where the
+    # target's naming says so, and in files of their own otherwise.
     for fmt in target.formats:
         jobs.append((fmt, main, "planet"))
         if target.lod_files and fmt in PER_LOD_FORMATS:
@@ -92,10 +92,7 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
             # Each prototype on its own, LODs through MSFT_lod, for engines that
             # scatter themselves (USD already has a layer per asset in assets/).
             for proto in scene.prototypes():
-                asset = scene.subset((proto,), proto.name)
-                if placement != "files":  # its collider beside it, as in the scene
-                    own = tuple(c for c in scene.colliders if c.owner == proto.name)
-                    asset = replace(asset, colliders=own)
+                asset = scene.subset((proto,), proto.name)  # with its collider
                 jobs.append((fmt, asset, f"assets/{proto.name}"))
             if placement == "files":
                 # Files of their own, so that no viewer ignoring the naming draws them.

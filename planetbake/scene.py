@@ -188,17 +188,27 @@ class Scene:
         instancers: tuple[Instancer, ...] = (),
         **metadata: object,
     ) -> Scene:
-        """A scene of just ``nodes`` (and ``instancers``), with the materials they use
-        and those materials' bases."""
+        """A scene of just ``nodes`` (and ``instancers``), with the materials they use,
+        those materials' bases, and the colliders of those nodes and prototypes."""
         keep: set[str] = set()
-        for n in (*nodes, *(p for inst in instancers for p in inst.prototypes)):
+        meshes = (*nodes, *(p for inst in instancers for p in inst.prototypes))
+        for n in meshes:
             m: str | None = n.material
             while m is not None and m not in keep:
                 keep.add(m)
                 m = self.materials[m].base
         materials = {k: v for k, v in self.materials.items() if k in keep}
+        owners = {n.name for n in meshes}
+        colliders = tuple(c for c in self.colliders if c.owner in owners)
         return Scene(
-            name, nodes, materials, {**self.metadata, **metadata}, (), instancers, self.target
+            name,
+            nodes,
+            materials,
+            {**self.metadata, **metadata},
+            (),
+            instancers,
+            self.target,
+            colliders,
         )
 
     def lod_scene(self, node_name: str, lod: int) -> Scene:

@@ -407,6 +407,11 @@ def test_usdz_is_an_aligned_zip_usd_opens(scenes, tmp_path: Path) -> None:
     stage = Usd.Stage.Open(str(path))
     assert stage.GetDefaultPrim().GetName() == "earthlike"
     meshes = [str(p.GetPath()) for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
+    guides = [
+        m for m in meshes if UsdGeom.Imageable(stage.GetPrimAtPath(m)).ComputePurpose() == "guide"
+    ]
+    assert guides and all("/Colliders/" in m for m in guides)  # the colliders, never drawn
+    meshes = [m for m in meshes if m not in guides]
     assert meshes[:2] == ["/earthlike/planet/Geom/mesh", "/earthlike/ocean/Geom/mesh"]
     assert all("/Prototypes/" in m for m in meshes[2:]) and len(meshes) > 2
     for _ in lod_selections(stage):

@@ -37,10 +37,13 @@ UNREAL_LOD_NAME = re.compile(r"LOD(\d+)")
 
 @pytest.fixture(scope="module")
 def scenes() -> dict[str, Scene]:
+    """Each preset baked once and written for every target (``written``). Baked for
+    Unreal, whose colliders are convex pieces: every naming takes those, while
+    Unreal's UCX_ naming refuses the generic target's simplified planet."""
     out = {}
     for name in PRESETS:
         preset = Preset() if name == "default" else load_preset(builtin_path(name))
-        out[name] = bake(with_overrides(preset, lod=3))
+        out[name] = bake(with_overrides(preset, lod=3, target="unreal"))
     return out
 
 
