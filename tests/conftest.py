@@ -60,3 +60,30 @@ def baked(tmp_path_factory) -> dict[str, Path]:
         assert result.exit_code == 0, result.output
         out[name] = root / name
     return out
+
+
+# The level every bake of the target matrix uses (tests/test_targets.py, tests/test_threejs.py):
+# low enough that 6 presets x 6 targets bake in about a minute on 2 cores.
+MATRIX_LOD = 3
+
+
+@pytest.fixture(scope="session")
+def target_bake(tmp_path_factory):
+    """``bake(preset, target)``: the folder of built-in ``preset`` ("default": the embedded
+    one) baked through the CLI for ``target`` at ``--lod MATRIX_LOD``, once per session."""
+    root = tmp_path_factory.mktemp("targets")
+    done: dict[tuple[str, str], Path] = {}
+
+    def bake(preset: str, target: str) -> Path:
+        if (preset, target) not in done:
+            out = root / target
+            chosen = [] if preset == "default" else ["--preset", preset]
+            result = run_cli(
+                "build", *chosen, "--target", target, "--lod", str(MATRIX_LOD),
+                "-o", str(out), "--quiet",
+            )  # fmt: skip
+            assert result.exit_code == 0, result.output
+            done[preset, target] = out / preset
+        return done[preset, target]
+
+    return bake
