@@ -387,9 +387,7 @@ def check(folder, junit_file, as_json, quiet) -> None:
         click.echo(json.dumps(report.to_json(), indent=2))
     elif not quiet or not report.ok:
         click.echo(
-            report.to_text().rstrip("\n")
-            if not quiet
-            else "\n".join(f"FAIL {f.line()}" for f in report.findings)
+            report.to_text().rstrip("\n") if not quiet else "\n".join(report.failure_lines())
         )
     sys.exit(0 if report.ok else 1)
 

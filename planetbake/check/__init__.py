@@ -6,7 +6,9 @@
 Checks the manifest (every listed file present, sizes and sha256), every glTF
 file (structure, data and geometry: check/gltf.py), every USD layer (usd-core's
 validators on every LOD variant, and geometry: check/usd.py), that the per-LOD
-files hold the main file's LODs, and the manifest's counts. Raises InputError
+files hold the main file's LODs, and the manifest's counts; and that every glTF
+file keeps its bake target's promise (check/targets.py: required extensions,
+LOD layout, collider names, attribute encodings and quantisation bounds). Raises InputError
 only for a folder that does not exist; everything wrong inside it is a finding.
 """
 
@@ -29,6 +31,7 @@ from .gltf import Facts, check_gltf
 from .manifest import MANIFEST, check_files, check_lods, listed_files, load_manifest, safe_relative
 from .report import CheckRun, Finding, Report
 from .runner import Emit, run_check
+from .targets import target_runs
 from .usd import check_usd
 
 GLTF_SUFFIXES = (".glb", ".gltf")
@@ -132,6 +135,10 @@ def check_folder(folder: str | Path) -> Report:
                 )
             )
     main = loaded.get("planet.glb") or loaded.get("planet.gltf")
+    lods = manifest.get("lods") if isinstance(manifest, dict) else None
+    for rel, gf in loaded.items():
+        levels = len(lods) if gf is main and isinstance(lods, list) else None
+        report.runs.extend(target_runs(rel, gf, manifest, levels))
     if manifest is not None and main is not None:
         report.runs.append(
             run_check("manifest.lods", MANIFEST, lambda e: check_lods(manifest, main, e))

@@ -9,8 +9,27 @@ passing checks as test cases too.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from xml.etree import ElementTree as ET
+
+# How many findings of one check (one kind) the text, JSON and JUnit reports show;
+# the rest are counted ("... and K more"), so 100,000 bad elements print a screenful
+# and every count stays exact.
+SHOWN_PER_CHECK = 20
+SHOWN_IN_JSON = 100
+
+
+def capped(findings: Iterable[Finding], limit: int) -> tuple[list[Finding], dict[str, int]]:
+    """The first ``limit`` findings of each check, in order, and how many of each
+    check were left out (only checks with some left out)."""
+    shown: list[Finding] = []
+    seen: dict[str, int] = {}
+    for f in findings:
+        seen[f.check] = seen.get(f.check, 0) + 1
+        if seen[f.check] <= limit:
+            shown.append(f)
+    return shown, {c: n - limit for c, n in seen.items() if n > limit}
 
 
 @dataclass(frozen=True)
@@ -60,17 +79,32 @@ class Report:
         verdict = "ok" if not n else f"{n} problem{'s' if n != 1 else ''}"
         return f"{self.folder}: {verdict} ({runs} checks on {files} files)"
 
-    def to_text(self) -> str:
-        lines = [f"FAIL {f.line()}" for f in self.findings]
-        return "\n".join([*lines, self.summary()]) + "\n"
+    def failure_lines(self, limit: int = SHOWN_PER_CHECK) -> list[str]:
+        """One ``FAIL`` line per finding, at most ``limit`` per check (grouped by check,
+        in the order checks first found something), each group's rest counted."""
+        shown, omitted = capped(self.findings, limit)
+        lines: list[str] = []
+        for check in dict.fromkeys(f.check for f in shown):
+            lines += [f"FAIL {f.line()}" for f in shown if f.check == check]
+            if check in omitted:
+                lines.append(f"FAIL ... and {omitted[check]} more [{check}]")
+        return lines
 
-    def to_json(self) -> dict:
+    def to_text(self, limit: int = SHOWN_PER_CHECK) -> str:
+        return "\n".join([*self.failure_lines(limit), self.summary()]) + "\n"
+
+    def to_json(self, limit: int = SHOWN_IN_JSON) -> dict:
+        """The report as JSON data: ``problems`` the exact count, ``findings`` at most
+        ``limit`` per check, ``omitted`` how many of each check were left out."""
+        shown, omitted = capped(self.findings, limit)
         return {
             "folder": self.folder,
             "ok": self.ok,
             "checks": len(self.runs),
             "files": self.files(),
-            "findings": [asdict(f) for f in self.findings],
+            "problems": len(self.findings),
+            "findings": [asdict(f) for f in shown],
+            "omitted": omitted,
             "runs": [
                 {
                     "check": r.check,
@@ -116,7 +150,10 @@ class Report:
                         type=r.check,
                         message=f"{len(r.findings)} problem(s): {r.findings[0].line()}"[:500],
                     )
-                    failure.text = "\n".join(f.line() for f in r.findings)
+                    shown = [f.line() for f in r.findings[:SHOWN_IN_JSON]]
+                    if len(r.findings) > SHOWN_IN_JSON:
+                        shown.append(f"... and {len(r.findings) - SHOWN_IN_JSON} more")
+                    failure.text = "\n".join(shown)
         ET.indent(root)
         return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
 

@@ -1,0 +1,548 @@
+"""What a glTF file's bake target promises, verified in the file.
+
+Every file a bake writes carries its target's promise in ``asset.extras.target``
+(``Target.promises()``: the target's name and each decision of
+``targets.CHOICES``), and the manifest carries the whole record. The checks
+here read the promise (the file's own, else the manifest's) and hold the file
+to it, by the record's values and never the target's name:
+
+target.promise     the file's promise is well formed and agrees with the manifest's
+target.extensions  extensionsRequired is exactly what the decisions require
+                   (``targets.REQUIRES``): nothing for generic, godot, unity, ...
+target.lods        the LOD layout of ``gltf_lods``: MSFT_lod with its alternates
+                   outside the scene, or level nodes named ``<name>_LOD<n>``
+target.colliders   colliders (Role.COLLIDER) in their own files or named by the
+                   engine's convention, and no drawn node named like a collider
+target.encoding    every vertex and instance attribute in the promised encoding,
+                   types beyond core glTF only under KHR_mesh_quantization (and only
+                   those it allows), buffer views compressed as promised
+target.quantization  quantised attributes' decoded values inside their declared
+                   min/max
+
+Findings name the element by JSON pointer.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..gltf.constants import (
+    BYTE,
+    FLOAT,
+    ROLE_KEY,
+    SHORT,
+    UNSIGNED_BYTE,
+    UNSIGNED_SHORT,
+)
+from ..gltf.extensions import gpu_instancing, msft_lod
+from ..gltf.reader import GltfError, GltfFile, read_accessor, readable
+from ..gltf.walk import placements
+from ..guarded import clip
+from ..scene import Role
+from ..targets import CHOICES, DEFAULT, REQUIRES, TARGETS
+from .report import CheckRun
+from .runner import Emit, fmt_list, run_check
+
+QUANTIZATION = "KHR_mesh_quantization"
+MESHOPT = "EXT_meshopt_compression"
+MESHOPT_NAMES = (MESHOPT, "KHR_meshopt_compression")
+
+# (componentType, normalized) per attribute: what core glTF 2.0 allows (section
+# 3.7.2.1) and what KHR_mesh_quantization adds (its README's table); instance
+# attributes per EXT_mesh_gpu_instancing, which allows the quantised ones only
+# with KHR_mesh_quantization.
+_F = (FLOAT, False)
+_ALL_INT = tuple(
+    (t, n) for t in (BYTE, UNSIGNED_BYTE, SHORT, UNSIGNED_SHORT) for n in (False, True)
+)
+CORE: dict[str, tuple[tuple[int, bool], ...]] = {
+    "POSITION": (_F,),
+    "NORMAL": (_F,),
+    "TANGENT": (_F,),
+    "TEXCOORD": (_F, (UNSIGNED_BYTE, True), (UNSIGNED_SHORT, True)),
+    "COLOR": (_F, (UNSIGNED_BYTE, True), (UNSIGNED_SHORT, True)),
+    "instance TRANSLATION": (_F,),
+    "instance ROTATION": (_F, (BYTE, True), (SHORT, True)),
+    "instance SCALE": (_F,),
+}
+QUANTIZED: dict[str, tuple[tuple[int, bool], ...]] = {
+    "POSITION": _ALL_INT,
+    "NORMAL": ((BYTE, True), (SHORT, True)),
+    "TANGENT": ((BYTE, True), (SHORT, True)),
+    "TEXCOORD": _ALL_INT,
+    "COLOR": (),
+    "instance TRANSLATION": tuple((t, n) for t in (BYTE, SHORT) for n in (False, True)),
+    "instance ROTATION": (),
+    "instance SCALE": tuple((t, n) for t in (BYTE, SHORT) for n in (False, True)),
+}
+# What each promised encoding means for an attribute: allowed (componentType, normalized).
+ENCODINGS: dict[tuple[str, str], tuple[str, tuple[tuple[int, bool], ...]]] = {
+    ("positions", "float"): ("POSITION", (_F,)),
+    ("positions", "uint16"): ("POSITION", ((UNSIGNED_SHORT, False), (UNSIGNED_SHORT, True))),
+    ("normals", "float"): ("NORMAL", (_F,)),
+    ("normals", "snorm8"): ("NORMAL", ((BYTE, True),)),
+    ("colors", "float"): ("COLOR", (_F,)),
+    ("colors", "unorm16"): ("COLOR", ((UNSIGNED_SHORT, True),)),
+    ("instance_transforms", "float"): ("instance", (_F,)),
+    ("instance_transforms", "quantized"): ("instance", ((SHORT, False), (SHORT, True))),
+}
+TYPE_NAMES = {
+    BYTE: "BYTE",
+    UNSIGNED_BYTE: "UNSIGNED_BYTE",
+    SHORT: "SHORT",
+    UNSIGNED_SHORT: "UNSIGNED_SHORT",
+    FLOAT: "FLOAT",
+}
+
+LEVEL_NAME = re.compile(r"(?P<base>.+)_LOD(?P<level>\d+)")
+# Engines' collider conventions: Godot's import hints (node name suffixes) and
+# Unreal's convex pieces, by the record's ``colliders`` value.
+GODOT_HINT = re.compile(r"(?P<owner>.+)-(?P<hint>colonly|convcolonly|col|convcol|noimp)")
+UNREAL_PREFIX = re.compile(r"(?P<kind>UCX|UBX|USP|UCP)_(?P<owner>.+)_(?P<nn>\d+)")
+COLLIDER_NAMES: dict[str, tuple[re.Pattern[str], str]] = {
+    "godot": (
+        re.compile(r"(?P<owner>.+)-(?P<hint>colonly|convcolonly)"),
+        "<name>-colonly or <name>-convcolonly (Godot's import hints)",
+    ),
+    "unreal": (re.compile(r"UCX_(?P<owner>.+)_(?P<nn>\d{2,})"), "UCX_<mesh>_<nn>"),
+}
+# A drawn node whose name an engine's importer would take for a collider.
+LOOKALIKES: dict[str, re.Pattern[str]] = {"godot": GODOT_HINT, "unreal": UNREAL_PREFIX}
+
+
+# --- the promise -----------------------------------------------------------------
+
+
+def promise_of(gf: GltfFile, manifest: dict | None) -> tuple[dict | None, str]:
+    """(the promise the file is held to, where it was read): the file's
+    ``asset.extras.target``, else the manifest's ``target``, else the default
+    target's (files from before targets were recorded promise generic output)."""
+    asset = gf.doc.get("asset")
+    extras = asset.get("extras") if isinstance(asset, dict) else None
+    own = extras.get("target") if isinstance(extras, dict) else None
+    if own is not None:
+        return (own if isinstance(own, dict) else None), "/asset/extras/target"
+    record = manifest.get("target") if isinstance(manifest, dict) else None
+    if isinstance(record, dict):
+        return {k: record.get(k) for k in ("name", *CHOICES)}, "manifest.json#/target"
+    return TARGETS[DEFAULT].promises(), f"the default target {DEFAULT!r}"
+
+
+def promise_problems(promise: dict | None) -> list[tuple[str, str]]:
+    """(key, message) for a promise that is not a name and one known value per decision."""
+    if promise is None:
+        return [("", "is not an object; expected the target's name and its decisions")]
+    out = []
+    if not isinstance(promise.get("name"), str):
+        out.append(("name", f"is {clip(promise.get('name'))}; expected the target's name"))
+    for key, values in CHOICES.items():
+        value = promise.get(key)
+        if not isinstance(value, str) or value not in values:
+            out.append((key, f"is {clip(promise.get(key))}; expected one of {', '.join(values)}"))
+    return out
+
+
+def check_promise(gf: GltfFile, manifest: dict | None, emit: Emit) -> None:
+    """The promise names a target and a known value per decision, and the file's own
+    promise agrees with the manifest's record on every decision."""
+    promise, where = promise_of(gf, manifest)
+    base = where if where.startswith("/") else ""
+    for key, message in promise_problems(promise):
+        emit(f"{base}/{key}" if base else where, f"{key or 'the target promise'} {message}")
+    record = manifest.get("target") if isinstance(manifest, dict) else None
+    if not base or not isinstance(record, dict) or promise is None:
+        return
+    for key in ("name", *CHOICES):
+        if key in promise and key in record and promise[key] != record[key]:
+            emit(
+                f"{base}/{key}",
+                f"{key} is {clip(promise[key])}, the manifest's target says "
+                f"{clip(record[key])}; expected one target for the whole bake",
+            )
+
+
+def required_by(promise: dict) -> list[str]:
+    """The extensions a file keeping ``promise`` requires, sorted (targets.REQUIRES)."""
+    return sorted({ext for (k, v), ext in REQUIRES.items() if promise.get(k) == v})
+
+
+def check_required(gf: GltfFile, promise: dict, emit: Emit) -> None:
+    """extensionsRequired is exactly what the promised decisions require."""
+    want = required_by(promise)
+    have = [x for x in _list(gf.doc, "extensionsRequired") if isinstance(x, str)]
+    if sorted(set(have)) != want:
+        what = ", ".join(want) if want else "nothing"
+        extra = sorted(set(have) - set(want))
+        refusing = [
+            f"{t.engine} refuses a file requiring {x}"
+            for x in extra
+            for t in TARGETS.values()
+            if t.name == promise.get("name") and x in t.refuses
+        ]
+        emit(
+            "/extensionsRequired",
+            f"is {fmt_list(sorted(set(have)))}; target {clip(promise.get('name'))} "
+            f"promises {what} required" + (f" ({'; '.join(refusing)})" if refusing else ""),
+        )
+
+
+# --- LOD layout --------------------------------------------------------------------
+
+
+def _list(doc: dict, key: str) -> list:
+    """``doc[key]`` when it is a list, else [] (the schema check names the others)."""
+    value = doc.get(key)
+    return value if isinstance(value, list) else []
+
+
+def _nodes(doc: dict) -> list[dict]:
+    return [n if isinstance(n, dict) else {} for n in _list(doc, "nodes")]
+
+
+def _in_scene(doc: dict) -> set[int]:
+    """Node indices drawn at LOD0 of the default scene: reachable from its roots
+    through ``children``, MSFT_lod alternates not followed."""
+    return {p.node for p in placements(doc, 0, worlds=False)}
+
+
+def level_children(doc: dict) -> dict[int, list[tuple[int, int]]]:
+    """Owner node -> [(level, child)] of its children named ``<owner's name>_LOD<level>``,
+    by level."""
+    nodes = _nodes(doc)
+    out: dict[int, list[tuple[int, int]]] = {}
+    for i, node in enumerate(nodes):
+        name = node.get("name")
+        for c in node.get("children", []):
+            if not isinstance(c, int) or not 0 <= c < len(nodes):
+                continue
+            m = LEVEL_NAME.fullmatch(str(nodes[c].get("name", "")))
+            if m and m["base"] == name:
+                out.setdefault(i, []).append((int(m["level"]), c))
+    return {i: sorted(levels) for i, levels in out.items()}
+
+
+def _role(node: dict) -> str | None:
+    extras = node.get("extras")
+    return extras.get(ROLE_KEY) if isinstance(extras, dict) else None
+
+
+def check_lod_layout(gf: GltfFile, promise: dict, levels: int | None, emit: Emit) -> None:
+    """The layout ``gltf_lods`` promises. msft_lod: chains through MSFT_lod, alternates
+    outside the scene, no ``_LOD<n>`` level nodes; nodes: level nodes
+    ``<name>_LOD0..n`` under ``<name>`` and no MSFT_lod; msft_lod+names: both.
+    ``levels``: how many planet levels the manifest lists (for the main file)."""
+    layout = promise.get("gltf_lods")
+    doc = gf.doc
+    nodes = _nodes(doc)
+    chains = {i: msft_lod.ids(n) for i, n in enumerate(nodes) if msft_lod.ids(n)}
+    groups = level_children(doc)
+    uses_msft = layout in ("msft_lod", "msft_lod+names")
+    names = layout in ("nodes", "msft_lod+names")
+    if not uses_msft:
+        for i in sorted(chains):
+            emit(
+                f"/nodes/{i}/extensions/{msft_lod.NAME}",
+                f"{_label(nodes, i)} switches levels through MSFT_lod; target "
+                f"{clip(promise.get('name'))} promises level nodes without it ({layout})",
+            )
+    if uses_msft:
+        scene = _in_scene(doc)
+        for owner, ids in sorted(chains.items()):
+            drawn = [a for a in ids if a in scene]
+            if drawn:
+                emit(
+                    f"/nodes/{owner}/extensions/{msft_lod.NAME}/ids",
+                    f"{_label(nodes, owner)}: alternate node {drawn[0]} is also in the "
+                    "scene, so a viewer without MSFT_lod draws every level; expected the "
+                    "alternates outside the scene",
+                )
+    if not names:
+        for owner, group in sorted(groups.items()):
+            emit(
+                f"/nodes/{group[0][1]}",
+                f"{_label(nodes, group[0][1])} is a level node under "
+                f"{_label(nodes, owner)}; target {clip(promise.get('name'))} promises "
+                f"levels through MSFT_lod only ({layout})",
+            )
+    for owner, group in sorted(groups.items()):
+        found = [level for level, _ in group]
+        if found != list(range(len(found))):
+            emit(
+                f"/nodes/{owner}/children",
+                f"{_label(nodes, owner)} has level nodes _LOD{fmt_list(found)}; expected "
+                f"_LOD0 to _LOD{len(found) - 1}, one each",
+            )
+    if levels is None or levels < 2:
+        return
+    planets = [i for i, n in enumerate(nodes) if _role(n) == Role.PLANET.value]
+    if uses_msft:
+        owners = [i for i in chains if i in planets]
+        counts = [1 + len(chains[i]) for i in owners]
+        if counts != [levels]:
+            emit(
+                "/nodes",
+                f"the planet's MSFT_lod chains have {fmt_list(counts)} levels; expected one "
+                f"chain of the manifest's {levels} LODs",
+            )
+    if names:
+        counts = [
+            len(g) for i, g in groups.items() if i in planets or any(c in planets for _, c in g)
+        ]
+        if counts != [levels]:
+            emit(
+                "/nodes",
+                f"the planet has {fmt_list(counts)} level nodes named <name>_LOD<n>; "
+                f"expected one group of the manifest's {levels} LODs",
+            )
+
+
+def _label(nodes: list[dict], i: int) -> str:
+    name = nodes[i].get("name") if 0 <= i < len(nodes) else None
+    return f"node {i} ({clip(name)})" if isinstance(name, str) else f"node {i}"
+
+
+# --- colliders ---------------------------------------------------------------------
+
+
+def check_colliders(gf: GltfFile, rel: str, promise: dict, emit: Emit) -> None:
+    """Collider nodes (Role.COLLIDER) where and as ``colliders`` promises: "files" none
+    in a drawn file (only in colliders/), an engine's convention each named by it
+    after a node or mesh of the file; no other node named like a collider."""
+    mode = promise.get("colliders")
+    nodes = _nodes(gf.doc)
+    meshes = _list(gf.doc, "meshes")
+    known = {n.get("name") for n in nodes} | {m.get("name") for m in meshes if isinstance(m, dict)}
+    own_file = rel.startswith("colliders/")
+    for i, node in enumerate(nodes):
+        name = str(node.get("name", ""))
+        collider = _role(node) == Role.COLLIDER.value
+        if mode == "files":
+            if collider and not own_file:
+                emit(
+                    f"/nodes/{i}",
+                    f"{_label(nodes, i)} is a collider in a drawn file; target "
+                    f"{clip(promise.get('name'))} promises colliders in files of their own "
+                    "(colliders/)",
+                )
+            continue
+        pattern, shown = COLLIDER_NAMES.get(str(mode), (None, ""))
+        if collider and pattern is not None:
+            m = pattern.fullmatch(name)
+            if m is None:
+                emit(f"/nodes/{i}/name", f"collider {clip(name)} is not named {shown}")
+            elif m["owner"] not in known:
+                emit(
+                    f"/nodes/{i}/name",
+                    f"collider {clip(name)} names {clip(m['owner'])}, which is no node or "
+                    "mesh of this file; expected the name of the mesh it stands for",
+                )
+        lookalike = LOOKALIKES.get(str(mode))
+        if not collider and lookalike is not None and lookalike.fullmatch(name):
+            emit(
+                f"/nodes/{i}/name",
+                f"{clip(name)} is a drawn node named like a collider; the engine's "
+                "importer would turn it into collision (or drop it)",
+            )
+
+
+# --- encoding and quantisation ---------------------------------------------------------
+
+
+def _semantic_family(semantic: str) -> str:
+    """POSITION, NORMAL, TANGENT, TEXCOORD, COLOR or 'instance X'; others as they are."""
+    base = semantic.split("_")[0] if semantic[:1] != "_" else semantic
+    return base if base in ("TEXCOORD", "COLOR") else semantic
+
+
+def attribute_uses(doc: dict) -> list[tuple[str, int, str]]:
+    """(family, accessor index, JSON pointer of the reference) of every vertex
+    attribute of every primitive and every instance attribute."""
+    out = []
+    meshes = _list(doc, "meshes")
+    for m, mesh in enumerate(meshes):
+        prims = mesh.get("primitives") if isinstance(mesh, dict) else None
+        for p, prim in enumerate(prims if isinstance(prims, list) else []):
+            attrs = prim.get("attributes") if isinstance(prim, dict) else None
+            for semantic, acc in (attrs if isinstance(attrs, dict) else {}).items():
+                if isinstance(acc, int):
+                    pointer = f"/meshes/{m}/primitives/{p}/attributes/{semantic}"
+                    out.append((_semantic_family(semantic), acc, pointer))
+    for n, node in enumerate(_nodes(doc)):
+        ext = gpu_instancing.extension(node)
+        attrs = ext.get("attributes") if ext else None
+        for key, acc in (attrs if isinstance(attrs, dict) else {}).items():
+            if isinstance(acc, int):
+                pointer = f"/nodes/{n}/extensions/{gpu_instancing.NAME}/attributes/{key}"
+                out.append((f"instance {key}", acc, pointer))
+    return out
+
+
+def _kind(acc: dict) -> tuple[int, bool]:
+    t = acc.get("componentType")
+    return (t if isinstance(t, int) else -1), acc.get("normalized") is True
+
+
+def _shown_kind(kind: tuple[int, bool]) -> str:
+    t, normalized = kind
+    return f"{TYPE_NAMES.get(t, clip(t))}{' normalized' if normalized else ''}"
+
+
+def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
+    """Each attribute in the promised encoding; a type beyond core glTF only with
+    KHR_mesh_quantization used and required, and one it allows; KHR_mesh_quantization
+    required only when something needs it; buffer views compressed as promised."""
+    doc = gf.doc
+    accessors = _list(doc, "accessors")
+    used = {x for x in _list(doc, "extensionsUsed") if isinstance(x, str)}
+    required = {x for x in _list(doc, "extensionsRequired") if isinstance(x, str)}
+    quantized = QUANTIZATION in used and QUANTIZATION in required
+    promised = {
+        family: (key, value, kinds)
+        for (key, value), (family, kinds) in ENCODINGS.items()
+        if promise.get(key) == value
+    }
+    needs_extension = False
+    for family, index, pointer in attribute_uses(doc):
+        if not 0 <= index < len(accessors) or not isinstance(accessors[index], dict):
+            continue  # a reference problem, reported by the schema check
+        kind = _kind(accessors[index])
+        core = CORE.get(family)
+        if core is not None and kind not in core:
+            needs_extension = True
+            if kind not in QUANTIZED.get(family, ()):
+                emit(
+                    pointer,
+                    f"{family} accessor {index} is {_shown_kind(kind)}, which neither core "
+                    f"glTF nor {QUANTIZATION} allows for it",
+                )
+            elif not quantized:
+                emit(
+                    pointer,
+                    f"{family} accessor {index} is {_shown_kind(kind)}; expected FLOAT "
+                    f"unless {QUANTIZATION} is used and required",
+                )
+        rule = promised.get(family.split(" ")[0] if family.startswith("instance") else family)
+        if rule is not None and kind not in rule[2]:
+            key, value, kinds = rule
+            emit(
+                pointer,
+                f"{family} accessor {index} is {_shown_kind(kind)}; target "
+                f"{clip(promise.get('name'))} promises {key} {value} "
+                f"({' or '.join(_shown_kind(k) for k in kinds)})",
+            )
+    if QUANTIZATION in required and not needs_extension:
+        emit(
+            "/extensionsRequired",
+            f"requires {QUANTIZATION} but no attribute is quantised; an engine that "
+            "refuses it (Godot) would reject the file for nothing",
+        )
+    check_compression(gf, promise, emit)
+
+
+def _geometry_views(doc: dict) -> set[int]:
+    """Buffer views holding vertex, index or instance data."""
+    accessors = _list(doc, "accessors")
+    wanted = {index for _, index, _ in attribute_uses(doc)}
+    meshes = _list(doc, "meshes")
+    for mesh in meshes:
+        for prim in (mesh.get("primitives") or []) if isinstance(mesh, dict) else []:
+            if isinstance(prim, dict) and isinstance(prim.get("indices"), int):
+                wanted.add(prim["indices"])
+    views = set()
+    for i in wanted:
+        if 0 <= i < len(accessors) and isinstance(accessors[i], dict):
+            view = accessors[i].get("bufferView")
+            if isinstance(view, int):
+                views.add(view)
+    return views
+
+
+def _compressed(view: Any) -> bool:
+    ext = view.get("extensions") if isinstance(view, dict) else None
+    return isinstance(ext, dict) and any(name in ext for name in MESHOPT_NAMES)
+
+
+def check_compression(gf: GltfFile, promise: dict, emit: Emit) -> None:
+    """compression meshopt: every geometry buffer view compressed; none: no view is."""
+    doc = gf.doc
+    views = _list(doc, "bufferViews")
+    compressed = [i for i, v in enumerate(views) if _compressed(v)]
+    name = clip(promise.get("name"))
+    if promise.get("compression") == "none":
+        if compressed:
+            emit(
+                f"/bufferViews/{compressed[0]}/extensions",
+                f"{len(compressed)} buffer views are meshopt-compressed; target {name} "
+                "promises plain buffers",
+            )
+        return
+    plain = sorted(
+        v for v in _geometry_views(doc) if 0 <= v < len(views) and not _compressed(views[v])
+    )
+    if plain:
+        emit(
+            f"/bufferViews/{plain[0]}",
+            f"{len(plain)} buffer views of vertex, index or instance data are not "
+            f"compressed, first view {plain[0]}; target {name} promises "
+            f"{promise.get('compression')} ({MESHOPT})",
+        )
+
+
+def check_quantized_bounds(gf: GltfFile, emit: Emit) -> None:
+    """Every integer vertex or instance attribute's decoded (after any meshopt
+    decoding) component values lie inside its declared min/max (stored, like the
+    data, in the component type's integer units)."""
+    try:
+        readable(gf)
+    except GltfError:
+        return  # the structure checks say why no data is read from this file
+    accessors = _list(gf.doc, "accessors")
+    done: set[int] = set()
+    for family, index, _ in attribute_uses(gf.doc):
+        if index in done or not 0 <= index < len(accessors):
+            continue
+        done.add(index)
+        acc = accessors[index]
+        if acc.get("componentType") == FLOAT or "min" not in acc or "max" not in acc:
+            continue
+        raw = read_accessor(gf, index, normalize=False).astype(np.float64)
+        if not len(raw):
+            continue
+        lo = np.asarray(acc["min"], np.float64)
+        hi = np.asarray(acc["max"], np.float64)
+        if lo.shape != raw.shape[1:] or hi.shape != raw.shape[1:]:
+            continue  # the schema check names a bound of the wrong length
+        bad = np.flatnonzero(((raw < lo) | (raw > hi)).any(axis=1))
+        if len(bad):
+            emit(
+                f"/accessors/{index}",
+                f"{family}: {len(bad)} of {len(raw)} decoded elements lie outside the "
+                f"declared min {fmt_list(lo.tolist())} / max {fmt_list(hi.tolist())}, first "
+                f"element {bad[0]} = {fmt_list(raw[bad[0]].tolist())}",
+            )
+
+
+# --- all of them ---------------------------------------------------------------------
+
+
+def target_runs(
+    rel: str, gf: GltfFile, manifest: dict | None, levels: int | None = None
+) -> list[CheckRun]:
+    """Every target check of one glTF file; ``levels``: the manifest's planet LOD count
+    when ``rel`` is the bake's main file, else None."""
+    runs = [run_check("target.promise", rel, lambda e: check_promise(gf, manifest, e))]
+    promise, _ = promise_of(gf, manifest)
+    if promise is None or promise_problems(promise):
+        return runs  # nothing well formed to hold the file to
+    checks: list[tuple[str, Callable[[Emit], None]]] = [
+        ("target.extensions", lambda e: check_required(gf, promise, e)),
+        ("target.lods", lambda e: check_lod_layout(gf, promise, levels, e)),
+        ("target.colliders", lambda e: check_colliders(gf, rel, promise, e)),
+        ("target.encoding", lambda e: check_encoding(gf, promise, e)),
+        ("target.quantization", lambda e: check_quantized_bounds(gf, e)),
+    ]
+    return runs + [run_check(check, rel, fn) for check, fn in checks]
