@@ -50,6 +50,11 @@ once before anything is timed; section 7 reports what that costs.
    an empty cache (``NUMBA_CACHE_DIR`` set to an empty folder: what a fresh
    clone pays once).
 
+8. Bake targets (benchmarks/targets.py): bytes and encode seconds per target
+   for the default preset at --lod 6 and 8, beside ``gltfpack -cc -vc 12`` on the
+   generic bake's planet_LOD0.glb in the same run (also run alone:
+   ``python benchmarks/targets.py``, into benchmarks/results/targets.json).
+
 Results go to benchmarks/results/latest.json (keys sorted, with machine
 information); a Markdown block for the README is printed last, under
 '## README table'.
@@ -1171,6 +1176,8 @@ def readme_block(results: dict) -> str:
         tables.append(markdown_table(*memory_rows(results["memory"])))
     if "startup" in results:
         tables.append(startup_line(results["startup"]))
+    if "targets" in results:
+        tables.append(__import__("targets").markdown(results["targets"]))
     if any(k in results for k in ("fresh", "first_run", "commands")):
         tables.append(markdown_table(*fresh_rows(results)))
         tables.append(load_line(results))
@@ -1316,6 +1323,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(flush=True)
 
     results["catalogue"] = __import__("catalogue").section()  # benchmarks/catalogue.py
+    results["targets"] = __import__("targets").section()  # benchmarks/targets.py
 
     print("== start-up ==", flush=True)
     results["startup"] = bench_startup(cold=not args.quick)

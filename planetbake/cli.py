@@ -275,16 +275,21 @@ def presets(as_json: bool) -> None:
 def targets(as_json: bool) -> None:
     """List the bake targets and what each decides."""
     from .commands import list_targets
+    from .targets import CHOICES
 
     rows = list_targets()
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return
+    # Columns as wide as the longest decision and choice; a longer value (the
+    # refused extensions) pushes its meaning on, two spaces after it.
+    keys = max(len(k) for row in rows for k in row["decisions"]) + 1
+    values = max(len(v) for meanings in CHOICES.values() for v in meanings)
     for row in rows:
         click.echo(f"{row['name']}: {row['summary']}")
         click.echo(f"  engine: {row['engine']}")
         for key, (value, meaning) in row["decisions"].items():
-            click.echo(f"  {key + ':':<21}{value:<16}{meaning}")
+            click.echo(f"  {key + ':':<{keys}} {value:<{values}}  {meaning}")
 
 
 @main.command()

@@ -16,6 +16,7 @@ import json
 import pytest
 
 from planetbake.check import check_folder
+from planetbake.commands import list_targets
 from planetbake.preset import builtin_names
 from planetbake.targets import CHOICES, TARGETS, resolve
 from tests.conftest import MATRIX_LOD, run_cli, tree
@@ -155,3 +156,9 @@ def test_targets_text_lists_every_entry_with_every_decision():
             value = getattr(target, key)
             (line,) = [ln for ln in block if ln.split()[0] == f"{key}:"]
             assert line.split()[1] == value and line.endswith(meanings[value]), (name, line)
+        # every row, formats and refusals too, value and meaning two spaces apart at least
+        (row,) = [r for r in list_targets() if r["name"] == name]
+        assert len(block) == 1 + len(row["decisions"])
+        for (key, (value, meaning)), line in zip(row["decisions"].items(), block[1:], strict=True):
+            assert line.startswith(f"  {key}: ") and f" {value}  " in line, line
+            assert line.endswith(f"  {meaning}"), line
