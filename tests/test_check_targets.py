@@ -161,6 +161,7 @@ def _with_node(gf: GltfFile, name: str, role: str) -> GltfFile:
     [
         ("godot", "planet-colonly", "collider", None),
         ("godot", "planet_collider", "collider", "is not named <name>-colonly"),
+        ("godot", "planet_03-convcolonly", "collider", None),
         ("godot", "moon-convcolonly", "collider", "which is no node or mesh of this file"),
         ("godot", "planet-col", "planet", "drawn node named like a collider"),
         ("unreal", "UCX_planet_00", "collider", None),

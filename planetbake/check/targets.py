@@ -82,7 +82,10 @@ QUANTIZED: dict[str, tuple[tuple[int, bool], ...]] = {
 # What each promised encoding means for an attribute: allowed (componentType, normalized).
 ENCODINGS: dict[tuple[str, str], tuple[str, tuple[tuple[int, bool], ...]]] = {
     ("positions", "float"): ("POSITION", (_F,)),
-    ("positions", "uint16"): ("POSITION", ((UNSIGNED_SHORT, False), (UNSIGNED_SHORT, True))),
+    ("positions", "uint16"): (
+        "POSITION",
+        tuple((t, n) for t in (SHORT, UNSIGNED_SHORT) for n in (False, True)),
+    ),
     ("normals", "float"): ("NORMAL", (_F,)),
     ("normals", "snorm8"): ("NORMAL", ((BYTE, True),)),
     ("colors", "float"): ("COLOR", (_F,)),
@@ -334,7 +337,7 @@ def check_colliders(gf: GltfFile, rel: str, promise: dict, emit: Emit) -> None:
             m = pattern.fullmatch(name)
             if m is None:
                 emit(f"/nodes/{i}/name", f"collider {clip(name)} is not named {shown}")
-            elif m["owner"] not in known:
+            elif m["owner"] not in known and _unnumbered(m["owner"]) not in known:
                 emit(
                     f"/nodes/{i}/name",
                     f"collider {clip(name)} names {clip(m['owner'])}, which is no node or "
@@ -349,6 +352,11 @@ def check_colliders(gf: GltfFile, rel: str, promise: dict, emit: Emit) -> None:
             )
 
 
+def _unnumbered(name: str) -> str:
+    """``name`` without a trailing ``_<digits>`` (a piece number: planet_03 -> planet)."""
+    return re.sub(r"_\d+$", "", name)
+
+
 # --- encoding and quantisation ---------------------------------------------------------
 
 
@@ -356,6 +364,16 @@ def _semantic_family(semantic: str) -> str:
     """POSITION, NORMAL, TANGENT, TEXCOORD, COLOR or 'instance X'; others as they are."""
     base = semantic.split("_")[0] if semantic[:1] != "_" else semantic
     return base if base in ("TEXCOORD", "COLOR") else semantic
+
+
+def collider_meshes(doc: dict) -> set[int]:
+    """Meshes drawn by collider nodes (Role.COLLIDER) alone: never drawn, so held
+    to glTF's rules but not to the render encodings a target promises."""
+    used: dict[int, set[bool]] = {}
+    for node in _nodes(doc):
+        if isinstance(node.get("mesh"), int):
+            used.setdefault(node["mesh"], set()).add(_role(node) == Role.COLLIDER.value)
+    return {m for m, kinds in used.items() if kinds == {True}}
 
 
 def attribute_uses(doc: dict) -> list[tuple[str, int, str]]:
@@ -406,6 +424,7 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
         if promise.get(key) == value
     }
     needs_extension = False
+    colliders = tuple(f"/meshes/{m}/" for m in collider_meshes(doc))
     for family, index, pointer in attribute_uses(doc):
         if not 0 <= index < len(accessors) or not isinstance(accessors[index], dict):
             continue  # a reference problem, reported by the schema check
@@ -426,6 +445,8 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
                     f"unless {QUANTIZATION} is used and required",
                 )
         rule = promised.get(family.split(" ")[0] if family.startswith("instance") else family)
+        if pointer.startswith(colliders):
+            continue
         if rule is not None and kind not in rule[2]:
             key, value, kinds = rule
             emit(
