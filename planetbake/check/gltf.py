@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..gltf import reader
-from ..gltf.constants import TRIANGLES
+from ..gltf.constants import FLOAT, NORMALIZE_DIVISORS, TRIANGLES
 from ..gltf.extensions import msft_lod
 from ..gltf.reader import GltfError, GltfFile, accessor_usage, load, read_accessor
 from ..gltf.transforms import transform_points
@@ -379,8 +379,24 @@ def preset_shape(gf: GltfFile) -> tuple[float, float, float, bool] | None:
     return radius, deform, sea, ocean
 
 
+def quantization_error(gf: GltfFile, it: MeshItem) -> float:
+    """How far quantisation may move a vertex of ``it``, in scene units: half a grid
+    step along each axis (KHR_mesh_quantization's integer POSITION, dequantised by
+    the node transform), 0 for float positions."""
+    accessors = gf.doc.get("accessors") or []
+    index = (it.attributes or {}).get("POSITION")
+    acc = accessors[index] if isinstance(index, int) and 0 <= index < len(accessors) else {}
+    kind = acc.get("componentType", FLOAT)
+    if kind == FLOAT or kind not in NORMALIZE_DIVISORS:
+        return 0.0
+    unit = 1.0 / NORMALIZE_DIVISORS[kind] if acc.get("normalized") else 1.0
+    grow = float(np.linalg.svd(it.world[:3, :3], compute_uv=False).max())
+    return 0.5 * float(np.sqrt(3.0)) * unit * grow
+
+
 def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
-    """Planet radii within radius * (1 +- max_deformation), the ocean at sea level."""
+    """Planet radii within radius * (1 +- max_deformation), the ocean at sea level
+    (each within float32 rounding and, for quantised positions, half a grid step)."""
     shape = preset_shape(gf)
     surfaces = _closed_surfaces(items)
     if not surfaces:
@@ -393,8 +409,8 @@ def check_bounds(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
         )
         return
     radius, deform, sea, _ = shape
-    tol = RADIUS_TOLERANCE * radius
     for it in surfaces:
+        tol = RADIUS_TOLERANCE * radius + quantization_error(gf, it)
         r = geo.radii(transform_points(it.world, it.positions))
         if it.role in PLANETS:
             lo, hi = radius * (1 - deform) - tol, radius * (1 + deform) + tol
