@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from planetbake.check import check_folder
+from planetbake.check.manifest import check_lods
 from planetbake.check.report import SHOWN_PER_CHECK, CheckRun, Finding, Report
 from planetbake.check.targets import (
     check_colliders,
@@ -295,3 +296,23 @@ def test_findings_are_capped_per_check_and_counted_exactly():
     junit = report.to_junit().decode()
     # 100 in the failure's text, and the first once more in its message attribute
     assert junit.count("/accessors/") == 101 and "... and 99900 more" in junit
+
+
+def test_manifest_lods_a_compressed_file_may_weld_vertices(planet, generic):
+    manifest = json.loads((generic / "manifest.json").read_text())
+    assert findings(check_lods, manifest, planet) == []
+    more = copy.deepcopy(manifest)
+    more["lods"][0]["vertices"] += 10  # the scene had corners the file welded
+    ((element, message),) = findings(check_lods, more, planet)
+    assert element == "/lods/0/vertices" and message.endswith("expected the same")
+    more["target"]["compression"] = "meshopt"
+    assert findings(check_lods, more, planet) == []
+    fewer = copy.deepcopy(more)
+    fewer["lods"][0]["vertices"] -= 20  # a file never holds more than the scene
+    ((element, message),) = findings(check_lods, fewer, planet)
+    assert element == "/lods/0/vertices" and "expected at most" in message
+    fewer["lods"][0]["faces"] += 1
+    assert [e for e, _ in findings(check_lods, fewer, planet)] == [
+        "/lods/0/vertices",
+        "/lods/0/faces",
+    ]

@@ -490,7 +490,8 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
                 f"planet, first instance {missed[0]}; expected on the surface",
             )
         if ocean and sea is not None:
-            wet = np.flatnonzero(np.isfinite(surface) & (surface < sea - RADIUS_TOLERANCE * sea))
+            dry = sea - RADIUS_TOLERANCE * sea - quantization_error(gf, planet)
+            wet = np.flatnonzero(np.isfinite(surface) & (surface < dry))
             if len(wet):
                 i = wet[0]
                 emit(

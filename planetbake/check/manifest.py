@@ -105,9 +105,13 @@ def check_files(folder: Path, manifest: dict | None, emit_file) -> None:
 
 
 def check_lods(manifest: dict | None, main: GltfFile | None, emit: Emit) -> None:
-    """``lods[i].vertices`` and ``faces`` equal the planet's LOD i in the main file."""
+    """``lods[i].faces`` equal the planet's LOD i in the main file, and its vertices
+    ``lods[i].vertices`` (the scene's); a compressed file may hold fewer, never more
+    (its indexed layout welds equal corners: target compression other than none)."""
     if manifest is None or main is None or not isinstance(manifest.get("lods"), list):
         return
+    target = manifest.get("target")
+    welded = isinstance(target, dict) and target.get("compression", "none") != "none"
     n = lod_count(main.doc)
     if len(manifest["lods"]) != n:
         emit("/lods", f"lists {len(manifest['lods'])} LODs, {main.name} has {n}")
@@ -118,8 +122,13 @@ def check_lods(manifest: dict | None, main: GltfFile | None, emit: Emit) -> None
             continue
         vertices, faces = int(planet[0].positions.shape[0]), planet[0].face_count
         for key, actual in (("vertices", vertices), ("faces", faces)):
-            if entry.get(key) != actual:
+            listed = entry.get(key)
+            fewer = welded and key == "vertices" and isinstance(listed, int)
+            if fewer and isinstance(listed, int) and actual <= listed:
+                continue
+            if listed != actual:
+                expected = f"at most {listed} (welded)" if fewer else "the same"
                 emit(
                     f"/lods/{i}/{key}",
-                    f"is {clip(entry.get(key))}, {main.name} LOD{i} has {actual}",
+                    f"is {clip(listed)}, {main.name} LOD{i} has {actual}; expected {expected}",
                 )
