@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from planetbake.check import check_folder
+from planetbake.check import geometry as geo
+from planetbake.check.gltf import RADIUS_TOLERANCE, check_bounds, preset_shape, quantization_error
 from planetbake.check.manifest import check_lods
 from planetbake.check.report import SHOWN_PER_CHECK, CheckRun, Finding, Report
 from planetbake.check.targets import (
@@ -24,6 +26,8 @@ from planetbake.check.targets import (
 )
 from planetbake.gltf.constants import FLOAT, UNSIGNED_SHORT
 from planetbake.gltf.reader import GltfFile, load
+from planetbake.gltf.walk import draws, transform_points
+from planetbake.scene import Role
 from planetbake.targets import TARGETS
 from tests.conftest import run_cli
 
@@ -316,3 +320,34 @@ def test_manifest_lods_a_compressed_file_may_weld_vertices(planet, generic):
         "/lods/0/vertices",
         "/lods/0/faces",
     ]
+
+
+def test_a_web_bake_decodes_inside_its_declared_bounds(target_bake):
+    """The meshopt-compressed, quantised planet of a web bake: its decoded int16
+    POSITION lies inside the declared min/max; a tightened max is found."""
+    folder = target_bake("default", "web")
+    gf = load(folder / "planet.glb", "planet.glb", root=folder)
+    assert findings(check_quantized_bounds, gf) == []
+    assert findings(check_encoding, gf, promise("web")) == []
+    position = gf.doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+    acc = gf.doc["accessors"][position]
+    assert acc["componentType"] != FLOAT and "EXT_meshopt_compression" in json.dumps(
+        gf.doc["bufferViews"][acc["bufferView"]]
+    )
+    tight = edited(gf, lambda d: d["accessors"][position].update(max=[v - 1 for v in acc["max"]]))
+    ((element, message),) = findings(check_quantized_bounds, tight)
+    assert element == f"/accessors/{position}" and message.startswith("POSITION: ")
+    assert "decoded elements lie outside the declared" in message
+
+
+def test_quantised_ocean_within_half_a_grid_step_of_the_sea(target_bake):
+    """The web bake's ocean sits off the sea radius by more than float32 rounding (it is
+    on a 16-bit grid) and within half a grid step, the tolerance check_bounds adds."""
+    folder = target_bake("default", "web")
+    gf = load(folder / "planet.glb", "planet.glb", root=folder)
+    ocean = next(d for d in draws(gf, 0) if d.role == Role.OCEAN)
+    radius, _, sea, _ = preset_shape(gf)
+    off = np.abs(geo.radii(transform_points(ocean.world, ocean.positions)) - sea).max()
+    error = quantization_error(gf, ocean)
+    assert RADIUS_TOLERANCE * radius < off <= error + RADIUS_TOLERANCE * radius
+    assert findings(check_bounds, gf, draws(gf, None)) == []

@@ -111,13 +111,18 @@ def instances_by_instancer(report: dict, doc: dict, names: list[str]) -> dict[st
 
 @pytest.mark.parametrize("preset", PRESETS)
 def test_every_web_file_loads_in_threejs(preset, web, loaded):
-    """GLTFLoader builds every file without an error or a warning, and every glTF mesh
-    has the triangles planetbake's reader decodes from it."""
+    """GLTFLoader builds every file without an error or a warning, under exactly the
+    extensions the target requires (its MeshoptDecoder decoding the compressed views),
+    and every glTF mesh has the triangles planetbake's reader decodes from it."""
     folder = web[preset]
+    record = manifest_of(folder)["target"]
     for rel in gltf_files(folder):
         report = loaded[preset, rel]
         assert report["ok"], f"{rel}: {report['error']}"
         assert report["warnings"] == [], rel
+        assert sorted(report["extensionsRequired"]) == record["required_extensions"], rel
+        if record["compression"] == "meshopt":
+            assert report["meshopt_views"] > 0, rel
         assert report["meshes"], f"{rel}: three built no mesh"
         three = [m["triangles"] for m in report["all_meshes"]]
         assert three == reader_triangles(folder / rel, folder), rel

@@ -38,7 +38,7 @@ from ..gltf.constants import (
     UNSIGNED_BYTE,
     UNSIGNED_SHORT,
 )
-from ..gltf.extensions import gpu_instancing, msft_lod
+from ..gltf.extensions import gpu_instancing, khr_mesh_quantization, msft_lod
 from ..gltf.reader import GltfError, GltfFile, read_accessor, readable
 from ..gltf.walk import placements
 from ..guarded import clip
@@ -51,14 +51,10 @@ QUANTIZATION = "KHR_mesh_quantization"
 MESHOPT = "EXT_meshopt_compression"
 MESHOPT_NAMES = (MESHOPT, "KHR_meshopt_compression")
 
-# (componentType, normalized) per attribute: what core glTF 2.0 allows (section
-# 3.7.2.1) and what KHR_mesh_quantization adds (its README's table); instance
-# attributes per EXT_mesh_gpu_instancing, which allows the quantised ones only
-# with KHR_mesh_quantization.
+# (componentType, normalized) per attribute family that core glTF 2.0 allows
+# (section 3.7.2.1; EXT_mesh_gpu_instancing's own table for instance attributes);
+# what KHR_mesh_quantization adds is its module's table (``ALLOWED``).
 _F = (FLOAT, False)
-_ALL_INT = tuple(
-    (t, n) for t in (BYTE, UNSIGNED_BYTE, SHORT, UNSIGNED_SHORT) for n in (False, True)
-)
 CORE: dict[str, tuple[tuple[int, bool], ...]] = {
     "POSITION": (_F,),
     "NORMAL": (_F,),
@@ -69,29 +65,36 @@ CORE: dict[str, tuple[tuple[int, bool], ...]] = {
     "instance ROTATION": (_F, (BYTE, True), (SHORT, True)),
     "instance SCALE": (_F,),
 }
-QUANTIZED: dict[str, tuple[tuple[int, bool], ...]] = {
-    "POSITION": _ALL_INT,
-    "NORMAL": ((BYTE, True), (SHORT, True)),
-    "TANGENT": ((BYTE, True), (SHORT, True)),
-    "TEXCOORD": _ALL_INT,
-    "COLOR": (),
-    "instance TRANSLATION": tuple((t, n) for t in (BYTE, SHORT) for n in (False, True)),
-    "instance ROTATION": (),
-    "instance SCALE": tuple((t, n) for t in (BYTE, SHORT) for n in (False, True)),
-}
-# What each promised encoding means for an attribute: allowed (componentType, normalized).
-ENCODINGS: dict[tuple[str, str], tuple[str, tuple[tuple[int, bool], ...]]] = {
-    ("positions", "float"): ("POSITION", (_F,)),
-    ("positions", "uint16"): (
-        "POSITION",
-        tuple((t, n) for t in (SHORT, UNSIGNED_SHORT) for n in (False, True)),
-    ),
-    ("normals", "float"): ("NORMAL", (_F,)),
-    ("normals", "snorm8"): ("NORMAL", ((BYTE, True),)),
-    ("colors", "float"): ("COLOR", (_F,)),
-    ("colors", "unorm16"): ("COLOR", ((UNSIGNED_SHORT, True),)),
-    ("instance_transforms", "float"): ("instance", (_F,)),
-    ("instance_transforms", "quantized"): ("instance", ((SHORT, False), (SHORT, True))),
+
+
+def with_quantization(family: str) -> frozenset[tuple[int, bool]]:
+    """What ``family`` may be with KHR_mesh_quantization used (its table, plus core's)."""
+    extra = khr_mesh_quantization.ALLOWED.get(family.removeprefix("instance "), frozenset())
+    return frozenset(CORE.get(family, ())) | extra
+
+
+_SNORM16 = ((SHORT, True),)
+# What each promised encoding means, per attribute family: the allowed
+# (componentType, normalized). targets.CHOICES says the same in words.
+ENCODINGS: dict[tuple[str, str], dict[str, tuple[tuple[int, bool], ...]]] = {
+    ("positions", "float"): {"POSITION": (_F,)},
+    ("positions", "uint16"): {
+        "POSITION": tuple((t, n) for t in (SHORT, UNSIGNED_SHORT) for n in (False, True))
+    },
+    ("normals", "float"): {"NORMAL": (_F,)},
+    ("normals", "snorm8"): {"NORMAL": ((BYTE, True),)},
+    ("colors", "float"): {"COLOR": (_F,)},
+    ("colors", "unorm16"): {"COLOR": ((UNSIGNED_SHORT, True),)},
+    ("instance_transforms", "float"): {
+        "instance TRANSLATION": (_F,),
+        "instance ROTATION": (_F,),
+        "instance SCALE": (_F,),
+    },
+    ("instance_transforms", "quantized"): {
+        "instance TRANSLATION": (_F,),
+        "instance ROTATION": _SNORM16,
+        "instance SCALE": (_F,),
+    },
 }
 TYPE_NAMES = {
     BYTE: "BYTE",
@@ -418,10 +421,11 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
     used = {x for x in _list(doc, "extensionsUsed") if isinstance(x, str)}
     required = {x for x in _list(doc, "extensionsRequired") if isinstance(x, str)}
     quantized = QUANTIZATION in used and QUANTIZATION in required
-    promised = {
+    promised: dict[str, tuple[str, str, tuple[tuple[int, bool], ...]]] = {
         family: (key, value, kinds)
-        for (key, value), (family, kinds) in ENCODINGS.items()
+        for (key, value), families in ENCODINGS.items()
         if promise.get(key) == value
+        for family, kinds in families.items()
     }
     needs_extension = False
     colliders = tuple(f"/meshes/{m}/" for m in collider_meshes(doc))
@@ -432,7 +436,7 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
         core = CORE.get(family)
         if core is not None and kind not in core:
             needs_extension = True
-            if kind not in QUANTIZED.get(family, ()):
+            if kind not in with_quantization(family):
                 emit(
                     pointer,
                     f"{family} accessor {index} is {_shown_kind(kind)}, which neither core "
@@ -441,10 +445,11 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
             elif not quantized:
                 emit(
                     pointer,
-                    f"{family} accessor {index} is {_shown_kind(kind)}; expected FLOAT "
-                    f"unless {QUANTIZATION} is used and required",
+                    f"{family} accessor {index} is {_shown_kind(kind)}; expected "
+                    f"{' or '.join(_shown_kind(k) for k in core)} unless {QUANTIZATION} is "
+                    "used and required",
                 )
-        rule = promised.get(family.split(" ")[0] if family.startswith("instance") else family)
+        rule = promised.get(family)
         if pointer.startswith(colliders):
             continue
         if rule is not None and kind not in rule[2]:
