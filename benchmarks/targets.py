@@ -8,7 +8,8 @@ the decorations), per registered target (``planetbake.targets.TARGETS``):
   writes rendered to bytes in memory (the writers, any quantisation and
   compression; no disk), best of 3 at level 6 and one run at level 8;
 - bytes: of all those files, of ``planet.glb`` and of ``planet_LOD0.glb`` (the
-  planet's LOD0 alone; targets without per-LOD files have none).
+  planet's LOD0 alone; targets without per-LOD files have none), and the
+  seconds of writing ``planet_LOD0.glb`` alone (like for like with gltfpack).
 
 Beside them, in the same run: npm ``gltfpack -cc -vc 12`` (quantised, meshopt
 compressed, 12-bit colour: the precision that keeps every sRGB8 level) on the
@@ -64,11 +65,12 @@ def gltfpack(data: bytes) -> dict:
 
 def bench_level(level: int) -> dict:
     """Every target's figures at ``--lod level``, and gltfpack's on the generic LOD0."""
-    from planetbake.output import render_files
+    from planetbake.output import render_files, render_jobs
     from planetbake.pipeline import bake
     from planetbake.preset import Preset
     from planetbake.preset.loader import with_overrides
     from planetbake.targets import TARGETS
+    from planetbake.writers import write
 
     repeats = 1 if level >= 8 else 3
     rows: dict[str, dict] = {}
@@ -79,6 +81,11 @@ def bench_level(level: int) -> dict:
         scene = bake(preset)
         bake_seconds = time.perf_counter() - t0
         encode, files = _best(lambda p=preset, s=scene: render_files(s, p), repeats)
+        # planet_LOD0.glb alone, like for like with gltfpack's one file
+        lod0_job = [
+            j for j in render_jobs(scene, preset) if j[2] == "planet_LOD0" and j[0] == "glb"
+        ]
+        lod0_seconds = _best(lambda j=lod0_job[0]: write(*j), repeats)[0] if lod0_job else None
         rows[name] = {
             "formats": list(preset.target.formats),
             "files": len(files),
@@ -88,6 +95,7 @@ def bench_level(level: int) -> dict:
             "required_extensions": preset.target.required_extensions(),
             "bake_seconds": bake_seconds,
             "encode_seconds": encode,
+            "lod0_encode_seconds": lod0_seconds,
         }
         if "planet_LOD0.glb" in files:
             lod0[name] = files["planet_LOD0.glb"]
@@ -97,6 +105,8 @@ def bench_level(level: int) -> dict:
     for row in rows.values():
         n = row["lod0_glb_bytes"]
         row["lod0_over_gltfpack"] = n / packed["bytes"] if n else None
+        t = row["lod0_encode_seconds"]
+        row["lod0_seconds_over_gltfpack"] = t / packed["seconds"] if t else None
     return {
         "level": level,
         "repeats": repeats,
@@ -129,7 +139,8 @@ def rows(figures: dict) -> tuple[list[str], list[list[str]]]:
         "planet.glb MiB",
         "planet_LOD0.glb MiB",
         "LOD0 / gltfpack",
-        "encode s",
+        "LOD0 encode s",
+        "all files encode s",
         "bake s",
     ]
     out = []
@@ -145,6 +156,9 @@ def rows(figures: dict) -> tuple[list[str], list[list[str]]]:
                     _mib(row["planet_glb_bytes"]),
                     _mib(row["lod0_glb_bytes"]),
                     "-" if ratio is None else f"{ratio:.2f}",
+                    "-"
+                    if row["lod0_encode_seconds"] is None
+                    else f"{row['lod0_encode_seconds']:.2f}",
                     f"{row['encode_seconds']:.2f}",
                     f"{row['bake_seconds']:.2f}",
                 ]
@@ -160,6 +174,7 @@ def rows(figures: dict) -> tuple[list[str], list[list[str]]]:
                 _mib(packed["bytes"]),
                 "1.00",
                 f"{packed['seconds']:.2f}",
+                "-",
                 "-",
             ]
         )
