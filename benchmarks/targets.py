@@ -24,6 +24,7 @@ time.perf_counter; nothing here asserts a time.
 from __future__ import annotations
 
 import argparse
+import datetime
 import gc
 import json
 import os
@@ -123,7 +124,11 @@ def bench_targets(levels: Sequence[int] = LEVELS) -> dict:
     from planetbake.preset.loader import with_overrides
 
     bake(with_overrides(Preset(), lod=3))
-    return {"levels": [bench_level(level) for level in levels]}
+    return {
+        "date": datetime.date.today().isoformat(),
+        "cpu_count": os.cpu_count(),
+        "levels": [bench_level(level) for level in levels],
+    }
 
 
 def _mib(n: int | None) -> str:
