@@ -38,7 +38,12 @@ from ..gltf.constants import (
     UNSIGNED_BYTE,
     UNSIGNED_SHORT,
 )
-from ..gltf.extensions import gpu_instancing, khr_mesh_quantization, msft_lod
+from ..gltf.extensions import (
+    ext_meshopt_compression,
+    gpu_instancing,
+    khr_mesh_quantization,
+    msft_lod,
+)
 from ..gltf.reader import GltfError, GltfFile, read_accessor, readable
 from ..gltf.walk import placements
 from ..guarded import clip
@@ -47,8 +52,9 @@ from ..targets import CHOICES, DEFAULT, REQUIRES, TARGETS
 from .report import CheckRun
 from .runner import Emit, fmt_list, run_check
 
-QUANTIZATION = "KHR_mesh_quantization"
-MESHOPT = "EXT_meshopt_compression"
+QUANTIZATION = khr_mesh_quantization.NAME
+MESHOPT = ext_meshopt_compression.NAME
+# A view compressed by meshopt's codecs under either name (KHR_ is the ratified one).
 MESHOPT_NAMES = (MESHOPT, "KHR_meshopt_compression")
 
 # (componentType, normalized) per attribute family that core glTF 2.0 allows
