@@ -108,9 +108,10 @@ def make_mesh(
     return TriMesh(pos, nrm, col, idx, uv, welded=shared)
 
 
-# The compiled kernels (geometry/_kernels.py, numba, cached on disk) serve many
-# float64 rows, the bake's case; the numpy formulas below serve small arrays (no
-# numba start-up for them) and other dtypes and shapes, with the same bits.
+# The compiled kernels (planetbake/_native's C, or geometry/_kernels.py's numba
+# where the C library is not built) serve many float64 rows, the bake's case; the
+# numpy formulas below serve small arrays and other dtypes and shapes, with the
+# same bits.
 COMPILED_MIN_ROWS = 4096
 
 
@@ -135,7 +136,9 @@ def normalize(v: np.ndarray) -> np.ndarray:
     v = np.ascontiguousarray(v)
     if _compiled(v, len(v)):
         out = np.empty(v.shape, dtype=np.float64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.normalize_rows(v, out)
         return out
@@ -152,7 +155,9 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     if _compiled(vertices, len(faces)):
         out = np.empty((len(faces), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.face_normals_rows(np.ascontiguousarray(vertices), idx, out)
         return out
@@ -167,10 +172,22 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     products (b - a) x (c - a) (twice the area, along the normal) of its faces,
     corner 0 of every face first, then corners 1 and 2, as three bincounts would.
     """
+    if _compiled(vertices, len(faces)) and len(vertices) >= COMPILED_MIN_ROWS:
+        # The sums and normalize below in one kernel (normalize takes its kernel
+        # path from COMPILED_MIN_ROWS rows on: the same bits).
+        out = np.empty((len(vertices), 3), dtype=np.float64)
+        from .._native import kernels
+
+        kernels("geometry").vertex_normals_rows(
+            np.ascontiguousarray(vertices), np.ascontiguousarray(faces, dtype=np.int64), out
+        )
+        return out
     if _compiled(vertices, len(faces)):
         sums = np.zeros((3, len(vertices), 3), dtype=np.float64)
         idx = np.ascontiguousarray(faces, dtype=np.int64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.vertex_normal_sums(np.ascontiguousarray(vertices), idx, sums)
         return normalize((sums[0] + sums[1]) + sums[2])
@@ -202,7 +219,9 @@ def flat_shade(
         positions = np.empty((3 * m, 3), dtype=np.float64)
         normals = np.empty((3 * m, 3), dtype=np.float64)
         values = np.empty((3 * m, vals.shape[1]), dtype=np.float64)
-        from . import _kernels
+        from .._native import kernels
+
+        _kernels = kernels("geometry")  # compiled C, or numba's
 
         _kernels.soup_rows(v, idx, vals, np.zeros((m, 0)), positions, normals, values)
         return positions, normals, None if vertex_values is None else values
@@ -245,7 +264,9 @@ def flat_mesh(
     normals = np.empty((3 * m, 3), dtype=np.float32)
     colors = np.empty((3 * m, width), dtype=np.float32)
     idx = np.ascontiguousarray(faces, dtype=np.int64)
-    from . import _kernels
+    from .._native import kernels
+
+    _kernels = kernels("geometry")  # compiled C, or numba's
 
     _kernels.soup_rows(np.ascontiguousarray(vertices), idx, *values, positions, normals, colors)
     return make_mesh(positions, normals, colors if width else None, welded=(vertices, idx))
