@@ -26,7 +26,7 @@ from planetbake.check.targets import (
 )
 from planetbake.gltf.constants import FLOAT, UNSIGNED_SHORT
 from planetbake.gltf.reader import GltfFile, load
-from planetbake.gltf.walk import draws, transform_points
+from planetbake.gltf.walk import draws, lod_groups, transform_points
 from planetbake.scene import Role
 from planetbake.targets import TARGETS
 from tests.conftest import run_cli
@@ -100,57 +100,6 @@ def test_promise_agrees_with_the_manifest(planet, generic):
     got = findings(check_promise, bad, manifest)
     assert [e for e, _ in got] == ["/asset/extras/target/colliders"] * 2
     assert "colliders is 'havok'; expected one of files, godot, unreal" in got[0][1]
-
-
-def test_lod_layout(planet):
-    n_lods = 1 + len(planet.doc["nodes"][0]["extensions"]["MSFT_lod"]["ids"])
-    assert findings(check_lod_layout, planet, promise("generic"), n_lods) == []
-    # level nodes promised: a MSFT_lod chain breaks it, and no _LOD<n> group is there
-    got = findings(check_lod_layout, planet, promise("generic", gltf_lods="nodes"), n_lods)
-    assert got[0][0] == "/nodes/0/extensions/MSFT_lod"
-    assert any("expected one group of the manifest's" in m for _, m in got)
-    # an alternate also in the scene is drawn by every viewer without MSFT_lod
-    alternate = planet.doc["nodes"][0]["extensions"]["MSFT_lod"]["ids"][0]
-    shown = edited(planet, lambda d: d["scenes"][0]["nodes"].append(alternate))
-    ((element, message),) = findings(check_lod_layout, shown, promise("generic"), n_lods)
-    assert element == "/nodes/0/extensions/MSFT_lod/ids" and "also in the scene" in message
-    # the manifest's count of levels
-    got = findings(check_lod_layout, planet, promise("generic"), n_lods + 1)
-    assert got == [
-        (
-            "/nodes",
-            f"the planet's MSFT_lod chains have [{n_lods}] levels; expected one chain of "
-            f"the manifest's {n_lods + 1} LODs",
-        )
-    ]
-
-
-def test_level_nodes_layout_passes_when_named_and_numbered(planet):
-    def to_nodes(d):
-        nodes = d["nodes"]
-        ids = nodes[0]["extensions"].pop("MSFT_lod")["ids"]
-        del nodes[0]["extensions"]
-        level0 = {**nodes[0], "name": "planet_LOD0"}
-        nodes.append(level0)
-        nodes[0] = {
-            "name": "planet",
-            "children": [len(nodes) - 1, *ids],
-            "extras": {"role": "planet"},
-        }
-        for level, i in enumerate(ids, 1):
-            nodes[i]["name"] = f"planet_LOD{level}"
-        return d
-
-    gf = edited(planet, to_nodes)
-    levels = len(gf.doc["nodes"][0]["children"])
-    assert findings(check_lod_layout, gf, promise("godot"), levels) == []
-    got = findings(check_lod_layout, gf, promise("generic"), levels)
-    assert any("is a level node under node 0 ('planet')" in m for _, m in got)
-    skipped = edited(
-        gf, lambda d: d["nodes"][d["nodes"][0]["children"][1]].update(name="planet_LOD7")
-    )
-    got = findings(check_lod_layout, skipped, promise("godot"), levels)
-    assert any("expected _LOD0 to _LOD" in m for _, m in got)
 
 
 def _with_node(gf: GltfFile, name: str, role: str) -> GltfFile:
@@ -351,3 +300,62 @@ def test_quantised_ocean_within_half_a_grid_step_of_the_sea(target_bake):
     error = quantization_error(gf, ocean)
     assert RADIUS_TOLERANCE * radius < off <= error + RADIUS_TOLERANCE * radius
     assert findings(check_bounds, gf, draws(gf, None)) == []
+
+
+# --- the LOD layout of each target, on its own bake ------------------------------
+
+
+@pytest.fixture(scope="module")
+def layouts(target_bake) -> dict[str, GltfFile]:
+    """planet.glb of the default preset for one target per gltf_lods layout."""
+    out = {}
+    for name in ("generic", "unity", "godot"):
+        folder = target_bake("default", name)
+        out[TARGETS[name].gltf_lods] = load(folder / "planet.glb", "planet.glb", root=folder)
+    return out
+
+
+def _levels(gf: GltfFile) -> int:
+    return len(json.loads((gf.root / "manifest.json").read_text())["lods"])
+
+
+@pytest.mark.parametrize("layout", ["msft_lod", "msft_lod+names", "nodes"])
+def test_each_layout_passes_as_its_own_and_fails_as_the_others(layouts, layout):
+    gf = layouts[layout]
+    for other in layouts:
+        got = findings(check_lod_layout, gf, promise("generic", gltf_lods=other), _levels(gf))
+        assert (got == []) == (other == layout), (layout, other, got)
+        assert all(f"target 'generic' promises {other}" in m for _, m in got)
+
+
+def test_msft_lod_alternates_stay_out_of_the_scene(layouts):
+    gf = layouts["msft_lod"]
+    alternate = gf.doc["nodes"][0]["extensions"]["MSFT_lod"]["ids"][0]
+    shown = edited(gf, lambda d: d["scenes"][0]["nodes"].append(alternate))
+    ((element, message),) = findings(check_lod_layout, shown, promise("generic"), _levels(gf))
+    assert element == "/nodes/0/extensions/MSFT_lod/ids" and "also in the scene" in message
+
+
+def test_the_planet_keeps_the_manifests_levels(layouts):
+    gf = layouts["msft_lod"]
+    n = _levels(gf)
+    assert findings(check_lod_layout, gf, promise("generic"), n + 1) == [
+        (
+            "/nodes",
+            f"the planet's LOD groups have [{n}] levels; expected one group of the "
+            f"manifest's {n + 1} LODs",
+        )
+    ]
+
+
+def test_level_names_and_visibility(layouts):
+    gf = layouts["nodes"]
+    group = next(g for g in lod_groups(gf.doc) if gf.doc["nodes"][g.node].get("name") == "planet")
+    owner, second = group.node, group.levels[1]
+    renamed = edited(gf, lambda d: d["nodes"][second].update(name="planet_lod1"))
+    got = findings(check_lod_layout, renamed, promise("godot"), _levels(gf))
+    assert (f"/nodes/{second}/name", f"LOD1 of node {owner} ('planet') is named "
+            "'planet_lod1'; target 'godot' promises nodes, expected 'planet_LOD1'") in got  # fmt: skip
+    shown = edited(gf, lambda d: d["nodes"][second].pop("extensions"))
+    ((element, message),) = findings(check_lod_layout, shown, promise("godot"), _levels(gf))
+    assert element == f"/nodes/{second}" and "LOD1 of node" in message and "is visible" in message

@@ -115,11 +115,16 @@ def test_every_web_file_loads_in_threejs(preset, web, loaded):
     extensions the target requires (its MeshoptDecoder decoding the compressed views),
     and every glTF mesh has the triangles planetbake's reader decodes from it."""
     folder = web[preset]
-    record = manifest_of(folder)["target"]
+    manifest = manifest_of(folder)
+    record = manifest["target"]
+    collider_files = {f for c in manifest.get("colliders", []) for f in c.get("files", [])}
     for rel in gltf_files(folder):
         report = loaded[preset, rel]
         assert report["ok"], f"{rel}: {report['error']}"
         assert report["warnings"] == [], rel
+        if rel in collider_files:  # collision geometry: plain float32 in every target
+            assert report["extensionsRequired"] == [], rel
+            continue
         assert sorted(report["extensionsRequired"]) == record["required_extensions"], rel
         if record["compression"] == "meshopt":
             assert report["meshopt_views"] > 0, rel
@@ -130,8 +135,9 @@ def test_every_web_file_loads_in_threejs(preset, web, loaded):
 
 @pytest.mark.parametrize("preset", PRESETS)
 def test_threejs_counts_match_the_manifest(preset, web, loaded):
-    """Planet LODs (in planet.glb and planet_LOD<n>.glb), the ocean and every
-    instancer's instances, as three built them, are the manifest's numbers."""
+    """Planet LODs (in planet.glb and planet_LOD<n>.glb), the ocean, every instancer's
+    instances and every collider's faces and names (colliders/), as three built them,
+    are the manifest's numbers."""
     folder = web[preset]
     manifest = manifest_of(folder)
     faces = {m["node"]: m["faces"] for m in manifest["meshes"]}
@@ -157,6 +163,17 @@ def test_threejs_counts_match_the_manifest(preset, web, loaded):
         if (preset, per_lod) in loaded:
             lod_report = loaded[preset, per_lod]
             assert [m["triangles"] for m in lod_report["meshes"]] == [entry["faces"]], per_lod
+    for collider in manifest.get("colliders", []):
+        files = collider.get("files", [])
+        three = [loaded[preset, f] for f in files]
+        assert sum(m["triangles"] for r in three for m in r["meshes"]) == collider["faces"]
+        docs = [load(folder / f, f, root=folder).doc for f in files]
+        drawn = [
+            d["nodes"][m["node"]]["name"]
+            for d, r in zip(docs, three, strict=True)
+            for m in r["meshes"]
+        ]
+        assert sorted(drawn) == sorted(collider["names"])  # three's names are made unique
     names = [i["name"] for i in manifest["instancers"]]
     want = {i["name"]: i["instances"] for i in manifest["instancers"]}
     assert instances_by_instancer(report, doc, names) == want

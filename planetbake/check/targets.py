@@ -9,8 +9,9 @@ to it, by the record's values and never the target's name:
 target.promise     the file's promise is well formed and agrees with the manifest's
 target.extensions  extensionsRequired is exactly what the decisions require
                    (``targets.REQUIRES``): nothing for generic, godot, unity, ...
-target.lods        the LOD layout of ``gltf_lods``: MSFT_lod with its alternates
-                   outside the scene, or level nodes named ``<name>_LOD<n>``
+target.lods        every LOD group (found by the levels the writer recorded) in the
+                   layout of ``gltf_lods``: MSFT_lod with its alternates outside the
+                   scene, level nodes named ``<name>_LOD<n>``, coarser ones hidden
 target.colliders   colliders (Role.COLLIDER) in their own files or named by the
                    engine's convention, and no drawn node named like a collider
 target.encoding    every vertex and instance attribute in the promised encoding,
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -43,9 +45,10 @@ from ..gltf.extensions import (
     gpu_instancing,
     khr_mesh_quantization,
     msft_lod,
+    node_visibility,
 )
 from ..gltf.reader import GltfError, GltfFile, read_accessor, readable
-from ..gltf.walk import placements
+from ..gltf.walk import lod_groups
 from ..guarded import clip
 from ..scene import Role
 from ..targets import CHOICES, DEFAULT, REQUIRES, TARGETS
@@ -110,7 +113,6 @@ TYPE_NAMES = {
     FLOAT: "FLOAT",
 }
 
-LEVEL_NAME = re.compile(r"(?P<base>.+)_LOD(?P<level>\d+)")
 # Engines' collider conventions: Godot's import hints (node name suffixes) and
 # Unreal's convex pieces, by the record's ``colliders`` value.
 GODOT_HINT = re.compile(r"(?P<owner>.+)-(?P<hint>colonly|convcolonly|col|convcol|noimp)")
@@ -183,8 +185,13 @@ def required_by(promise: dict) -> list[str]:
 
 
 def check_required(gf: GltfFile, promise: dict, emit: Emit) -> None:
-    """extensionsRequired is exactly what the promised decisions require."""
-    want = required_by(promise)
+    """extensionsRequired is exactly what the promised decisions require; in a file of
+    collision geometry alone (colliders/), which is plain float32 whatever the target,
+    nothing."""
+    colliders_only = bool(_list(gf.doc, "meshes")) and collider_meshes(gf.doc) == set(
+        range(len(_list(gf.doc, "meshes")))
+    )
+    want = [] if colliders_only else required_by(promise)
     have = [x for x in _list(gf.doc, "extensionsRequired") if isinstance(x, str)]
     if sorted(set(have)) != want:
         what = ", ".join(want) if want else "nothing"
@@ -195,10 +202,15 @@ def check_required(gf: GltfFile, promise: dict, emit: Emit) -> None:
             for t in TARGETS.values()
             if t.name == promise.get("name") and x in t.refuses
         ]
+        whose = (
+            "a file of colliders alone needs"
+            if colliders_only
+            else (f"target {clip(promise.get('name'))} promises")
+        )
         emit(
             "/extensionsRequired",
-            f"is {fmt_list(sorted(set(have)))}; target {clip(promise.get('name'))} "
-            f"promises {what} required" + (f" ({'; '.join(refusing)})" if refusing else ""),
+            f"is {fmt_list(sorted(set(have)))}; {whose} {what} required"
+            + (f" ({'; '.join(refusing)})" if refusing else ""),
         )
 
 
@@ -215,101 +227,110 @@ def _nodes(doc: dict) -> list[dict]:
     return [n if isinstance(n, dict) else {} for n in _list(doc, "nodes")]
 
 
-def _in_scene(doc: dict) -> set[int]:
-    """Node indices drawn at LOD0 of the default scene: reachable from its roots
-    through ``children``, MSFT_lod alternates not followed."""
-    return {p.node for p in placements(doc, 0, worlds=False)}
-
-
-def level_children(doc: dict) -> dict[int, list[tuple[int, int]]]:
-    """Owner node -> [(level, child)] of its children named ``<owner's name>_LOD<level>``,
-    by level."""
-    nodes = _nodes(doc)
-    out: dict[int, list[tuple[int, int]]] = {}
-    for i, node in enumerate(nodes):
-        name = node.get("name")
-        for c in node.get("children", []):
-            if not isinstance(c, int) or not 0 <= c < len(nodes):
-                continue
-            m = LEVEL_NAME.fullmatch(str(nodes[c].get("name", "")))
-            if m and m["base"] == name:
-                out.setdefault(i, []).append((int(m["level"]), c))
-    return {i: sorted(levels) for i, levels in out.items()}
-
-
 def _role(node: dict) -> str | None:
     extras = node.get("extras")
     return extras.get(ROLE_KEY) if isinstance(extras, dict) else None
 
 
+@dataclass(frozen=True)
+class Layout:
+    """What one ``gltf_lods`` value means for every LOD group of a file.
+
+    msft_lod: the group switches through MSFT_lod (else through level children);
+    owner_draws: the group's node draws LOD0 itself (else it is mesh-less);
+    named: every level's node is named ``<group name>_LOD<n>``;
+    hidden: levels above 0 carry KHR_node_visibility ``visible: false``.
+    """
+
+    msft_lod: bool
+    owner_draws: bool
+    named: bool
+    hidden: bool
+
+
+# One entry per CHOICES["gltf_lods"] value (targets/__init__.py says what each means).
+LAYOUTS: dict[str, Layout] = {
+    "msft_lod": Layout(msft_lod=True, owner_draws=True, named=False, hidden=False),
+    "msft_lod+names": Layout(msft_lod=True, owner_draws=False, named=True, hidden=False),
+    "nodes": Layout(msft_lod=False, owner_draws=False, named=True, hidden=True),
+}
+
+
+def _reachable(doc: dict) -> set[int]:
+    """Node indices reachable from the default scene's roots through ``children``
+    (MSFT_lod alternates are not children)."""
+    nodes = _nodes(doc)
+    scenes = _list(doc, "scenes")
+    chosen = doc.get("scene", 0)
+    scene = scenes[chosen] if isinstance(chosen, int) and 0 <= chosen < len(scenes) else {}
+    stack = [n for n in (scene.get("nodes") or []) if isinstance(n, int)]
+    seen: set[int] = set()
+    while stack:
+        i = stack.pop()
+        if i in seen or not 0 <= i < len(nodes):
+            continue
+        seen.add(i)
+        stack.extend(c for c in nodes[i].get("children", []) if isinstance(c, int))
+    return seen
+
+
 def check_lod_layout(gf: GltfFile, promise: dict, levels: int | None, emit: Emit) -> None:
-    """The layout ``gltf_lods`` promises. msft_lod: chains through MSFT_lod, alternates
-    outside the scene, no ``_LOD<n>`` level nodes; nodes: level nodes
-    ``<name>_LOD0..n`` under ``<name>`` and no MSFT_lod; msft_lod+names: both.
-    ``levels``: how many planet levels the manifest lists (for the main file)."""
-    layout = promise.get("gltf_lods")
+    """Every LOD group (walk.lod_groups, found by the levels the writer recorded) laid
+    out as ``gltf_lods`` promises (LAYOUTS); ``levels``: how many planet levels the
+    manifest lists (for the bake's main file), held to the planet's group."""
+    layout = LAYOUTS.get(str(promise.get("gltf_lods")))
+    if layout is None:
+        return  # a value of a layout registered after this check: nothing known of it
     doc = gf.doc
     nodes = _nodes(doc)
-    chains = {i: msft_lod.ids(n) for i, n in enumerate(nodes) if msft_lod.ids(n)}
-    groups = level_children(doc)
-    uses_msft = layout in ("msft_lod", "msft_lod+names")
-    names = layout in ("nodes", "msft_lod+names")
-    if not uses_msft:
-        for i in sorted(chains):
-            emit(
-                f"/nodes/{i}/extensions/{msft_lod.NAME}",
-                f"{_label(nodes, i)} switches levels through MSFT_lod; target "
-                f"{clip(promise.get('name'))} promises level nodes without it ({layout})",
-            )
-    if uses_msft:
-        scene = _in_scene(doc)
-        for owner, ids in sorted(chains.items()):
-            drawn = [a for a in ids if a in scene]
+    reachable = _reachable(doc)
+    name = clip(promise.get("name"))
+    want = f"target {name} promises {promise.get('gltf_lods')}"
+    planets = []
+    for group in lod_groups(doc):
+        owner = nodes[group.node]
+        where = f"/nodes/{group.node}"
+        label = _label(nodes, group.node)
+        if group.msft_lod != layout.msft_lod:
+            how = "switches levels through MSFT_lod" if group.msft_lod else "has no MSFT_lod"
+            emit(where, f"{label} {how}; {want}")
+        if ("mesh" in owner) != layout.owner_draws:
+            how = "draws a mesh itself" if "mesh" in owner else "draws no mesh itself"
+            emit(where, f"{label} {how}; {want}")
+        if group.msft_lod:
+            drawn = [a for a in msft_lod.ids(owner) if a in reachable]
             if drawn:
                 emit(
-                    f"/nodes/{owner}/extensions/{msft_lod.NAME}/ids",
-                    f"{_label(nodes, owner)}: alternate node {drawn[0]} is also in the "
-                    "scene, so a viewer without MSFT_lod draws every level; expected the "
-                    "alternates outside the scene",
+                    f"{where}/extensions/{msft_lod.NAME}/ids",
+                    f"{label}: alternate node {drawn[0]} is also in the scene, so a viewer "
+                    "without MSFT_lod draws every level; expected the alternates outside it",
                 )
-    if not names:
-        for owner, group in sorted(groups.items()):
-            emit(
-                f"/nodes/{group[0][1]}",
-                f"{_label(nodes, group[0][1])} is a level node under "
-                f"{_label(nodes, owner)}; target {clip(promise.get('name'))} promises "
-                f"levels through MSFT_lod only ({layout})",
-            )
-    for owner, group in sorted(groups.items()):
-        found = [level for level, _ in group]
-        if found != list(range(len(found))):
-            emit(
-                f"/nodes/{owner}/children",
-                f"{_label(nodes, owner)} has level nodes _LOD{fmt_list(found)}; expected "
-                f"_LOD0 to _LOD{len(found) - 1}, one each",
-            )
-    if levels is None or levels < 2:
-        return
-    planets = [i for i, n in enumerate(nodes) if _role(n) == Role.PLANET.value]
-    if uses_msft:
-        owners = [i for i in chains if i in planets]
-        counts = [1 + len(chains[i]) for i in owners]
-        if counts != [levels]:
-            emit(
-                "/nodes",
-                f"the planet's MSFT_lod chains have {fmt_list(counts)} levels; expected one "
-                f"chain of the manifest's {levels} LODs",
-            )
-    if names:
-        counts = [
-            len(g) for i, g in groups.items() if i in planets or any(c in planets for _, c in g)
-        ]
-        if counts != [levels]:
-            emit(
-                "/nodes",
-                f"the planet has {fmt_list(counts)} level nodes named <name>_LOD<n>; "
-                f"expected one group of the manifest's {levels} LODs",
-            )
+        base = owner.get("name")
+        for level, index in enumerate(group.levels):
+            node = nodes[index]
+            if layout.named and node.get("name") != f"{base}_LOD{level}":
+                emit(
+                    f"/nodes/{index}/name",
+                    f"LOD{level} of {label} is named {clip(node.get('name'))}; {want}, "
+                    f"expected {clip(f'{base}_LOD{level}')}",
+                )
+            if layout.hidden and node_visibility.visible(node) != (level == 0):
+                shown = "visible" if level else "hidden"
+                emit(
+                    f"/nodes/{index}",
+                    f"LOD{level} of {label} is {shown}; {want}: LOD0 visible, the coarser "
+                    f"levels hidden by {node_visibility.NAME}",
+                )
+        if _role(owner) == Role.PLANET.value or any(
+            _role(nodes[i]) == Role.PLANET.value for i in group.levels
+        ):
+            planets.append(len(group.levels))
+    if levels is not None and levels > 1 and planets != [levels]:
+        emit(
+            "/nodes",
+            f"the planet's LOD groups have {fmt_list(planets)} levels; expected one group "
+            f"of the manifest's {levels} LODs",
+        )
 
 
 def _label(nodes: list[dict], i: int) -> str:
@@ -476,11 +497,16 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
 
 
 def _geometry_views(doc: dict) -> set[int]:
-    """Buffer views holding vertex, index or instance data."""
+    """Buffer views holding vertex, index or instance data of what is drawn (collider
+    meshes are plain float32 in every target)."""
     accessors = _list(doc, "accessors")
-    wanted = {index for _, index, _ in attribute_uses(doc)}
+    colliders = collider_meshes(doc)
+    skip = tuple(f"/meshes/{m}/" for m in colliders)
+    wanted = {index for _, index, p in attribute_uses(doc) if not p.startswith(skip)}
     meshes = _list(doc, "meshes")
-    for mesh in meshes:
+    for m, mesh in enumerate(meshes):
+        if m in colliders:
+            continue
         for prim in (mesh.get("primitives") or []) if isinstance(mesh, dict) else []:
             if isinstance(prim, dict) and isinstance(prim.get("indices"), int):
                 wanted.add(prim["indices"])
