@@ -275,17 +275,7 @@ def test_bake_layout_matches_the_target(target: str, bakes, validate_gltf) -> No
     assert (folder / "planet_LOD0.glb").exists() is record["lod_files"]
 
 
-# On main at this merge, check's sea-level bound (1e-5 radii) is tighter than the web
-# target's position grid: the quantised ocean lies 2e-5 out. Not a LOD layout matter;
-# strict, so the day it passes this mark has to go.
-WEB_OCEAN = pytest.mark.xfail(
-    strict=True, reason="check's ocean bound (1e-5 radii) vs the web target's quantised ocean"
-)
-
-
-@pytest.mark.parametrize(
-    "target", [pytest.param(t, marks=WEB_OCEAN) if t == "web" else t for t in TARGETS]
-)
+@pytest.mark.parametrize("target", list(TARGETS))
 def test_check_passes_on_every_target(target: str, bakes) -> None:
     result = run_cli("check", str(bakes[target]))
     assert result.exit_code == 0, result.output
