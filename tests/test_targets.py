@@ -22,18 +22,7 @@ from planetbake.targets import CHOICES, TARGETS, resolve
 from tests.conftest import MATRIX_LOD, run_cli, tree
 
 PRESETS = ("default", *builtin_names())
-# Known defect found by this matrix (the colliders' writer, not check): desert's clouds
-# cloud_1 and cloud_2 have no instances, so Unreal's planet.glb has no body for the
-# root-level UCX_cloud_1_00 / UCX_cloud_2_00 it writes. Strict: the day the writer skips
-# (and the manifest omits) colliders of prototypes not drawn, this mark has to go.
-ORPHAN_UCX = pytest.mark.xfail(
-    strict=True, reason="unreal: UCX_ colliders of prototypes with no instances (desert)"
-)
-MATRIX = [
-    pytest.param(p, t, marks=ORPHAN_UCX) if (p, t) == ("desert", "unreal") else (p, t)
-    for t in TARGETS
-    for p in PRESETS
-]
+MATRIX = [(p, t) for t in TARGETS for p in PRESETS]
 
 
 def gltf_paths(folder):

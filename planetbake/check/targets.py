@@ -497,12 +497,17 @@ def check_encoding(gf: GltfFile, promise: dict, emit: Emit) -> None:
 
 
 def _geometry_views(doc: dict) -> set[int]:
-    """Buffer views holding vertex, index or instance data of what is drawn (collider
-    meshes are plain float32 in every target)."""
+    """Buffer views holding the vertex or index data of what is drawn (collider meshes
+    are plain float32 in every target; instance transforms are the writer's choice:
+    compressed when quantised)."""
     accessors = _list(doc, "accessors")
     colliders = collider_meshes(doc)
     skip = tuple(f"/meshes/{m}/" for m in colliders)
-    wanted = {index for _, index, p in attribute_uses(doc) if not p.startswith(skip)}
+    wanted = {
+        index
+        for family, index, p in attribute_uses(doc)
+        if not p.startswith(skip) and not family.startswith("instance")
+    }
     meshes = _list(doc, "meshes")
     for m, mesh in enumerate(meshes):
         if m in colliders:
@@ -544,7 +549,7 @@ def check_compression(gf: GltfFile, promise: dict, emit: Emit) -> None:
     if plain:
         emit(
             f"/bufferViews/{plain[0]}",
-            f"{len(plain)} buffer views of vertex, index or instance data are not "
+            f"{len(plain)} buffer views of vertex or index data are not "
             f"compressed, first view {plain[0]}; target {name} promises "
             f"{promise.get('compression')} ({MESHOPT})",
         )

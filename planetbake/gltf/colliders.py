@@ -103,7 +103,10 @@ def write(scene: Scene, buf: Buffer, nodes: list[dict], meshes: list[dict], root
     role: dict[str, Any] = {ROLE_KEY: Role.COLLIDER.value}
     owners = {nodes[r].get("name"): r for r in roots}
     instances = _instance_nodes(scene, nodes, roots) if scheme.placement == "owner" else {}
+    bodies = {n.get("name") for n in nodes} | {m.get("name") for m in meshes}
     for collider in scene.colliders:
+        if scheme.placement == "root" and collider.owner not in bodies:
+            continue  # a prototype with no instances: a UCX_ piece without its body
         names = scheme.names(collider.owner, len(collider.pieces), collider.convex)
         mesh_ids = []
         for name, piece in zip(names, collider.pieces, strict=True):
