@@ -506,6 +506,7 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
                 nodes.extend(_plain_instances(proto.name, mesh_id, inst, sel, step))
                 parent["children"].extend(range(first, len(nodes)))
 
+    drawn = len(meshes)  # the collider meshes below are plain float32 whatever the target
     colliders.write(scene, buf, nodes, meshes, roots)  # never drawn (role collider)
     doc: dict = {
         "asset": {
@@ -515,7 +516,7 @@ def document(scene: Scene) -> tuple[dict, list[bytes | memoryview]]:
         },
     }
     required = set()
-    if (enc.positions or enc.normals) and meshes:
+    if (enc.positions or enc.normals) and drawn:
         required.add(quantization.NAME)
     if any(meshopt_ext.view_extension(v) for v in buf.views):
         required.add(meshopt_ext.NAME)
