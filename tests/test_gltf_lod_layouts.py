@@ -290,7 +290,8 @@ def test_godot_bake_requires_nothing_and_names_every_level(bakes) -> None:
         assert "EXT_mesh_gpu_instancing" not in doc.get("extensionsUsed", []), path.name
     doc = load(folder / "planet.glb").doc
     seen = drawn_by_scene_tree(doc, visibility=True)
-    assert [s for s in seen if s.startswith("planet")] == ["planet_LOD0"]
+    # Godot replaces the collider node (planet-colonly) by a StaticBody3D: never drawn.
+    assert [s for s in seen if s.startswith("planet")] == ["planet_LOD0", "planet-colonly"]
 
 
 def test_preview_draws_the_same_planet_and_chain_for_every_layout(bakes) -> None:

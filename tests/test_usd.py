@@ -506,7 +506,7 @@ def test_ring_instances_inside_the_planet_are_found(scenes, tmp_path: Path) -> N
     scene = scenes["earthlike"]
     clouds = next(i for i in scene.instancers if i.role == Role.AIRBORNE)
     ring = replace(_moved(clouds, 0, 0.1), name="belt", role=Role.RING)
-    found = _checked(replace(scene, instancers=(ring,)), tmp_path)
+    found = _checked(scene.subset(scene.nodes, scene.name, (ring,)), tmp_path)
     assert len(found) == 1 and found[0].startswith(
         f"/earthlike/belt.positions: 1 of {ring.count} ring instances are inside the planet"
     )
@@ -520,7 +520,9 @@ def test_ground_instances_under_the_ocean_are_found(scenes, tmp_path: Path) -> N
     deep = planet[np.argmin(radii)].mean(axis=0)  # the deepest sea floor
     positions = np.array(rocks.positions)
     positions[2] = deep
-    found = _checked(replace(scene, instancers=(_moved_to(rocks, positions),)), tmp_path)
+    found = _checked(
+        scene.subset(scene.nodes, scene.name, (_moved_to(rocks, positions),)), tmp_path
+    )
     assert len(found) == 1 and found[0].startswith(
         f"/earthlike/rocks.positions: 1 of {rocks.count} instances stand under the sea, "
         "first instance 2 where the ground is at"
