@@ -502,7 +502,7 @@ def bench_end_to_end(level: int = E2E_LEVEL) -> dict:
     return {
         "level": level,
         "lods": list(preset.planet.lods),
-        "formats": list(preset.output.formats),
+        "formats": list(preset.target.formats),
         "repeats": E2E_REPEATS,
         "in_process": {
             **{name: {"seconds": t, **parts[name]} for name, t in times.items()},
