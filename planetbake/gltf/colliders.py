@@ -29,9 +29,8 @@ from .constants import (
     FLOAT,
     ROLE_KEY,
     TRIANGLES,
-    UNSIGNED_INT,
-    UNSIGNED_SHORT,
 )
+from .encode import index_array
 
 
 class Buffer(Protocol):
@@ -53,17 +52,8 @@ def _primitive(buf: Buffer, mesh: TriMesh) -> dict:
         },
     )
     tri = mesh.indices if mesh.indices is not None else np.arange(mesh.vertex_count)
-    small = mesh.vertex_count < 65536
-    idx = np.ascontiguousarray(tri, dtype=np.uint16 if small else np.uint32).reshape(-1)
-    indices = buf.add(
-        idx,
-        target=ELEMENT_ARRAY_BUFFER,
-        accessor={
-            "componentType": UNSIGNED_SHORT if small else UNSIGNED_INT,
-            "count": int(idx.shape[0]),
-            "type": "SCALAR",
-        },
-    )
+    idx, accessor = index_array(tri, mesh.vertex_count)
+    indices = buf.add(idx, target=ELEMENT_ARRAY_BUFFER, accessor=accessor)
     return {"attributes": {"POSITION": position}, "indices": indices, "mode": TRIANGLES}
 
 

@@ -29,10 +29,20 @@ import math
 import numpy as np
 
 from ..color import linear_to_srgb8, srgb_to_linear
+from .constants import UNSIGNED_INT, UNSIGNED_SHORT
 
 # Every quantised position within this many planet radii of the float bake.
 TOLERANCE = 1e-4
 INT16_MAX = 32767
+
+
+def index_array(triangles: np.ndarray, vertex_count: int) -> tuple[np.ndarray, dict]:
+    """(3 m,) indices of (m, 3) ``triangles`` as glTF stores them, with their accessor's
+    componentType, count and type: uint16 below 65,536 vertices, else uint32."""
+    small = vertex_count < 65536
+    idx = np.ascontiguousarray(triangles, dtype=np.uint16 if small else np.uint32).reshape(-1)
+    kind = UNSIGNED_SHORT if small else UNSIGNED_INT
+    return idx, {"componentType": kind, "count": int(idx.shape[0]), "type": "SCALAR"}
 
 
 def srgb8_bits(lo: int = 8, hi: int = 16) -> int:

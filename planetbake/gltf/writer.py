@@ -241,17 +241,8 @@ def _primitive(
         )
     prim: dict = {"attributes": attributes}
     if mesh.indices is not None:
-        small = mesh.vertex_count < 65536
-        idx = mesh.indices.reshape(-1).astype(np.uint16 if small else np.uint32)
-        prim["indices"] = buf.add(
-            idx,
-            target=ELEMENT_ARRAY_BUFFER,
-            accessor={
-                "componentType": UNSIGNED_SHORT if small else UNSIGNED_INT,
-                "count": int(idx.shape[0]),
-                "type": "SCALAR",
-            },
-        )
+        idx, accessor = encode.index_array(mesh.indices, mesh.vertex_count)
+        prim["indices"] = buf.add(idx, target=ELEMENT_ARRAY_BUFFER, accessor=accessor)
     prim["material"] = material
     prim["mode"] = TRIANGLES
     return prim
@@ -573,13 +564,26 @@ def _msft_lod(
     _dequantize(top, step)
     index = len(nodes)
     nodes.append(top)
+    _alternates(top, node, mesh_ids, step, nodes, used)
+    return index
+
+
+def _alternates(
+    top: dict,
+    node: MeshNode,
+    mesh_ids: list[int],
+    step: float | None,
+    nodes: list[dict],
+    used: set[str],
+) -> None:
+    """Append LOD1, LOD2, ... of ``node`` as level nodes outside the scene and make
+    ``top`` switch to them through MSFT_lod (with the node's coverage hints)."""
     alternates = []
     for level, mesh in enumerate(mesh_ids[1:], start=1):
         alternates.append(len(nodes))
         nodes.append(_level(node, level, mesh, step))
     msft_lod.write(top, alternates, node.coverage)
     used.add(msft_lod.NAME)
-    return index
 
 
 def _msft_lod_named(
@@ -598,12 +602,7 @@ def _msft_lod_named(
     nodes.append(top)
     top["children"].append(len(nodes))
     nodes.append(_level(node, 0, mesh_ids[0], step))
-    alternates = []
-    for level, mesh in enumerate(mesh_ids[1:], start=1):
-        alternates.append(len(nodes))
-        nodes.append(_level(node, level, mesh, step))
-    msft_lod.write(top, alternates, node.coverage)
-    used.add(msft_lod.NAME)
+    _alternates(top, node, mesh_ids, step, nodes, used)
     return index
 
 
