@@ -421,7 +421,7 @@ LIKE_FOR_LIKE = {
     "rocks": {"enabled": False},
     "clouds": {"enabled": False},
     "ring": {"enabled": False},
-    "output": {"formats": ["glb"], "lod_files": False},
+    "output": {"formats": ["glb"], "lod_files": False, "colliders": False},
 }
 
 

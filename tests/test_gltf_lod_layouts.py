@@ -372,7 +372,7 @@ def test_quantised_compressed_layout_dequantises_every_level(
     layout: str, tmp_path: Path, validate_gltf
 ) -> None:
     scene = tiny(layout).with_target(
-        positions="uint16", normals="snorm8", instance_transforms="quantized", compression="meshopt"
+        positions="int16", normals="snorm8", instance_transforms="quantized", compression="meshopt"
     )
     path = save(to_glb(scene, "tiny"), tmp_path)
     (report,) = validate_gltf([path])

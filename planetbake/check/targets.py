@@ -87,7 +87,7 @@ _SNORM16 = ((SHORT, True),)
 # (componentType, normalized). targets.CHOICES says the same in words.
 ENCODINGS: dict[tuple[str, str], dict[str, tuple[tuple[int, bool], ...]]] = {
     ("positions", "float"): {"POSITION": (_F,)},
-    ("positions", "uint16"): {
+    ("positions", "int16"): {
         "POSITION": tuple((t, n) for t in (SHORT, UNSIGNED_SHORT) for n in (False, True))
     },
     ("normals", "float"): {"NORMAL": (_F,)},

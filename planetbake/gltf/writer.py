@@ -177,7 +177,7 @@ class _Encoding:
     def of(cls, scene: Scene) -> _Encoding:
         t = scene.target
         return cls(
-            positions=t.positions == "uint16",
+            positions=t.positions == "int16",
             normals=t.normals == "snorm8",
             colors=t.colors == "unorm16",
             instances=t.instance_transforms == "quantized",

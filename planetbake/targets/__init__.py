@@ -53,7 +53,7 @@ CHOICES: dict[str, dict[str, str]] = {
     },
     "positions": {
         "float": "float32 POSITION",
-        "uint16": "16-bit POSITION dequantised by the node transform (KHR_mesh_quantization, "
+        "int16": "16-bit signed POSITION dequantised by the node transform (KHR_mesh_quantization, "
         "required)",
     },
     "normals": {
@@ -81,13 +81,13 @@ CHOICES: dict[str, dict[str, str]] = {
 # The glTF extension a choice makes a file *require*, by (decision, value).
 REQUIRES: dict[tuple[str, str], str] = {
     ("compression", "meshopt"): "EXT_meshopt_compression",
-    ("positions", "uint16"): "KHR_mesh_quantization",
+    ("positions", "int16"): "KHR_mesh_quantization",
     ("normals", "snorm8"): "KHR_mesh_quantization",
 }
 
 # The single switches a preset (output.<key>) or the command line may override,
 # beside formats, instancing and lod_files.
-QUANTIZED = {"positions": "uint16", "normals": "snorm8", "instance_transforms": "quantized"}
+QUANTIZED = {"positions": "int16", "normals": "snorm8", "instance_transforms": "quantized"}
 UNQUANTIZED = {"positions": "float", "normals": "float", "instance_transforms": "float"}
 
 

@@ -9,7 +9,7 @@ register(
         engine="three.js (GLTFLoader + MeshoptDecoder) and Babylon.js",
         formats=("glb",),
         compression="meshopt",
-        positions="uint16",
+        positions="int16",
         normals="snorm8",
         colors="unorm16",
         instance_transforms="quantized",
