@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planetbake.assets import _kernels
-from planetbake.assets.lod import closest_on_triangles, nearest_faces
+from planetbake.assets.lod import closest_on_triangles, face_grid, nearest_faces
 
 
 def numpy_nearest_faces(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
@@ -61,7 +61,8 @@ def test_nearest_faces_equals_the_dense_search(seed: int) -> None:
     points = np.concatenate([tri.mean(axis=1), g.normal(size=(300, 3))])
     want = numpy_nearest_faces(points, tri)
     assert np.array_equal(nearest_faces(points, tri), want)
-    assert np.array_equal(nearest_faces(points, tri, chunk=4096), want)  # small blocks
+    grid = face_grid(tri)  # made once, queried in parts
+    assert np.array_equal(np.concatenate([nearest_faces(points[:7], grid), nearest_faces(points[7:], grid)]), want)
 
 
 def numpy_free(keys, grid, offsets, pts, q, r2) -> np.ndarray:

@@ -56,3 +56,49 @@ def free_darts(
         address(ok, np.bool_, "ok", (m,), out=True),
     )
     check(status, "free darts")
+
+
+def nearest_faces(
+    points: np.ndarray,
+    tri: np.ndarray,
+    centroid: np.ndarray,
+    reach: np.ndarray,
+    lo: np.ndarray,
+    size: float,
+    dims: np.ndarray,
+    start: np.ndarray,
+    order: np.ndarray,
+    slack: float,
+    face: np.ndarray,
+    dist: np.ndarray,
+) -> None:
+    """face[i], dist[i]: the triangle of tri (m, 3, 3) nearest points[i] (n, 3), as
+    assets/_kernels.py::nearest_faces (the centroid grid: lo (3,), size, dims (3,),
+    start (cells + 1,), order (m,))."""
+    n, m = points.shape[0], tri.shape[0]
+    dims = np.ascontiguousarray(dims, dtype=np.int64)
+    cells = int(np.prod(dims)) if dims.shape == (3,) else -1
+    order_ok = order.shape == (m,) and (m == 0 or 0 <= int(order.min()) <= int(order.max()) < m)
+    if cells < 1 or start.shape != (cells + 1,) or not order_ok:
+        raise IndexError("nearest faces: the centroid grid does not fit the triangles")
+    if start[0] != 0 or start[-1] != m or np.any(start[1:] < start[:-1]):
+        raise IndexError("nearest faces: the centroid grid does not fit the triangles")
+    status = lib().pb_nearest_faces(
+        address(points, np.float64, "points", (n, 3)),
+        n,
+        address(tri, np.float64, "tri", (m, 3, 3)),
+        address(centroid, np.float64, "centroid", (m, 3)),
+        m,
+        address(reach, np.float64, "reach", (m,)),
+        address(lo, np.float64, "lo", (3,)),
+        float(size),
+        address(dims, np.int64, "dims", (3,)),
+        address(start, np.int64, "start", (cells + 1,)),
+        address(order, np.int64, "order", (m,)),
+        float(slack),
+        address(face, np.int64, "face", (n,), out=True),
+        address(dist, np.float64, "dist", (n,), out=True),
+    )
+    if status == -3:
+        raise ValueError("nearest faces: the grid's cell size must be positive")
+    check(status, "nearest faces")

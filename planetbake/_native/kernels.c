@@ -525,6 +525,140 @@ int pb_free_darts(const int64_t *keys, int64_t m, const int32_t *grid, int64_t c
     return 0;
 }
 
+/* x*x + z*z + y*y: numpy's einsum("ij,ij->i") on contiguous rows (see unit) */
+static inline __attribute__((always_inline)) double dot_xzy(double ax, double ay, double az, double bx, double by,
+                                                            double bz) {
+    return ax * bx + az * bz + ay * by;
+}
+
+/* assets/_kernels.py::_triangle_distance: lod.closest_on_triangles for p and
+ * triangle t of tri (m, 3, 3), fallback to the corners included. */
+static inline __attribute__((always_inline)) double triangle_distance(double px, double py, double pz,
+                                                                      const double *tri, int64_t t) {
+    const double *v = tri + 9 * t;
+    double ax = v[0], ay = v[1], az = v[2], bx = v[3], by = v[4], bz = v[5], cx = v[6], cy = v[7], cz = v[8];
+    double abx = bx - ax, aby = by - ay, abz = bz - az;
+    double acx = cx - ax, acy = cy - ay, acz = cz - az;
+    double apx = px - ax, apy = py - ay, apz = pz - az;
+    double d1 = dot_xzy(abx, aby, abz, apx, apy, apz), d2 = dot_xzy(acx, acy, acz, apx, apy, apz);
+    double bpx = px - bx, bpy = py - by, bpz = pz - bz;
+    double d3 = dot_xzy(abx, aby, abz, bpx, bpy, bpz), d4 = dot_xzy(acx, acy, acz, bpx, bpy, bpz);
+    double cpx = px - cx, cpy = py - cy, cpz = pz - cz;
+    double d5 = dot_xzy(abx, aby, abz, cpx, cpy, cpz), d6 = dot_xzy(acx, acy, acz, cpx, cpy, cpz);
+    double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+    double qx, qy, qz;
+    if (d1 <= 0 && d2 <= 0) {
+        qx = ax, qy = ay, qz = az;
+    } else if (d3 >= 0 && d4 <= d3) {
+        qx = bx, qy = by, qz = bz;
+    } else if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        double w = d1 / (d1 - d3);
+        qx = ax + abx * w, qy = ay + aby * w, qz = az + abz * w;
+    } else if (d6 >= 0 && d5 <= d6) {
+        qx = cx, qy = cy, qz = cz;
+    } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        double w = d2 / (d2 - d6);
+        qx = ax + acx * w, qy = ay + acy * w, qz = az + acz * w;
+    } else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+        double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        qx = bx + (cx - bx) * w, qy = by + (cy - by) * w, qz = bz + (cz - bz) * w;
+    } else {
+        double denom = 1.0 / (va + vb + vc);
+        double w1 = vb * denom, w2 = vc * denom;
+        qx = ax + abx * w1 + acx * w2, qy = ay + aby * w1 + acy * w2, qz = az + abz * w1 + acz * w2;
+    }
+    double dx = px - qx, dy = py - qy, dz = pz - qz;
+    double d = sqrt(dot_xzy(dx, dy, dz, dx, dy, dz));
+    if (isfinite(d)) return d;
+    double best = INFINITY;
+    for (int k = 0; k < 3; k++) {
+        double ex = v[3 * k] - px, ey = v[3 * k + 1] - py, ez = v[3 * k + 2] - pz;
+        double e = sqrt(ex * ex + ey * ey + ez * ez);
+        if (isnan(e)) return e;
+        if (e < best) best = e;
+    }
+    return best;
+}
+
+/* assets/_kernels.py::_cell_span: the cells of one axis [x - rad, x + rad] meets */
+static inline __attribute__((always_inline)) void cell_span(double x, double rad, double lo, double size, int64_t dim,
+                                                            int64_t *i0, int64_t *i1) {
+    double a = floor((x - rad - lo) / size), b = floor((x + rad - lo) / size);
+    double top = (double)(dim - 1);
+    *i0 = 0;
+    *i1 = dim - 1;
+    if (a > 0) *i0 = (int64_t)(a < top ? a : top);
+    if (b < top) *i1 = (int64_t)(b > 0.0 ? b : 0.0);
+}
+
+/* assets/_kernels.py::nearest_faces: the triangle nearest each point among
+ * those candidate_pairs keeps, found through a grid of the centroids. */
+int pb_nearest_faces(const double *points, int64_t n, const double *tri, const double *centroid, int64_t m,
+                     const double *reach, const double *lo, double size, const int64_t *dims,
+                     const int64_t *start, const int64_t *order, double slack, int64_t *face, double *dist) {
+    int64_t g0 = dims[0], g1 = dims[1], g2 = dims[2];
+    if (!(size > 0) || g0 < 1 || g1 < 1 || g2 < 1) return -3;
+    double rmax = 0.0;
+    for (int64_t t = 0; t < m; t++)
+        if (reach[t] > rmax) rmax = reach[t];
+    for (int64_t i = 0; i < n; i++) {
+        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
+        double best = INFINITY, rad = size;
+        int64_t x0, x1, y0, y1, z0, z1;
+        for (;;) {
+            double box = rad * (1.0 + 1e-6) + size * 1e-6;
+            cell_span(px, box, lo[0], size, g0, &x0, &x1);
+            cell_span(py, box, lo[1], size, g1, &y0, &y1);
+            cell_span(pz, box, lo[2], size, g2, &z0, &z1);
+            for (int64_t cx = x0; cx <= x1; cx++)
+                for (int64_t cy = y0; cy <= y1; cy++)
+                    for (int64_t cz = z0; cz <= z1; cz++) {
+                        int64_t c = (cx * g1 + cy) * g2 + cz;
+                        for (int64_t s = start[c]; s < start[c + 1]; s++) {
+                            int64_t t = order[s];
+                            if (t < 0 || t >= m) return -1;
+                            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
+                                   dz = pz - centroid[3 * t + 2];
+                            double d2 = dx * dx + dy * dy + dz * dz;
+                            if (d2 < best) best = d2;
+                        }
+                    }
+            int whole = x0 == 0 && y0 == 0 && z0 == 0 && x1 == g0 - 1 && y1 == g1 - 1 && z1 == g2 - 1;
+            if (best <= rad * rad || whole) break;
+            rad *= 2.0;
+        }
+        double bound = sqrt(best) + slack;
+        double box = (bound + rmax) * (1.0 + 1e-6) + size * 1e-6;
+        cell_span(px, box, lo[0], size, g0, &x0, &x1);
+        cell_span(py, box, lo[1], size, g1, &y0, &y1);
+        cell_span(pz, box, lo[2], size, g2, &z0, &z1);
+        int64_t won = -1;
+        double wd = NAN;
+        for (int64_t cx = x0; cx <= x1; cx++)
+            for (int64_t cy = y0; cy <= y1; cy++)
+                for (int64_t cz = z0; cz <= z1; cz++) {
+                    int64_t c = (cx * g1 + cy) * g2 + cz;
+                    for (int64_t s = start[c]; s < start[c + 1]; s++) {
+                        int64_t t = order[s];
+                        double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
+                               dz = pz - centroid[3 * t + 2];
+                        double lim = bound + reach[t];
+                        if (dx * dx + dy * dy + dz * dz <= lim * lim * WIDEN) {
+                            double d = triangle_distance(px, py, pz, tri, t);
+                            if (won < 0 || d < wd || (d == wd && t < won)) {
+                                won = t, wd = d;
+                            } else if (isnan(wd) && (!isnan(d) || t < won)) {
+                                won = t, wd = d;
+                            }
+                        }
+                    }
+                }
+        face[i] = won;
+        dist[i] = wd;
+    }
+    return 0;
+}
+
 /* --------------------------------------------------------------- collider hulls */
 
 /* max(acc, v) and min(acc, v) as Python's (and numba's) builtins: v only when it

@@ -95,3 +95,161 @@ def free_darts(keys, grid, offsets, pts, q, r2, ok):
                     good = False
                     break
         ok[i] = good
+
+
+_INLINE = dict(_OPTIONS, inline="always")
+
+
+@jit(**_INLINE)
+def _dot(ax, ay, az, bx, by, bz):
+    """A dot product summed x, z, y: numpy's einsum("ij,ij->i") on contiguous rows."""
+    return ax * bx + az * bz + ay * by
+
+
+@jit(**_INLINE)
+def _triangle_distance(px, py, pz, tri, t):
+    """lod.closest_on_triangles for point p and triangle tri[t] (3, 3): the same
+    operations in the same order (Ericson's regions, np.select's first true
+    branch), and its fallback: a distance that is not finite becomes the least
+    of the corner distances (summed x, y, z as np.linalg.norm, NaN if one is)."""
+    ax, ay, az = tri[t, 0, 0], tri[t, 0, 1], tri[t, 0, 2]
+    bx, by, bz = tri[t, 1, 0], tri[t, 1, 1], tri[t, 1, 2]
+    cx, cy, cz = tri[t, 2, 0], tri[t, 2, 1], tri[t, 2, 2]
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = _dot(abx, aby, abz, apx, apy, apz)
+    d2 = _dot(acx, acy, acz, apx, apy, apz)
+    bpx, bpy, bpz = px - bx, py - by, pz - bz
+    d3 = _dot(abx, aby, abz, bpx, bpy, bpz)
+    d4 = _dot(acx, acy, acz, bpx, bpy, bpz)
+    cpx, cpy, cpz = px - cx, py - cy, pz - cz
+    d5 = _dot(abx, aby, abz, cpx, cpy, cpz)
+    d6 = _dot(acx, acy, acz, cpx, cpy, cpz)
+    vc = d1 * d4 - d3 * d2
+    vb = d5 * d2 - d1 * d6
+    va = d3 * d6 - d5 * d4
+    if d1 <= 0 and d2 <= 0:
+        qx, qy, qz = ax, ay, az
+    elif d3 >= 0 and d4 <= d3:
+        qx, qy, qz = bx, by, bz
+    elif vc <= 0 and d1 >= 0 and d3 <= 0:
+        v = d1 / (d1 - d3)
+        qx, qy, qz = ax + abx * v, ay + aby * v, az + abz * v
+    elif d6 >= 0 and d5 <= d6:
+        qx, qy, qz = cx, cy, cz
+    elif vb <= 0 and d2 >= 0 and d6 <= 0:
+        w = d2 / (d2 - d6)
+        qx, qy, qz = ax + acx * w, ay + acy * w, az + acz * w
+    elif va <= 0 and d4 - d3 >= 0 and d5 - d6 >= 0:
+        w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        qx, qy, qz = bx + (cx - bx) * w, by + (cy - by) * w, bz + (cz - bz) * w
+    else:
+        denom = 1.0 / (va + vb + vc)
+        v = vb * denom
+        w = vc * denom
+        qx = ax + abx * v + acx * w
+        qy = ay + aby * v + acy * w
+        qz = az + abz * v + acz * w
+    dx, dy, dz = px - qx, py - qy, pz - qz
+    d = np.sqrt(_dot(dx, dy, dz, dx, dy, dz))
+    if np.isfinite(d):
+        return d
+    best = np.inf
+    for k in range(3):
+        ex, ey, ez = tri[t, k, 0] - px, tri[t, k, 1] - py, tri[t, k, 2] - pz
+        e = np.sqrt(ex * ex + ey * ey + ez * ez)
+        if np.isnan(e):
+            return e
+        if e < best:
+            best = e
+    return best
+
+
+@jit(**_INLINE)
+def _cell_span(x, rad, lo, size, dim):
+    """The cells (first, last) of one grid axis that [x - rad, x + rad] meets, clamped."""
+    a = np.floor((x - rad - lo) / size)
+    b = np.floor((x + rad - lo) / size)
+    i0 = 0
+    i1 = dim - 1
+    if a > 0:
+        i0 = int(min(a, dim - 1.0))
+    if b < dim - 1:
+        i1 = int(max(b, 0.0))
+    return i0, i1
+
+
+@jit(**_OPTIONS)
+def nearest_faces(points, tri, centroid, reach, lo, size, dims, start, order, slack, face, dist):
+    """face[i], dist[i]: the triangle of tri (m, 3, 3) nearest points[i] (n, 3) and its
+    distance (lod.closest_on_triangles), least distance first, then lower index.
+
+    Only the triangles candidate_pairs keeps for the point are measured, found
+    through a grid of the centroids (m, 3): cells of ``size`` from corner ``lo``
+    (3,), ``dims`` (3,) int64 cells per axis, the triangles of cell c being
+    order[start[c]:start[c + 1]]. reach (m,): each triangle's farthest corner
+    from its centroid. A point with no candidate (NaN input) gets face -1.
+    """
+    if not size > 0:
+        raise ValueError("nearest faces: the grid's cell size must be positive")
+    n = points.shape[0]
+    g0, g1, g2 = dims[0], dims[1], dims[2]
+    rmax = 0.0
+    for t in range(reach.shape[0]):
+        if reach[t] > rmax:
+            rmax = reach[t]
+    for i in range(n):
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        # The nearest centroid: boxes of growing half-width until one holds it.
+        best = np.inf
+        rad = size
+        while True:
+            box = rad * (1.0 + 1e-6) + size * 1e-6
+            x0, x1 = _cell_span(px, box, lo[0], size, g0)
+            y0, y1 = _cell_span(py, box, lo[1], size, g1)
+            z0, z1 = _cell_span(pz, box, lo[2], size, g2)
+            for cx in range(x0, x1 + 1):
+                for cy in range(y0, y1 + 1):
+                    for cz in range(z0, z1 + 1):
+                        c = (cx * g1 + cy) * g2 + cz
+                        for s in range(start[c], start[c + 1]):
+                            t = order[s]
+                            dx = px - centroid[t, 0]
+                            dy = py - centroid[t, 1]
+                            dz = pz - centroid[t, 2]
+                            d2 = dx * dx + dy * dy + dz * dz
+                            if d2 < best:
+                                best = d2
+            whole = x0 == 0 and y0 == 0 and z0 == 0
+            whole = whole and x1 == g0 - 1 and y1 == g1 - 1 and z1 == g2 - 1
+            if best <= rad * rad or whole:
+                break
+            rad *= 2.0
+        bound = np.sqrt(best) + slack
+        # candidate_pairs's test on every centroid within bound + max reach.
+        box = (bound + rmax) * (1.0 + 1e-6) + size * 1e-6
+        x0, x1 = _cell_span(px, box, lo[0], size, g0)
+        y0, y1 = _cell_span(py, box, lo[1], size, g1)
+        z0, z1 = _cell_span(pz, box, lo[2], size, g2)
+        won = -1
+        wd = np.nan
+        for cx in range(x0, x1 + 1):
+            for cy in range(y0, y1 + 1):
+                for cz in range(z0, z1 + 1):
+                    c = (cx * g1 + cy) * g2 + cz
+                    for s in range(start[c], start[c + 1]):
+                        t = order[s]
+                        dx = px - centroid[t, 0]
+                        dy = py - centroid[t, 1]
+                        dz = pz - centroid[t, 2]
+                        lim = bound + reach[t]
+                        if dx * dx + dy * dy + dz * dz <= lim * lim * _WIDEN:
+                            d = _triangle_distance(px, py, pz, tri, t)
+                            # lexsort's order: distance (NaN last), then index.
+                            if won < 0 or d < wd or (d == wd and t < won):
+                                won, wd = t, d
+                            elif np.isnan(wd) and (not np.isnan(d) or t < won):
+                                won, wd = t, d
+        face[i] = won
+        dist[i] = wd

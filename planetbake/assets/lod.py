@@ -16,7 +16,9 @@ face count for the small meshes assets are.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -93,35 +95,74 @@ def closest_on_triangles(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
     return d
 
 
-def nearest_faces(points: np.ndarray, tri: np.ndarray, chunk: int = 1 << 21) -> np.ndarray:
+class FaceGrid(NamedTuple):
+    """Triangles prepared for ``nearest_faces``: their centroids binned in a uniform grid.
+
+    tri (m, 3, 3) float64; centroid (m, 3) float64 (``tri.mean(axis=1)``);
+    reach (m,) float64, each triangle's farthest corner from its centroid;
+    lo (3,) the grid's corner, size its cell edge (> 0), dims (3,) int64 cells
+    per axis; the triangles of cell c are order[start[c]:start[c + 1]].
+    """
+
+    tri: np.ndarray
+    centroid: np.ndarray
+    reach: np.ndarray
+    lo: np.ndarray
+    size: float
+    dims: np.ndarray
+    start: np.ndarray
+    order: np.ndarray
+
+
+def face_grid(tri: np.ndarray) -> FaceGrid:
+    """The FaceGrid of triangles (m, 3, 3): about one centroid per cell, O(m) work."""
+    tri = np.ascontiguousarray(tri, dtype=np.float64)
+    m = tri.shape[0]
+    centroid = np.ascontiguousarray(tri.mean(axis=1), dtype=np.float64)
+    reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1).astype(np.float64)
+    reach = np.ascontiguousarray(reach.reshape(m))
+    finite = centroid[np.all(np.isfinite(centroid), axis=1)]
+    lo = finite.min(axis=0) if finite.size else np.zeros(3)
+    extent = (finite.max(axis=0) - lo) if finite.size else np.zeros(3)
+    size = float(extent.max()) / max(1, round(m ** (1.0 / 3.0)))
+    if not (size > 0.0 and math.isfinite(size)):
+        size = 1.0
+    dims = np.minimum(np.floor(extent / size), 1 << 10).astype(np.int64) + 1
+    # A NaN centroid goes to cell 0: no test ever keeps it, wherever it is.
+    cell = np.floor((np.nan_to_num(centroid, nan=lo[0]) - lo) / size)
+    cell = np.clip(cell, 0, dims - 1).astype(np.int64)
+    key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+    order = np.argsort(key, kind="stable").astype(np.int64)
+    start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=start.size - 1), out=start[1:])
+    return FaceGrid(tri, centroid, reach, np.ascontiguousarray(lo, dtype=np.float64), size, dims, start, order)
+
+
+def nearest_faces(points: np.ndarray, tri: np.ndarray | FaceGrid) -> np.ndarray:
     """Index (n,) int64 of the triangle of ``tri`` (m, 3, 3) nearest each point (n, 3).
 
     Bounding spheres prune: triangle t can only win if |p - c_t| - R_t is at
     most the smallest |p - c| over all centroids (a centroid lies on its
-    triangle). The exact distance runs on the survivors only. Ties go to the
-    lower index.
+    triangle). The exact distance (``closest_on_triangles``'s, bit for bit)
+    runs on the survivors only; ties go to the lower index. One kernel call:
+    a grid of the centroids finds the nearest one and the survivors, so the
+    work is close to linear in n + m. ``tri`` may be a ``face_grid`` made
+    once for many queries.
     """
     from .._native import kernels
 
     _kernels = kernels("assets")  # compiled C, or numba's
 
-    centroid = np.ascontiguousarray(tri.mean(axis=1), dtype=np.float64)
-    reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1).astype(np.float64)
-    points = np.ascontiguousarray(points, dtype=np.float64)
-    out = np.empty(points.shape[0], dtype=np.int64)
-    rows = max(1, chunk // max(tri.shape[0], 1))
-    for s in range(0, points.shape[0], rows):  # blocks of rows, not one per point
-        p = points[s : s + rows]
-        # The pruning test in a kernel, without the (rows, m) matrices; the
-        # exact distances below stay numpy's, on the survivors only.
-        pi, ti = _kernels.candidate_pairs(p, centroid, reach, 1e-9)
-        d = closest_on_triangles(p[pi], tri[ti])
-        order = np.lexsort((ti, d, pi))  # by point, then distance, then index
-        pi, ti = pi[order], ti[order]
-        first = np.ones(pi.size, bool)
-        first[1:] = pi[1:] != pi[:-1]
-        out[s + pi[first]] = ti[first]
-    return out
+    g = tri if isinstance(tri, FaceGrid) else face_grid(tri)
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+    face = np.empty(points.shape[0], dtype=np.int64)
+    dist = np.empty(points.shape[0], dtype=np.float64)
+    if g.tri.shape[0] == 0:
+        raise ValueError("nearest_faces needs at least one triangle")
+    _kernels.nearest_faces(
+        points, g.tri, g.centroid, g.reach, g.lo, g.size, g.dims, g.start, g.order, 1e-9, face, dist
+    )
+    return face
 
 
 def _reduce(
@@ -151,6 +192,52 @@ def _reduce(
     return np.asarray(points, dtype=np.float64)[new_faces[distinct]]
 
 
+class _Source(NamedTuple):
+    """A mesh prepared once for all of its levels: indexed form, face colours, slabs."""
+
+    vertices: np.ndarray  # (V, 3) float64, welded
+    faces: np.ndarray  # (F, 3) int64
+    colors: np.ndarray  # (F, 3) float64 face colours
+    original: np.ndarray  # (F, 3, 3) float64, vertices[faces]
+    slab: np.ndarray  # (F,) int64: 0 footprint, 1 base band, 2 the rest (see simplify)
+
+
+def _source(mesh: TriMesh, keep_base: float | None) -> _Source:
+    vertices, faces, colors = _indexed(mesh)
+    slab = np.full(faces.shape[0], 2)
+    if keep_base is not None and faces.shape[0]:
+        y = vertices[:, 1]
+        top = y[faces].max(axis=1)
+        height = y.max() - y.min()
+        slab[top <= y.min() + keep_base * height] = 1
+        slab[top <= y.min() + 1e-6 * height] = 0
+    return _Source(vertices, faces, colors, vertices[faces], slab)
+
+
+def _simplified(
+    src: _Source, ratio: float, aggressiveness: float, grid: list[FaceGrid]
+) -> TriMesh:
+    """``simplify`` of a prepared mesh; ``grid`` holds the FaceGrid once made (shared by levels)."""
+    if not 0.0 < ratio <= 1.0:
+        raise ValueError(f"LOD ratio must lie in (0, 1], got {ratio}")
+    faces = src.faces
+    if ratio >= 1.0 or faces.shape[0] < 8:
+        return soup_from_triangles(src.original, src.colors)
+    present = [k for k in (0, 1, 2) if (src.slab == k).any()]
+    cut = len(present) > 1
+    pieces = []
+    for k in present:
+        sel = src.slab == k
+        target = int(round(ratio * sel.sum()))
+        pieces.append(_reduce(src.vertices, faces[sel], target, cut, aggressiveness))
+    tri = np.concatenate(pieces)
+    if tri.shape[0] == 0:
+        return soup_from_triangles(src.original, src.colors)
+    if not grid:
+        grid.append(face_grid(src.original))
+    return soup_from_triangles(tri, src.colors[nearest_faces(tri.mean(axis=1), grid[0])])
+
+
 def simplify(
     mesh: TriMesh, ratio: float, *, keep_base: float | None = None, aggressiveness: float = 7.0
 ) -> TriMesh:
@@ -169,28 +256,7 @@ def simplify(
     """
     if not 0.0 < ratio <= 1.0:
         raise ValueError(f"LOD ratio must lie in (0, 1], got {ratio}")
-    vertices, faces, colors = _indexed(mesh)
-    original = vertices[faces]
-    if ratio >= 1.0 or faces.shape[0] < 8:
-        return soup_from_triangles(original, colors)
-    slab = np.full(faces.shape[0], 2)
-    if keep_base is not None:
-        y = vertices[:, 1]
-        top = y[faces].max(axis=1)
-        height = y.max() - y.min()
-        slab[top <= y.min() + keep_base * height] = 1
-        slab[top <= y.min() + 1e-6 * height] = 0
-    present = [k for k in (0, 1, 2) if (slab == k).any()]
-    cut = len(present) > 1
-    pieces = []
-    for k in present:
-        sel = slab == k
-        target = int(round(ratio * sel.sum()))
-        pieces.append(_reduce(vertices, faces[sel], target, cut, aggressiveness))
-    tri = np.concatenate(pieces)
-    if tri.shape[0] == 0:
-        return soup_from_triangles(original, colors)
-    return soup_from_triangles(tri, colors[nearest_faces(tri.mean(axis=1), original)])
+    return _simplified(_source(mesh, keep_base), ratio, aggressiveness, [])
 
 
 def lod_chain(
@@ -206,10 +272,14 @@ def lod_chain(
     keeps the error of one level from compounding into the next. No level
     goes below ``min_faces`` faces (or the input's count).
     ``keep_base``: see ``simplify`` (about 0.02 for assets standing on the ground).
+    The mesh is welded, sliced and indexed for the colour search once for
+    all levels.
     """
     full = mesh.face_count
+    src = _source(mesh, keep_base)
+    grid: list[FaceGrid] = []
     out = []
     for r in ratios:
         r = max(float(r), min(1.0, min_faces / max(full, 1)))
-        out.append(simplify(mesh, r, keep_base=keep_base))
+        out.append(_simplified(src, r, 7.0, grid))
     return tuple(out)
