@@ -62,7 +62,9 @@ def test_nearest_faces_equals_the_dense_search(seed: int) -> None:
     want = numpy_nearest_faces(points, tri)
     assert np.array_equal(nearest_faces(points, tri), want)
     grid = face_grid(tri)  # made once, queried in parts
-    assert np.array_equal(np.concatenate([nearest_faces(points[:7], grid), nearest_faces(points[7:], grid)]), want)
+    assert np.array_equal(
+        np.concatenate([nearest_faces(points[:7], grid), nearest_faces(points[7:], grid)]), want
+    )
 
 
 def numpy_free(keys, grid, offsets, pts, q, r2) -> np.ndarray:
@@ -110,3 +112,83 @@ def test_free_darts_equals_the_numpy_test() -> None:
     want = numpy_free(kq, grid, offsets, pts, q, r * r)
     assert np.array_equal(ok, want)
     assert 0 < ok.sum() < ok.size  # both outcomes occur
+
+
+def numpy_poisson_sphere(r: float, g: np.random.Generator, candidates: int = 30) -> np.ndarray:
+    """placement.poisson_sphere as it was: numpy builds every dart, tests and admits them."""
+    from planetbake.assets.branching import perpendicular
+    from planetbake.assets.placement import _OFFSETS, grid_dim
+    from planetbake.geometry.mesh import normalize
+
+    cell, pad, dim = r / math.sqrt(3.0), 2, grid_dim(r)
+    grid = np.full(dim**3, -1, dtype=np.int32)
+    offsets = ((_OFFSETS[:, 0] * dim + _OFFSETS[:, 1]) * dim + _OFFSETS[:, 2]).astype(np.int64)
+    r2 = r * r
+    pts = np.empty((0, 3))
+
+    def keys(p: np.ndarray) -> np.ndarray:
+        c = np.floor((p + 1.0) / cell).astype(np.int64) + pad
+        return (c[:, 0] * dim + c[:, 1]) * dim + c[:, 2]
+
+    def admit(q: np.ndarray) -> np.ndarray:
+        nonlocal pts
+        k = keys(q)
+        _, firsts = np.unique(k, return_index=True)
+        cand = np.sort(firsts)
+        grid[k[cand]] = -2 - cand.astype(np.int32)
+        code = grid[k[cand, None] + offsets[None]]
+        rows, cols = np.nonzero(code <= -2)
+        other = -2 - code[rows, cols].astype(np.int64)
+        earlier = other < cand[rows]
+        rows, other = rows[earlier], other[earlier]
+        diff = q[other] - q[cand[rows]]
+        lose = np.unique(rows[np.einsum("ij,ij->i", diff, diff) < r2])
+        grid[k[cand]] = -1
+        cand = np.delete(cand, lose)
+        new = np.arange(pts.shape[0], pts.shape[0] + cand.size)
+        pts = np.concatenate([pts, q[cand]])
+        grid[k[cand]] = new.astype(np.int32)
+        return new
+
+    active = admit(normalize(g.normal(size=(min(64, max(1, int(1.0 / r2))), 3))))
+    while active.size:
+        act, rest = active[:1024], active[1024:]
+        p = pts[act]
+        e1 = perpendicular(p)
+        e2 = np.cross(p, e1)
+        chosen = np.full(act.size, -1)
+        picks = np.zeros((act.size, 3))
+        todo = np.arange(act.size)
+        for k in (min(4, candidates), candidates - min(4, candidates)):
+            if k == 0 or todo.size == 0:
+                continue
+            psi = g.uniform(0.0, 2.0 * math.pi, size=(todo.size, k))
+            theta = 2.0 * np.arcsin(np.minimum(g.uniform(r, 2.0 * r, size=(todo.size, k)) / 2, 1))
+            tang = np.cos(psi)[..., None] * e1[todo, None] + np.sin(psi)[..., None] * e2[todo, None]
+            q = np.cos(theta)[..., None] * p[todo, None] + np.sin(theta)[..., None] * tang
+            q = normalize(q.reshape(-1, 3)).reshape(todo.size, k, 3)
+            ok = numpy_free(keys(q.reshape(-1, 3)), grid, offsets, pts, q.reshape(-1, 3), r2)
+            ok = ok.reshape(todo.size, k)
+            has = ok.any(axis=1)
+            first = np.argmax(ok, axis=1)
+            chosen[todo[has]] = first[has]
+            picks[todo[has]] = q[has, first[has]]
+            todo = todo[~has]
+        alive = chosen >= 0
+        new = admit(picks[alive]) if alive.any() else np.zeros(0, np.int64)
+        active = np.concatenate([rest, act[alive], new])
+    return pts
+
+
+@pytest.mark.parametrize(
+    ("r", "seed", "candidates"), [(0.05, 0, 30), (0.3, 7, 30), (0.12, 3, 3), (1.5, 1, 30)]
+)
+def test_poisson_sphere_is_the_numpy_formulation_bit_for_bit(
+    r: float, seed: int, candidates: int
+) -> None:
+    from planetbake.assets.placement import poisson_sphere
+
+    want = numpy_poisson_sphere(r, np.random.default_rng(seed), candidates)
+    got = poisson_sphere(r, np.random.default_rng(seed), candidates=candidates)
+    assert got.tobytes() == want.tobytes()
+    assert len(got) > 1

@@ -269,6 +269,120 @@ def test_free_darts_match_numba() -> None:
         c_assets.free_darts(keys + dim**3, grid, offsets, pts, q, r * r, got)
 
 
+def _face_sets() -> dict[str, np.ndarray]:
+    g = np.random.default_rng(11)
+    soup = g.normal(size=(300, 1, 3)) + 0.2 * g.normal(size=(300, 3, 3))
+    bad = soup.copy()
+    bad[3, 1] = bad[3, 0]  # an edge of zero length
+    bad[5] = bad[5, 0]  # a point
+    bad[8, 2] = (bad[8, 0] + bad[8, 1]) / 2  # collinear
+    bad[9, 0, 0] = np.nan
+    flat = soup.copy()
+    flat[..., 1] = 0.0  # every centroid in one plane: a grid one cell thick
+    return {"soup": soup, "degenerate": bad, "flat": flat, "one": soup[:1]}
+
+
+@pytest.mark.parametrize("name", ["soup", "degenerate", "flat", "one"])
+def test_nearest_faces_match_numba(name: str) -> None:
+    from planetbake.assets.lod import face_grid
+
+    tri = _face_sets()[name]
+    g = np.random.default_rng(3)
+    points = np.concatenate([tri.mean(axis=1), g.normal(size=(200, 3)), 9 * g.normal(size=(20, 3))])
+    grid = face_grid(tri)
+    out = []
+    for module in (nb_assets, c_assets):
+        face, dist = np.empty(len(points), np.int64), np.empty(len(points))
+        module.nearest_faces(points, *grid, 1e-9, face, dist)
+        out.append((face, dist))
+    assert out[1][0].tobytes() == out[0][0].tobytes()
+    assert out[1][1].tobytes() == out[0][1].tobytes()
+    assert (out[1][0][np.isfinite(points).all(axis=1)] >= 0).all()  # a NaN point finds none
+    with pytest.raises(IndexError):
+        c_assets.nearest_faces(points, *grid._replace(order=grid.order + len(tri)), 1e-9, *out[1])
+
+
+def _dart_state(r: float, seed: int):  # type: ignore[no-untyped-def]
+    """A poisson_sphere grid part filled: (grid, offsets, pts, cell, dim, free darts q)."""
+    from planetbake.assets.placement import _OFFSETS, grid_dim
+
+    g = np.random.default_rng(seed)
+    cell, dim = r / np.sqrt(3.0), grid_dim(r)
+    offsets = ((_OFFSETS[:, 0] * dim + _OFFSETS[:, 1]) * dim + _OFFSETS[:, 2]).astype(np.int64)
+    grid = np.full(dim**3, -1, np.int32)
+    pts = np.zeros((400, 3))
+    q = g.normal(size=(600, 3))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    return grid, offsets, pts, cell, dim, q
+
+
+def test_dart_kernels_match_numba() -> None:
+    r = 0.2
+    states = []
+    for module in (nb_assets, c_assets):
+        grid, offsets, pts, cell, dim, q = _dart_state(r, 4)
+        added = module.admit_darts(
+            q[:300],
+            grid,
+            offsets,
+            pts,
+            0,
+            r * r,
+            cell,
+            2,
+            dim,
+            np.empty(300, np.int64),
+            np.empty(300, bool),
+        )
+        g = np.random.default_rng(9)
+        t, k = 50, 6
+        p = pts[:t].copy()
+        e1 = np.cross(p, [0.0, 0.0, 1.0])
+        e1 /= np.linalg.norm(e1, axis=1)[:, None]
+        e2 = np.cross(p, e1)
+        psi, theta = g.uniform(0, 2 * np.pi, (t, k)), g.uniform(r, 2 * r, (t, k))
+        chosen, picks = np.empty(t, np.int64), np.zeros((t, 3))
+        module.throw_darts(
+            p,
+            e1,
+            e2,
+            np.cos(psi),
+            np.sin(psi),
+            np.cos(theta),
+            np.sin(theta),
+            grid,
+            offsets,
+            pts,
+            r * r,
+            cell,
+            2,
+            dim,
+            chosen,
+            picks,
+        )
+        states.append(
+            (added, grid.tobytes(), pts[:added].tobytes(), chosen.tobytes(), picks.tobytes())
+        )
+        assert 0 < added < 300  # darts both kept and dropped
+        assert (chosen >= 0).any() and (chosen < 0).any()
+    assert states[0] == states[1]
+    grid, offsets, pts, cell, dim, q = _dart_state(r, 4)
+    with pytest.raises(IndexError):  # no room in pts
+        c_assets.admit_darts(
+            q,
+            grid,
+            offsets,
+            pts[:1],
+            0,
+            r * r,
+            cell,
+            2,
+            dim,
+            np.empty(600, np.int64),
+            np.empty(600, bool),
+        )
+
+
 def test_a_library_of_another_source_is_not_loaded(tmp_path: Path) -> None:
     # A changed kernels.c has another digest: the library built from the old one
     # is ignored (numba runs), and PLANETBAKE_KERNELS=native says what to do.

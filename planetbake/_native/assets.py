@@ -102,3 +102,85 @@ def nearest_faces(
     if status == -3:
         raise ValueError("nearest faces: the grid's cell size must be positive")
     check(status, "nearest faces")
+
+
+def throw_darts(
+    p: np.ndarray,
+    e1: np.ndarray,
+    e2: np.ndarray,
+    cos_psi: np.ndarray,
+    sin_psi: np.ndarray,
+    cos_theta: np.ndarray,
+    sin_theta: np.ndarray,
+    grid: np.ndarray,
+    offsets: np.ndarray,
+    pts: np.ndarray,
+    r2: float,
+    cell: float,
+    pad: int,
+    dim: int,
+    chosen: np.ndarray,
+    picks: np.ndarray,
+) -> None:
+    """assets/_kernels.py::throw_darts: chosen[i] the first free dart j of point p[i], picks[i] it."""
+    t, k = cos_psi.shape if cos_psi.ndim == 2 else (-1, -1)
+    status = lib().pb_throw_darts(
+        address(p, np.float64, "p", (t, 3)),
+        address(e1, np.float64, "e1", (t, 3)),
+        address(e2, np.float64, "e2", (t, 3)),
+        t,
+        k,
+        address(cos_psi, np.float64, "cos_psi", (t, k)),
+        address(sin_psi, np.float64, "sin_psi", (t, k)),
+        address(cos_theta, np.float64, "cos_theta", (t, k)),
+        address(sin_theta, np.float64, "sin_theta", (t, k)),
+        address(grid, np.int32, "grid", (None,)),
+        grid.shape[0],
+        address(offsets, np.int64, "offsets", (None,)),
+        offsets.shape[0],
+        address(pts, np.float64, "pts", (None, 3)),
+        pts.shape[0],
+        float(r2),
+        float(cell),
+        int(pad),
+        int(dim),
+        address(chosen, np.int64, "chosen", (t,), out=True),
+        address(picks, np.float64, "picks", (t, 3), out=True),
+    )
+    check(status, "throw darts")
+
+
+def admit_darts(
+    q: np.ndarray,
+    grid: np.ndarray,
+    offsets: np.ndarray,
+    pts: np.ndarray,
+    count: int,
+    r2: float,
+    cell: float,
+    pad: int,
+    dim: int,
+    keys: np.ndarray,
+    new: np.ndarray,
+) -> int:
+    """assets/_kernels.py::admit_darts: darts q (m, 3) into pts from row ``count``; how many."""
+    m = q.shape[0]
+    added = lib().pb_admit_darts(
+        address(q, np.float64, "q", (m, 3)),
+        m,
+        address(grid, np.int32, "grid", (None,), out=True),
+        grid.shape[0],
+        address(offsets, np.int64, "offsets", (None,)),
+        offsets.shape[0],
+        address(pts, np.float64, "pts", (None, 3), out=True),
+        pts.shape[0],
+        int(count),
+        float(r2),
+        float(cell),
+        int(pad),
+        int(dim),
+        address(keys, np.int64, "keys", (m,), out=True),
+        address(new, np.bool_, "new", (m,), out=True),
+    )
+    check(int(added), "admit darts")
+    return int(added)

@@ -659,6 +659,97 @@ int pb_nearest_faces(const double *points, int64_t n, const double *tri, const d
     return 0;
 }
 
+/* placement.poisson_sphere's grid cell of a unit point (assets/_kernels.py::_dart_key) */
+static inline __attribute__((always_inline)) int64_t dart_key(double x, double y, double z, double cell, int64_t pad,
+                                                              int64_t dim) {
+    int64_t c0 = (int64_t)floor((x + 1.0) / cell) + pad;
+    int64_t c1 = (int64_t)floor((y + 1.0) / cell) + pad;
+    int64_t c2 = (int64_t)floor((z + 1.0) / cell) + pad;
+    return (c0 * dim + c1) * dim + c2;
+}
+
+/* assets/_kernels.py::throw_darts: one round of darts per active point, the
+ * first free one kept. A cell outside the grid is an error (-1). */
+int pb_throw_darts(const double *p, const double *e1, const double *e2, int64_t t, int64_t k, const double *cos_psi,
+                   const double *sin_psi, const double *cos_theta, const double *sin_theta, const int32_t *grid,
+                   int64_t cells, const int64_t *offsets, int64_t n_off, const double *pts, int64_t n_pts, double r2,
+                   double cell, int64_t pad, int64_t dim, int64_t *chosen, double *picks) {
+    for (int64_t i = 0; i < t; i++) {
+        chosen[i] = -1;
+        for (int64_t j = 0; j < k; j++) {
+            double cp = cos_psi[i * k + j], sp = sin_psi[i * k + j];
+            double ct = cos_theta[i * k + j], st = sin_theta[i * k + j];
+            double qx = ct * p[3 * i] + st * (cp * e1[3 * i] + sp * e2[3 * i]);
+            double qy = ct * p[3 * i + 1] + st * (cp * e1[3 * i + 1] + sp * e2[3 * i + 1]);
+            double qz = ct * p[3 * i + 2] + st * (cp * e1[3 * i + 2] + sp * e2[3 * i + 2]);
+            unit(qx, qy, qz, &qx, &qy, &qz);
+            int64_t key = dart_key(qx, qy, qz, cell, pad, dim);
+            int good = 1;
+            for (int64_t o = 0; o < n_off; o++) {
+                int64_t c = key + offsets[o];
+                if (c < 0 || c >= cells) return -1;
+                int64_t g = grid[c];
+                if (g >= 0) {
+                    if (g >= n_pts) return -1;
+                    double dx = pts[3 * g] - qx, dy = pts[3 * g + 1] - qy, dz = pts[3 * g + 2] - qz;
+                    if (dx * dx + dz * dz + dy * dy < r2) {
+                        good = 0;
+                        break;
+                    }
+                }
+            }
+            if (good) {
+                chosen[i] = j;
+                picks[3 * i] = qx, picks[3 * i + 1] = qy, picks[3 * i + 2] = qz;
+                break;
+            }
+        }
+    }
+    return 0;
+}
+
+/* assets/_kernels.py::admit_darts: the darts q (m, 3) added to pts (capacity
+ * rows) from row count and to the grid; returns how many, or -1 (a cell
+ * outside the grid, no room). keys (m,), fresh (m,) are scratch. */
+int64_t pb_admit_darts(const double *q, int64_t m, int32_t *grid, int64_t cells, const int64_t *offsets,
+                       int64_t n_off, double *pts, int64_t capacity, int64_t count, double r2, double cell,
+                       int64_t pad, int64_t dim, int64_t *keys, uint8_t *fresh) {
+    for (int64_t i = 0; i < m; i++) {
+        keys[i] = dart_key(q[3 * i], q[3 * i + 1], q[3 * i + 2], cell, pad, dim);
+        if (keys[i] < 0 || keys[i] >= cells) return -1;
+        fresh[i] = grid[keys[i]] > -2;
+        if (fresh[i]) grid[keys[i]] = (int32_t)(-2 - i);
+    }
+    for (int64_t i = 0; i < m; i++) {
+        if (!fresh[i]) continue;
+        for (int64_t o = 0; o < n_off; o++) {
+            int64_t c = keys[i] + offsets[o];
+            if (c < 0 || c >= cells) return -1;
+            int64_t code = grid[c];
+            if (code <= -2 && -2 - code < i) {
+                int64_t j = -2 - code;
+                double dx = q[3 * j] - q[3 * i], dy = q[3 * j + 1] - q[3 * i + 1], dz = q[3 * j + 2] - q[3 * i + 2];
+                if (dx * dx + dz * dz + dy * dy < r2) {
+                    fresh[i] = 0;
+                    break;
+                }
+            }
+        }
+    }
+    for (int64_t i = 0; i < m; i++)
+        if (grid[keys[i]] <= -2) grid[keys[i]] = -1;
+    int64_t added = 0;
+    for (int64_t i = 0; i < m; i++) {
+        if (!fresh[i]) continue;
+        int64_t row = count + added;
+        if (row >= capacity) return -1;
+        pts[3 * row] = q[3 * i], pts[3 * row + 1] = q[3 * i + 1], pts[3 * row + 2] = q[3 * i + 2];
+        grid[keys[i]] = (int32_t)row;
+        added += 1;
+    }
+    return added;
+}
+
 /* --------------------------------------------------------------- collider hulls */
 
 /* max(acc, v) and min(acc, v) as Python's (and numba's) builtins: v only when it

@@ -253,3 +253,108 @@ def nearest_faces(points, tri, centroid, reach, lo, size, dims, start, order, sl
                                 won, wd = t, d
         face[i] = won
         dist[i] = wd
+
+
+@jit(**_INLINE)
+def _dart_key(x, y, z, cell, pad, dim):
+    """placement.poisson_sphere's grid cell of a unit point: floor((p + 1) / cell) + pad."""
+    c0 = np.int64(np.floor((x + 1.0) / cell)) + pad
+    c1 = np.int64(np.floor((y + 1.0) / cell)) + pad
+    c2 = np.int64(np.floor((z + 1.0) / cell)) + pad
+    return (c0 * dim + c1) * dim + c2
+
+
+@jit(**_OPTIONS)
+def throw_darts(
+    p,
+    e1,
+    e2,
+    cos_psi,
+    sin_psi,
+    cos_theta,
+    sin_theta,
+    grid,
+    offsets,
+    pts,
+    r2,
+    cell,
+    pad,
+    dim,
+    chosen,
+    picks,
+):
+    """One round of placement.poisson_sphere's darts, lazily: for each active
+    point p[i] (t, 3) the darts j < k in order, q = unit(cos_theta[i, j] p[i] +
+    sin_theta[i, j] (cos_psi[i, j] e1[i] + sin_psi[i, j] e2[i])) (numpy's
+    operations and order), until one is free (free_darts's test);
+    chosen[i] = that j (or -1), picks[i] = that dart.
+    """
+    for i in range(p.shape[0]):
+        chosen[i] = -1
+        for j in range(cos_psi.shape[1]):
+            cp, sp = cos_psi[i, j], sin_psi[i, j]
+            ct, st = cos_theta[i, j], sin_theta[i, j]
+            qx = ct * p[i, 0] + st * (cp * e1[i, 0] + sp * e2[i, 0])
+            qy = ct * p[i, 1] + st * (cp * e1[i, 1] + sp * e2[i, 1])
+            qz = ct * p[i, 2] + st * (cp * e1[i, 2] + sp * e2[i, 2])
+            length = np.sqrt(qx * qx + qz * qz + qy * qy)
+            if length == 0.0:
+                length = 1.0
+            qx, qy, qz = qx / length, qy / length, qz / length
+            key = _dart_key(qx, qy, qz, cell, pad, dim)
+            good = True
+            for o in range(offsets.shape[0]):
+                g = grid[key + offsets[o]]
+                if g >= 0:
+                    dx = pts[g, 0] - qx
+                    dy = pts[g, 1] - qy
+                    dz = pts[g, 2] - qz
+                    if dx * dx + dz * dz + dy * dy < r2:
+                        good = False
+                        break
+            if good:
+                chosen[i] = j
+                picks[i, 0], picks[i, 1], picks[i, 2] = qx, qy, qz
+                break
+
+
+@jit(**_OPTIONS)
+def admit_darts(q, grid, offsets, pts, count, r2, cell, pad, dim, keys, new):
+    """placement.poisson_sphere's admit: add the free darts q (m, 3) to pts from row
+    ``count`` and to the grid; returns how many were added (their rows count..).
+
+    Of darts sharing a cell the first is a candidate; a candidate is dropped
+    if an earlier candidate lies within r (squared distance summed x, z, y,
+    compared with <), dropped or not. keys (m,) int64 and new (m,) bool are
+    scratch. Every grid write is numpy's, in its order: candidates entered as
+    -2 - i, then cleared to -1, then the survivors' rows.
+    """
+    m = q.shape[0]
+    for i in range(m):
+        keys[i] = _dart_key(q[i, 0], q[i, 1], q[i, 2], cell, pad, dim)
+        new[i] = grid[keys[i]] > -2
+        if new[i]:
+            grid[keys[i]] = -2 - i
+    for i in range(m):
+        if new[i]:
+            for o in range(offsets.shape[0]):
+                code = grid[keys[i] + offsets[o]]
+                if code <= -2 and -2 - code < i:
+                    j = -2 - code
+                    dx = q[j, 0] - q[i, 0]
+                    dy = q[j, 1] - q[i, 1]
+                    dz = q[j, 2] - q[i, 2]
+                    if dx * dx + dz * dz + dy * dy < r2:
+                        new[i] = False  # lost: stays entered until all are checked
+                        break
+    for i in range(m):
+        if grid[keys[i]] <= -2:
+            grid[keys[i]] = -1
+    added = 0
+    for i in range(m):
+        if new[i]:
+            row = count + added
+            pts[row, 0], pts[row, 1], pts[row, 2] = q[i, 0], q[i, 1], q[i, 2]
+            grid[keys[i]] = row
+            added += 1
+    return added

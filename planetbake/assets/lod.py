@@ -135,7 +135,9 @@ def face_grid(tri: np.ndarray) -> FaceGrid:
     order = np.argsort(key, kind="stable").astype(np.int64)
     start = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
     np.cumsum(np.bincount(key, minlength=start.size - 1), out=start[1:])
-    return FaceGrid(tri, centroid, reach, np.ascontiguousarray(lo, dtype=np.float64), size, dims, start, order)
+    return FaceGrid(
+        tri, centroid, reach, np.ascontiguousarray(lo, dtype=np.float64), size, dims, start, order
+    )
 
 
 def nearest_faces(points: np.ndarray, tri: np.ndarray | FaceGrid) -> np.ndarray:
@@ -214,9 +216,7 @@ def _source(mesh: TriMesh, keep_base: float | None) -> _Source:
     return _Source(vertices, faces, colors, vertices[faces], slab)
 
 
-def _simplified(
-    src: _Source, ratio: float, aggressiveness: float, grid: list[FaceGrid]
-) -> TriMesh:
+def _simplified(src: _Source, ratio: float, aggressiveness: float, grid: list[FaceGrid]) -> TriMesh:
     """``simplify`` of a prepared mesh; ``grid`` holds the FaceGrid once made (shared by levels)."""
     if not 0.0 < ratio <= 1.0:
         raise ValueError(f"LOD ratio must lie in (0, 1], got {ratio}")

@@ -115,29 +115,16 @@ def poisson_sphere(
     if dim**3 > MAX_GRID_CELLS:
         raise ValueError(f"min_distance {r} is too small for the grid ({dim}^3 cells)")
     grid = np.full(dim**3, -1, dtype=np.int32)
-    offsets = (_OFFSETS[:, 0] * dim + _OFFSETS[:, 1]) * dim + _OFFSETS[:, 2]
+    offsets = np.ascontiguousarray(
+        (_OFFSETS[:, 0] * dim + _OFFSETS[:, 1]) * dim + _OFFSETS[:, 2], dtype=np.int64
+    )
     r2 = r * r
-    cap = int(20.0 / r2) + 64
-    pts = np.empty((cap, 3))
+    pts = np.empty((int(20.0 / r2) + 64, 3))
     count = 0
-
-    def keys(p: np.ndarray) -> np.ndarray:
-        c = np.floor((p + 1.0) / cell).astype(np.int64) + pad
-        return (c[:, 0] * dim + c[:, 1]) * dim + c[:, 2]
 
     from .._native import kernels
 
     _kernels = kernels("assets")  # compiled C, or numba's
-
-    offsets = np.ascontiguousarray(offsets, dtype=np.int64)
-
-    def free(q: np.ndarray) -> np.ndarray:
-        """Mask (m,) of darts with no accepted point within r."""
-        q = np.ascontiguousarray(q, dtype=np.float64)
-        ok = np.empty(q.shape[0], bool)
-        # Nearest cells first, stopping at the first point within r.
-        _kernels.free_darts(keys(q), grid, offsets, pts, q, r2, ok)
-        return ok
 
     def admit(q: np.ndarray) -> np.ndarray:
         """Add darts q (m, 3) (already free of old points); returns the new indices.
@@ -147,27 +134,13 @@ def poisson_sphere(
         with an earlier one or finding an earlier one within r is dropped.
         """
         nonlocal pts, count
-        k = keys(q)
-        _, firsts = np.unique(k, return_index=True)
-        cand = np.sort(firsts)
-        grid[k[cand]] = -2 - cand.astype(np.int32)
-        code = grid[k[cand, None] + offsets[None]]
-        rows, cols = np.nonzero(code <= -2)
-        other = -2 - code[rows, cols].astype(np.int64)
-        earlier = other < cand[rows]
-        rows, other = rows[earlier], other[earlier]
-        diff = q[other] - q[cand[rows]]
-        lose = np.unique(rows[np.einsum("ij,ij->i", diff, diff) < r2])
-        grid[k[cand]] = -1
-        cand = np.delete(cand, lose)
-        q = q[cand]
+        q = np.ascontiguousarray(q, dtype=np.float64)
         if count + q.shape[0] > pts.shape[0]:
             pts = np.concatenate([pts, np.empty((max(pts.shape[0], q.shape[0]), 3))])
-        new = np.arange(count, count + q.shape[0])
-        pts[new] = q
-        grid[k[cand]] = new.astype(np.int32)
-        count += q.shape[0]
-        return new
+        scratch = np.empty(q.shape[0], np.int64), np.empty(q.shape[0], bool)
+        added = _kernels.admit_darts(q, grid, offsets, pts, count, r2, cell, pad, dim, *scratch)
+        count += added
+        return np.arange(count - added, count)
 
     # Seeds: a few darts anywhere, so fronts start all over the sphere.
     seeds = normalize(g.normal(size=(min(64, max(1, int(1.0 / r2))), 3)))
@@ -178,7 +151,7 @@ def poisson_sphere(
         p = pts[act]
         e1 = perpendicular(p)
         e2 = np.cross(p, e1)
-        chosen = np.full(act.size, -1)
+        alive = np.zeros(act.size, bool)
         picks = np.zeros((act.size, 3))
         todo = np.arange(act.size)
         for k in rounds:
@@ -186,17 +159,33 @@ def poisson_sphere(
                 continue
             psi = g.uniform(0.0, 2.0 * math.pi, size=(todo.size, k))
             theta = 2.0 * np.arcsin(np.minimum(g.uniform(r, 2.0 * r, size=(todo.size, k)) / 2, 1))
-            tang = np.cos(psi)[..., None] * e1[todo, None] + np.sin(psi)[..., None] * e2[todo, None]
-            q = np.cos(theta)[..., None] * p[todo, None] + np.sin(theta)[..., None] * tang
-            q = normalize(q.reshape(-1, 3)).reshape(todo.size, k, 3)
-            ok = free(q.reshape(-1, 3)).reshape(todo.size, k)
-            has = ok.any(axis=1)
-            first = np.argmax(ok, axis=1)
-            got = todo[has]
-            chosen[got] = first[has]
-            picks[got] = q[has, first[has]]
+            # Every dart's angles come from numpy (its sin and cos, whatever
+            # the CPU); the kernel builds each point's darts in order, as
+            # numpy's arithmetic would, and stops at the first free one.
+            chosen = np.empty(todo.size, np.int64)
+            got = np.empty((todo.size, 3))
+            _kernels.throw_darts(
+                np.ascontiguousarray(p[todo]),
+                np.ascontiguousarray(e1[todo]),
+                np.ascontiguousarray(e2[todo]),
+                np.cos(psi),
+                np.sin(psi),
+                np.cos(theta),
+                np.sin(theta),
+                grid,
+                offsets,
+                pts,
+                r2,
+                cell,
+                pad,
+                dim,
+                chosen,
+                got,
+            )
+            has = chosen >= 0
+            alive[todo[has]] = True
+            picks[todo[has]] = got[has]
             todo = todo[~has]
-        alive = chosen >= 0
         new = admit(picks[alive]) if alive.any() else np.zeros(0, np.int64)
         active = np.concatenate([rest, act[alive], new])
     return pts[:count].copy()
