@@ -327,3 +327,16 @@ def test_quaternion_helpers():
     o = orient(up, np.zeros(52))
     assert np.allclose(rotate(o, np.broadcast_to(Y, up.shape)), up, atol=1e-12)
     assert np.allclose(rotate(o, np.broadcast_to([1.0, 0, 0], up.shape)), tangent_frame(up))
+
+
+@pytest.mark.parametrize("level", [0, 1, 4, 8])
+def test_located_faces_are_icosphere_locate_s(level):
+    """placement's descent kernel gives geometry.icosphere.locate's faces, ties included."""
+    from planetbake.assets.placement import _locate
+    from planetbake.geometry.icosphere import icosphere, locate
+
+    s = icosphere(min(level, 5))
+    mids = normalize(s.vertices[s.faces[:, [0, 1]]].sum(axis=1))  # on edges: ties
+    dirs = normalize(np.random.default_rng(level).normal(size=(5000, 3)))
+    dirs = np.ascontiguousarray(np.concatenate([dirs, s.vertices, mids]))
+    assert np.array_equal(_locate(dirs, level), locate(dirs, level))

@@ -383,6 +383,22 @@ def test_dart_kernels_match_numba() -> None:
         )
 
 
+@pytest.mark.parametrize("level", [0, 1, 7])
+def test_descend_matches_numba(level: int) -> None:
+    base = icosphere_module.icosahedron()
+    s = icosphere_module.icosphere(4)
+    g = np.random.default_rng(level)
+    d = np.concatenate([g.normal(size=(3000, 3)), s.vertices, s.vertices[s.faces].sum(axis=1)])
+    d = np.ascontiguousarray(d / np.linalg.norm(d, axis=1)[:, None])
+    d[0] = np.nan  # numpy's argmax takes the first NaN: so must both
+    face0 = icosphere_module.locate(np.nan_to_num(d), 0)
+    corners = np.ascontiguousarray(base.vertices[base.faces[face0]])
+    want, got = face0.copy(), face0.copy()
+    nb_assets.descend(d, want, corners, level)
+    c_assets.descend(d, got, corners, level)
+    assert got.tobytes() == want.tobytes()
+
+
 def test_a_library_of_another_source_is_not_loaded(tmp_path: Path) -> None:
     # A changed kernels.c has another digest: the library built from the old one
     # is ignored (numba runs), and PLANETBAKE_KERNELS=native says what to do.

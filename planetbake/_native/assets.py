@@ -184,3 +184,16 @@ def admit_darts(
     )
     check(int(added), "admit darts")
     return int(added)
+
+
+def descend(d: np.ndarray, face: np.ndarray, corners: np.ndarray, level: int) -> None:
+    """assets/_kernels.py::descend: face (n,) int64 from level 0 down to ``level``, in place."""
+    n = d.shape[0]
+    status = lib().pb_descend(
+        address(d, np.float64, "d", (n, 3)),
+        n,
+        address(face, np.int64, "face", (n,), out=True),
+        address(corners, np.float64, "corners", (n, 3, 3)),
+        int(level),
+    )
+    check(status, "descend")

@@ -750,6 +750,53 @@ int64_t pb_admit_darts(const double *q, int64_t m, int32_t *grid, int64_t cells,
     return added;
 }
 
+/* geometry/icosphere.py::_unit_sum of one row (assets/_kernels.py::_unit_sum) */
+static inline __attribute__((always_inline)) void unit_sum(const double *a, const double *b, double *out) {
+    double x = a[0] + b[0], y = a[1] + b[1], z = a[2] + b[2];
+    double length = sqrt(x * x + z * z + y * y);
+    out[0] = x / length, out[1] = y / length, out[2] = z / length;
+}
+
+/* geometry/icosphere.py::_side of one row: d . (p x q) */
+static inline __attribute__((always_inline)) double side(const double *d, const double *p, const double *q) {
+    return dot_xzy(d[0], d[1], d[2], p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]);
+}
+
+/* assets/_kernels.py::descend: geometry.icosphere.locate's descent from the
+ * level-0 faces face (n,) with their corners (n, 3, 3) down to level. */
+int pb_descend(const double *d, int64_t n, int64_t *face, const double *corners, int64_t level) {
+    for (int64_t i = 0; i < n; i++) {
+        double t[3][3], mid[3][3]; /* the face's corners a, b, c; midpoints ab, bc, ca */
+        memcpy(t, corners + 9 * i, sizeof t);
+        int64_t f = face[i];
+        const double *di = d + 3 * i;
+        for (int64_t l = 0; l < level; l++) {
+            unit_sum(t[0], t[1], mid[0]);
+            unit_sum(t[1], t[2], mid[1]);
+            unit_sum(t[2], t[0], mid[2]);
+            double s[3] = {side(di, mid[0], mid[2]), side(di, mid[1], mid[0]), side(di, mid[2], mid[1])};
+            int k = 0;
+            double best = s[0];
+            for (int j = 1; j < 3; j++)
+                if (!isnan(best) && (isnan(s[j]) || s[j] > best)) k = j, best = s[j];
+            if (!(best > 0)) k = 3;
+            f = 4 * f + k;
+            double na[3], nb[3], nc[3];
+            const double *pa = k == 0 ? t[0] : k == 1 ? t[1] : k == 2 ? t[2] : mid[0];
+            const double *pb = k == 0 ? mid[0] : k == 1 ? mid[1] : k == 2 ? mid[2] : mid[1];
+            const double *pc = k == 0 ? mid[2] : k == 1 ? mid[0] : k == 2 ? mid[1] : mid[2];
+            memcpy(na, pa, sizeof na);
+            memcpy(nb, pb, sizeof nb);
+            memcpy(nc, pc, sizeof nc);
+            memcpy(t[0], na, sizeof na);
+            memcpy(t[1], nb, sizeof nb);
+            memcpy(t[2], nc, sizeof nc);
+        }
+        face[i] = f;
+    }
+    return 0;
+}
+
 /* --------------------------------------------------------------- collider hulls */
 
 /* max(acc, v) and min(acc, v) as Python's (and numba's) builtins: v only when it

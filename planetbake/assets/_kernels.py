@@ -358,3 +358,61 @@ def admit_darts(q, grid, offsets, pts, count, r2, cell, pad, dim, keys, new):
             grid[keys[i]] = row
             added += 1
     return added
+
+
+@jit(**_INLINE)
+def _unit_sum(ax, ay, az, bx, by, bz):
+    """geometry.icosphere._unit_sum of one row: (a + b) / |a + b|, summed x, z, y."""
+    x, y, z = ax + bx, ay + by, az + bz
+    length = np.sqrt(x * x + z * z + y * y)
+    return x / length, y / length, z / length
+
+
+@jit(**_INLINE)
+def _side(dx, dy, dz, px, py, pz, qx, qy, qz):
+    """geometry.icosphere._side of one row: d . (p x q), np.cross's products, einsum's sum."""
+    return _dot(dx, dy, dz, py * qz - pz * qy, pz * qx - px * qz, px * qy - py * qx)
+
+
+@jit(**_OPTIONS)
+def descend(d, face, corners, level):
+    """geometry.icosphere.locate's descent from level 0: face[i] (n,) int64, the
+    level-0 face of direction d[i] (n, 3), becomes its face at ``level``.
+
+    corners (n, 3, 3): the corners of each level-0 face. Each level splits
+    the face at its unit edge midpoints and keeps the child whose edge planes
+    d is inside of, as numpy's argmax picks it (first of the largest, a NaN
+    first), the middle child when no side is positive.
+    """
+    for i in range(d.shape[0]):
+        x, y, z = d[i, 0], d[i, 1], d[i, 2]
+        ax, ay, az = corners[i, 0, 0], corners[i, 0, 1], corners[i, 0, 2]
+        bx, by, bz = corners[i, 1, 0], corners[i, 1, 1], corners[i, 1, 2]
+        cx, cy, cz = corners[i, 2, 0], corners[i, 2, 1], corners[i, 2, 2]
+        f = face[i]
+        for _ in range(level):
+            abx, aby, abz = _unit_sum(ax, ay, az, bx, by, bz)
+            bcx, bcy, bcz = _unit_sum(bx, by, bz, cx, cy, cz)
+            cax, cay, caz = _unit_sum(cx, cy, cz, ax, ay, az)
+            s0 = _side(x, y, z, abx, aby, abz, cax, cay, caz)
+            s1 = _side(x, y, z, bcx, bcy, bcz, abx, aby, abz)
+            s2 = _side(x, y, z, cax, cay, caz, bcx, bcy, bcz)
+            k, best = 0, s0
+            if not np.isnan(best):
+                if np.isnan(s1) or s1 > best:
+                    k, best = 1, s1
+            if not np.isnan(best):
+                if np.isnan(s2) or s2 > best:
+                    k, best = 2, s2
+            if not best > 0:
+                k = 3
+            f = 4 * f + k
+            if k == 0:
+                bx, by, bz, cx, cy, cz = abx, aby, abz, cax, cay, caz
+            elif k == 1:
+                ax, ay, az, bx, by, bz, cx, cy, cz = bx, by, bz, bcx, bcy, bcz, abx, aby, abz
+            elif k == 2:
+                ax, ay, az, bx, by, bz, cx, cy, cz = cx, cy, cz, cax, cay, caz, bcx, bcy, bcz
+            else:
+                ax, ay, az, bx, by, bz, cx, cy, cz = abx, aby, abz, bcx, bcy, bcz, cax, cay, caz
+        face[i] = f

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from ..geometry.icosphere import locate
+from ..geometry.icosphere import icosahedron, locate
 from ..geometry.mesh import normalize
 from ..noise.fractal import FractalParams, fbm
 from ..rng import generator, permutation
@@ -331,11 +331,29 @@ def _search_point(
     return points, face, normals
 
 
+def _locate(d: np.ndarray, level: int) -> np.ndarray:
+    """``geometry.icosphere.locate(d, level)`` for unit directions d (n, 3), the same faces.
+
+    Level 0 is locate's own; the descent below it runs in a kernel that does
+    locate's arithmetic row by row in its order (one call, not ~30 numpy
+    calls per level).
+    """
+    from .._native import kernels
+
+    d = np.ascontiguousarray(d, dtype=np.float64)
+    face = locate(d, 0)
+    if level > 0:
+        base = icosahedron()
+        corners = np.ascontiguousarray(base.vertices[base.faces[face]], dtype=np.float64)
+        kernels("assets").descend(d, face, corners, level)
+    return face
+
+
 def _sphere_point(
     tri: np.ndarray, d: np.ndarray, level: int, chunk: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``surface_point`` on a displaced icosphere of ``level``: located, then confirmed."""
-    face = locate(d, level)
+    face = _locate(d, level)
     t3 = tri[face].astype(np.float64)
     # The located face holds the ray in exact arithmetic; float32 corners may
     # put an edge a hair to the side of it, hence the looser tolerance.
