@@ -384,19 +384,20 @@ def test_dart_kernels_match_numba() -> None:
 
 
 @pytest.mark.parametrize("level", [0, 1, 7])
-def test_descend_matches_numba(level: int) -> None:
+def test_locate_faces_match_numba(level: int) -> None:
     base = icosphere_module.icosahedron()
+    corners = np.ascontiguousarray(base.vertices[base.faces])
+    edges = np.ascontiguousarray(np.cross(corners, np.roll(corners, -1, axis=1)))
     s = icosphere_module.icosphere(4)
     g = np.random.default_rng(level)
     d = np.concatenate([g.normal(size=(3000, 3)), s.vertices, s.vertices[s.faces].sum(axis=1)])
     d = np.ascontiguousarray(d / np.linalg.norm(d, axis=1)[:, None])
-    d[0] = np.nan  # numpy's argmax takes the first NaN: so must both
-    face0 = icosphere_module.locate(np.nan_to_num(d), 0)
-    corners = np.ascontiguousarray(base.vertices[base.faces[face0]])
-    want, got = face0.copy(), face0.copy()
-    nb_assets.descend(d, want, corners, level)
-    c_assets.descend(d, got, corners, level)
+    d[0] = np.nan  # numpy's min and argmax take the first NaN: so must both
+    want, got = np.empty(len(d), np.int64), np.empty(len(d), np.int64)
+    nb_assets.locate_faces(d, edges, corners, level, want)
+    c_assets.locate_faces(d, edges, corners, level, got)
     assert got.tobytes() == want.tobytes()
+    assert np.array_equal(got[1:], icosphere_module.locate(d[1:], level))
 
 
 def test_a_library_of_another_source_is_not_loaded(tmp_path: Path) -> None:

@@ -138,7 +138,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
         (_P, _I64, _P, _I64, _P, _I64, _P, _I64, _I64, _D, _D, _I64, _I64, _P, _P),
         _I64,
     ),
-    "pb_descend": ((_P, _I64, _P, _P, _I64), _INT),
+    "pb_locate_faces": ((_P, _I64, _P, _P, _I64, _P), _INT),
     "pb_hull_faces": ((_P, _I64, _D, _I64, _P), _I64),
     "pb_nearest_distances": ((_P, _I64, _P, _I64, _P), _INT),
 }

@@ -186,14 +186,17 @@ def admit_darts(
     return int(added)
 
 
-def descend(d: np.ndarray, face: np.ndarray, corners: np.ndarray, level: int) -> None:
-    """assets/_kernels.py::descend: face (n,) int64 from level 0 down to ``level``, in place."""
+def locate_faces(
+    d: np.ndarray, edges: np.ndarray, corners: np.ndarray, level: int, face: np.ndarray
+) -> None:
+    """assets/_kernels.py::locate_faces: face[i] the level-``level`` face d[i] points into."""
     n = d.shape[0]
-    status = lib().pb_descend(
+    status = lib().pb_locate_faces(
         address(d, np.float64, "d", (n, 3)),
         n,
-        address(face, np.int64, "face", (n,), out=True),
-        address(corners, np.float64, "corners", (n, 3, 3)),
+        address(edges, np.float64, "edges", (20, 3, 3)),
+        address(corners, np.float64, "corners", (20, 3, 3)),
         int(level),
+        address(face, np.int64, "face", (n,), out=True),
     )
-    check(status, "descend")
+    check(status, "locate faces")

@@ -762,14 +762,25 @@ static inline __attribute__((always_inline)) double side(const double *d, const 
     return dot_xzy(d[0], d[1], d[2], p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]);
 }
 
-/* assets/_kernels.py::descend: geometry.icosphere.locate's descent from the
- * level-0 faces face (n,) with their corners (n, 3, 3) down to level. */
-int pb_descend(const double *d, int64_t n, int64_t *face, const double *corners, int64_t level) {
+/* assets/_kernels.py::locate_faces: geometry.icosphere.locate, level 0 from
+ * the icosahedron's edge products edges (20, 3, 3) and corners (20, 3, 3). */
+int pb_locate_faces(const double *d, int64_t n, const double *edges, const double *corners, int64_t level,
+                    int64_t *face) {
     for (int64_t i = 0; i < n; i++) {
-        double t[3][3], mid[3][3]; /* the face's corners a, b, c; midpoints ab, bc, ca */
-        memcpy(t, corners + 9 * i, sizeof t);
-        int64_t f = face[i];
         const double *di = d + 3 * i;
+        int64_t f = 0;
+        double top = 0.0;
+        for (int64_t g = 0; g < 20; g++) {
+            const double *e = edges + 9 * g;
+            double low = dot_xzy(di[0], di[1], di[2], e[0], e[1], e[2]);
+            for (int k = 1; k < 3; k++) {
+                double v = dot_xzy(di[0], di[1], di[2], e[3 * k], e[3 * k + 1], e[3 * k + 2]);
+                if (!isnan(low) && (isnan(v) || v < low)) low = v;
+            }
+            if (g == 0 || (!isnan(top) && (isnan(low) || low > top))) f = g, top = low;
+        }
+        double t[3][3], mid[3][3]; /* the face's corners a, b, c; midpoints ab, bc, ca */
+        memcpy(t, corners + 9 * f, sizeof t);
         for (int64_t l = 0; l < level; l++) {
             unit_sum(t[0], t[1], mid[0]);
             unit_sum(t[1], t[2], mid[1]);

@@ -375,21 +375,33 @@ def _side(dx, dy, dz, px, py, pz, qx, qy, qz):
 
 
 @jit(**_OPTIONS)
-def descend(d, face, corners, level):
-    """geometry.icosphere.locate's descent from level 0: face[i] (n,) int64, the
-    level-0 face of direction d[i] (n, 3), becomes its face at ``level``.
+def locate_faces(d, edges, corners, level, face):
+    """geometry.icosphere.locate: face[i] (n,) int64, the face of the level-``level``
+    icosphere that direction d[i] (n, 3) points into, by locate's arithmetic.
 
-    corners (n, 3, 3): the corners of each level-0 face. Each level splits
-    the face at its unit edge midpoints and keeps the child whose edge planes
-    d is inside of, as numpy's argmax picks it (first of the largest, a NaN
-    first), the middle child when no side is positive.
+    edges (20, 3, 3): np.cross of each icosahedron face's corners (20, 3, 3)
+    with the next corner (a x b, b x c, c x a). Level 0: the face whose least
+    edge-plane product is largest (einsum's sums, min's and argmax's NaN and
+    tie rules). Each level then splits the face at its unit edge midpoints
+    and keeps the child whose edge planes d is inside of, as numpy's argmax
+    picks it (first of the largest, a NaN first), the middle child when no
+    side is positive.
     """
     for i in range(d.shape[0]):
         x, y, z = d[i, 0], d[i, 1], d[i, 2]
-        ax, ay, az = corners[i, 0, 0], corners[i, 0, 1], corners[i, 0, 2]
-        bx, by, bz = corners[i, 1, 0], corners[i, 1, 1], corners[i, 1, 2]
-        cx, cy, cz = corners[i, 2, 0], corners[i, 2, 1], corners[i, 2, 2]
-        f = face[i]
+        f = 0
+        top = 0.0
+        for g in range(edges.shape[0]):
+            low = _dot(x, y, z, edges[g, 0, 0], edges[g, 0, 1], edges[g, 0, 2])
+            for k in range(1, 3):
+                v = _dot(x, y, z, edges[g, k, 0], edges[g, k, 1], edges[g, k, 2])
+                if not np.isnan(low) and (np.isnan(v) or v < low):
+                    low = v
+            if g == 0 or (not np.isnan(top) and (np.isnan(low) or low > top)):
+                f, top = g, low
+        ax, ay, az = corners[f, 0, 0], corners[f, 0, 1], corners[f, 0, 2]
+        bx, by, bz = corners[f, 1, 0], corners[f, 1, 1], corners[f, 1, 2]
+        cx, cy, cz = corners[f, 2, 0], corners[f, 2, 1], corners[f, 2, 2]
         for _ in range(level):
             abx, aby, abz = _unit_sum(ax, ay, az, bx, by, bz)
             bcx, bcy, bcz = _unit_sum(bx, by, bz, cx, cy, cz)

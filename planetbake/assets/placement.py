@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from ..geometry.icosphere import icosahedron, locate
+from ..geometry.icosphere import MAX_LEVEL, icosahedron
 from ..geometry.mesh import normalize
 from ..noise.fractal import FractalParams, fbm
 from ..rng import generator, permutation
@@ -332,20 +332,23 @@ def _search_point(
 
 
 def _locate(d: np.ndarray, level: int) -> np.ndarray:
-    """``geometry.icosphere.locate(d, level)`` for unit directions d (n, 3), the same faces.
+    """``geometry.icosphere.locate(d, level)`` for unit directions d (n, 3): the same faces.
 
-    Level 0 is locate's own; the descent below it runs in a kernel that does
-    locate's arithmetic row by row in its order (one call, not ~30 numpy
-    calls per level).
+    One kernel call doing locate's arithmetic row by row, in its order (locate
+    makes ~30 numpy calls per level); the icosahedron's corners and edge
+    products are locate's.
     """
     from .._native import kernels
 
-    d = np.ascontiguousarray(d, dtype=np.float64)
-    face = locate(d, 0)
-    if level > 0:
-        base = icosahedron()
-        corners = np.ascontiguousarray(base.vertices[base.faces[face]], dtype=np.float64)
-        kernels("assets").descend(d, face, corners, level)
+    if not 0 <= level <= MAX_LEVEL:
+        raise ValueError(f"icosphere level must lie in 0..{MAX_LEVEL}, got {level}")
+    base = icosahedron()
+    corners = np.ascontiguousarray(base.vertices[base.faces], dtype=np.float64)
+    edges = np.ascontiguousarray(np.cross(corners, np.roll(corners, -1, axis=1)))
+    face = np.empty(d.shape[0], dtype=np.int64)
+    kernels("assets").locate_faces(
+        np.ascontiguousarray(d, dtype=np.float64), edges, corners, level, face
+    )
     return face
 
 
