@@ -192,3 +192,67 @@ def test_poisson_sphere_is_the_numpy_formulation_bit_for_bit(
     got = poisson_sphere(r, np.random.default_rng(seed), candidates=candidates)
     assert got.tobytes() == want.tobytes()
     assert len(got) > 1
+
+
+def numpy_soup(triangles: np.ndarray, face_colors: np.ndarray) -> tuple[np.ndarray, ...]:
+    """_common.soup_from_triangles as it was (numpy): (positions, normals, colours) float32."""
+    tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
+    t = tri.astype(np.float32).astype(np.float64)
+    finite = np.all(np.isfinite(t.reshape(-1, 9)), axis=1)
+    t = np.where(finite[:, None, None], t, 0.0)
+    cross = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    with np.errstate(invalid="ignore", over="ignore"):
+        area2 = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    keep = finite
+    if finite.any():
+        pts = t[finite].reshape(-1, 3)
+        diag2 = float(np.sum((pts.max(axis=0) - pts.min(axis=0)) ** 2))
+        keep = finite & (area2 > 1e-10 * max(diag2, 1e-30))
+    with np.errstate(over="ignore"):
+        tri = tri[keep].astype(np.float32)
+    cols = np.asarray(face_colors, dtype=np.float64).reshape(-1, 3)[keep]
+    t64 = tri.astype(np.float64)
+    n = np.cross(t64[:, 1] - t64[:, 0], t64[:, 2] - t64[:, 0])
+    n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
+    return (
+        tri.reshape(-1, 3),
+        np.repeat(n, 3, axis=0).astype(np.float32),
+        np.repeat(np.clip(cols, 0.0, 1.0), 3, axis=0).astype(np.float32),
+    )
+
+
+def soup_cases() -> dict[str, np.ndarray]:
+    g = np.random.default_rng(8)
+    tri = soup(500, 8)
+    odd = tri.copy()
+    odd[1, 1] = odd[1, 0]  # zero area
+    odd[2, 2] = (odd[2, 0] + odd[2, 1]) / 2  # collinear
+    odd[3] = odd[3, 0] + 1e-9 * g.normal(size=(3, 3))  # below the area bound
+    odd[4, 0, 1] = np.nan
+    odd[5, 2, 0] = np.inf
+    odd[6, 1, 2] = 1e39  # finite in float64, infinite in float32
+    odd[7] *= -0.0
+    return {
+        "soup": tri,
+        "odd": odd,
+        "tiny": 1e-20 * tri,  # the 1e-30 floor of the squared diagonal
+        "all_nan": np.full((3, 3, 3), np.nan),
+        "empty": np.zeros((0, 3, 3)),
+    }
+
+
+@pytest.mark.parametrize("name", ["soup", "odd", "tiny", "all_nan", "empty"])
+def test_soup_from_triangles_is_the_numpy_formulation(name: str) -> None:
+    from planetbake.assets._common import soup_from_triangles
+
+    tri = soup_cases()[name]
+    colors = np.random.default_rng(1).uniform(-0.2, 1.2, size=(tri.shape[0], 3))
+    mesh = soup_from_triangles(tri, colors)
+    want = numpy_soup(tri, colors)
+    assert mesh.positions.tobytes() == want[0].tobytes()
+    assert mesh.normals.tobytes() == want[1].tobytes()
+    assert mesh.colors is not None and mesh.colors.tobytes() == want[2].tobytes()
+    if name == "odd":
+        # Dropped: zero area, below the bound, NaN, inf, inf in float32, a point;
+        # the midpoint's triangle is not collinear once rounded to float32.
+        assert mesh.face_count == tri.shape[0] - 6

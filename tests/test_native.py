@@ -400,6 +400,32 @@ def test_locate_faces_match_numba(level: int) -> None:
     assert np.array_equal(got[1:], icosphere_module.locate(d[1:], level))
 
 
+def test_flat_soup_matches_numba() -> None:
+    g = np.random.default_rng(8)
+    soup = g.normal(size=(400, 1, 3)) + 0.2 * g.normal(size=(400, 3, 3))
+    odd = soup.copy()
+    odd[1, 1] = odd[1, 0]  # zero area
+    odd[3] = odd[3, 0] + 1e-9 * g.normal(size=(3, 3))  # below the area bound
+    odd[4, 0, 1], odd[5, 2, 0], odd[6, 1, 2] = np.nan, np.inf, 1e39  # 1e39: inf in float32
+    for tri in (soup, odd, 1e-20 * soup, np.full((3, 3, 3), np.nan), np.zeros((0, 3, 3))):
+        tri = np.ascontiguousarray(tri)
+        out = []
+        for module in (nb_assets, c_assets):
+            m = tri.shape[0]
+            keep = np.empty(m, bool)
+            positions, normals = np.zeros((3 * m, 3), np.float32), np.zeros((3 * m, 3), np.float32)
+            count = module.flat_soup(tri, 1e-10, keep, positions, normals)
+            out.append(
+                (
+                    count,
+                    keep.tobytes(),
+                    positions[: 3 * count].tobytes(),
+                    normals[: 3 * count].tobytes(),
+                )
+            )
+        assert out[0] == out[1]
+
+
 def test_a_library_of_another_source_is_not_loaded(tmp_path: Path) -> None:
     # A changed kernels.c has another digest: the library built from the old one
     # is ignored (numba runs), and PLANETBAKE_KERNELS=native says what to do.

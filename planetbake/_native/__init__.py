@@ -139,6 +139,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
         _I64,
     ),
     "pb_locate_faces": ((_P, _I64, _P, _P, _I64, _P), _INT),
+    "pb_flat_soup": ((_P, _I64, _D, _P, _P, _P), _I64),
     "pb_hull_faces": ((_P, _I64, _D, _I64, _P), _I64),
     "pb_nearest_distances": ((_P, _I64, _P, _I64, _P), _INT),
 }

@@ -200,3 +200,20 @@ def locate_faces(
         address(face, np.int64, "face", (n,), out=True),
     )
     check(status, "locate faces")
+
+
+def flat_soup(
+    tri: np.ndarray, area: float, keep: np.ndarray, positions: np.ndarray, normals: np.ndarray
+) -> int:
+    """assets/_kernels.py::flat_soup: how many triangles of tri (m, 3, 3) are kept, and their rows."""
+    m = tri.shape[0]
+    count = lib().pb_flat_soup(
+        address(tri, np.float64, "tri", (m, 3, 3)),
+        m,
+        float(area),
+        address(keep, np.bool_, "keep", (m,), out=True),
+        address(positions, np.float32, "positions", (3 * m, 3), out=True),
+        address(normals, np.float32, "normals", (3 * m, 3), out=True),
+    )
+    check(int(count), "flat soup")
+    return int(count)

@@ -808,6 +808,52 @@ int pb_locate_faces(const double *d, int64_t n, const double *edges, const doubl
     return 0;
 }
 
+/* assets/_kernels.py::flat_soup: soup_from_triangles's kept triangles (keep
+ * (m,)), their float32 corners and unit normals per corner; returns how many. */
+int64_t pb_flat_soup(const double *tri, int64_t m, double area, uint8_t *keep, float *positions, float *normals) {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    int any = 0;
+    for (int64_t i = 0; i < m; i++) {
+        uint8_t finite = 1;
+        for (int j = 0; j < 9; j++)
+            if (!isfinite((double)(float)tri[9 * i + j])) finite = 0;
+        keep[i] = finite;
+        if (!finite) continue;
+        any = 1;
+        for (int j = 0; j < 9; j++) {
+            double v = (double)(float)tri[9 * i + j];
+            if (v < lo[j % 3]) lo[j % 3] = v;
+            if (v > hi[j % 3]) hi[j % 3] = v;
+        }
+    }
+    if (!any) return 0;
+    double dx = hi[0] - lo[0], dy = hi[1] - lo[1], dz = hi[2] - lo[2];
+    double diag2 = dx * dx + dy * dy + dz * dz;
+    double limit = area * (1e-30 > diag2 ? 1e-30 : diag2);
+    int64_t count = 0;
+    for (int64_t i = 0; i < m; i++) {
+        if (!keep[i]) continue;
+        double t[9];
+        for (int j = 0; j < 9; j++) t[j] = (double)(float)tri[9 * i + j];
+        double ux = t[3] - t[0], uy = t[4] - t[1], uz = t[5] - t[2];
+        double wx = t[6] - t[0], wy = t[7] - t[1], wz = t[8] - t[2];
+        double nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
+        double area2 = sqrt(dot_xzy(nx, ny, nz, nx, ny, nz));
+        if (!(area2 > limit)) {
+            keep[i] = 0;
+            continue;
+        }
+        nx = nx / area2, ny = ny / area2, nz = nz / area2;
+        for (int k = 0; k < 3; k++) {
+            int64_t row = 3 * count + k;
+            for (int j = 0; j < 3; j++) positions[3 * row + j] = (float)tri[9 * i + 3 * k + j];
+            normals[3 * row] = (float)nx, normals[3 * row + 1] = (float)ny, normals[3 * row + 2] = (float)nz;
+        }
+        count += 1;
+    }
+    return count;
+}
+
 /* --------------------------------------------------------------- collider hulls */
 
 /* max(acc, v) and min(acc, v) as Python's (and numba's) builtins: v only when it

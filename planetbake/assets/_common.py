@@ -67,41 +67,28 @@ def part(vertices: np.ndarray, faces: np.ndarray, colors: np.ndarray) -> Part:
     return Part(np.asarray(vertices, dtype=np.float64).reshape(-1, 3), faces, colors)
 
 
-def nondegenerate(triangles: np.ndarray) -> np.ndarray:
-    """Mask (m,) bool of triangles (m, 3, 3) that are finite and not of zero area.
-
-    The test runs on the float32-rounded corners, the positions that are written.
-    """
-    tri = np.asarray(triangles, dtype=np.float32).astype(np.float64)
-    finite = np.all(np.isfinite(tri.reshape(-1, 9)), axis=1)
-    tri = np.where(finite[:, None, None], tri, 0.0)
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    area2 = np.sqrt(np.einsum("ij,ij->i", cross, cross))
-    if not finite.any():
-        return finite
-    pts = tri[finite].reshape(-1, 3)
-    diag2 = float(np.sum((pts.max(axis=0) - pts.min(axis=0)) ** 2))
-    return finite & (area2 > DEGENERATE_AREA * max(diag2, 1e-30))
-
-
 def soup_from_triangles(triangles: np.ndarray, face_colors: np.ndarray) -> TriMesh:
     """Flat-shaded TriMesh from triangles (m, 3, 3) and face colours (m, 3).
 
-    Degenerate and non-finite triangles are dropped. Normals are computed in
-    float64 from the float32-rounded corners and normalised, so they are unit
-    length and agree with the written geometry.
+    Degenerate and non-finite triangles are dropped: kept are those whose
+    float32-rounded corners (the positions that are written) are finite and
+    whose doubled area exceeds DEGENERATE_AREA times the squared diagonal of
+    the finite corners' bounding box. Normals are computed in float64 from
+    the float32-rounded corners and normalised, so they are unit length and
+    agree with the written geometry. One kernel call (``flat_soup``) does
+    the geometry; colours are clipped to [0, 1].
     """
-    tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
-    keep = nondegenerate(tri)
-    tri = tri[keep].astype(np.float32)
+    from .._native import kernels
+
+    tri = np.ascontiguousarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
+    m = tri.shape[0]
+    keep = np.empty(m, dtype=bool)
+    positions = np.empty((3 * m, 3), dtype=np.float32)
+    normals = np.empty((3 * m, 3), dtype=np.float32)
+    count = kernels("assets").flat_soup(tri, DEGENERATE_AREA, keep, positions, normals)
     cols = np.asarray(face_colors, dtype=np.float64).reshape(-1, 3)[keep]
-    t64 = tri.astype(np.float64)
-    n = np.cross(t64[:, 1] - t64[:, 0], t64[:, 2] - t64[:, 0])
-    n /= np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-    positions = tri.reshape(-1, 3)
-    normals = np.repeat(n, 3, axis=0)
     colors = np.repeat(np.clip(cols, 0.0, 1.0), 3, axis=0)
-    return make_mesh(positions, normals, colors)
+    return make_mesh(positions[: 3 * count], normals[: 3 * count], colors)
 
 
 def soup(parts: Sequence[Part]) -> TriMesh:

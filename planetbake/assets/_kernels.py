@@ -428,3 +428,71 @@ def locate_faces(d, edges, corners, level, face):
             else:
                 ax, ay, az, bx, by, bz, cx, cy, cz = abx, aby, abz, bcx, bcy, bcz, cax, cay, caz
         face[i] = f
+
+
+@jit(**_OPTIONS)
+def flat_soup(tri, area, keep, positions, normals):
+    """_common.soup_from_triangles's geometry: how many triangles of tri (m, 3, 3)
+    float64 it keeps (keep (m,) bool), their float32 corners in positions
+    (3 m, 3) float32 and their unit face normals per corner in normals (3 m, 3)
+    float32, the kept ones first.
+
+    A triangle is kept when its float32-rounded corners are finite and its
+    doubled area exceeds ``area`` (_common.DEGENERATE_AREA) times the squared
+    diagonal of the finite corners' box (_common.nondegenerate's test and sums).
+    """
+    m = tri.shape[0]
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    anyfinite = False
+    for i in range(m):
+        finite = True
+        for k in range(3):
+            for j in range(3):
+                if not np.isfinite(np.float64(np.float32(tri[i, k, j]))):
+                    finite = False
+        keep[i] = finite
+        if finite:
+            anyfinite = True
+            for k in range(3):
+                for j in range(3):
+                    v = np.float64(np.float32(tri[i, k, j]))
+                    if v < lo[j]:
+                        lo[j] = v
+                    if v > hi[j]:
+                        hi[j] = v
+    if not anyfinite:
+        return 0
+    dx, dy, dz = hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]
+    diag2 = dx * dx + dy * dy + dz * dz
+    limit = area * (1e-30 if 1e-30 > diag2 else diag2)
+    count = 0
+    for i in range(m):
+        if not keep[i]:
+            continue
+        ax = np.float64(np.float32(tri[i, 0, 0]))
+        ay = np.float64(np.float32(tri[i, 0, 1]))
+        az = np.float64(np.float32(tri[i, 0, 2]))
+        bx = np.float64(np.float32(tri[i, 1, 0]))
+        by = np.float64(np.float32(tri[i, 1, 1]))
+        bz = np.float64(np.float32(tri[i, 1, 2]))
+        cx = np.float64(np.float32(tri[i, 2, 0]))
+        cy = np.float64(np.float32(tri[i, 2, 1]))
+        cz = np.float64(np.float32(tri[i, 2, 2]))
+        ux, uy, uz = bx - ax, by - ay, bz - az
+        wx, wy, wz = cx - ax, cy - ay, cz - az
+        nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        area2 = np.sqrt(_dot(nx, ny, nz, nx, ny, nz))
+        if not area2 > limit:
+            keep[i] = False
+            continue
+        nx, ny, nz = nx / area2, ny / area2, nz / area2
+        for k in range(3):
+            row = 3 * count + k
+            for j in range(3):
+                positions[row, j] = np.float32(tri[i, k, j])
+            normals[row, 0] = np.float32(nx)
+            normals[row, 1] = np.float32(ny)
+            normals[row, 2] = np.float32(nz)
+        count += 1
+    return count
