@@ -108,10 +108,8 @@ def throw_darts(
     p: np.ndarray,
     e1: np.ndarray,
     e2: np.ndarray,
-    cos_psi: np.ndarray,
-    sin_psi: np.ndarray,
-    cos_theta: np.ndarray,
-    sin_theta: np.ndarray,
+    psi: np.ndarray,
+    theta: np.ndarray,
     grid: np.ndarray,
     offsets: np.ndarray,
     pts: np.ndarray,
@@ -123,17 +121,15 @@ def throw_darts(
     picks: np.ndarray,
 ) -> None:
     """assets/_kernels.py::throw_darts: chosen[i] the first free dart j of point p[i], picks[i] it."""
-    t, k = cos_psi.shape if cos_psi.ndim == 2 else (-1, -1)
+    t, k = psi.shape if psi.ndim == 2 else (-1, -1)
     status = lib().pb_throw_darts(
         address(p, np.float64, "p", (t, 3)),
         address(e1, np.float64, "e1", (t, 3)),
         address(e2, np.float64, "e2", (t, 3)),
         t,
         k,
-        address(cos_psi, np.float64, "cos_psi", (t, k)),
-        address(sin_psi, np.float64, "sin_psi", (t, k)),
-        address(cos_theta, np.float64, "cos_theta", (t, k)),
-        address(sin_theta, np.float64, "sin_theta", (t, k)),
+        address(psi, np.float64, "psi", (t, k)),
+        address(theta, np.float64, "theta", (t, k)),
         address(grid, np.int32, "grid", (None,)),
         grid.shape[0],
         address(offsets, np.int64, "offsets", (None,)),

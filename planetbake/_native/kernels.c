@@ -669,16 +669,17 @@ static inline __attribute__((always_inline)) int64_t dart_key(double x, double y
 }
 
 /* assets/_kernels.py::throw_darts: one round of darts per active point, the
- * first free one kept. A cell outside the grid is an error (-1). */
-int pb_throw_darts(const double *p, const double *e1, const double *e2, int64_t t, int64_t k, const double *cos_psi,
-                   const double *sin_psi, const double *cos_theta, const double *sin_theta, const int32_t *grid,
-                   int64_t cells, const int64_t *offsets, int64_t n_off, const double *pts, int64_t n_pts, double r2,
-                   double cell, int64_t pad, int64_t dim, int64_t *chosen, double *picks) {
+ * first free one kept; cos and sin from libm, as numpy's float64 ones. A cell
+ * outside the grid is an error (-1). */
+int pb_throw_darts(const double *p, const double *e1, const double *e2, int64_t t, int64_t k, const double *psi,
+                   const double *theta, const int32_t *grid, int64_t cells, const int64_t *offsets, int64_t n_off,
+                   const double *pts, int64_t n_pts, double r2, double cell, int64_t pad, int64_t dim,
+                   int64_t *chosen, double *picks) {
     for (int64_t i = 0; i < t; i++) {
         chosen[i] = -1;
         for (int64_t j = 0; j < k; j++) {
-            double cp = cos_psi[i * k + j], sp = sin_psi[i * k + j];
-            double ct = cos_theta[i * k + j], st = sin_theta[i * k + j];
+            double cp = cos(psi[i * k + j]), sp = sin(psi[i * k + j]);
+            double ct = cos(theta[i * k + j]), st = sin(theta[i * k + j]);
             double qx = ct * p[3 * i] + st * (cp * e1[3 * i] + sp * e2[3 * i]);
             double qy = ct * p[3 * i + 1] + st * (cp * e1[3 * i + 1] + sp * e2[3 * i + 1]);
             double qz = ct * p[3 * i + 2] + st * (cp * e1[3 * i + 2] + sp * e2[3 * i + 2]);

@@ -265,35 +265,19 @@ def _dart_key(x, y, z, cell, pad, dim):
 
 
 @jit(**_OPTIONS)
-def throw_darts(
-    p,
-    e1,
-    e2,
-    cos_psi,
-    sin_psi,
-    cos_theta,
-    sin_theta,
-    grid,
-    offsets,
-    pts,
-    r2,
-    cell,
-    pad,
-    dim,
-    chosen,
-    picks,
-):
+def throw_darts(p, e1, e2, psi, theta, grid, offsets, pts, r2, cell, pad, dim, chosen, picks):
     """One round of placement.poisson_sphere's darts, lazily: for each active
-    point p[i] (t, 3) the darts j < k in order, q = unit(cos_theta[i, j] p[i] +
-    sin_theta[i, j] (cos_psi[i, j] e1[i] + sin_psi[i, j] e2[i])) (numpy's
-    operations and order), until one is free (free_darts's test);
+    point p[i] (t, 3) the darts j < k in order, q = unit(cos(theta[i, j]) p[i]
+    + sin(theta[i, j]) (cos(psi[i, j]) e1[i] + sin(psi[i, j]) e2[i])) (numpy's
+    operations and order; cos and sin are the C library's, which numpy's
+    float64 cos and sin are), until one is free (free_darts's test);
     chosen[i] = that j (or -1), picks[i] = that dart.
     """
     for i in range(p.shape[0]):
         chosen[i] = -1
-        for j in range(cos_psi.shape[1]):
-            cp, sp = cos_psi[i, j], sin_psi[i, j]
-            ct, st = cos_theta[i, j], sin_theta[i, j]
+        for j in range(psi.shape[1]):
+            cp, sp = np.cos(psi[i, j]), np.sin(psi[i, j])
+            ct, st = np.cos(theta[i, j]), np.sin(theta[i, j])
             qx = ct * p[i, 0] + st * (cp * e1[i, 0] + sp * e2[i, 0])
             qy = ct * p[i, 1] + st * (cp * e1[i, 1] + sp * e2[i, 1])
             qz = ct * p[i, 2] + st * (cp * e1[i, 2] + sp * e2[i, 2])

@@ -159,19 +159,17 @@ def poisson_sphere(
                 continue
             psi = g.uniform(0.0, 2.0 * math.pi, size=(todo.size, k))
             theta = 2.0 * np.arcsin(np.minimum(g.uniform(r, 2.0 * r, size=(todo.size, k)) / 2, 1))
-            # Every dart's angles come from numpy (its sin and cos, whatever
-            # the CPU); the kernel builds each point's darts in order, as
-            # numpy's arithmetic would, and stops at the first free one.
+            # The kernel builds each point's darts in order, as numpy's
+            # arithmetic would (cos and sin: the C library's, which numpy's
+            # float64 ones call), and stops at the first free one.
             chosen = np.empty(todo.size, np.int64)
             got = np.empty((todo.size, 3))
             _kernels.throw_darts(
                 np.ascontiguousarray(p[todo]),
                 np.ascontiguousarray(e1[todo]),
                 np.ascontiguousarray(e2[todo]),
-                np.cos(psi),
-                np.sin(psi),
-                np.cos(theta),
-                np.sin(theta),
+                psi,
+                theta,
                 grid,
                 offsets,
                 pts,
