@@ -62,7 +62,9 @@ MIN_SPACING = _min_spacing()
 
 # Neighbour cells of a grid of r / sqrt(3) cells that can hold a point closer
 # than r: offsets in -2..2 on each axis, minus the 8 corners (a corner cell's
-# nearest point is exactly r away). The 27 nearest come first.
+# nearest point is exactly r away). Nearest first (the dart's own cell, then
+# its faces, edges, corners...): a dart's test stops at the first point within
+# r, which the nearer cells hold more often; the answer is the same in any order.
 _OFFSETS = np.array(
     [
         (i, j, k)
@@ -72,8 +74,7 @@ _OFFSETS = np.array(
         if not (abs(i) == 2 and abs(j) == 2 and abs(k) == 2)
     ]
 )
-_OFFSETS = _OFFSETS[np.argsort(np.abs(_OFFSETS).max(axis=1), kind="stable")]
-_NEAR = 27
+_OFFSETS = _OFFSETS[np.argsort((_OFFSETS**2).sum(axis=1), kind="stable")]
 
 # The clouds' coverage noise (frequency in cells per planet radius).
 CLOUD_NOISE = FractalParams(octaves=3, frequency=1.6)
