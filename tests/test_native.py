@@ -504,3 +504,84 @@ def test_colliders_are_the_same_bytes_on_either_backend(monkeypatch: pytest.Monk
         out.append(_collider_bytes(pieces, gap))
         runs.append(out)
     assert runs[0] == runs[1]
+
+
+def _numpy_radial_gap(unit, altitude, faces, group, normals, offsets) -> float:  # type: ignore[no-untyped-def]
+    """The radial gap as whole-array numpy (what collider.py computed before the
+    kernel): every LOD0 sample and its planes in (V + F, W) arrays."""
+    corners = (unit * altitude[:, None]).astype(np.float32).astype(np.float64)
+    owner = np.empty(len(corners), np.int64)
+    owner[faces.reshape(-1)] = np.repeat(np.arange(len(faces), dtype=np.int64), 3)
+    samples = np.concatenate([corners, corners[faces].mean(axis=1)])
+    on = group[np.concatenate([owner, np.arange(len(faces))])]
+    r = np.sqrt(np.einsum("ij,ij->i", samples, samples))
+    facing = np.einsum("ikj,ij->ik", normals[on], samples / r[:, None])
+    with np.errstate(divide="ignore"):
+        t = np.where((facing > 0) & (offsets[on] > 0), offsets[on] / facing, np.inf)
+    return float(np.abs(t.min(axis=1) - r).max())
+
+
+def _gap_inputs(level: int, width: int, seed: int, awkward: bool = False):  # type: ignore[no-untyped-def]
+    sphere = icosphere_module.icosphere_levels([level])[level]
+    g = np.random.default_rng(seed)
+    altitude = 1.0 + 0.1 * g.standard_normal(len(sphere.vertices))
+    if awkward:  # float32 halfway points: the rounding of the samples decides the bits
+        pick = g.random(len(altitude)) < 0.3
+        altitude[pick] = 1.0 + (2 * g.integers(0, 1 << 20, pick.sum()) + 1) * 2.0**-24
+    coarse = max(0, level - 2)
+    group = np.arange(len(sphere.faces)) >> (2 * (level - coarse))
+    groups = 20 * 4**coarse
+    # Planes that face their group's rays (as a proxy's do), tilted at random; the
+    # first always counts, the others may be sides (offset <= 0) or padding (inf).
+    centre = np.zeros((groups, 3))
+    np.add.at(centre, group, sphere.vertices[sphere.faces].mean(axis=1))
+    centre /= np.linalg.norm(centre, axis=1)[:, None]
+    normals = centre[:, None, :] + 0.3 * g.standard_normal((groups, width, 3))
+    normals /= np.linalg.norm(normals, axis=2)[:, :, None]
+    offsets = g.uniform(0.8, 1.2, (groups, width))
+    if width > 1:
+        offsets[:, 1:][g.random((groups, width - 1)) < 0.2] = -1.0
+        offsets[:, 1:][g.random((groups, width - 1)) < 0.2] = np.inf
+        offsets[:, 1:][g.random((groups, width - 1)) < 0.02] = 0.0  # through the centre
+    return (
+        np.ascontiguousarray(sphere.vertices, dtype=np.float64),
+        altitude,
+        np.ascontiguousarray(sphere.faces, dtype=np.int64),
+        np.ascontiguousarray(group, dtype=np.int64),
+        np.ascontiguousarray(normals),
+        np.ascontiguousarray(offsets),
+    )
+
+
+@pytest.mark.parametrize(
+    ("level", "width", "awkward"), [(2, 1, False), (3, 4, True), (4, 7, False)]
+)
+def test_radial_gap_matches_numba_and_the_array_formulation(
+    level: int, width: int, awkward: bool
+) -> None:
+    # Vertex counts 10 * 4**k + 2 end mid-vector: the C loops' tails are where GCC 12
+    # at -O3 once dropped the float32 rounding of the samples.
+    args = _gap_inputs(level, width, seed=level, awkward=awkward)
+    want = nb_hull.radial_gap_max(*args)
+    got = c_hull.radial_gap_max(*args)
+    assert np.float64(got).tobytes() == np.float64(want).tobytes()
+    assert np.float64(got).tobytes() == np.float64(_numpy_radial_gap(*args)).tobytes()
+
+
+def test_radial_gap_refuses_an_index_out_of_range() -> None:
+    unit, altitude, faces, group, normals, offsets = _gap_inputs(2, 1, seed=3)
+    bad = group.copy()
+    bad[-1] = len(offsets)
+    for fn in (nb_hull.radial_gap_max, c_hull.radial_gap_max):
+        with pytest.raises(IndexError):
+            fn(unit, altitude, faces, bad, normals, offsets)
+
+
+def test_radial_gap_matches_numba_sample_by_sample() -> None:
+    # The maximum hides most samples: on 400 icosahedra (12 vertices, 20 faces) each
+    # run's maximum is a different sample, so a difference in any sample's last bit
+    # (an operand order, a lost rounding) shows in some run.
+    for seed in range(400):
+        args = _gap_inputs(0, 1 + seed % 3, seed=seed, awkward=bool(seed % 2))
+        want = np.float64(nb_hull.radial_gap_max(*args)).tobytes()
+        assert np.float64(c_hull.radial_gap_max(*args)).tobytes() == want, seed

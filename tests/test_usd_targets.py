@@ -15,7 +15,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdPhysics, UsdShade, UsdValidation
 
 from planetbake.check import check_folder
 from planetbake.check.usd import check_usd
-from planetbake.geometry.mesh import make_mesh
+from planetbake.geometry.mesh import make_mesh, unique_rows
 from planetbake.pipeline import bake
 from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
@@ -429,6 +429,28 @@ def test_indexed_only_when_smaller() -> None:
     # Three rows of which two repeat: 2 * 12 + 3 * 4 = 36 bytes, the plain 36: not smaller.
     assert indexed(few[[0, 1, 1]]) is None
     assert indexed(np.eye(3, dtype=np.float32)) is None
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_unique_rows_is_numpys_unique(k) -> None:
+    # The fast path (float bits as ordered keys) against np.unique(axis=0) on what it
+    # sees: palettes, negatives, repeats, and the rows it hands back to numpy
+    # (-0.0 beside 0.0, NaN), every length up to a few past a vector's.
+    g = np.random.default_rng(k)
+    for n in (*range(1, 19), 1000, 50_000):
+        palette = g.normal(size=(max(1, n // 7), k)).astype(np.float32)
+        rows = palette[g.integers(0, len(palette), n)]
+        rows[g.random((n, k)) < 0.05] = 0.0
+        cases = [rows, np.abs(rows)]
+        if n > 2:
+            awkward = rows.copy()
+            awkward[0, 0], awkward[1, 0] = -0.0, np.nan
+            cases.append(awkward)
+        for v in cases:
+            want, want_inv = np.unique(v, axis=0, return_inverse=True)
+            got, inv = unique_rows(v)
+            assert got.dtype == np.float32 and got.tobytes() == want.tobytes(), (n, k)
+            assert np.array_equal(inv, want_inv.reshape(-1)), (n, k)
 
 
 # --- bytes and check ------------------------------------------------------------

@@ -41,3 +41,34 @@ def nearest_distances(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
     )
     check(status, "nearest distances")
     return out
+
+
+def radial_gap_max(
+    unit: np.ndarray,
+    altitude: np.ndarray,
+    faces: np.ndarray,
+    group: np.ndarray,
+    normals: np.ndarray,
+    offsets: np.ndarray,
+) -> float:
+    """The largest radial gap between the render LOD0 and a proxy's planes, as
+    geometry/_hull.py's (shapes there)."""
+    nv = unit.shape[0] if isinstance(unit, np.ndarray) else 0
+    nf = faces.shape[0] if isinstance(faces, np.ndarray) else 0
+    ng, width = offsets.shape if isinstance(offsets, np.ndarray) and offsets.ndim == 2 else (0, 0)
+    out = np.empty(1, np.float64)
+    status = lib().pb_radial_gap_max(
+        address(unit, np.float64, "unit", (nv, 3)),
+        address(altitude, np.float64, "altitude", (nv,)),
+        nv,
+        address(faces, np.int64, "faces", (nf, 3)),
+        nf,
+        address(group, np.int64, "group", (nf,)),
+        address(normals, np.float64, "normals", (ng, width, 3)),
+        address(offsets, np.float64, "offsets", (ng, width)),
+        ng,
+        width,
+        out.ctypes.data,
+    )
+    check(status, "radial gap")
+    return float(out[0])

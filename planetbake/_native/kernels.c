@@ -832,3 +832,72 @@ int pb_nearest_distances(const double *points, int64_t n, const double *tri, int
     free(centre);
     return 0;
 }
+
+/* geometry/_hull.py::radial_gap_max: the largest |r_render - r_proxy| along
+ * the rays from the centre through the render LOD0's samples: every vertex
+ * (unit (V, 3) times altitude (V,), rounded to float32 as the files hold it)
+ * and every face centre (faces (F, 3)). A sample on face f meets the planes of
+ * group[f] (normals (G, W, 3), offsets (G, W); a plane counts where it faces
+ * the ray and lies ahead of the centre, else its t is inf); the proxy's radius
+ * is the least t. A vertex takes the last face that holds it (numpy's
+ * assignment order). -1 for an index out of range, -2 out of memory. */
+int pb_radial_gap_max(const double *unit, const double *altitude, int64_t nv, const int64_t *faces,
+                      int64_t nf, const int64_t *group, const double *normals, const double *offsets,
+                      int64_t ng, int64_t width, double *out) {
+    int64_t *owner = malloc(sizeof(int64_t) * (size_t)(nv > 0 ? nv : 1));
+    /* float, as the files hold them: GCC 12's vectorizer at -O3 drops a
+     * (double)(float) round trip in registers; a float array keeps the rounding. */
+    float *corners = malloc(sizeof(float) * 3 * (size_t)(nv > 0 ? nv : 1));
+    if (owner == NULL || corners == NULL) {
+        free(owner);
+        free(corners);
+        return -2;
+    }
+    for (int64_t v = 0; v < nv; v++) {
+        owner[v] = -1;
+        for (int j = 0; j < 3; j++) corners[3 * v + j] = (float)(unit[3 * v + j] * altitude[v]);
+    }
+    int status = 0;
+    for (int64_t f = 0; f < nf && status == 0; f++) {
+        if (group[f] < 0 || group[f] >= ng) status = -1;
+        for (int k = 0; k < 3; k++) {
+            int64_t v = faces[3 * f + k];
+            if (v < 0 || v >= nv) status = -1;
+            else owner[v] = f;
+        }
+    }
+    double best = -INFINITY;
+    for (int64_t s = 0; s < nv + nf && status == 0; s++) {
+        double px, py, pz;
+        int64_t g;
+        if (s < nv) {
+            if (owner[s] < 0) continue; /* no face holds it: not on the surface */
+            px = (double)corners[3 * s], py = (double)corners[3 * s + 1], pz = (double)corners[3 * s + 2];
+            g = group[owner[s]];
+        } else {
+            const int64_t *t = faces + 3 * (s - nv);
+            const float *a = corners + 3 * t[0], *b = corners + 3 * t[1], *c = corners + 3 * t[2];
+            px = ((double)a[0] + (double)b[0] + (double)c[0]) / 3.0;
+            py = ((double)a[1] + (double)b[1] + (double)c[1]) / 3.0;
+            pz = ((double)a[2] + (double)b[2] + (double)c[2]) / 3.0;
+            g = group[s - nv];
+        }
+        double r = sqrt(px * px + py * py + pz * pz);
+        double dx = px / r, dy = py / r, dz = pz / r;
+        double t = INFINITY;
+        for (int64_t w = 0; w < width; w++) {
+            const double *n = normals + 3 * (g * width + w);
+            double h = offsets[g * width + w];
+            double facing = n[0] * dx + n[1] * dy + n[2] * dz;
+            double tw = (facing > 0.0 && h > 0.0) ? h / facing : INFINITY;
+            t = py_min(t, tw);
+        }
+        double gap = fabs(t - r);
+        if (gap != gap) best = gap; /* NaN stays, as numpy's max */
+        else if (best == best && gap > best) best = gap;
+    }
+    free(owner);
+    free(corners);
+    *out = best;
+    return status;
+}

@@ -291,3 +291,54 @@ def nearest_distances(points, tri):
                 best = d2
         out[i] = np.sqrt(best)
     return out
+
+
+@jit(**_OPTIONS)
+def radial_gap_max(unit, altitude, faces, group, normals, offsets):
+    """The largest |r_render - r_proxy| along the rays from the centre through the
+    render LOD0's samples: every vertex (``unit`` (V, 3) times ``altitude`` (V,),
+    rounded to float32 as the files hold it) and every face centre (``faces`` (F, 3)).
+
+    A sample on face f meets the planes of ``group[f]`` (``normals`` (G, W, 3),
+    ``offsets`` (G, W)): a plane counts where it faces the ray and lies ahead of
+    the centre (else its t is inf), and the proxy's radius along the ray is the
+    least t. A vertex takes the last face that holds it; a vertex no face holds is
+    not sampled. Scene units; NaN propagates as numpy's max.
+    """
+    nv, nf, width = unit.shape[0], faces.shape[0], offsets.shape[1]
+    corners = np.empty((nv, 3), np.float64)
+    owner = np.full(nv, -1, np.int64)
+    for v in range(nv):
+        for j in range(3):
+            corners[v, j] = np.float64(np.float32(unit[v, j] * altitude[v]))
+    for f in range(nf):
+        for k in range(3):
+            owner[faces[f, k]] = f
+    best = -np.inf
+    for s in range(nv + nf):
+        if s < nv:
+            if owner[s] < 0:
+                continue
+            px, py, pz = corners[s, 0], corners[s, 1], corners[s, 2]
+            g = group[owner[s]]
+        else:
+            a, b, c = faces[s - nv, 0], faces[s - nv, 1], faces[s - nv, 2]
+            px = (corners[a, 0] + corners[b, 0] + corners[c, 0]) / 3.0
+            py = (corners[a, 1] + corners[b, 1] + corners[c, 1]) / 3.0
+            pz = (corners[a, 2] + corners[b, 2] + corners[c, 2]) / 3.0
+            g = group[s - nv]
+        r = np.sqrt(px * px + py * py + pz * pz)
+        dx, dy, dz = px / r, py / r, pz / r
+        t = np.inf
+        for w in range(width):
+            h = offsets[g, w]
+            facing = normals[g, w, 0] * dx + normals[g, w, 1] * dy + normals[g, w, 2] * dz
+            tw = h / facing if facing > 0.0 and h > 0.0 else np.inf
+            if tw < t:
+                t = tw
+        gap = abs(t - r)
+        if gap != gap:
+            best = gap
+        elif best == best and gap > best:
+            best = gap
+    return best

@@ -73,29 +73,28 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     raise ValueError(f"the {len(p)} points span no volume (flat or collinear)")
 
 
-def _radial_gap(samples: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """(n,) |r_render - r_proxy| along the rays through ``samples`` (n, 3), where the
-    proxy's radius along each ray is where it leaves the planes (n, k, 3) with
-    offsets (n, k) facing it (inf offsets pad)."""
-    r = np.sqrt(np.einsum("ij,ij->i", samples, samples))
-    d = samples / r[:, None]
-    facing = np.einsum("ikj,ij->ik", normals, d)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where((facing > 0) & (offsets > 0), offsets / facing, np.inf)
-    return np.abs(t.min(axis=1) - r)
+def _radial_gap_max(
+    unit: np.ndarray,
+    altitude: np.ndarray,
+    faces: np.ndarray,
+    group: np.ndarray,
+    normals: np.ndarray,
+    offsets: np.ndarray,
+) -> float:
+    """The largest |r_render - r_proxy| over the render LOD0's samples (its float32
+    vertices, each on the last face holding it, and its face centres), a sample
+    on face f meeting the planes (G, W, 3) with offsets (G, W) of ``group[f]``
+    (inf offsets pad). One pass in the kernel (C, or numba's twin): no (V + F, 3)
+    sample arrays."""
+    from .._native import kernels
 
-
-def _lod0_samples(
-    unit: np.ndarray, faces: np.ndarray, altitude: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Points on the render LOD0 (its float32 vertices, then its face centres) and the
-    LOD0 face each lies on: ((V + F, 3) float64, (V + F,) int64)."""
-    corners = (unit * altitude[:, None]).astype(np.float32).astype(np.float64)
-    owner = np.empty(len(corners), np.int64)
-    owner[faces.reshape(-1)] = np.repeat(np.arange(len(faces), dtype=np.int64), 3)
-    centres = corners[faces].mean(axis=1)
-    return np.concatenate([corners, centres]), np.concatenate(
-        [owner, np.arange(len(faces), dtype=np.int64)]
+    return kernels("hull").radial_gap_max(
+        np.ascontiguousarray(unit, dtype=np.float64),
+        np.ascontiguousarray(altitude, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int64),
+        np.ascontiguousarray(group, dtype=np.int64),
+        np.ascontiguousarray(normals, dtype=np.float64),
+        np.ascontiguousarray(offsets, dtype=np.float64),
     )
 
 
@@ -117,10 +116,8 @@ def planet_trimesh(
     n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
     n /= np.linalg.norm(n, axis=1)[:, None]
     h = np.einsum("ij,ij->i", n, a[:, 0])
-    samples, on = _lod0_samples(unit, faces, altitude)
-    c = parent[on]
-    gap = _radial_gap(samples, n[c][:, None, :], h[c][:, None])
-    return mesh, float(gap.max())
+    gap = _radial_gap_max(unit, altitude, faces, parent, n[:, None, :], h[:, None])
+    return mesh, gap
 
 
 def _coarse_faces(faces: np.ndarray, fine: int, level: int) -> np.ndarray:
@@ -181,14 +178,8 @@ def planet_pieces(
     for k, (n, h) in enumerate(zip(planes_n, planes_h, strict=True)):
         normals[k, : len(n)] = n
         offsets[k, : len(h)] = h
-    samples, on = _lod0_samples(unit, faces, altitude)
-    piece = parent_faces(len(faces), fine, patch)[on]
-    gap = np.zeros(len(samples))
-    step = 1 << 16
-    for s in range(0, len(samples), step):  # bounded memory: (step, width) at a time
-        sl = slice(s, s + step)
-        gap[sl] = _radial_gap(samples[sl], normals[piece[sl]], offsets[piece[sl]])
-    return pieces, float(gap.max())
+    piece = parent_faces(len(faces), fine, patch)
+    return pieces, _radial_gap_max(unit, altitude, faces, piece, normals, offsets)
 
 
 # Hull distances are taken on a grid of this many steps along each triangle's

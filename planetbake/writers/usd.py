@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..geometry.mesh import TriMesh, weld
+from ..geometry.mesh import TriMesh, unique_rows, weld
 from ..materials import Material, roughness
 from ..scene import Collider, Instancer, MeshNode, Role, Scene
 from . import register
@@ -386,11 +386,12 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
 def indexed(values: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """``values`` (n, k) float32 as (distinct rows (d, k), indices (n,) int32) when
     storing each distinct row once and an int32 index per element is smaller
-    than the n rows, else None. Rows compare as float32 bits' values, sorted, so
-    the output is a pure function of ``values`` (a planet's face colours are a
-    palette of a few dozen colours: 12 bytes a face become 4)."""
+    than the n rows, else None. Rows compare as float32 values, sorted
+    (``geometry.mesh.unique_rows``), so the output is a pure function of
+    ``values`` (a planet's face colours are a palette of a few dozen colours: 12
+    bytes a face become 4)."""
     n, k = values.shape
-    distinct, inverse = np.unique(values, axis=0, return_inverse=True)
+    distinct, inverse = unique_rows(values)
     if distinct.shape[0] * k * 4 + n * 4 >= n * k * 4:
         return None
     return np.ascontiguousarray(distinct, dtype=np.float32), inverse.reshape(-1).astype(np.int32)
