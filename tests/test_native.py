@@ -585,3 +585,17 @@ def test_radial_gap_matches_numba_sample_by_sample() -> None:
         args = _gap_inputs(0, 1 + seed % 3, seed=seed, awkward=bool(seed % 2))
         want = np.float64(nb_hull.radial_gap_max(*args)).tobytes()
         assert np.float64(c_hull.radial_gap_max(*args)).tobytes() == want, seed
+
+
+def test_nearest_distances_threads_do_not_change_bits() -> None:
+    # Enough point-triangle pairs for every thread count to split the points.
+    g = np.random.default_rng(5)
+    tri = g.normal(size=(300, 3, 3))
+    pts = g.normal(size=(4_001, 3))
+    want = nb_hull.nearest_distances(pts, tri).tobytes()
+    try:
+        for threads in (1, 2, 3, 7):
+            _native.set_num_threads(threads)
+            assert c_hull.nearest_distances(pts, tri).tobytes() == want, threads
+    finally:
+        _native.set_num_threads(0)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import lib
+from . import lib, threads
 from ._arrays import address, check
+
+# point-triangle pairs below which a second thread costs more than it saves
+_PAIRS_PER_THREAD = 1 << 16
 
 
 def hull_faces(p: np.ndarray, eps: float, capacity: int) -> np.ndarray:
@@ -28,7 +31,8 @@ def hull_faces(p: np.ndarray, eps: float, capacity: int) -> np.ndarray:
 
 def nearest_distances(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
     """(n,) float64 distance from each of ``points`` (n, 3) to the nearest of the
-    triangles ``tri`` (m, 3, 3)."""
+    triangles ``tri`` (m, 3, 3); the points split over the process's threads when
+    there are enough of them (the results do not depend on it)."""
     n = points.shape[0] if isinstance(points, np.ndarray) else 0
     m = tri.shape[0] if isinstance(tri, np.ndarray) else 0
     out = np.empty(n, np.float64)
@@ -38,6 +42,7 @@ def nearest_distances(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
         address(tri, np.float64, "tri", (m, 3, 3)),
         m,
         out.ctypes.data,
+        max(1, min(threads(), n * m // _PAIRS_PER_THREAD)),
     )
     check(status, "nearest distances")
     return out

@@ -791,9 +791,54 @@ static inline __attribute__((always_inline)) double triangle_d2(double px, doubl
 /* geometry/_hull.py::nearest_distances: out[i] = the distance from points[i]
  * (n, 3) to the nearest of the triangles tri (m, 3, 3), each skipped when its
  * bounding sphere (centroid, farthest corner) cannot hold a nearer point than
- * the best so far, which starts at the triangle whose sphere is nearest. -1
- * for points and no triangle (numba's bounds check), -2 out of memory. */
-int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out) {
+ * the best so far, which starts at the triangle whose sphere is nearest. The
+ * points split over `threads` threads (each out[i] depends on points[i] only,
+ * so not on the split). -1 for points and no triangle (numba's bounds check),
+ * -2 out of memory. */
+typedef struct {
+    const double *points, *tri, *centre, *reach;
+    int64_t m, first_point, end_point;
+    double *out;
+} nearest_job_t;
+
+/* bounds: m doubles of scratch, the first pass's bounds kept for the second. */
+static void nearest_range(const nearest_job_t *job, double *bounds) {
+    const double *tri = job->tri, *centre = job->centre, *reach = job->reach;
+    int64_t m = job->m;
+    for (int64_t i = job->first_point; i < job->end_point; i++) {
+        double px = job->points[3 * i], py = job->points[3 * i + 1], pz = job->points[3 * i + 2];
+        int64_t first = 0;
+        double low = INFINITY;
+        for (int64_t f = 0; f < m; f++) {
+            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
+            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
+            bounds[f] = bound;
+            if (bound < low) first = f, low = bound;
+        }
+        double best = triangle_d2(px, py, pz, tri + 9 * first);
+        for (int64_t f = 0; f < m; f++) {
+            double bound = bounds[f];
+            if (bound > 0.0 && bound * bound >= best) continue;
+            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
+            if (d2 < best) best = d2;
+        }
+        job->out[i] = sqrt(best);
+    }
+}
+
+typedef struct {
+    nearest_job_t job;
+    double *bounds;
+} nearest_task_t;
+
+static void *nearest_thread(void *arg) {
+    nearest_task_t *task = (nearest_task_t *)arg;
+    nearest_range(&task->job, task->bounds);
+    return NULL;
+}
+
+int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out,
+                         int threads) {
     if (n == 0) return 0;
     if (m == 0) return -1;
     double *centre = malloc(sizeof(double) * 4 * (size_t)m);
@@ -810,25 +855,31 @@ int pb_nearest_distances(const double *points, int64_t n, const double *tri, int
         }
         reach[f] = r;
     }
-    for (int64_t i = 0; i < n; i++) {
-        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
-        int64_t first = 0;
-        double low = INFINITY;
-        for (int64_t f = 0; f < m; f++) {
-            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
-            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
-            if (bound < low) first = f, low = bound;
-        }
-        double best = triangle_d2(px, py, pz, tri + 9 * first);
-        for (int64_t f = 0; f < m; f++) {
-            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
-            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
-            if (bound > 0.0 && bound * bound >= best) continue;
-            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
-            if (d2 < best) best = d2;
-        }
-        out[i] = sqrt(best);
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > n) threads = (int)n;
+    if (threads < 1) threads = 1;
+    double *bounds = malloc(sizeof(double) * (size_t)m * (size_t)threads);
+    if (bounds == NULL) {
+        free(centre);
+        return -2;
     }
+    nearest_task_t tasks[MAX_THREADS];
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS];
+    for (int t = 0; t < threads; t++) {
+        nearest_job_t job = {points, tri, centre, reach, m, n * t / threads, n * (t + 1) / threads, out};
+        tasks[t].job = job;
+        tasks[t].bounds = bounds + m * t;
+        started[t] = t > 0 && pthread_create(&ids[t], NULL, nearest_thread, &tasks[t]) == 0;
+    }
+    nearest_range(&tasks[0].job, tasks[0].bounds);
+    for (int t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(ids[t], NULL);
+        else
+            nearest_range(&tasks[t].job, tasks[t].bounds); /* no thread to be had: this one does it */
+    }
+    free(bounds);
     free(centre);
     return 0;
 }
