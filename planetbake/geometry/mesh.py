@@ -81,6 +81,17 @@ def weld(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _SIGN = np.uint32(0x80000000)
 
 
+def _ranks(keys: np.ndarray) -> np.ndarray:
+    """(n,) intp: each of ``keys`` (n,) uint64's index among the sorted distinct
+    keys, as ``np.unique(keys, return_inverse=True)[1]``: a sort and a binary
+    search (numpy sorts integers by value far faster than it argsorts them)."""
+    ordered = np.sort(keys)
+    first = np.empty(len(ordered), bool)
+    first[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
+    return np.searchsorted(ordered[first], keys)
+
+
 def unique_rows(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The distinct rows of ``values`` (n, k) float32, sorted, and each row's index
     among them: exactly ``np.unique(values, axis=0, return_inverse=True)``
@@ -101,12 +112,11 @@ def unique_rows(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     bits = v.view(np.uint32)
     keys = np.where(bits & _SIGN, ~bits, bits | _SIGN).astype(np.uint64)
     if k == 1:
-        _, rank = np.unique(keys[:, 0], return_inverse=True)
+        rank = _ranks(keys[:, 0])
     else:
-        _, rank = np.unique((keys[:, 0] << 32) | keys[:, 1], return_inverse=True)
+        rank = _ranks((keys[:, 0] << 32) | keys[:, 1])
         for j in range(2, k):  # one sort per further column (k is 2 to 4 here)
-            _, rank = np.unique((rank.astype(np.uint64) << 32) | keys[:, j], return_inverse=True)
-    rank = rank.reshape(-1)
+            rank = _ranks((rank.astype(np.uint64) << 32) | keys[:, j])
     distinct = np.empty((int(rank.max()) + 1, k), np.float32)
     distinct[rank] = v  # equal rows have equal bits: any one of them stands for all
     return distinct, rank
