@@ -28,21 +28,33 @@ def tree(folder: Path) -> dict[str, bytes]:
     }
 
 
+def run_node(script: Path, paths: list[Path], *, what: str, exit_zero: bool = True) -> list[dict]:
+    """Run the Node ``script`` on ``paths``: its JSON report lines, one per file in order.
+
+    The scripts (tools/gltf_validate.mjs, tests/js/load_gltf.mjs) print one JSON
+    line per file; fewer lines, or (``exit_zero``) a non-zero exit, fail the test
+    with Node's stderr. The validator exits 1 for a file with errors, which the
+    tests of invalid files read from its reports."""
+    proc = subprocess.run(
+        ["node", str(script), *map(str, paths)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    )
+    reports = [json.loads(line) for line in proc.stdout.splitlines() if line.strip()]
+    assert (proc.returncode == 0 or not exit_zero) and len(reports) == len(paths), (
+        f"{what} failed: {proc.stderr[-2000:]}"
+    )
+    return reports
+
+
 @pytest.fixture(scope="session")
 def validate_gltf():
     """Run the Khronos glTF-Validator (npm gltf-validator) on files; one report per file."""
 
     def run(paths: list[Path]) -> list[dict]:
-        proc = subprocess.run(
-            ["node", str(VALIDATOR), *map(str, paths)],
-            capture_output=True,
-            text=True,
-            cwd=ROOT,
-            check=False,
-        )
-        reports = [json.loads(line) for line in proc.stdout.splitlines() if line.strip()]
-        assert len(reports) == len(paths), f"validator failed: {proc.stderr[-2000:]}"
-        return reports
+        return run_node(VALIDATOR, paths, what="validator", exit_zero=False)
 
     return run
 

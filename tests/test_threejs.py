@@ -24,7 +24,7 @@ from planetbake.gltf.reader import load
 from planetbake.gltf.walk import draws, placements, primitive_arrays, transform_points
 from planetbake.preset import builtin_names
 from planetbake.scene import Role
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_node
 
 LOADER = ROOT / "tests" / "js" / "load_gltf.mjs"
 GLTFPACK = ROOT / "node_modules" / "gltfpack" / "cli.js"
@@ -35,16 +35,7 @@ POSITION_TOLERANCE = 1e-4
 
 def load_threejs(paths: list[Path]) -> list[dict]:
     """three.js' report (tests/js/load_gltf.mjs) of each file, in order."""
-    proc = subprocess.run(
-        ["node", str(LOADER), *map(str, paths)],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
-    reports = [json.loads(line) for line in proc.stdout.splitlines() if line.strip()]
-    assert proc.returncode == 0 and len(reports) == len(paths), proc.stderr[-2000:]
-    return reports
+    return run_node(LOADER, paths, what="three.js")
 
 
 def gltf_files(folder: Path) -> list[str]:
