@@ -89,6 +89,7 @@ import trimesh
 from naive_planet import naive_planet
 from noise import pnoise3
 from pyfastnoiselite.pyfastnoiselite import FastNoiseLite, FractalType, NoiseType
+from tables import markdown_table, text_table
 
 import planetbake
 import planetbake._native
@@ -838,28 +839,6 @@ def versions() -> dict:
         "pyfastnoiselite": metadata.version("pyfastnoiselite"),
         "noise": metadata.version("noise"),
     }
-
-
-def text_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A plain table, columns right-aligned except the first."""
-    widths = [max(len(str(c)) for c in col) for col in zip(headers, *rows, strict=True)]
-
-    def line(cells: Sequence[str]) -> str:
-        first, *rest = (str(c) for c in cells)
-        parts = [first.ljust(widths[0])] + [
-            c.rjust(w) for c, w in zip(rest, widths[1:], strict=True)
-        ]
-        return "  ".join(parts).rstrip()
-
-    return "\n".join([line(headers), "  ".join("-" * w for w in widths)] + [line(r) for r in rows])
-
-
-def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A GitHub Markdown table, numeric columns right-aligned."""
-    align = ["---"] + ["---:"] * (len(headers) - 1)
-    lines = ["| " + " | ".join(headers) + " |", "| " + " | ".join(align) + " |"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
 
 
 def _si(x: float) -> str:

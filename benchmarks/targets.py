@@ -35,6 +35,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from tables import markdown_table, text_table
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results" / "targets.json"
@@ -187,18 +189,13 @@ def rows(figures: dict) -> tuple[list[str], list[list[str]]]:
 
 
 def markdown(figures: dict) -> str:
-    headers, body = rows(figures)
-    lines = ["| " + " | ".join(headers) + " |", "| --- | --- |" + " ---: |" * (len(headers) - 2)]
-    lines += ["| " + " | ".join(r) + " |" for r in body]
     loads = ", ".join(f"--lod {e['level']}: {e['load_average']}" for e in figures["levels"])
-    return "\n".join(lines) + f"\n\nLoad average (1, 5, 15 min) {loads}."
+    table = markdown_table(*rows(figures), left=2)
+    return table + f"\n\nLoad average (1, 5, 15 min) {loads}."
 
 
 def text(figures: dict) -> str:
-    headers, body = rows(figures)
-    widths = [max(len(h), *(len(r[i]) for r in body)) for i, h in enumerate(headers)]
-    fmt = "  ".join(f"{{:<{w}}}" if i < 2 else f"{{:>{w}}}" for i, w in enumerate(widths))
-    return "\n".join(fmt.format(*r) for r in [headers, *body])
+    return text_table(*rows(figures), left=2)
 
 
 def section(levels: Sequence[int] = LEVELS) -> dict:
