@@ -696,6 +696,13 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
     with tempfile.TemporaryDirectory(prefix="planetbake-fresh-") as tmp:
         root = Path(tmp)
         small = write_preset_file(like_for_like_preset(level), root / "like-for-like.yaml")
+        # The default bake without its per-LOD glb files (a copy of planet.glb's levels):
+        # how much of the default row is bytes on disk.
+        lean = Preset().canonical()
+        lean["output"] = {**lean["output"], "lod_files": False}
+        lean_file = write_preset_file(
+            with_overrides(Preset.model_validate(lean), lod=level), root / "no-lod-files.yaml"
+        )
         naive = [
             sys.executable,
             str(HERE / "naive_planet.py"),
@@ -716,6 +723,11 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
                 "default": planetbake_command(
                     "build", "--lod", str(level), "-o", str(root / "default"), "-q"
                 ),
+                "default_no_lod_files": planetbake_command(
+                    "build", str(lean_file), "-o", str(root / "no-lod-files"), "-q"
+                ),
+                # What any Python program that uses numpy pays before its first line.
+                "numpy_floor": [sys.executable, "-c", "import numpy"],
             },
             repeats,
         )
@@ -727,6 +739,8 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
         **rows,
         "like_for_like_over_naive": rows["like_for_like"]["wall_seconds"] / naive_s,
         "default_over_naive": rows["default"]["wall_seconds"] / naive_s,
+        "default_no_lod_files_over_naive": rows["default_no_lod_files"]["wall_seconds"] / naive_s,
+        "numpy_floor_over_naive": rows["numpy_floor"]["wall_seconds"] / naive_s,
         "cpu_like_for_like_over_naive": rows["like_for_like"]["cpu_seconds"]
         / rows["naive"]["cpu_seconds"],
         "cpu_default_over_naive": rows["default"]["cpu_seconds"] / rows["naive"]["cpu_seconds"],
@@ -1051,7 +1065,21 @@ def fresh_rows(results: dict) -> tuple[list[str], list[list[str]]]:
                 "default_over_naive",
                 "<= 1.5 x naive",
             ),
+            (
+                "default_no_lod_files",
+                "the same without the per-LOD glb files (output.lod_files: false)",
+                "default_no_lod_files_over_naive",
+                "",
+            ),
+            (
+                "numpy_floor",
+                "python -c 'import numpy' (what any numpy script pays first)",
+                "numpy_floor_over_naive",
+                "",
+            ),
         ):
+            if key not in fresh:  # results of an earlier version
+                continue
             r = fresh[key]
             rows.append(
                 [
