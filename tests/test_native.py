@@ -599,3 +599,40 @@ def test_nearest_distances_threads_do_not_change_bits() -> None:
             assert c_hull.nearest_distances(pts, tri).tobytes() == want, threads
     finally:
         _native.set_num_threads(0)
+
+
+def _hull_planes(seed: int, n_points: int = 3_001):  # type: ignore[no-untyped-def]
+    """A hull's unit planes and points inside it (a few NaN and on-plane ones)."""
+    g = np.random.default_rng(seed)
+    cloud = g.normal(size=(200, 3))
+    p, eps, capacity = hull_args(cloud)
+    faces = nb_hull.hull_faces(p, eps, capacity)
+    a = p[faces]
+    n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    h = np.einsum("ij,ij->i", n, a[:, 0])
+    inside = g.normal(size=(n_points, 3)) * 0.3
+    inside[:5] = a[:5, 0]  # on the boundary: a gap of 0 or -0
+    inside[5, 1] = np.nan
+    slack = g.random(n_points) * 1e-3
+    return inside, slack, np.ascontiguousarray(n), h
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_plane_gaps_match_numba_and_numpy(seed: int) -> None:
+    points, slack, normals, offsets = _hull_planes(seed)
+    want = nb_hull.plane_gaps(points, slack, normals, offsets)
+    got = c_hull.plane_gaps(points, slack, normals, offsets)
+    assert same_bits(got, want)
+    assert np.isnan(got[5]) and not np.isnan(np.delete(got, 5)).any()
+    # numpy's (BLAS) dot products may fuse or regroup: equal within rounding.
+    numpy = np.abs((offsets[None, :] - points @ normals.T).min(axis=1)) + slack
+    assert np.allclose(np.delete(got, 5), np.delete(numpy, 5), rtol=0, atol=1e-12)
+
+
+def test_plane_gaps_refuse_points_and_no_planes() -> None:
+    points, slack, normals, offsets = _hull_planes(4, 10)
+    for fn in (nb_hull.plane_gaps, c_hull.plane_gaps):
+        with pytest.raises(IndexError):
+            fn(points, slack, normals[:0], offsets[:0])
+        assert len(fn(points[:0], slack[:0], normals, offsets)) == 0

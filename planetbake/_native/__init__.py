@@ -109,6 +109,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_free_darts": ((_P, _I64, _P, _I64, _P, _I64, _P, _I64, _P, _D, _P), _INT),
     "pb_hull_faces": ((_P, _I64, _D, _I64, _P), _I64),
     "pb_nearest_distances": ((_P, _I64, _P, _I64, _P, _INT), _INT),
+    "pb_plane_gaps": ((_P, _P, _I64, _P, _P, _I64, _P), _INT),
     "pb_radial_gap_max": ((_P, _P, _I64, _P, _I64, _P, _P, _P, _I64, _I64, _P), _INT),
 }
 

@@ -77,3 +77,24 @@ def radial_gap_max(
     )
     check(status, "radial gap")
     return float(out[0])
+
+
+def plane_gaps(
+    points: np.ndarray, slack: np.ndarray, normals: np.ndarray, offsets: np.ndarray
+) -> np.ndarray:
+    """(n,) float64 distance of each of ``points`` (n, 3) inside a convex hull to its
+    boundary plus ``slack`` (n,), as geometry/_hull.py's (planes (m, 3), (m,))."""
+    n = points.shape[0] if isinstance(points, np.ndarray) else 0
+    m = normals.shape[0] if isinstance(normals, np.ndarray) else 0
+    out = np.empty(n, np.float64)
+    status = lib().pb_plane_gaps(
+        address(points, np.float64, "points", (n, 3)),
+        address(slack, np.float64, "slack", (n,)),
+        n,
+        address(normals, np.float64, "normals", (m, 3)),
+        address(offsets, np.float64, "offsets", (m,)),
+        m,
+        out.ctypes.data,
+    )
+    check(status, "plane gaps")
+    return out

@@ -952,3 +952,25 @@ int pb_radial_gap_max(const double *unit, const double *altitude, int64_t nv, co
     *out = best;
     return status;
 }
+
+/* geometry/_hull.py::plane_gaps: out[i] = |min over the planes f of (offsets[f] -
+ * normals[f] . points[i])| + slack[i]: how far each point (n, 3) of a mesh inside
+ * a convex hull lies from the hull's boundary (planes (m, 3) unit normals,
+ * offsets (m,)), plus its grid slack. The dot product summed x, y, z in order.
+ * -1 for points and no plane (numba's bounds check). */
+int pb_plane_gaps(const double *points, const double *slack, int64_t n, const double *normals,
+                  const double *offsets, int64_t m, double *out) {
+    if (n == 0) return 0;
+    if (m == 0) return -1;
+    for (int64_t i = 0; i < n; i++) {
+        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
+        double low = INFINITY;
+        for (int64_t f = 0; f < m; f++) {
+            const double *q = normals + 3 * f;
+            double v = offsets[f] - (q[0] * px + q[1] * py + q[2] * pz);
+            if (v < low || v != v) low = v;
+        }
+        out[i] = fabs(low) + slack[i];
+    }
+    return 0;
+}

@@ -342,3 +342,24 @@ def radial_gap_max(unit, altitude, faces, group, normals, offsets):
         elif best == best and gap > best:
             best = gap
     return best
+
+
+@jit(**_OPTIONS)
+def plane_gaps(points, slack, normals, offsets):
+    """(n,) float64: |min over the planes f of (offsets[f] - normals[f] . points[i])|
+    + slack[i], how far each point (n, 3) inside a convex hull lies from its
+    boundary (planes: (m, 3) unit normals, (m,) offsets), plus its grid slack.
+    The dot product summed x, y, z in order; NaN propagates as numpy's min."""
+    n, m = points.shape[0], normals.shape[0]
+    out = np.empty(n, np.float64)
+    if n > 0 and m == 0:
+        raise IndexError("plane_gaps: no planes")
+    for i in range(n):
+        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
+        low = np.inf
+        for f in range(m):
+            v = offsets[f] - (normals[f, 0] * px + normals[f, 1] * py + normals[f, 2] * pz)
+            if v < low or v != v:
+                low = v
+        out[i] = abs(low) + slack[i]
+    return out

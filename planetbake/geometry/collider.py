@@ -220,12 +220,13 @@ def hull_mesh(mesh: TriMesh) -> tuple[TriMesh, float]:
     n = np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])
     n /= np.linalg.norm(n, axis=1)[:, None]
     h = np.einsum("ij,ij->i", n, a[:, 0])
-    render, render_slack = grid_samples(tri, RENDER_GRID)
-    inward = np.abs((h[None, :] - render @ n.T).min(axis=1)) + render_slack
-    hull_points, hull_slack = grid_samples(a, HULL_GRID)
     from .._native import kernels
 
-    outward = kernels("hull").nearest_distances(
-        np.ascontiguousarray(hull_points), np.ascontiguousarray(tri)
+    _hull = kernels("hull")  # compiled C, or numba's
+    render, render_slack = grid_samples(tri, RENDER_GRID)
+    inward = _hull.plane_gaps(
+        np.ascontiguousarray(render), render_slack, np.ascontiguousarray(n), h
     )
+    hull_points, hull_slack = grid_samples(a, HULL_GRID)
+    outward = _hull.nearest_distances(np.ascontiguousarray(hull_points), np.ascontiguousarray(tri))
     return hull, float(max(inward.max(), (outward + hull_slack).max()))
