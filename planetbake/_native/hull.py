@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import lib
+from . import lib, threads
 from ._arrays import address, check
+
+# point-triangle pairs below which a second thread costs more than it saves
+_PAIRS_PER_THREAD = 1 << 16
 
 
 def hull_faces(p: np.ndarray, eps: float, capacity: int) -> np.ndarray:
@@ -28,7 +31,8 @@ def hull_faces(p: np.ndarray, eps: float, capacity: int) -> np.ndarray:
 
 def nearest_distances(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
     """(n,) float64 distance from each of ``points`` (n, 3) to the nearest of the
-    triangles ``tri`` (m, 3, 3)."""
+    triangles ``tri`` (m, 3, 3); the points split over the process's threads when
+    there are enough of them (the results do not depend on it)."""
     n = points.shape[0] if isinstance(points, np.ndarray) else 0
     m = tri.shape[0] if isinstance(tri, np.ndarray) else 0
     out = np.empty(n, np.float64)
@@ -38,6 +42,59 @@ def nearest_distances(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
         address(tri, np.float64, "tri", (m, 3, 3)),
         m,
         out.ctypes.data,
+        max(1, min(threads(), n * m // _PAIRS_PER_THREAD)),
     )
     check(status, "nearest distances")
+    return out
+
+
+def radial_gap_max(
+    unit: np.ndarray,
+    altitude: np.ndarray,
+    faces: np.ndarray,
+    group: np.ndarray,
+    normals: np.ndarray,
+    offsets: np.ndarray,
+) -> float:
+    """The largest radial gap between the render LOD0 and a proxy's planes, as
+    geometry/_hull.py's (shapes there)."""
+    nv = unit.shape[0] if isinstance(unit, np.ndarray) else 0
+    nf = faces.shape[0] if isinstance(faces, np.ndarray) else 0
+    ng, width = offsets.shape if isinstance(offsets, np.ndarray) and offsets.ndim == 2 else (0, 0)
+    out = np.empty(1, np.float64)
+    status = lib().pb_radial_gap_max(
+        address(unit, np.float64, "unit", (nv, 3)),
+        address(altitude, np.float64, "altitude", (nv,)),
+        nv,
+        address(faces, np.int64, "faces", (nf, 3)),
+        nf,
+        address(group, np.int64, "group", (nf,)),
+        address(normals, np.float64, "normals", (ng, width, 3)),
+        address(offsets, np.float64, "offsets", (ng, width)),
+        ng,
+        width,
+        out.ctypes.data,
+    )
+    check(status, "radial gap")
+    return float(out[0])
+
+
+def plane_gaps(
+    points: np.ndarray, slack: np.ndarray, normals: np.ndarray, offsets: np.ndarray
+) -> np.ndarray:
+    """(n,) float64 distance of each of ``points`` (n, 3) inside a convex hull to its
+    boundary plus ``slack`` (n,), as geometry/_hull.py's (planes (m, 3), (m,))."""
+    n = points.shape[0] if isinstance(points, np.ndarray) else 0
+    m = normals.shape[0] if isinstance(normals, np.ndarray) else 0
+    out = np.empty(n, np.float64)
+    status = lib().pb_plane_gaps(
+        address(points, np.float64, "points", (n, 3)),
+        address(slack, np.float64, "slack", (n,)),
+        n,
+        address(normals, np.float64, "normals", (m, 3)),
+        address(offsets, np.float64, "offsets", (m,)),
+        m,
+        out.ctypes.data,
+    )
+    check(status, "plane gaps")
     return out

@@ -1121,9 +1121,54 @@ static inline __attribute__((always_inline)) double triangle_d2(double px, doubl
 /* geometry/_hull.py::nearest_distances: out[i] = the distance from points[i]
  * (n, 3) to the nearest of the triangles tri (m, 3, 3), each skipped when its
  * bounding sphere (centroid, farthest corner) cannot hold a nearer point than
- * the best so far, which starts at the triangle whose sphere is nearest. -1
- * for points and no triangle (numba's bounds check), -2 out of memory. */
-int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out) {
+ * the best so far, which starts at the triangle whose sphere is nearest. The
+ * points split over `threads` threads (each out[i] depends on points[i] only,
+ * so not on the split). -1 for points and no triangle (numba's bounds check),
+ * -2 out of memory. */
+typedef struct {
+    const double *points, *tri, *centre, *reach;
+    int64_t m, first_point, end_point;
+    double *out;
+} nearest_job_t;
+
+/* bounds: m doubles of scratch, the first pass's bounds kept for the second. */
+static void nearest_range(const nearest_job_t *job, double *bounds) {
+    const double *tri = job->tri, *centre = job->centre, *reach = job->reach;
+    int64_t m = job->m;
+    for (int64_t i = job->first_point; i < job->end_point; i++) {
+        double px = job->points[3 * i], py = job->points[3 * i + 1], pz = job->points[3 * i + 2];
+        int64_t first = 0;
+        double low = INFINITY;
+        for (int64_t f = 0; f < m; f++) {
+            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
+            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
+            bounds[f] = bound;
+            if (bound < low) first = f, low = bound;
+        }
+        double best = triangle_d2(px, py, pz, tri + 9 * first);
+        for (int64_t f = 0; f < m; f++) {
+            double bound = bounds[f];
+            if (bound > 0.0 && bound * bound >= best) continue;
+            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
+            if (d2 < best) best = d2;
+        }
+        job->out[i] = sqrt(best);
+    }
+}
+
+typedef struct {
+    nearest_job_t job;
+    double *bounds;
+} nearest_task_t;
+
+static void *nearest_thread(void *arg) {
+    nearest_task_t *task = (nearest_task_t *)arg;
+    nearest_range(&task->job, task->bounds);
+    return NULL;
+}
+
+int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out,
+                         int threads) {
     if (n == 0) return 0;
     if (m == 0) return -1;
     double *centre = malloc(sizeof(double) * 4 * (size_t)m);
@@ -1140,25 +1185,122 @@ int pb_nearest_distances(const double *points, int64_t n, const double *tri, int
         }
         reach[f] = r;
     }
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > n) threads = (int)n;
+    if (threads < 1) threads = 1;
+    double *bounds = malloc(sizeof(double) * (size_t)m * (size_t)threads);
+    if (bounds == NULL) {
+        free(centre);
+        return -2;
+    }
+    nearest_task_t tasks[MAX_THREADS];
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS];
+    for (int t = 0; t < threads; t++) {
+        nearest_job_t job = {points, tri, centre, reach, m, n * t / threads, n * (t + 1) / threads, out};
+        tasks[t].job = job;
+        tasks[t].bounds = bounds + m * t;
+        started[t] = t > 0 && pthread_create(&ids[t], NULL, nearest_thread, &tasks[t]) == 0;
+    }
+    nearest_range(&tasks[0].job, tasks[0].bounds);
+    for (int t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(ids[t], NULL);
+        else
+            nearest_range(&tasks[t].job, tasks[t].bounds); /* no thread to be had: this one does it */
+    }
+    free(bounds);
+    free(centre);
+    return 0;
+}
+
+/* geometry/_hull.py::radial_gap_max: the largest |r_render - r_proxy| along
+ * the rays from the centre through the render LOD0's samples: every vertex
+ * (unit (V, 3) times altitude (V,), rounded to float32 as the files hold it)
+ * and every face centre (faces (F, 3)). A sample on face f meets the planes of
+ * group[f] (normals (G, W, 3), offsets (G, W); a plane counts where it faces
+ * the ray and lies ahead of the centre, else its t is inf); the proxy's radius
+ * is the least t. A vertex takes the last face that holds it (numpy's
+ * assignment order). -1 for an index out of range, -2 out of memory. */
+int pb_radial_gap_max(const double *unit, const double *altitude, int64_t nv, const int64_t *faces,
+                      int64_t nf, const int64_t *group, const double *normals, const double *offsets,
+                      int64_t ng, int64_t width, double *out) {
+    int64_t *owner = malloc(sizeof(int64_t) * (size_t)(nv > 0 ? nv : 1));
+    /* float, as the files hold them: GCC 12's vectorizer at -O3 drops a
+     * (double)(float) round trip in registers; a float array keeps the rounding. */
+    float *corners = malloc(sizeof(float) * 3 * (size_t)(nv > 0 ? nv : 1));
+    if (owner == NULL || corners == NULL) {
+        free(owner);
+        free(corners);
+        return -2;
+    }
+    for (int64_t v = 0; v < nv; v++) {
+        owner[v] = -1;
+        for (int j = 0; j < 3; j++) corners[3 * v + j] = (float)(unit[3 * v + j] * altitude[v]);
+    }
+    int status = 0;
+    for (int64_t f = 0; f < nf && status == 0; f++) {
+        if (group[f] < 0 || group[f] >= ng) status = -1;
+        for (int k = 0; k < 3; k++) {
+            int64_t v = faces[3 * f + k];
+            if (v < 0 || v >= nv) status = -1;
+            else owner[v] = f;
+        }
+    }
+    double best = -INFINITY;
+    for (int64_t s = 0; s < nv + nf && status == 0; s++) {
+        double px, py, pz;
+        int64_t g;
+        if (s < nv) {
+            if (owner[s] < 0) continue; /* no face holds it: not on the surface */
+            px = (double)corners[3 * s], py = (double)corners[3 * s + 1], pz = (double)corners[3 * s + 2];
+            g = group[owner[s]];
+        } else {
+            const int64_t *t = faces + 3 * (s - nv);
+            const float *a = corners + 3 * t[0], *b = corners + 3 * t[1], *c = corners + 3 * t[2];
+            px = ((double)a[0] + (double)b[0] + (double)c[0]) / 3.0;
+            py = ((double)a[1] + (double)b[1] + (double)c[1]) / 3.0;
+            pz = ((double)a[2] + (double)b[2] + (double)c[2]) / 3.0;
+            g = group[s - nv];
+        }
+        double r = sqrt(px * px + py * py + pz * pz);
+        double dx = px / r, dy = py / r, dz = pz / r;
+        double t = INFINITY;
+        for (int64_t w = 0; w < width; w++) {
+            const double *n = normals + 3 * (g * width + w);
+            double h = offsets[g * width + w];
+            double facing = n[0] * dx + n[1] * dy + n[2] * dz;
+            double tw = (facing > 0.0 && h > 0.0) ? h / facing : INFINITY;
+            t = py_min(t, tw);
+        }
+        double gap = fabs(t - r);
+        if (gap != gap) best = gap; /* NaN stays, as numpy's max */
+        else if (best == best && gap > best) best = gap;
+    }
+    free(owner);
+    free(corners);
+    *out = best;
+    return status;
+}
+
+/* geometry/_hull.py::plane_gaps: out[i] = |min over the planes f of (offsets[f] -
+ * normals[f] . points[i])| + slack[i]: how far each point (n, 3) of a mesh inside
+ * a convex hull lies from the hull's boundary (planes (m, 3) unit normals,
+ * offsets (m,)), plus its grid slack. The dot product summed x, y, z in order.
+ * -1 for points and no plane (numba's bounds check). */
+int pb_plane_gaps(const double *points, const double *slack, int64_t n, const double *normals,
+                  const double *offsets, int64_t m, double *out) {
+    if (n == 0) return 0;
+    if (m == 0) return -1;
     for (int64_t i = 0; i < n; i++) {
         double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
-        int64_t first = 0;
         double low = INFINITY;
         for (int64_t f = 0; f < m; f++) {
-            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
-            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
-            if (bound < low) first = f, low = bound;
+            const double *q = normals + 3 * f;
+            double v = offsets[f] - (q[0] * px + q[1] * py + q[2] * pz);
+            if (v < low || v != v) low = v;
         }
-        double best = triangle_d2(px, py, pz, tri + 9 * first);
-        for (int64_t f = 0; f < m; f++) {
-            double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
-            double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
-            if (bound > 0.0 && bound * bound >= best) continue;
-            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
-            if (d2 < best) best = d2;
-        }
-        out[i] = sqrt(best);
+        out[i] = fabs(low) + slack[i];
     }
-    free(centre);
     return 0;
 }
