@@ -337,15 +337,11 @@ def test_dart_kernels_match_numba() -> None:
         g = np.random.default_rng(9)
         t, k = 50, 6
         p = pts[:t].copy()
-        e1 = np.cross(p, [0.0, 0.0, 1.0])
-        e1 /= np.linalg.norm(e1, axis=1)[:, None]
-        e2 = np.cross(p, e1)
+        p[:5, 0] = [0.9, -0.9, 1.0, np.nextafter(0.9, 0), 0.0]  # both helpers of perpendicular
         psi, theta = g.uniform(0, 2 * np.pi, (t, k)), g.uniform(r, 2 * r, (t, k))
         chosen, picks = np.empty(t, np.int64), np.zeros((t, 3))
         module.throw_darts(
             p,
-            e1,
-            e2,
             psi,
             theta,
             grid,

@@ -109,7 +109,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_free_darts": ((_P, _I64, _P, _I64, _P, _I64, _P, _I64, _P, _D, _P), _INT),
     "pb_nearest_faces": ((_P, _I64, _P, _P, _I64, _P, _P, _D, _P, _P, _P, _D, _P, _P), _INT),
     "pb_throw_darts": (
-        (_P, _P, _P, _I64, _I64, _P, _P, _P, _I64, _P, _I64, _P, _I64, _D, _D, _I64, _I64, _P, _P),
+        (_P, _I64, _I64, _P, _P, _P, _I64, _P, _I64, _P, _I64, _D, _D, _I64, _I64, _P, _P),
         _INT,
     ),
     "pb_admit_darts": (

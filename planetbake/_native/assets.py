@@ -106,8 +106,6 @@ def nearest_faces(
 
 def throw_darts(
     p: np.ndarray,
-    e1: np.ndarray,
-    e2: np.ndarray,
     psi: np.ndarray,
     theta: np.ndarray,
     grid: np.ndarray,
@@ -124,8 +122,6 @@ def throw_darts(
     t, k = psi.shape if psi.ndim == 2 else (-1, -1)
     status = lib().pb_throw_darts(
         address(p, np.float64, "p", (t, 3)),
-        address(e1, np.float64, "e1", (t, 3)),
-        address(e2, np.float64, "e2", (t, 3)),
         t,
         k,
         address(psi, np.float64, "psi", (t, k)),

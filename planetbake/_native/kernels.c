@@ -671,18 +671,23 @@ static inline __attribute__((always_inline)) int64_t dart_key(double x, double y
 /* assets/_kernels.py::throw_darts: one round of darts per active point, the
  * first free one kept; cos and sin from libm, as numpy's float64 ones. A cell
  * outside the grid is an error (-1). */
-int pb_throw_darts(const double *p, const double *e1, const double *e2, int64_t t, int64_t k, const double *psi,
-                   const double *theta, const int32_t *grid, int64_t cells, const int64_t *offsets, int64_t n_off,
-                   const double *pts, int64_t n_pts, double r2, double cell, int64_t pad, int64_t dim,
-                   int64_t *chosen, double *picks) {
+int pb_throw_darts(const double *p, int64_t t, int64_t k, const double *psi, const double *theta,
+                   const int32_t *grid, int64_t cells, const int64_t *offsets, int64_t n_off, const double *pts,
+                   int64_t n_pts, double r2, double cell, int64_t pad, int64_t dim, int64_t *chosen, double *picks) {
     for (int64_t i = 0; i < t; i++) {
         chosen[i] = -1;
+        double px = p[3 * i], py = p[3 * i + 1], pz = p[3 * i + 2];
+        /* e1 = branching.perpendicular(p): unit(helper x p); e2 = p x e1 */
+        double hx = fabs(px) < 0.9 ? 1.0 : 0.0, hy = 0.0, hz = fabs(px) < 0.9 ? 0.0 : 1.0;
+        double ax, ay, az;
+        unit(hy * pz - hz * py, hz * px - hx * pz, hx * py - hy * px, &ax, &ay, &az);
+        double bx = py * az - pz * ay, by = pz * ax - px * az, bz = px * ay - py * ax;
         for (int64_t j = 0; j < k; j++) {
             double cp = cos(psi[i * k + j]), sp = sin(psi[i * k + j]);
             double ct = cos(theta[i * k + j]), st = sin(theta[i * k + j]);
-            double qx = ct * p[3 * i] + st * (cp * e1[3 * i] + sp * e2[3 * i]);
-            double qy = ct * p[3 * i + 1] + st * (cp * e1[3 * i + 1] + sp * e2[3 * i + 1]);
-            double qz = ct * p[3 * i + 2] + st * (cp * e1[3 * i + 2] + sp * e2[3 * i + 2]);
+            double qx = ct * px + st * (cp * ax + sp * bx);
+            double qy = ct * py + st * (cp * ay + sp * by);
+            double qz = ct * pz + st * (cp * az + sp * bz);
             unit(qx, qy, qz, &qx, &qy, &qz);
             int64_t key = dart_key(qx, qy, qz, cell, pad, dim);
             int good = 1;

@@ -265,22 +265,31 @@ def _dart_key(x, y, z, cell, pad, dim):
 
 
 @jit(**_OPTIONS)
-def throw_darts(p, e1, e2, psi, theta, grid, offsets, pts, r2, cell, pad, dim, chosen, picks):
+def throw_darts(p, psi, theta, grid, offsets, pts, r2, cell, pad, dim, chosen, picks):
     """One round of placement.poisson_sphere's darts, lazily: for each active
     point p[i] (t, 3) the darts j < k in order, q = unit(cos(theta[i, j]) p[i]
-    + sin(theta[i, j]) (cos(psi[i, j]) e1[i] + sin(psi[i, j]) e2[i])) (numpy's
-    operations and order; cos and sin are the C library's, which numpy's
-    float64 cos and sin are), until one is free (free_darts's test);
-    chosen[i] = that j (or -1), picks[i] = that dart.
+    + sin(theta[i, j]) (cos(psi[i, j]) e1 + sin(psi[i, j]) e2)) with e1 =
+    branching.perpendicular(p[i]) and e2 = p[i] x e1 (numpy's operations and
+    order; cos and sin are the C library's, which numpy's float64 cos and sin
+    are), until one is free (free_darts's test); chosen[i] = that j (or -1),
+    picks[i] = that dart.
     """
     for i in range(p.shape[0]):
         chosen[i] = -1
+        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
+        hx, hy, hz = (1.0, 0.0, 0.0) if np.abs(px) < 0.9 else (0.0, 0.0, 1.0)
+        ux, uy, uz = hy * pz - hz * py, hz * px - hx * pz, hx * py - hy * px
+        length = np.sqrt(ux * ux + uz * uz + uy * uy)
+        if length == 0.0:
+            length = 1.0
+        ax, ay, az = ux / length, uy / length, uz / length  # e1
+        bx, by, bz = py * az - pz * ay, pz * ax - px * az, px * ay - py * ax  # e2
         for j in range(psi.shape[1]):
             cp, sp = np.cos(psi[i, j]), np.sin(psi[i, j])
             ct, st = np.cos(theta[i, j]), np.sin(theta[i, j])
-            qx = ct * p[i, 0] + st * (cp * e1[i, 0] + sp * e2[i, 0])
-            qy = ct * p[i, 1] + st * (cp * e1[i, 1] + sp * e2[i, 1])
-            qz = ct * p[i, 2] + st * (cp * e1[i, 2] + sp * e2[i, 2])
+            qx = ct * px + st * (cp * ax + sp * bx)
+            qy = ct * py + st * (cp * ay + sp * by)
+            qz = ct * pz + st * (cp * az + sp * bz)
             length = np.sqrt(qx * qx + qz * qz + qy * qy)
             if length == 0.0:
                 length = 1.0

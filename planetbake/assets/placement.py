@@ -32,7 +32,6 @@ from ..geometry.mesh import normalize
 from ..noise.fractal import FractalParams, fbm
 from ..rng import generator, permutation
 from ._common import RngLike, as_rng, check_range
-from .branching import perpendicular
 from .transforms import Instances, make_instances, orient, pick_prototypes
 
 if TYPE_CHECKING:
@@ -150,8 +149,6 @@ def poisson_sphere(
     while active.size:
         act, rest = active[:batch], active[batch:]
         p = pts[act]
-        e1 = perpendicular(p)
-        e2 = np.cross(p, e1)
         alive = np.zeros(act.size, bool)
         picks = np.zeros((act.size, 3))
         todo = np.arange(act.size)
@@ -159,16 +156,18 @@ def poisson_sphere(
             if k == 0 or todo.size == 0:
                 continue
             psi = g.uniform(0.0, 2.0 * math.pi, size=(todo.size, k))
-            theta = 2.0 * np.arcsin(np.minimum(g.uniform(r, 2.0 * r, size=(todo.size, k)) / 2, 1))
+            # theta = 2 arcsin(min(u / 2, 1)), numpy's operations in place.
+            theta = g.uniform(r, 2.0 * r, size=(todo.size, k))
+            np.minimum(np.divide(theta, 2, out=theta), 1, out=theta)
+            np.multiply(2.0, np.arcsin(theta, out=theta), out=theta)
             # The kernel builds each point's darts in order, as numpy's
-            # arithmetic would (cos and sin: the C library's, which numpy's
-            # float64 ones call), and stops at the first free one.
+            # arithmetic would (e1 = perpendicular(p), e2 = p x e1; cos and
+            # sin: the C library's, which numpy's float64 ones call), and
+            # stops at the first free one.
             chosen = np.empty(todo.size, np.int64)
             got = np.empty((todo.size, 3))
             _kernels.throw_darts(
                 np.ascontiguousarray(p[todo]),
-                np.ascontiguousarray(e1[todo]),
-                np.ascontiguousarray(e2[todo]),
                 psi,
                 theta,
                 grid,
