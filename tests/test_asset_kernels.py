@@ -35,22 +35,6 @@ def soup(n: int, seed: int) -> np.ndarray:
     return centres + 0.2 * g.normal(size=(n, 3, 3))
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_candidate_pairs_keep_every_pair_the_dense_test_keeps(seed: int) -> None:
-    tri = soup(300, seed)
-    points = np.random.default_rng(seed + 10).normal(size=(200, 3))
-    centroid = tri.mean(axis=1)
-    reach = np.linalg.norm(tri - centroid[:, None], axis=2).max(axis=1)
-    diff = points[:, None] - centroid[None]
-    dc = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-    dense = set(zip(*np.nonzero(dc - reach[None] <= dc.min(axis=1)[:, None] + 1e-9), strict=True))
-    pi, ti = _kernels.candidate_pairs(points, centroid, reach, 1e-9)
-    got = list(zip(pi.tolist(), ti.tolist(), strict=True))
-    assert got == sorted(got)  # by point, then triangle, as np.nonzero
-    assert dense <= set(got)
-    assert len(got) < 0.2 * points.shape[0] * tri.shape[0]  # it prunes
-
-
 @pytest.mark.parametrize("seed", [0, 3])
 def test_nearest_faces_equals_the_dense_search(seed: int) -> None:
     tri = soup(400, seed)
@@ -82,36 +66,20 @@ def numpy_free(keys, grid, offsets, pts, q, r2) -> np.ndarray:
     return ok
 
 
-def test_free_darts_equals_the_numpy_test() -> None:
-    from planetbake.assets.placement import _OFFSETS
+@pytest.mark.parametrize("apart", [0.25, 0.25 - 1e-12])
+def test_darts_exactly_r_apart_are_both_kept(apart: float) -> None:
+    """admit's test is '<' as numpy's was: darts exactly r apart do not conflict, nearer ones do."""
+    from planetbake.assets.placement import _OFFSETS, grid_dim
 
-    g = np.random.default_rng(5)
-    r = 0.05
-    cell = r / math.sqrt(3.0)
-    pad = 2
-    dim = int(math.ceil(2.0 / cell)) + 1 + 2 * pad
+    r = 0.25
+    cell, dim = r / math.sqrt(3.0), grid_dim(r)
     offsets = ((_OFFSETS[:, 0] * dim + _OFFSETS[:, 1]) * dim + _OFFSETS[:, 2]).astype(np.int64)
-
-    def keys(p: np.ndarray) -> np.ndarray:
-        c = np.floor((p + 1.0) / cell).astype(np.int64) + pad
-        return (c[:, 0] * dim + c[:, 1]) * dim + c[:, 2]
-
-    pts = g.normal(size=(3000, 3))
-    pts /= np.linalg.norm(pts, axis=1)[:, None]
-    grid = np.full(dim**3, -1, dtype=np.int32)
-    k = keys(pts)
-    _, first = np.unique(k, return_index=True)  # at most one point per cell
-    grid[k[first]] = first.astype(np.int32)
-    q = g.normal(size=(20000, 3))
-    q /= np.linalg.norm(q, axis=1)[:, None]
-    # Darts exactly r away from a point: the boundary case '<' decides.
-    q[:10] = pts[first[:10]] + np.array([r, 0.0, 0.0])
-    kq = keys(q)
-    ok = np.empty(q.shape[0], bool)
-    _kernels.free_darts(kq, grid, offsets, pts, q, r * r, ok)
-    want = numpy_free(kq, grid, offsets, pts, q, r * r)
-    assert np.array_equal(ok, want)
-    assert 0 < ok.sum() < ok.size  # both outcomes occur
+    grid = np.full(dim**3, -1, np.int32)
+    q = np.array([[0.5, 0.0, 0.0], [0.5 + apart, 0.0, 0.0]])
+    pts = np.zeros((2, 3))
+    keys, new = np.empty(2, np.int64), np.empty(2, bool)
+    added = _kernels.admit_darts(q, grid, offsets, pts, 0, r * r, cell, 2, dim, keys, new)
+    assert added == (2 if apart == r else 1)
 
 
 def numpy_poisson_sphere(r: float, g: np.random.Generator, candidates: int = 30) -> np.ndarray:
@@ -197,7 +165,8 @@ def test_poisson_sphere_is_the_numpy_formulation_bit_for_bit(
 def numpy_soup(triangles: np.ndarray, face_colors: np.ndarray) -> tuple[np.ndarray, ...]:
     """_common.soup_from_triangles as it was (numpy): (positions, normals, colours) float32."""
     tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
-    t = tri.astype(np.float32).astype(np.float64)
+    with np.errstate(over="ignore"):  # 1e39 becomes inf in float32, as it should
+        t = tri.astype(np.float32).astype(np.float64)
     finite = np.all(np.isfinite(t.reshape(-1, 9)), axis=1)
     t = np.where(finite[:, None, None], t, 0.0)
     cross = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])

@@ -235,40 +235,6 @@ def test_split_refuses_an_open_mesh() -> None:
         c_geometry.split(np.eye(3), np.array([[0, 1, 2]], np.int64))
 
 
-@pytest.mark.parametrize(("n", "m"), [(0, 5), (1, 1), (40, 200), (333, 17)])
-def test_candidate_pairs_match_numba(n: int, m: int) -> None:
-    g = np.random.default_rng(n * 31 + m)
-    points = g.normal(size=(n, 3))
-    centroid = g.normal(size=(m, 3))
-    reach = g.uniform(0.0, 0.5, m)
-    want = nb_assets.candidate_pairs(points, centroid, reach, 1e-9)
-    got = c_assets.candidate_pairs(points, centroid, reach, 1e-9)
-    assert got[0].tobytes() == want[0].tobytes()
-    assert got[1].tobytes() == want[1].tobytes()
-
-
-def test_free_darts_match_numba() -> None:
-    g = np.random.default_rng(5)
-    dim, r = 12, 0.3
-    grid = np.full(dim**3, -1, np.int32)
-    pts = g.uniform(-1, 1, (400, 3))
-    cells = g.choice(np.arange(2 * dim * dim, dim**3 - 2 * dim * dim), 400, replace=False)
-    grid[cells] = np.arange(400, dtype=np.int32)
-    offsets = np.array(
-        [(i * dim + j) * dim + k for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)],
-        np.int64,
-    )
-    q = g.uniform(-1, 1, (2000, 3))
-    keys = g.integers(2 * dim * dim, dim**3 - 2 * dim * dim, 2000).astype(np.int64)
-    want, got = np.empty(2000, bool), np.empty(2000, bool)
-    nb_assets.free_darts(keys, grid, offsets, pts, q, r * r, want)
-    c_assets.free_darts(keys, grid, offsets, pts, q, r * r, got)
-    assert got.tobytes() == want.tobytes()
-    assert 0 < got.sum() < len(got)  # both answers occur
-    with pytest.raises(IndexError):
-        c_assets.free_darts(keys + dim**3, grid, offsets, pts, q, r * r, got)
-
-
 def _face_sets() -> dict[str, np.ndarray]:
     g = np.random.default_rng(11)
     soup = g.normal(size=(300, 1, 3)) + 0.2 * g.normal(size=(300, 3, 3))

@@ -104,9 +104,6 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_vertex_normals_rows": ((_P, _I64, _P, _I64, _P, _P), _INT),
     "pb_split_count": ((_P, _I64, _I64, _P), _I64),
     "pb_split": ((_P, _I64, _P, _I64, _P, _P, _P, _P), _INT),
-    "pb_candidate_count": ((_P, _I64, _P, _I64, _P, _D, _P), _I64),
-    "pb_candidate_pairs": ((_P, _I64, _P, _I64, _P, _P, _P, _P), _INT),
-    "pb_free_darts": ((_P, _I64, _P, _I64, _P, _I64, _P, _I64, _P, _D, _P), _INT),
     "pb_nearest_faces": ((_P, _I64, _P, _P, _I64, _P, _P, _D, _P, _P, _P, _D, _P, _P), _INT),
     "pb_throw_darts": (
         (_P, _I64, _I64, _P, _P, _P, _I64, _P, _I64, _P, _I64, _D, _D, _I64, _I64, _P, _P),

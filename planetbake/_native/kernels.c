@@ -453,78 +453,6 @@ int pb_split(const double *v, int64_t n_vertices, const int64_t *f, int64_t n_fa
 
 #define WIDEN (1.0 + 1e-12) /* the squared pruning bound, widened against rounding */
 
-/* assets/_kernels.py::candidate_pairs in two calls: bounds and counts per
- * point (the total returned), then the pairs by point then triangle. */
-int64_t pb_candidate_count(const double *points, int64_t n, const double *centroid, int64_t m,
-                           const double *reach, double slack, double *bound) {
-    int64_t total = 0;
-    for (int64_t i = 0; i < n; i++) {
-        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
-        double best = INFINITY;
-        for (int64_t t = 0; t < m; t++) {
-            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
-                   dz = pz - centroid[3 * t + 2];
-            double d2 = dx * dx + dy * dy + dz * dz;
-            if (d2 < best) best = d2;
-        }
-        bound[i] = sqrt(best) + slack;
-        for (int64_t t = 0; t < m; t++) {
-            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
-                   dz = pz - centroid[3 * t + 2];
-            double lim = bound[i] + reach[t];
-            if (dx * dx + dy * dy + dz * dz <= lim * lim * WIDEN) total += 1;
-        }
-    }
-    return total;
-}
-
-int pb_candidate_pairs(const double *points, int64_t n, const double *centroid, int64_t m,
-                       const double *reach, const double *bound, int64_t *pi, int64_t *ti) {
-    int64_t k = 0;
-    for (int64_t i = 0; i < n; i++) {
-        double px = points[3 * i], py = points[3 * i + 1], pz = points[3 * i + 2];
-        for (int64_t t = 0; t < m; t++) {
-            double dx = px - centroid[3 * t], dy = py - centroid[3 * t + 1],
-                   dz = pz - centroid[3 * t + 2];
-            double lim = bound[i] + reach[t];
-            if (dx * dx + dy * dy + dz * dz <= lim * lim * WIDEN) {
-                pi[k] = i;
-                ti[k] = t;
-                k += 1;
-            }
-        }
-    }
-    return 0;
-}
-
-/* ok[i] = no point pts[grid[keys[i] + o]] (grid entries >= 0) lies within r of
- * q[i]; squared distances summed x, z, y and compared with <. A cell outside
- * the grid is an error (-1), as numba's bounds check raises. */
-int pb_free_darts(const int64_t *keys, int64_t m, const int32_t *grid, int64_t cells,
-                  const int64_t *offsets, int64_t k, const double *pts, int64_t n_pts,
-                  const double *q, double r2, uint8_t *ok) {
-    for (int64_t i = 0; i < m; i++) {
-        uint8_t good = 1;
-        for (int64_t o = 0; o < k; o++) {
-            int64_t c = keys[i] + offsets[o];
-            if (c < 0 || c >= cells) return -1;
-            int64_t j = grid[c];
-            if (j >= 0) {
-                if (j >= n_pts) return -1;
-                double dx = pts[3 * j] - q[3 * i];
-                double dy = pts[3 * j + 1] - q[3 * i + 1];
-                double dz = pts[3 * j + 2] - q[3 * i + 2];
-                if (dx * dx + dz * dz + dy * dy < r2) {
-                    good = 0;
-                    break;
-                }
-            }
-        }
-        ok[i] = good;
-    }
-    return 0;
-}
-
 /* x*x + z*z + y*y: numpy's einsum("ij,ij->i") on contiguous rows (see unit) */
 static inline __attribute__((always_inline)) double dot_xzy(double ax, double ay, double az, double bx, double by,
                                                             double bz) {
@@ -592,7 +520,7 @@ static inline __attribute__((always_inline)) void cell_span(double x, double rad
 }
 
 /* assets/_kernels.py::nearest_faces: the triangle nearest each point among
- * those candidate_pairs keeps, found through a grid of the centroids. */
+ * those the bounding-sphere test keeps, found through a grid of the centroids. */
 int pb_nearest_faces(const double *points, int64_t n, const double *tri, const double *centroid, int64_t m,
                      const double *reach, const double *lo, double size, const int64_t *dims,
                      const int64_t *start, const int64_t *order, double slack, int64_t *face, double *dist) {

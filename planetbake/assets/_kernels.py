@@ -1,19 +1,26 @@
-"""Numba kernels behind the assets' nearest-face search and Poisson dart test; imported on first use.
+"""Numba kernels behind the assets and their placement; imported on first use.
 
-Both replace the dense numpy temporaries of lod.py and placement.py (a
-points x faces distance matrix, a darts x 117 neighbour-cell gather) with
-loops that stop early, and both give exactly the numpy formulation's results:
+Each replaces a numpy formulation that made many calls on small arrays or
+dense temporaries, and gives exactly its results (the numpy formulations stay
+in tests/test_asset_kernels.py as the reference; the C twins in
+_native/kernels.c are compared with these bit for bit in tests/test_native.py):
 
-- ``candidate_pairs`` only prunes. It returns a superset of the triangles
-  lod.nearest_faces's bounding-sphere test keeps (the test is widened by a
-  relative 1e-12 so that no rounding of the squared form can drop one), and
-  the exact point-to-triangle distance is still computed by numpy on the
-  survivors. A triangle the test drops lies more than 1e-9 farther than some
-  kept one, so which extra ones are kept does not change the nearest face.
-- ``free_darts`` sums the three squared differences in the order numpy's
-  einsum("ij,ij->i") sums them on x86-64 (x, z, y: see geometry/_kernels.py)
-  and compares with ``<`` as placement.poisson_sphere's numpy test did.
+- ``nearest_faces`` (lod.py's colour search): a grid of the centroids finds
+  the triangles lod's bounding-sphere test keeps (widened by a relative
+  1e-12 against rounding of the squared form: a triangle it drops lies more
+  than 1e-9 farther than a kept one) and measures them with
+  lod.closest_on_triangles's operations, the least distance then the lower
+  index winning.
+- ``throw_darts`` and ``admit_darts`` (placement.poisson_sphere): each
+  point's darts built from numpy's angles in numpy's order, tested against
+  the grid until one is free; a batch admitted with numpy's grid writes.
+- ``locate_faces`` (placement's surface hits): geometry.icosphere.locate's
+  descent, row by row.
+- ``flat_soup`` (_common.soup_from_triangles): float32 rounding, the
+  degenerate test and unit face normals.
 
+Three-term dot products are summed x, z, y: the order numpy's
+einsum("ij,ij->i") sums contiguous rows in on x86-64 (see geometry/_kernels.py).
 Compiled without fastmath, bounds checked (a bad index raises IndexError).
 """
 
@@ -25,76 +32,6 @@ from .._jit import jit
 
 _OPTIONS = {"fastmath": False, "error_model": "numpy", "boundscheck": True, "nogil": True}
 _WIDEN = 1.0 + 1e-12  # the squared pruning bound, widened against rounding
-
-
-@jit(**_OPTIONS)
-def candidate_pairs(points, centroid, reach, slack):
-    """(point index (k,), triangle index (k,)) int64, by point then triangle, of every
-    triangle t with |p - centroid[t]| - reach[t] <= min_c |p - c| + slack (or a little more).
-
-    points (n, 3), centroid (m, 3), reach (m,) float64; slack >= 0 in the same units.
-    """
-    n = points.shape[0]
-    m = centroid.shape[0]
-    bound = np.empty(n)
-    counts = np.zeros(n, np.int64)
-    for i in range(n):
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        best = np.inf
-        for t in range(m):
-            dx = px - centroid[t, 0]
-            dy = py - centroid[t, 1]
-            dz = pz - centroid[t, 2]
-            d2 = dx * dx + dy * dy + dz * dz
-            if d2 < best:
-                best = d2
-        bound[i] = np.sqrt(best) + slack
-        c = 0
-        for t in range(m):
-            dx = px - centroid[t, 0]
-            dy = py - centroid[t, 1]
-            dz = pz - centroid[t, 2]
-            lim = bound[i] + reach[t]
-            if dx * dx + dy * dy + dz * dz <= lim * lim * _WIDEN:
-                c += 1
-        counts[i] = c
-    pi = np.empty(counts.sum(), np.int64)
-    ti = np.empty(counts.sum(), np.int64)
-    k = 0
-    for i in range(n):
-        px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        for t in range(m):
-            dx = px - centroid[t, 0]
-            dy = py - centroid[t, 1]
-            dz = pz - centroid[t, 2]
-            lim = bound[i] + reach[t]
-            if dx * dx + dy * dy + dz * dz <= lim * lim * _WIDEN:
-                pi[k] = i
-                ti[k] = t
-                k += 1
-    return pi, ti
-
-
-@jit(**_OPTIONS)
-def free_darts(keys, grid, offsets, pts, q, r2, ok):
-    """ok[i] = no point pts[grid[keys[i] + o]] (grid entries >= 0) lies within r of q[i].
-
-    keys (m,) int64 grid cells of the darts q (m, 3) float64; grid (c,) int32
-    point index per cell or negative; offsets (k,) int64 neighbour cells;
-    r2 = r * r. Squared distances are summed x, z, y, compared with ``<``.
-    """
-    for i in range(q.shape[0]):
-        good = True
-        for o in range(offsets.shape[0]):
-            j = grid[keys[i] + offsets[o]]
-            if j >= 0:
-                dx = pts[j, 0] - q[i, 0]
-                dy = pts[j, 1] - q[i, 1]
-                dz = pts[j, 2] - q[i, 2]
-                if dx * dx + dz * dz + dy * dy < r2:
-                    good = False
-                    break
-        ok[i] = good
 
 
 _INLINE = dict(_OPTIONS, inline="always")
@@ -185,7 +122,8 @@ def nearest_faces(points, tri, centroid, reach, lo, size, dims, start, order, sl
     """face[i], dist[i]: the triangle of tri (m, 3, 3) nearest points[i] (n, 3) and its
     distance (lod.closest_on_triangles), least distance first, then lower index.
 
-    Only the triangles candidate_pairs keeps for the point are measured, found
+    Only the triangles lod's bounding-sphere test keeps for the point (|p - c_t| -
+    reach[t] <= the least |p - c| + slack) are measured, found
     through a grid of the centroids (m, 3): cells of ``size`` from corner ``lo``
     (3,), ``dims`` (3,) int64 cells per axis, the triangles of cell c being
     order[start[c]:start[c + 1]]. reach (m,): each triangle's farthest corner
@@ -227,7 +165,7 @@ def nearest_faces(points, tri, centroid, reach, lo, size, dims, start, order, sl
                 break
             rad *= 2.0
         bound = np.sqrt(best) + slack
-        # candidate_pairs's test on every centroid within bound + max reach.
+        # The bounding-sphere test on every centroid within bound + max reach.
         box = (bound + rmax) * (1.0 + 1e-6) + size * 1e-6
         x0, x1 = _cell_span(px, box, lo[0], size, g0)
         y0, y1 = _cell_span(py, box, lo[1], size, g1)
