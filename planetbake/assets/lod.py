@@ -175,9 +175,14 @@ def _reduce(
 
     if faces.shape[0] == 0:
         return np.zeros((0, 3, 3))
-    used, local = np.unique(faces, return_inverse=True)
     if target >= faces.shape[0] or faces.shape[0] < 8:
         return vertices[faces]
+    # The piece's vertices in index order and its faces renumbered over them:
+    # np.unique(faces, return_inverse=True), by marking instead of sorting.
+    mark = np.zeros(vertices.shape[0], dtype=bool)
+    mark[faces] = True
+    used = np.flatnonzero(mark)
+    local = (np.cumsum(mark) - 1)[faces]
     points, new_faces = fast_simplification.simplify(
         vertices[used],
         local.reshape(-1, 3).astype(np.int32),
