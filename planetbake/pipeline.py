@@ -7,8 +7,10 @@ left; the runner times every stage and reports it to an optional callback
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -171,14 +173,14 @@ def _stage_colliders(preset: Preset, st: BakeState) -> None:
     else:
         mesh, gap = geo.planet_trimesh(sphere.vertices, sphere.faces, st.altitude, lod0, level)
         st.colliders.append(Collider("planet", (mesh,), False, gap / radius))
-    seen: set[str] = set()
-    for inst in st.instancers:
-        for proto in inst.prototypes:
-            if proto.name in seen:
-                continue
-            seen.add(proto.name)
-            hull, gap = geo.hull_mesh(proto.mesh)
-            st.colliders.append(Collider(proto.name, (hull,), True, gap / radius))
+    protos = {p.name: p for inst in st.instancers for p in inst.prototypes}  # first of each name
+    # One hull per prototype on every core: the kernels and numpy's large array
+    # operations release the GIL; map keeps the prototypes' order.
+    workers = max(1, min(len(protos), os.cpu_count() or 1, 4))
+    with ThreadPoolExecutor(workers) as pool:
+        hulls = list(pool.map(lambda p: geo.hull_mesh(p.mesh), protos.values()))
+    for name, (hull, gap) in zip(protos, hulls, strict=True):
+        st.colliders.append(Collider(name, (hull,), True, gap / radius))
 
 
 def _stage_materials(preset: Preset, st: BakeState) -> None:
