@@ -636,3 +636,25 @@ def test_plane_gaps_refuse_points_and_no_planes() -> None:
         with pytest.raises(IndexError):
             fn(points, slack, normals[:0], offsets[:0])
         assert len(fn(points[:0], slack[:0], normals, offsets)) == 0
+
+
+def test_soup_threads_do_not_change_bits() -> None:
+    # Level 6: 81,920 faces, enough for the soup to split them over every thread count.
+    v, f = mesh(6, 9)
+    g = np.random.default_rng(9)
+    vv, fv = g.random((len(v), 3)), g.random((len(f), 1))
+    m = len(f)
+
+    def soup(k) -> bytes:  # type: ignore[no-untyped-def]
+        out = (np.empty((3 * m, 3), np.float32), np.empty((3 * m, 3), np.float32))
+        values = np.empty((3 * m, 4), np.float32)
+        k.soup_rows(v, f, vv, fv, *out, values)
+        return b"".join(a.tobytes() for a in (*out, values))
+
+    want = soup(nb_geometry)
+    try:
+        for threads in (1, 2, 3, 7):
+            _native.set_num_threads(threads)
+            assert soup(c_geometry) == want, threads
+    finally:
+        _native.set_num_threads(0)

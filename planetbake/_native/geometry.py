@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import lib
+from . import lib, threads
 from ._arrays import address, check, indices
+
+# faces below which a second thread of the soup costs more than it saves
+_SOUP_FACES_PER_THREAD = 1 << 15
 
 
 def normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
@@ -42,7 +45,8 @@ def soup_rows(
 ) -> None:
     """Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
     vertex_values[faces[i, k]] and face_values[i] side by side. The outputs are
-    all float64 or all float32."""
+    all float64 or all float32; the faces split over the process's threads (each
+    row depends on its face alone)."""
     kv, kf = vertex_values.shape[1], face_values.shape[1]
     rows = vertices.shape[0] if kv == 0 else min(vertices.shape[0], vertex_values.shape[0])
     f = indices(faces, rows)
@@ -65,6 +69,7 @@ def soup_rows(
         address(positions, dtype, "positions", (3 * m, 3), out=True),
         address(normals, dtype, "normals", (3 * m, 3), out=True),
         address(corner_values, dtype, "corner_values", (3 * m, kv + kf), out=True),
+        max(1, min(threads(), m // _SOUP_FACES_PER_THREAD)),
     )
     check(status, "soup")
 

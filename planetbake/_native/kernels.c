@@ -316,13 +316,65 @@ int pb_face_normals_rows(const double *v, const int64_t *f, int64_t m, double *o
     return 0;
 }
 
+/* Calls body(ctx, first, end) over [0, n) split into `threads` contiguous
+ * ranges, one per thread (this one takes the first; a thread that cannot be
+ * started has its range done here). For kernels whose every output row
+ * depends on its own input rows only: the bits do not depend on the split. */
+typedef void (*range_fn)(void *ctx, int64_t first, int64_t end);
+
+typedef struct {
+    range_fn body;
+    void *ctx;
+    int64_t first, end;
+} range_job_t;
+
+static void *range_thread(void *arg) {
+    range_job_t *job = (range_job_t *)arg;
+    job->body(job->ctx, job->first, job->end);
+    return NULL;
+}
+
+static void parallel_ranges(int64_t n, int threads, range_fn body, void *ctx) {
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > n) threads = (int)n;
+    if (threads <= 1) {
+        body(ctx, 0, n);
+        return;
+    }
+    range_job_t jobs[MAX_THREADS];
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS];
+    for (int t = 0; t < threads; t++) {
+        range_job_t job = {body, ctx, n * t / threads, n * (t + 1) / threads};
+        jobs[t] = job;
+        started[t] = t > 0 && pthread_create(&ids[t], NULL, range_thread, &jobs[t]) == 0;
+    }
+    body(ctx, jobs[0].first, jobs[0].end);
+    for (int t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(ids[t], NULL);
+        else
+            body(ctx, jobs[t].first, jobs[t].end);
+    }
+}
+
 /* Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
- * vertex_values[faces[i, k]] (kv wide) and face_values[i] (kf wide). */
+ * vertex_values[faces[i, k]] (kv wide) and face_values[i] (kf wide); the faces
+ * split over `threads` threads. */
 #define SOUP_ROWS(NAME, T)                                                                      \
-    int NAME(const double *v, const int64_t *f, int64_t m, const double *vv, int64_t kv,       \
-             const double *fv, int64_t kf, T *positions, T *normals, T *values) {              \
-        int64_t width = kv + kf;                                                                \
-        for (int64_t i = 0; i < m; i++) {                                                       \
+    typedef struct {                                                                            \
+        const double *v, *vv, *fv;                                                              \
+        const int64_t *f;                                                                       \
+        int64_t kv, kf;                                                                         \
+        T *positions, *normals, *values;                                                        \
+    } NAME##_ctx;                                                                               \
+    static void NAME##_range(void *arg, int64_t first, int64_t end) {                           \
+        const NAME##_ctx *c = (const NAME##_ctx *)arg;                                          \
+        const double *v = c->v, *vv = c->vv, *fv = c->fv;                                       \
+        const int64_t *f = c->f;                                                                \
+        int64_t kv = c->kv, kf = c->kf, width = kv + kf;                                        \
+        T *positions = c->positions, *normals = c->normals, *values = c->values;                \
+        for (int64_t i = first; i < end; i++) {                                                 \
             double x, y, z, nx, ny, nz;                                                         \
             area_vector(v, f, i, &x, &y, &z);                                                   \
             unit(x, y, z, &nx, &ny, &nz);                                                       \
@@ -334,10 +386,15 @@ int pb_face_normals_rows(const double *v, const int64_t *f, int64_t m, double *o
                 normals[3 * j] = (T)nx;                                                         \
                 normals[3 * j + 1] = (T)ny;                                                     \
                 normals[3 * j + 2] = (T)nz;                                                     \
-                for (int64_t c = 0; c < kv; c++) values[width * j + c] = (T)vv[kv * a + c];     \
-                for (int64_t c = 0; c < kf; c++) values[width * j + kv + c] = (T)fv[kf * i + c]; \
+                for (int64_t q = 0; q < kv; q++) values[width * j + q] = (T)vv[kv * a + q];     \
+                for (int64_t q = 0; q < kf; q++) values[width * j + kv + q] = (T)fv[kf * i + q]; \
             }                                                                                   \
         }                                                                                       \
+    }                                                                                           \
+    int NAME(const double *v, const int64_t *f, int64_t m, const double *vv, int64_t kv,       \
+             const double *fv, int64_t kf, T *positions, T *normals, T *values, int threads) { \
+        NAME##_ctx ctx = {v, vv, fv, f, kv, kf, positions, normals, values};                    \
+        parallel_ranges(m, threads, NAME##_range, &ctx);                                        \
         return 0;                                                                               \
     }
 
