@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .assets.transforms import Instances
+from .geometry.instances import Instances  # the container itself: no asset generator loads
 from .geometry.mesh import TriMesh
 from .materials import Material
 from .targets import DEFAULT, TARGETS, Target

@@ -6,7 +6,6 @@ from typing import Any
 
 from pydantic import Field
 
-from ..assets.placement import place_clouds
 from . import Ground, LayerKind, Placed, register
 from .schema import Bool, Float, Frozen, Int, MaterialName
 
@@ -25,6 +24,8 @@ class CloudLayer(Frozen):
 
 def place(preset: Any, layer: CloudLayer, index: int, ground: Ground) -> Placed:
     """Clouds above ``ground.terrain_top``, from the streams ``clouds``."""
+    from ..assets.placement import place_clouds  # the generators load when a layer is placed
+
     placed = place_clouds(
         layer, preset.seed, layer.variants, ground.terrain_top, planet_radius=preset.planet.radius
     )

@@ -6,10 +6,14 @@ from typing import Any
 
 from pydantic import Field, field_validator
 
-from ..assets.placement import MIN_SPACING, InstanceRules, moisture_field, scatter
-from ..terrain.height import heights, sea_altitude
 from . import Ground
 from .schema import Float, Frozen, Int, Range, ordered_range
+
+# The least Poisson spacing the blue-noise grid allows (``assets.placement.MIN_SPACING``,
+# derived there from the grid's cell bound). Stated here so that the preset model, built
+# from the layers on every start, does not import the asset generators for a preset
+# that places nothing; a test holds the two equal.
+MIN_SPACING = 0.00864
 
 
 class Scatter(Frozen):
@@ -48,6 +52,9 @@ def place_on_ground(
     name: the layer's random stream name; align: "radial" (upright) or
     "normal" (on the face normal); sizes are the layer's, times the radius.
     """
+    from ..assets.placement import InstanceRules, moisture_field, scatter
+    from ..terrain.height import heights, sea_altitude
+
     radius = preset.planet.radius
     pose = InstanceRules(align=align, size=layer.size * radius)  # type: ignore[arg-type]
     sea = sea_altitude(radius, preset.terrain) if preset.ocean.enabled else None

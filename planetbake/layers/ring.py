@@ -6,8 +6,6 @@ from typing import Any
 
 from pydantic import Field, model_validator
 
-from ..assets.rings import ring_instances
-from ..rng import generator
 from . import Ground, LayerKind, Placed, register
 from .schema import Bool, Float, Frozen, Int, MaterialName, Range
 
@@ -52,6 +50,9 @@ class RingLayer(Frozen):
 
 def place(preset: Any, layer: RingLayer, index: int, ground: Ground) -> Placed:
     """Ring rocks in planet radii (scaled by the radius), from the stream ``rings``."""
+    from ..assets.rings import ring_instances  # the generators load when a layer is placed
+    from ..rng import generator
+
     placed = ring_instances(layer, generator(preset.seed, "rings", 0), layer.variants)
     return Placed("ring_rock", layer.variants, layer.material, placed, preset.planet.radius)
 

@@ -2,16 +2,25 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Annotated, Any
 
 from pydantic import Field
 
-from ..assets.trees import SPECIES
 from . import Ground, LayerKind, Placed, register
 from .ground import Scatter, place_on_ground
 from .schema import Choice, MaterialName
 
-SpeciesName = Annotated[str, Choice(lambda: SPECIES)]
+
+def _species() -> Iterable[str]:
+    # Imported when a tree layer is validated (or the schema drawn), not with the
+    # preset model: a preset without vegetation never loads the tree generators.
+    from ..assets.trees import SPECIES
+
+    return SPECIES
+
+
+SpeciesName = Annotated[str, Choice(_species)]
 
 
 class TreeLayer(Scatter):

@@ -7,7 +7,6 @@ planet radii unless a field says otherwise; colours are authored in sRGB.
 
 from __future__ import annotations
 
-import difflib
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
@@ -25,15 +24,15 @@ from pydantic_core import PydanticCustomError
 from ..color import parse_color
 from ..layers import LAYERS
 from ..layers import builtin as _builtin_layers  # noqa: F401  (registers the layer kinds)
-from ..layers.clouds import CloudLayer
-from ..layers.ring import RingLayer
-from ..layers.rocks import RockLayer
 from ..layers.schema import Bool, Choice, Float, Int, MaterialName
 from ..layers.schema import Frozen as _Frozen
-from ..layers.vegetation import TreeLayer
 from ..noise.fractal import FRACTALS
 
 if TYPE_CHECKING:
+    from ..layers.clouds import CloudLayer
+    from ..layers.ring import RingLayer
+    from ..layers.rocks import RockLayer
+    from ..layers.vegetation import TreeLayer
     from ..targets import Target
 
 Color = Annotated[
@@ -523,6 +522,8 @@ def material_reference_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
     problems: list[tuple[tuple, str]] = []
 
     def unknown(name: str) -> str:
+        import difflib  # only for an error message
+
         names = sorted(known)
         # difflib is quadratic in effect over thousands of names: suggest only among few
         close = difflib.get_close_matches(name, names, n=1) if len(names) <= 256 else []
