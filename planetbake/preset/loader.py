@@ -17,10 +17,8 @@ intended key for a near-miss).
 
 from __future__ import annotations
 
-import difflib
 import re
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -329,6 +327,8 @@ def _error_from_validation(exc: ValidationError, lines: dict[Path_, int], file: 
         message = f"unknown key {clip(key)}"
         model = _model_at(path[:-1])
         if model is not None and isinstance(key, str):
+            import difflib  # only for an error message
+
             close = difflib.get_close_matches(key[:200], list(model.model_fields), n=1, cutoff=0.6)
             if close:
                 message += f" (did you mean {close[0]!r}?)"
@@ -552,6 +552,8 @@ def load_preset(path: str | Path, *, allow_external_textures: bool = False) -> P
 
 
 def _builtin_dir() -> Path:
+    from importlib import resources  # a bake from a file never looks for the built-ins
+
     return Path(str(resources.files("planetbake") / "presets"))
 
 
@@ -580,6 +582,8 @@ def builtin_path(name: str) -> Path:
     """The file of built-in preset ``name``; PresetError for an unknown name."""
     names = builtin_names()
     if name not in names:
+        import difflib  # only for an error message
+
         close = difflib.get_close_matches(name[:200], names, n=1)
         hint = (
             f" (did you mean {close[0]!r}?)" if close else f"; built-in presets: {', '.join(names)}"
@@ -604,8 +608,12 @@ def with_overrides(
     ``lod`` becomes the most detailed level; the coarser levels keep their
     distance below it, and levels that would fall below 0 are dropped. A new
     ``target`` keeps the preset's own output settings. The texture bytes read
-    at load time carry over.
+    at load time carry over; with nothing to apply, ``preset`` itself (validating
+    its own canonical data again would give an equal preset, a few ms later).
     """
+    overrides = (seed, lod, formats or None, target, compress, quantize)
+    if all(value is None for value in overrides):
+        return preset
     from pydantic import ValidationError
 
     from .model import Preset
