@@ -25,18 +25,44 @@ them, never names.
 
 from __future__ import annotations
 
-from .reader import GltfError, GltfFile, load, problems, read_accessor, readable
-from .walk import (
-    Draw,
-    LodGroup,
-    Placement,
-    draws,
-    lod_count,
-    lod_groups,
-    node_level,
-    node_role,
-    placements,
-)
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .reader import GltfError, GltfFile, load, problems, read_accessor, readable
+    from .walk import (
+        Draw,
+        LodGroup,
+        Placement,
+        draws,
+        lod_count,
+        lod_groups,
+        node_level,
+        node_role,
+        placements,
+    )
+
+# The reading half is imported on first use (``planetbake.gltf.load``, ``from
+# planetbake.gltf import draws``): a bake imports the writer alone.
+_READING = {
+    **dict.fromkeys(
+        ("GltfError", "GltfFile", "load", "problems", "read_accessor", "readable"), "reader"
+    ),
+    **dict.fromkeys(
+        (
+            "Draw",
+            "LodGroup",
+            "Placement",
+            "draws",
+            "lod_count",
+            "lod_groups",
+            "node_level",
+            "node_role",
+            "placements",
+        ),
+        "walk",
+    ),
+}
 
 __all__ = [
     "Draw",
@@ -55,3 +81,9 @@ __all__ = [
     "read_accessor",
     "readable",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _READING:
+        return getattr(import_module(f"{__name__}.{_READING[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
