@@ -52,6 +52,16 @@ def test_lod_override_keeps_the_chain_below() -> None:
     assert with_overrides(p, seed=9).seed == 9
 
 
+def test_no_override_is_the_preset_itself_and_equals_its_revalidation() -> None:
+    # `planetbake build` without flags skips the second validation; that is sound
+    # only because validating a preset's canonical data gives the same preset.
+    for p in (Preset(), *(load_preset(builtin_path(n)) for n in builtin_names())):
+        assert with_overrides(p) is p
+        assert with_overrides(p, formats=()) is p  # no --format given
+        again = with_overrides(p, seed=p.seed)  # validated again
+        assert again is not p and again == p and again.canonical() == p.canonical()
+
+
 def test_presets_command_lists_builtins() -> None:
     result = run_cli("presets", "--json")
     rows = json.loads(result.stdout)

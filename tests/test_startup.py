@@ -155,3 +155,146 @@ def test_a_bake_with_the_native_kernels_never_imports_numba(tmp_path: Path) -> N
     heavy = imported("build", "--lod", "5", "--format", "glb", "-o", str(tmp_path), "-q")
     assert "numba" not in heavy and "llvmlite" not in heavy
     assert "numpy" in heavy  # the probe sees what a bake imports
+
+
+# What benchmarks/run.py's like-for-like preset turns off, written as a user would:
+# one smooth LOD, glb only, no decoration layer, no colliders.
+LIKE_FOR_LIKE = """\
+planet: {lods: [3], shading: smooth}
+palette: {per_face: false}
+ocean: {enabled: false}
+vegetation: []
+rocks: {enabled: false}
+clouds: {enabled: false}
+ring: {enabled: false}
+output: {formats: [glb], lod_files: false, colliders: false}
+"""
+
+# Loads, overrides and resolves the preset file argv[1] the way `planetbake build`
+# does, imports the modules that write it, then prints the planetbake modules
+# imported under the prefixes argv[2:], as JSON on the last line.
+LOADED = textwrap.dedent(
+    """
+    import json, sys
+    from planetbake.commands import resolve_preset
+    from planetbake.preset.loader import with_overrides
+    from planetbake.resources import check_memory
+    import planetbake.output, planetbake.scene, planetbake.writers
+    preset = with_overrides(resolve_preset(sys.argv[1], None), lod=2)
+    check_memory(preset)
+    preset.target, preset.canonical()
+    prefixes = tuple(sys.argv[2:])
+    print(json.dumps(sorted(m for m in sys.modules if m.startswith(prefixes))))
+    """
+)
+
+
+def loaded_modules(preset_file: Path, *prefixes: str) -> list[str]:
+    """The modules under ``prefixes`` that loading ``preset_file`` imports, in a fresh process."""
+    out = subprocess.run(
+        [sys.executable, "-c", LOADED, str(preset_file), *prefixes],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_preset_without_decorations_loads_without_the_asset_generators(tmp_path: Path) -> None:
+    # The preset model is built from the layer registry on every start; the layer
+    # kinds import their generators when they place, so a like-for-like preset
+    # loads, validates and resolves with none of planetbake/assets/ imported.
+    preset = tmp_path / "like-for-like.yaml"
+    preset.write_text(LIKE_FOR_LIKE)
+    assert loaded_modules(preset, "planetbake.assets") == []
+    # A preset with a tree layer validates its species, which imports the species
+    # registry: the probe sees an asset module when one is imported.
+    trees = tmp_path / "trees.yaml"
+    trees.write_text(LIKE_FOR_LIKE.replace("vegetation: []", "vegetation: [{kind: palm}]"))
+    assert "planetbake.assets.trees" in loaded_modules(trees, "planetbake.assets")
+
+
+def test_a_bake_imports_the_gltf_writer_without_the_reader(tmp_path: Path) -> None:
+    preset = tmp_path / "like-for-like.yaml"
+    preset.write_text(LIKE_FOR_LIKE)
+    gltf = loaded_modules(preset, "planetbake.gltf")
+    assert "planetbake.gltf.writer" in gltf
+    assert not {"planetbake.gltf.reader", "planetbake.gltf.walk", "planetbake.gltf.schema"} & set(
+        gltf
+    ), gltf
+
+
+def test_the_gltf_package_still_exports_the_reading_half() -> None:
+    import planetbake.gltf as gltf
+    from planetbake.gltf import reader, walk
+
+    for name in gltf.__all__:
+        assert getattr(gltf, name) is getattr(reader if name in vars(reader) else walk, name)
+    assert set(gltf.__all__) == set(gltf._READING)
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        gltf.nope  # noqa: B018
+
+
+# Runs `planetbake ARGS` (it must succeed) and prints the asset modules it imported.
+BUILT = textwrap.dedent(
+    """
+    import json, sys
+    from planetbake.cli import main
+    try:
+        main(sys.argv[1:])
+    except SystemExit as exc:
+        assert not exc.code, exc.code
+    print(json.dumps(sorted(m for m in sys.modules if m.startswith("planetbake.assets"))))
+    """
+)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="planetbake/decorations.py imports planetbake.assets at its top (the decorate "
+    "helper's file): `from .assets import asset_lods` belongs inside prototypes()",
+)
+def test_a_like_for_like_bake_imports_no_asset_generator(tmp_path: Path) -> None:
+    preset = tmp_path / "like-for-like.yaml"
+    preset.write_text(LIKE_FOR_LIKE)
+    out = subprocess.run(
+        [sys.executable, "-c", BUILT, "build", str(preset), "-o", str(tmp_path / "out"), "-q"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert (tmp_path / "out" / "like-for-like" / "planet.glb").is_file()
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+
+
+def test_an_unknown_species_is_reported_in_a_fresh_process(tmp_path: Path) -> None:
+    # The species registry is imported inside the validator: its names still make
+    # the message, at the line of the kind, exit 2, nothing written.
+    preset = tmp_path / "bad.yaml"
+    preset.write_text("seed: 3\nvegetation:\n  - kind: plam\n")
+    run = subprocess.run(
+        [sys.executable, "-m", "planetbake", "build", str(preset), "-o", str(tmp_path / "out")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    from planetbake.assets.trees import SPECIES
+
+    assert run.returncode == 2
+    assert run.stderr.startswith(f"planetbake: error: {preset}:3: vegetation[0].kind: ")
+    assert all(repr(name) in run.stderr for name in SPECIES), run.stderr
+    assert len(run.stderr.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_layers_state_the_placement_grids_least_spacing() -> None:
+    from planetbake.assets.placement import MIN_SPACING
+    from planetbake.layers import ground
+
+    assert ground.MIN_SPACING == MIN_SPACING
