@@ -24,7 +24,6 @@ from .resources import check_memory
 from .scene import Collider, Instancer, MeshNode, Role, Scene
 from .terrain.height import altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
-from .texturing.albedo import bake_albedo
 
 StageCallback = Callable[[str, float], None]
 
@@ -151,12 +150,12 @@ PIECE_LEVELS = 2
 def _stage_colliders(preset: Preset, st: BakeState) -> None:
     # The planet's proxy and one convex hull per prototype, in the planet's radii
     # (Collider.tolerance); how they are named and placed is the writers' (target).
-    from .geometry import collider as geo
-    from .targets.colliders import naming
-
     st.colliders = []
     if not preset.output.colliders:
         return
+    from .geometry import collider as geo
+    from .targets.colliders import naming
+
     assert st.altitude is not None  # the terrain stage ran
     lod0 = preset.planet.lods[0]
     sphere = st.spheres[lod0]
@@ -216,6 +215,8 @@ def _stage_albedo(preset: Preset, st: BakeState) -> None:
     cfg = preset.albedo
     if not cfg.enabled:
         return
+    from .texturing.albedo import bake_albedo
+
     level = preset.planet.lods[cfg.lod]
     sphere = st.spheres[level]
     assert st.altitude is not None  # the terrain stage ran

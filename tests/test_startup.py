@@ -237,7 +237,7 @@ def test_the_gltf_package_still_exports_the_reading_half() -> None:
         gltf.nope  # noqa: B018
 
 
-# Runs `planetbake ARGS` (it must succeed) and prints the asset modules it imported.
+# Runs `planetbake ARGS` (it must succeed) and prints the planetbake modules it imported.
 BUILT = textwrap.dedent(
     """
     import json, sys
@@ -246,18 +246,13 @@ BUILT = textwrap.dedent(
         main(sys.argv[1:])
     except SystemExit as exc:
         assert not exc.code, exc.code
-    print(json.dumps(sorted(m for m in sys.modules if m.startswith("planetbake.assets"))))
+    print(json.dumps(sorted(m for m in sys.modules if m.startswith("planetbake"))))
     """
 )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="planetbake/decorations.py imports planetbake.assets at its top (the decorate "
-    "helper's file): `from .assets import asset_lods` belongs inside prototypes()",
-)
-def test_a_like_for_like_bake_imports_no_asset_generator(tmp_path: Path) -> None:
+def built_modules(tmp_path: Path) -> list[str]:
+    """The planetbake modules a like-for-like `planetbake build` imports, in a fresh process."""
     preset = tmp_path / "like-for-like.yaml"
     preset.write_text(LIKE_FOR_LIKE)
     out = subprocess.run(
@@ -269,7 +264,27 @@ def test_a_like_for_like_bake_imports_no_asset_generator(tmp_path: Path) -> None
         env={**os.environ, "PYTHONPATH": str(ROOT)},
     )
     assert (tmp_path / "out" / "like-for-like" / "planet.glb").is_file()
-    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_like_for_like_bake_imports_no_stage_it_skips(tmp_path: Path) -> None:
+    # Colliders and the albedo bake are off: their builders are imported by the
+    # stages that use them, after the switch is read.
+    modules = built_modules(tmp_path)
+    assert "planetbake.pipeline" in modules and "planetbake.gltf.writer" in modules
+    skipped = {"planetbake.geometry.collider", "planetbake.texturing.albedo"}
+    assert not skipped & set(modules)
+    assert not [m for m in modules if m.startswith("planetbake.gltf.reader")]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="planetbake/decorations.py imports planetbake.assets at its top (the decorate "
+    "helper's file): `from .assets import asset_lods` belongs inside prototypes()",
+)
+def test_a_like_for_like_bake_imports_no_asset_generator(tmp_path: Path) -> None:
+    assert [m for m in built_modules(tmp_path) if m.startswith("planetbake.assets")] == []
 
 
 def test_an_unknown_species_is_reported_in_a_fresh_process(tmp_path: Path) -> None:
