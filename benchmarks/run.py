@@ -89,6 +89,7 @@ import trimesh
 from naive_planet import naive_planet
 from noise import pnoise3
 from pyfastnoiselite.pyfastnoiselite import FastNoiseLite, FractalType, NoiseType
+from tables import markdown_table, text_table
 
 import planetbake
 import planetbake._native
@@ -695,6 +696,13 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
     with tempfile.TemporaryDirectory(prefix="planetbake-fresh-") as tmp:
         root = Path(tmp)
         small = write_preset_file(like_for_like_preset(level), root / "like-for-like.yaml")
+        # The default bake without its per-LOD glb files (a copy of planet.glb's levels):
+        # how much of the default row is bytes on disk.
+        lean = Preset().canonical()
+        lean["output"] = {**lean["output"], "lod_files": False}
+        lean_file = write_preset_file(
+            with_overrides(Preset.model_validate(lean), lod=level), root / "no-lod-files.yaml"
+        )
         naive = [
             sys.executable,
             str(HERE / "naive_planet.py"),
@@ -715,6 +723,11 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
                 "default": planetbake_command(
                     "build", "--lod", str(level), "-o", str(root / "default"), "-q"
                 ),
+                "default_no_lod_files": planetbake_command(
+                    "build", str(lean_file), "-o", str(root / "no-lod-files"), "-q"
+                ),
+                # What any Python program that uses numpy pays before its first line.
+                "numpy_floor": [sys.executable, "-c", "import numpy"],
             },
             repeats,
         )
@@ -726,6 +739,8 @@ def bench_fresh(level: int = E2E_LEVEL, repeats: int = FRESH_REPEATS) -> dict:
         **rows,
         "like_for_like_over_naive": rows["like_for_like"]["wall_seconds"] / naive_s,
         "default_over_naive": rows["default"]["wall_seconds"] / naive_s,
+        "default_no_lod_files_over_naive": rows["default_no_lod_files"]["wall_seconds"] / naive_s,
+        "numpy_floor_over_naive": rows["numpy_floor"]["wall_seconds"] / naive_s,
         "cpu_like_for_like_over_naive": rows["like_for_like"]["cpu_seconds"]
         / rows["naive"]["cpu_seconds"],
         "cpu_default_over_naive": rows["default"]["cpu_seconds"] / rows["naive"]["cpu_seconds"],
@@ -838,28 +853,6 @@ def versions() -> dict:
         "pyfastnoiselite": metadata.version("pyfastnoiselite"),
         "noise": metadata.version("noise"),
     }
-
-
-def text_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A plain table, columns right-aligned except the first."""
-    widths = [max(len(str(c)) for c in col) for col in zip(headers, *rows, strict=True)]
-
-    def line(cells: Sequence[str]) -> str:
-        first, *rest = (str(c) for c in cells)
-        parts = [first.ljust(widths[0])] + [
-            c.rjust(w) for c, w in zip(rest, widths[1:], strict=True)
-        ]
-        return "  ".join(parts).rstrip()
-
-    return "\n".join([line(headers), "  ".join("-" * w for w in widths)] + [line(r) for r in rows])
-
-
-def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """A GitHub Markdown table, numeric columns right-aligned."""
-    align = ["---"] + ["---:"] * (len(headers) - 1)
-    lines = ["| " + " | ".join(headers) + " |", "| " + " | ".join(align) + " |"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
 
 
 def _si(x: float) -> str:
@@ -1072,7 +1065,21 @@ def fresh_rows(results: dict) -> tuple[list[str], list[list[str]]]:
                 "default_over_naive",
                 "<= 1.5 x naive",
             ),
+            (
+                "default_no_lod_files",
+                "the same without the per-LOD glb files (output.lod_files: false)",
+                "default_no_lod_files_over_naive",
+                "",
+            ),
+            (
+                "numpy_floor",
+                "python -c 'import numpy' (what any numpy script pays first)",
+                "numpy_floor_over_naive",
+                "",
+            ),
         ):
+            if key not in fresh:  # results of an earlier version
+                continue
             r = fresh[key]
             rows.append(
                 [
