@@ -233,12 +233,22 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
 
 def _write_synced(path: Path, data: bytes) -> tuple[int, str]:
     """Write, flush and fsync ``data`` to ``path``; its (size, sha256 hex)."""
+    _write_file(path, data)
+    return len(data), _digest(data)
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    """Write, flush and fsync ``data`` to ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
         f.write(data)
         f.flush()
         os.fsync(f.fileno())
-    return len(data), hashlib.sha256(data).hexdigest()
+
+
+def _digest(data: bytes) -> str:
+    """sha256 hex of ``data`` (hashlib releases the GIL)."""
+    return hashlib.sha256(data).hexdigest()
 
 
 # errno values that mean "this place cannot take the bake": the user's to fix (exit 2).
@@ -582,23 +592,35 @@ def _write_all(
 ) -> dict[str, tuple[int, str]]:
     records: dict[str, tuple[int, str]] = {}
     # Written on threads (file writes and hashlib release the GIL): about twice
-    # as fast on two cores. At most ``workers`` writes wait, so memory holds a
-    # few files; the first failure (or interrupt) is raised here, after the
-    # writes under way have ended (no thread writes into a folder being removed).
+    # as fast on two cores; each file's hash is a task of its own, so that it
+    # runs while the file's fsync waits for the disk. At most ``workers`` files
+    # wait, so memory holds a few; the first failure (or interrupt) is raised
+    # here, after the writes under way have ended (no thread writes into a
+    # folder being removed).
     workers = max(1, min(os.cpu_count() or 1, 4))
-    with ThreadPoolExecutor(workers) as pool:
-        pending: dict[str, Future] = {}
+    with ThreadPoolExecutor(2 * workers) as pool:
+        pending: dict[str, tuple[int, Future, Future]] = {}
+
+        def done(name: str) -> tuple[int, str]:
+            size, written, digest = pending.pop(name)
+            written.result()
+            return size, digest.result()
+
         try:
             for name, data in files:
                 if name in records or name in pending:
                     raise ValueError(f"{name}: written twice")
-                pending[name] = pool.submit(_write_synced, folder / name, data)
+                pending[name] = (
+                    len(data),
+                    pool.submit(_write_file, folder / name, data),
+                    pool.submit(_digest, data),
+                )
                 del data
                 while len(pending) > workers:
                     first = next(iter(pending))
-                    records[first] = pending.pop(first).result()
-            for name, future in pending.items():
-                records[name] = future.result()
+                    records[first] = done(first)
+            for name in list(pending):
+                records[name] = done(name)
         except BaseException:
             with critical():
                 pool.shutdown(cancel_futures=True)  # the files not started stay unwritten
