@@ -658,3 +658,22 @@ def test_soup_threads_do_not_change_bits() -> None:
             assert soup(c_geometry) == want, threads
     finally:
         _native.set_num_threads(0)
+
+
+def _brute_nearest(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Every point against every triangle (plane inside, else the nearest edge): numpy."""
+    from tests.test_colliders import _nearest
+
+    return _nearest(points, tri)
+
+
+@pytest.mark.parametrize("m", [1, 7, 16, 17, 150, 1000])
+def test_nearest_distances_are_the_nearest_of_all_triangles(m: int) -> None:
+    # The group and triangle spheres skip only what cannot be nearer: the answer is
+    # every point's distance to its nearest triangle, for group counts with and
+    # without a partial last group; near every corner and far away.
+    g = np.random.default_rng(m)
+    tri = np.cumsum(g.normal(size=(m, 3, 3)) * 0.2, axis=0)  # a strip: neighbours near
+    pts = np.concatenate([g.normal(size=(500, 3)) * 2.0, tri.reshape(-1, 3)[: 3 * m : 5] + 1e-3])
+    got = c_hull.nearest_distances(pts, tri)
+    assert np.allclose(got, _brute_nearest(pts, tri), rtol=1e-9, atol=1e-12)

@@ -589,6 +589,7 @@ int pb_free_darts(const int64_t *keys, int64_t m, const int32_t *grid, int64_t c
 static inline __attribute__((always_inline)) double py_max(double acc, double v) { return v > acc ? v : acc; }
 
 static inline __attribute__((always_inline)) double py_min(double acc, double v) { return v < acc ? v : acc; }
+static inline int64_t py_min_i64(int64_t a, int64_t b) { return a < b ? a : b; }
 
 /* geometry/_hull.py::_plane: unit normal and offset of the plane through p[a],
  * p[b], p[c] (counter-clockwise) into pl[0..3]. */
@@ -846,61 +847,74 @@ static inline __attribute__((always_inline)) double triangle_d2(double px, doubl
 }
 
 /* geometry/_hull.py::nearest_distances: out[i] = the distance from points[i]
- * (n, 3) to the nearest of the triangles tri (m, 3, 3), each skipped when its
- * bounding sphere (centroid, farthest corner) cannot hold a nearer point than
- * the best so far, which starts at the triangle whose sphere is nearest. The
- * points split over `threads` threads (each out[i] depends on points[i] only,
- * so not on the split). -1 for points and no triangle (numba's bounds check),
- * -2 out of memory. */
-typedef struct {
-    const double *points, *tri, *centre, *reach;
-    int64_t m, first_point, end_point;
-    double *out;
-} nearest_job_t;
+ * (n, 3) to the nearest of the triangles tri (m, 3, 3). Each triangle has a
+ * bounding sphere (centroid, farthest corner), each run of GROUP triangles one
+ * around theirs; a group, then a triangle, is skipped when its sphere cannot
+ * hold a point nearer than the best so far, which starts at the triangle whose
+ * sphere is nearest within the group whose sphere is nearest. The points split
+ * over `threads` threads (each out[i] depends on points[i] only). -1 for points
+ * and no triangle (numba's bounds check), -2 out of memory. */
+#define GROUP 16
 
-/* bounds: m doubles of scratch, the first pass's bounds kept for the second. */
-static void nearest_range(const nearest_job_t *job, double *bounds) {
-    const double *tri = job->tri, *centre = job->centre, *reach = job->reach;
-    int64_t m = job->m;
-    for (int64_t i = job->first_point; i < job->end_point; i++) {
-        double px = job->points[3 * i], py = job->points[3 * i + 1], pz = job->points[3 * i + 2];
-        int64_t first = 0;
+typedef struct {
+    const double *points, *tri, *centre, *reach, *gcentre, *greach;
+    int64_t m, groups;
+    double *out;
+    double *gbound; /* scratch: `groups` doubles per thread */
+} nearest_ctx;
+
+static void nearest_range(const nearest_ctx *c, int64_t first_point, int64_t end_point, double *gbound) {
+    const double *tri = c->tri, *centre = c->centre, *reach = c->reach;
+    const double *gcentre = c->gcentre, *greach = c->greach;
+    int64_t m = c->m, groups = c->groups;
+    for (int64_t i = first_point; i < end_point; i++) {
+        double px = c->points[3 * i], py = c->points[3 * i + 1], pz = c->points[3 * i + 2];
+        int64_t near = 0;
         double low = INFINITY;
-        for (int64_t f = 0; f < m; f++) {
+        for (int64_t g = 0; g < groups; g++) {
+            double dx = px - gcentre[3 * g], dy = py - gcentre[3 * g + 1], dz = pz - gcentre[3 * g + 2];
+            gbound[g] = sqrt(dx * dx + dy * dy + dz * dz) - greach[g];
+            if (gbound[g] < low) near = g, low = gbound[g];
+        }
+        int64_t first = near * GROUP, hi = py_min_i64(m, (near + 1) * GROUP);
+        low = INFINITY;
+        for (int64_t f = near * GROUP; f < hi; f++) {
             double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
             double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
-            bounds[f] = bound;
             if (bound < low) first = f, low = bound;
         }
         double best = triangle_d2(px, py, pz, tri + 9 * first);
-        for (int64_t f = 0; f < m; f++) {
-            double bound = bounds[f];
-            if (bound > 0.0 && bound * bound >= best) continue;
-            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
-            if (d2 < best) best = d2;
+        for (int64_t g = 0; g < groups; g++) {
+            if (gbound[g] > 0.0 && gbound[g] * gbound[g] >= best) continue;
+            int64_t end = py_min_i64(m, (g + 1) * GROUP);
+            for (int64_t f = g * GROUP; f < end; f++) {
+                double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
+                double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
+                if (bound > 0.0 && bound * bound >= best) continue;
+                double d2 = triangle_d2(px, py, pz, tri + 9 * f);
+                if (d2 < best) best = d2;
+            }
         }
-        job->out[i] = sqrt(best);
+        c->out[i] = sqrt(best);
     }
 }
 
-typedef struct {
-    nearest_job_t job;
-    double *bounds;
-} nearest_task_t;
-
-static void *nearest_thread(void *arg) {
-    nearest_task_t *task = (nearest_task_t *)arg;
-    nearest_range(&task->job, task->bounds);
-    return NULL;
+static void nearest_points(void *arg, int64_t first, int64_t end) {
+    const nearest_ctx *c = (const nearest_ctx *)arg;
+    double *gbound = malloc(sizeof(double) * (size_t)(c->groups > 0 ? c->groups : 1));
+    if (gbound == NULL) abort(); /* a few KiB per thread */
+    nearest_range(c, first, end, gbound);
+    free(gbound);
 }
 
 int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out,
                          int threads) {
     if (n == 0) return 0;
     if (m == 0) return -1;
-    double *centre = malloc(sizeof(double) * 4 * (size_t)m);
+    int64_t groups = (m + GROUP - 1) / GROUP;
+    double *centre = malloc(sizeof(double) * (4 * (size_t)m + 4 * (size_t)groups));
     if (centre == NULL) return -2;
-    double *reach = centre + 3 * m;
+    double *reach = centre + 3 * m, *gcentre = reach + m, *greach = gcentre + 3 * groups;
     for (int64_t f = 0; f < m; f++) {
         const double *t = tri + 9 * f;
         double *c = centre + 3 * f;
@@ -912,31 +926,23 @@ int pb_nearest_distances(const double *points, int64_t n, const double *tri, int
         }
         reach[f] = r;
     }
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    if (threads > n) threads = (int)n;
-    if (threads < 1) threads = 1;
-    double *bounds = malloc(sizeof(double) * (size_t)m * (size_t)threads);
-    if (bounds == NULL) {
-        free(centre);
-        return -2;
+    for (int64_t g = 0; g < groups; g++) {
+        int64_t lo = g * GROUP, hi = py_min_i64(m, (g + 1) * GROUP);
+        for (int j = 0; j < 3; j++) {
+            double acc = 0.0;
+            for (int64_t f = lo; f < hi; f++) acc += centre[3 * f + j];
+            gcentre[3 * g + j] = acc / (double)(hi - lo);
+        }
+        double r = 0.0;
+        for (int64_t f = lo; f < hi; f++) {
+            double dx = centre[3 * f] - gcentre[3 * g], dy = centre[3 * f + 1] - gcentre[3 * g + 1];
+            double dz = centre[3 * f + 2] - gcentre[3 * g + 2];
+            r = py_max(r, sqrt(dx * dx + dy * dy + dz * dz) + reach[f]);
+        }
+        greach[g] = r;
     }
-    nearest_task_t tasks[MAX_THREADS];
-    pthread_t ids[MAX_THREADS];
-    int started[MAX_THREADS];
-    for (int t = 0; t < threads; t++) {
-        nearest_job_t job = {points, tri, centre, reach, m, n * t / threads, n * (t + 1) / threads, out};
-        tasks[t].job = job;
-        tasks[t].bounds = bounds + m * t;
-        started[t] = t > 0 && pthread_create(&ids[t], NULL, nearest_thread, &tasks[t]) == 0;
-    }
-    nearest_range(&tasks[0].job, tasks[0].bounds);
-    for (int t = 1; t < threads; t++) {
-        if (started[t])
-            pthread_join(ids[t], NULL);
-        else
-            nearest_range(&tasks[t].job, tasks[t].bounds); /* no thread to be had: this one does it */
-    }
-    free(bounds);
+    nearest_ctx ctx = {points, tri, centre, reach, gcentre, greach, m, groups, out, NULL};
+    parallel_ranges(n, threads, nearest_points, &ctx);
     free(centre);
     return 0;
 }

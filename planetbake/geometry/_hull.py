@@ -252,14 +252,27 @@ def _triangle_d2(px, py, pz, tri, f):
     return d2
 
 
+# Triangles per group of the nearest-triangle search: a group's sphere (holding
+# its triangles' spheres) skips all of them at once.
+GROUP = 16
+
+
 @jit(**_OPTIONS)
 def nearest_distances(points, tri):
     """(n,) float64 distance from each of ``points`` (n, 3) to the nearest of the
-    triangles ``tri`` (m, 3, 3). Each triangle's bounding sphere (centroid, farthest
-    corner) skips it when it cannot be nearer than the best so far, which starts
-    at the triangle whose sphere is nearest."""
+    triangles ``tri`` (m, 3, 3).
+
+    Each triangle has a bounding sphere (centroid, farthest corner), each run of
+    ``GROUP`` triangles one around theirs; a group, then a triangle, is skipped
+    when its sphere cannot hold a point nearer than the best so far. The best
+    starts at the triangle whose sphere is nearest within the group whose sphere
+    is nearest. Skipping only what cannot be nearer, the answer is the distance
+    to the nearest triangle whichever order the triangles are tried in.
+    """
     n, m = points.shape[0], tri.shape[0]
     out = np.empty(n, np.float64)
+    if n > 0 and m == 0:
+        raise IndexError("nearest_distances: no triangles")
     centre = np.empty((m, 3), np.float64)
     reach = np.empty(m, np.float64)
     for f in range(m):
@@ -272,23 +285,50 @@ def nearest_distances(points, tri):
             dz = tri[f, k, 2] - centre[f, 2]
             r = max(r, np.sqrt(dx * dx + dy * dy + dz * dz))
         reach[f] = r
+    groups = (m + GROUP - 1) // GROUP
+    gcentre = np.zeros((groups, 3), np.float64)
+    greach = np.zeros(groups, np.float64)
+    for g in range(groups):
+        lo, hi = g * GROUP, min(m, (g + 1) * GROUP)
+        for j in range(3):
+            acc = 0.0
+            for f in range(lo, hi):
+                acc += centre[f, j]
+            gcentre[g, j] = acc / (hi - lo)
+        r = 0.0
+        for f in range(lo, hi):
+            dx = centre[f, 0] - gcentre[g, 0]
+            dy = centre[f, 1] - gcentre[g, 1]
+            dz = centre[f, 2] - gcentre[g, 2]
+            r = max(r, np.sqrt(dx * dx + dy * dy + dz * dz) + reach[f])
+        greach[g] = r
+    gbound = np.empty(groups, np.float64)
     for i in range(n):
         px, py, pz = points[i, 0], points[i, 1], points[i, 2]
-        first, low = 0, np.inf
-        for f in range(m):
+        near, low = 0, np.inf
+        for g in range(groups):
+            dx, dy, dz = px - gcentre[g, 0], py - gcentre[g, 1], pz - gcentre[g, 2]
+            gbound[g] = np.sqrt(dx * dx + dy * dy + dz * dz) - greach[g]
+            if gbound[g] < low:
+                near, low = g, gbound[g]
+        first, low = near * GROUP, np.inf
+        for f in range(near * GROUP, min(m, (near + 1) * GROUP)):
             dx, dy, dz = px - centre[f, 0], py - centre[f, 1], pz - centre[f, 2]
             bound = np.sqrt(dx * dx + dy * dy + dz * dz) - reach[f]
             if bound < low:
                 first, low = f, bound
         best = _triangle_d2(px, py, pz, tri, first)
-        for f in range(m):
-            dx, dy, dz = px - centre[f, 0], py - centre[f, 1], pz - centre[f, 2]
-            bound = np.sqrt(dx * dx + dy * dy + dz * dz) - reach[f]
-            if bound > 0.0 and bound * bound >= best:
+        for g in range(groups):
+            if gbound[g] > 0.0 and gbound[g] * gbound[g] >= best:
                 continue
-            d2 = _triangle_d2(px, py, pz, tri, f)
-            if d2 < best:
-                best = d2
+            for f in range(g * GROUP, min(m, (g + 1) * GROUP)):
+                dx, dy, dz = px - centre[f, 0], py - centre[f, 1], pz - centre[f, 2]
+                bound = np.sqrt(dx * dx + dy * dy + dz * dz) - reach[f]
+                if bound > 0.0 and bound * bound >= best:
+                    continue
+                d2 = _triangle_d2(px, py, pz, tri, f)
+                if d2 < best:
+                    best = d2
         out[i] = np.sqrt(best)
     return out
 
