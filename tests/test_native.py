@@ -636,3 +636,59 @@ def test_plane_gaps_refuse_points_and_no_planes() -> None:
         with pytest.raises(IndexError):
             fn(points, slack, normals[:0], offsets[:0])
         assert len(fn(points[:0], slack[:0], normals, offsets)) == 0
+
+
+def test_soup_threads_do_not_change_bits() -> None:
+    # Level 6: 81,920 faces, enough for the soup to split them over every thread count.
+    v, f = mesh(6, 9)
+    g = np.random.default_rng(9)
+    vv, fv = g.random((len(v), 3)), g.random((len(f), 1))
+    m = len(f)
+
+    def soup(k) -> bytes:  # type: ignore[no-untyped-def]
+        out = (np.empty((3 * m, 3), np.float32), np.empty((3 * m, 3), np.float32))
+        values = np.empty((3 * m, 4), np.float32)
+        k.soup_rows(v, f, vv, fv, *out, values)
+        return b"".join(a.tobytes() for a in (*out, values))
+
+    want = soup(nb_geometry)
+    try:
+        for threads in (1, 2, 3, 7):
+            _native.set_num_threads(threads)
+            assert soup(c_geometry) == want, threads
+    finally:
+        _native.set_num_threads(0)
+
+
+def _brute_nearest(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Every point against every triangle (plane inside, else the nearest edge): numpy."""
+    from tests.test_colliders import _nearest
+
+    return _nearest(points, tri)
+
+
+@pytest.mark.parametrize("m", [1, 7, 16, 17, 150, 1000])
+def test_nearest_distances_are_the_nearest_of_all_triangles(m: int) -> None:
+    # The group and triangle spheres skip only what cannot be nearer: the answer is
+    # every point's distance to its nearest triangle, for group counts with and
+    # without a partial last group; near every corner and far away.
+    g = np.random.default_rng(m)
+    tri = np.cumsum(g.normal(size=(m, 3, 3)) * 0.2, axis=0)  # a strip: neighbours near
+    pts = np.concatenate([g.normal(size=(500, 3)) * 2.0, tri.reshape(-1, 3)[: 3 * m : 5] + 1e-3])
+    got = c_hull.nearest_distances(pts, tri)
+    assert np.allclose(got, _brute_nearest(pts, tri), rtol=1e-9, atol=1e-12)
+
+
+def test_vertex_normals_threads_do_not_change_bits() -> None:
+    # Level 7: 327,680 faces, split over up to 10 threads.
+    v, f = mesh(7, 11)
+    want = np.empty(v.shape)
+    nb_geometry.vertex_normals_rows(v, f, want)
+    try:
+        for threads in (1, 2, 3, 7):
+            _native.set_num_threads(threads)
+            got = np.empty(v.shape)
+            c_geometry.vertex_normals_rows(v, f, got)
+            assert got.tobytes() == want.tobytes(), threads
+    finally:
+        _native.set_num_threads(0)

@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import lib
+from . import lib, threads
 from ._arrays import address, check, indices
+
+# faces below which a second thread of the soup costs more than it saves
+_SOUP_FACES_PER_THREAD = 1 << 15
 
 
 def normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
@@ -42,7 +45,8 @@ def soup_rows(
 ) -> None:
     """Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
     vertex_values[faces[i, k]] and face_values[i] side by side. The outputs are
-    all float64 or all float32."""
+    all float64 or all float32; the faces split over the process's threads (each
+    row depends on its face alone)."""
     kv, kf = vertex_values.shape[1], face_values.shape[1]
     rows = vertices.shape[0] if kv == 0 else min(vertices.shape[0], vertex_values.shape[0])
     f = indices(faces, rows)
@@ -65,6 +69,7 @@ def soup_rows(
         address(positions, dtype, "positions", (3 * m, 3), out=True),
         address(normals, dtype, "normals", (3 * m, 3), out=True),
         address(corner_values, dtype, "corner_values", (3 * m, kv + kf), out=True),
+        max(1, min(threads(), m // _SOUP_FACES_PER_THREAD)),
     )
     check(status, "soup")
 
@@ -81,7 +86,9 @@ def vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray
 
 
 def vertex_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
-    """out[v] = the unit of (sums[0, v] + sums[1, v]) + sums[2, v] (see vertex_normal_sums)."""
+    """out[v] = the unit of (sums[0, v] + sums[1, v]) + sums[2, v] (see vertex_normal_sums);
+    the faces' area vectors, then the vertices' sums, split over the process's threads
+    (each vertex's additions in the faces' order whatever the split)."""
     n = vertices.shape[0]
     v = address(vertices, np.float64, "vertices", (n, 3))
     f = indices(faces, n)
@@ -89,9 +96,19 @@ def vertex_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray
     address(f, np.int64, "faces", (m, 3))
     o = address(out, np.float64, "out", (n, 3), out=True)
     sums = np.zeros((3, n, 3))
-    check(
-        lib().pb_vertex_normals_rows(v, n, f.ctypes.data, m, sums.ctypes.data, o), "vertex normals"
+    workers = max(1, min(threads(), m // _SOUP_FACES_PER_THREAD))
+    area = np.empty((m, 3)) if workers > 1 else None  # the faces' area vectors, shared
+    status = lib().pb_vertex_normals_rows(
+        v,
+        n,
+        f.ctypes.data,
+        m,
+        sums.ctypes.data,
+        o,
+        None if area is None else area.ctypes.data,
+        workers,
     )
+    check(status, "vertex normals")
 
 
 def split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

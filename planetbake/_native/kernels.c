@@ -316,13 +316,65 @@ int pb_face_normals_rows(const double *v, const int64_t *f, int64_t m, double *o
     return 0;
 }
 
+/* Calls body(ctx, first, end) over [0, n) split into `threads` contiguous
+ * ranges, one per thread (this one takes the first; a thread that cannot be
+ * started has its range done here). For kernels whose every output row
+ * depends on its own input rows only: the bits do not depend on the split. */
+typedef void (*range_fn)(void *ctx, int64_t first, int64_t end);
+
+typedef struct {
+    range_fn body;
+    void *ctx;
+    int64_t first, end;
+} range_job_t;
+
+static void *range_thread(void *arg) {
+    range_job_t *job = (range_job_t *)arg;
+    job->body(job->ctx, job->first, job->end);
+    return NULL;
+}
+
+static void parallel_ranges(int64_t n, int threads, range_fn body, void *ctx) {
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > n) threads = (int)n;
+    if (threads <= 1) {
+        body(ctx, 0, n);
+        return;
+    }
+    range_job_t jobs[MAX_THREADS];
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS];
+    for (int t = 0; t < threads; t++) {
+        range_job_t job = {body, ctx, n * t / threads, n * (t + 1) / threads};
+        jobs[t] = job;
+        started[t] = t > 0 && pthread_create(&ids[t], NULL, range_thread, &jobs[t]) == 0;
+    }
+    body(ctx, jobs[0].first, jobs[0].end);
+    for (int t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(ids[t], NULL);
+        else
+            body(ctx, jobs[t].first, jobs[t].end);
+    }
+}
+
 /* Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
- * vertex_values[faces[i, k]] (kv wide) and face_values[i] (kf wide). */
+ * vertex_values[faces[i, k]] (kv wide) and face_values[i] (kf wide); the faces
+ * split over `threads` threads. */
 #define SOUP_ROWS(NAME, T)                                                                      \
-    int NAME(const double *v, const int64_t *f, int64_t m, const double *vv, int64_t kv,       \
-             const double *fv, int64_t kf, T *positions, T *normals, T *values) {              \
-        int64_t width = kv + kf;                                                                \
-        for (int64_t i = 0; i < m; i++) {                                                       \
+    typedef struct {                                                                            \
+        const double *v, *vv, *fv;                                                              \
+        const int64_t *f;                                                                       \
+        int64_t kv, kf;                                                                         \
+        T *positions, *normals, *values;                                                        \
+    } NAME##_ctx;                                                                               \
+    static void NAME##_range(void *arg, int64_t first, int64_t end) {                           \
+        const NAME##_ctx *c = (const NAME##_ctx *)arg;                                          \
+        const double *v = c->v, *vv = c->vv, *fv = c->fv;                                       \
+        const int64_t *f = c->f;                                                                \
+        int64_t kv = c->kv, kf = c->kf, width = kv + kf;                                        \
+        T *positions = c->positions, *normals = c->normals, *values = c->values;                \
+        for (int64_t i = first; i < end; i++) {                                                 \
             double x, y, z, nx, ny, nz;                                                         \
             area_vector(v, f, i, &x, &y, &z);                                                   \
             unit(x, y, z, &nx, &ny, &nz);                                                       \
@@ -334,10 +386,15 @@ int pb_face_normals_rows(const double *v, const int64_t *f, int64_t m, double *o
                 normals[3 * j] = (T)nx;                                                         \
                 normals[3 * j + 1] = (T)ny;                                                     \
                 normals[3 * j + 2] = (T)nz;                                                     \
-                for (int64_t c = 0; c < kv; c++) values[width * j + c] = (T)vv[kv * a + c];     \
-                for (int64_t c = 0; c < kf; c++) values[width * j + kv + c] = (T)fv[kf * i + c]; \
+                for (int64_t q = 0; q < kv; q++) values[width * j + q] = (T)vv[kv * a + q];     \
+                for (int64_t q = 0; q < kf; q++) values[width * j + kv + q] = (T)fv[kf * i + q]; \
             }                                                                                   \
         }                                                                                       \
+    }                                                                                           \
+    int NAME(const double *v, const int64_t *f, int64_t m, const double *vv, int64_t kv,       \
+             const double *fv, int64_t kf, T *positions, T *normals, T *values, int threads) { \
+        NAME##_ctx ctx = {v, vv, fv, f, kv, kf, positions, normals, values};                    \
+        parallel_ranges(m, threads, NAME##_range, &ctx);                                        \
         return 0;                                                                               \
     }
 
@@ -365,16 +422,58 @@ int pb_vertex_normal_sums(const double *v, int64_t n, const int64_t *f, int64_t 
  * formula of mesh.vertex_normals in one call, without its (n, 3) temporaries.
  * sums (3, n, 3) zeros from the caller (numpy's large allocations get huge
  * pages: a fraction of the page faults of a calloc here). */
-int pb_vertex_normals_rows(const double *v, int64_t n, const int64_t *f, int64_t m, double *sums,
-                           double *out) {
-    pb_vertex_normal_sums(v, n, f, m, sums);
-    const double *s0 = sums, *s1 = sums + 3 * n, *s2 = sums + 6 * n;
-    for (int64_t i = 0; i < n; i++) {
+typedef struct {
+    const double *v;
+    const int64_t *f;
+    int64_t n, m;
+    double *area, *sums, *out;
+} normals_ctx;
+
+static void area_range(void *arg, int64_t first, int64_t end) {
+    const normals_ctx *c = (const normals_ctx *)arg;
+    for (int64_t i = first; i < end; i++)
+        area_vector(c->v, c->f, i, &c->area[3 * i], &c->area[3 * i + 1], &c->area[3 * i + 2]);
+}
+
+/* The vertices first..end-1: every face adds its area vector to sums[k, v] for
+ * its corners k that are among them, in face order (each thread scans every
+ * face and keeps its own vertices: the order per vertex stays the faces'). */
+static void normal_rows_range(void *arg, int64_t first, int64_t end) {
+    const normals_ctx *c = (const normals_ctx *)arg;
+    int64_t n = c->n;
+    for (int64_t i = 0; i < c->m; i++)
+        for (int k = 0; k < 3; k++) {
+            int64_t a = c->f[3 * i + k];
+            if (a < first || a >= end) continue;
+            double *s = c->sums + 3 * (k * n + a);
+            s[0] += c->area[3 * i];
+            s[1] += c->area[3 * i + 1];
+            s[2] += c->area[3 * i + 2];
+        }
+    const double *s0 = c->sums, *s1 = c->sums + 3 * n, *s2 = c->sums + 6 * n;
+    double *out = c->out;
+    for (int64_t i = first; i < end; i++) {
         double x = (s0[3 * i] + s1[3 * i]) + s2[3 * i];
         double y = (s0[3 * i + 1] + s1[3 * i + 1]) + s2[3 * i + 1];
         double z = (s0[3 * i + 2] + s1[3 * i + 2]) + s2[3 * i + 2];
         unit(x, y, z, &out[3 * i], &out[3 * i + 1], &out[3 * i + 2]);
     }
+}
+
+/* With threads > 1 the area vectors are computed first (area: (m, 3) scratch
+ * from the caller, faces split over the threads), then each thread sums and
+ * normalises a run of vertices; the same additions in the same order. */
+int pb_vertex_normals_rows(const double *v, int64_t n, const int64_t *f, int64_t m, double *sums,
+                           double *out, double *area, int threads) {
+    if (threads <= 1 || area == NULL) {
+        pb_vertex_normal_sums(v, n, f, m, sums);
+        normals_ctx none = {v, f, n, 0, NULL, sums, out};
+        normal_rows_range(&none, 0, n);
+        return 0;
+    }
+    normals_ctx ctx = {v, f, n, m, area, sums, out};
+    parallel_ranges(m, threads, area_range, &ctx);
+    parallel_ranges(n, threads, normal_rows_range, &ctx);
     return 0;
 }
 
@@ -532,6 +631,7 @@ int pb_free_darts(const int64_t *keys, int64_t m, const int32_t *grid, int64_t c
 static inline __attribute__((always_inline)) double py_max(double acc, double v) { return v > acc ? v : acc; }
 
 static inline __attribute__((always_inline)) double py_min(double acc, double v) { return v < acc ? v : acc; }
+static inline int64_t py_min_i64(int64_t a, int64_t b) { return a < b ? a : b; }
 
 /* geometry/_hull.py::_plane: unit normal and offset of the plane through p[a],
  * p[b], p[c] (counter-clockwise) into pl[0..3]. */
@@ -789,61 +889,74 @@ static inline __attribute__((always_inline)) double triangle_d2(double px, doubl
 }
 
 /* geometry/_hull.py::nearest_distances: out[i] = the distance from points[i]
- * (n, 3) to the nearest of the triangles tri (m, 3, 3), each skipped when its
- * bounding sphere (centroid, farthest corner) cannot hold a nearer point than
- * the best so far, which starts at the triangle whose sphere is nearest. The
- * points split over `threads` threads (each out[i] depends on points[i] only,
- * so not on the split). -1 for points and no triangle (numba's bounds check),
- * -2 out of memory. */
-typedef struct {
-    const double *points, *tri, *centre, *reach;
-    int64_t m, first_point, end_point;
-    double *out;
-} nearest_job_t;
+ * (n, 3) to the nearest of the triangles tri (m, 3, 3). Each triangle has a
+ * bounding sphere (centroid, farthest corner), each run of GROUP triangles one
+ * around theirs; a group, then a triangle, is skipped when its sphere cannot
+ * hold a point nearer than the best so far, which starts at the triangle whose
+ * sphere is nearest within the group whose sphere is nearest. The points split
+ * over `threads` threads (each out[i] depends on points[i] only). -1 for points
+ * and no triangle (numba's bounds check), -2 out of memory. */
+#define GROUP 16
 
-/* bounds: m doubles of scratch, the first pass's bounds kept for the second. */
-static void nearest_range(const nearest_job_t *job, double *bounds) {
-    const double *tri = job->tri, *centre = job->centre, *reach = job->reach;
-    int64_t m = job->m;
-    for (int64_t i = job->first_point; i < job->end_point; i++) {
-        double px = job->points[3 * i], py = job->points[3 * i + 1], pz = job->points[3 * i + 2];
-        int64_t first = 0;
+typedef struct {
+    const double *points, *tri, *centre, *reach, *gcentre, *greach;
+    int64_t m, groups;
+    double *out;
+    double *gbound; /* scratch: `groups` doubles per thread */
+} nearest_ctx;
+
+static void nearest_range(const nearest_ctx *c, int64_t first_point, int64_t end_point, double *gbound) {
+    const double *tri = c->tri, *centre = c->centre, *reach = c->reach;
+    const double *gcentre = c->gcentre, *greach = c->greach;
+    int64_t m = c->m, groups = c->groups;
+    for (int64_t i = first_point; i < end_point; i++) {
+        double px = c->points[3 * i], py = c->points[3 * i + 1], pz = c->points[3 * i + 2];
+        int64_t near = 0;
         double low = INFINITY;
-        for (int64_t f = 0; f < m; f++) {
+        for (int64_t g = 0; g < groups; g++) {
+            double dx = px - gcentre[3 * g], dy = py - gcentre[3 * g + 1], dz = pz - gcentre[3 * g + 2];
+            gbound[g] = sqrt(dx * dx + dy * dy + dz * dz) - greach[g];
+            if (gbound[g] < low) near = g, low = gbound[g];
+        }
+        int64_t first = near * GROUP, hi = py_min_i64(m, (near + 1) * GROUP);
+        low = INFINITY;
+        for (int64_t f = near * GROUP; f < hi; f++) {
             double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
             double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
-            bounds[f] = bound;
             if (bound < low) first = f, low = bound;
         }
         double best = triangle_d2(px, py, pz, tri + 9 * first);
-        for (int64_t f = 0; f < m; f++) {
-            double bound = bounds[f];
-            if (bound > 0.0 && bound * bound >= best) continue;
-            double d2 = triangle_d2(px, py, pz, tri + 9 * f);
-            if (d2 < best) best = d2;
+        for (int64_t g = 0; g < groups; g++) {
+            if (gbound[g] > 0.0 && gbound[g] * gbound[g] >= best) continue;
+            int64_t end = py_min_i64(m, (g + 1) * GROUP);
+            for (int64_t f = g * GROUP; f < end; f++) {
+                double dx = px - centre[3 * f], dy = py - centre[3 * f + 1], dz = pz - centre[3 * f + 2];
+                double bound = sqrt(dx * dx + dy * dy + dz * dz) - reach[f];
+                if (bound > 0.0 && bound * bound >= best) continue;
+                double d2 = triangle_d2(px, py, pz, tri + 9 * f);
+                if (d2 < best) best = d2;
+            }
         }
-        job->out[i] = sqrt(best);
+        c->out[i] = sqrt(best);
     }
 }
 
-typedef struct {
-    nearest_job_t job;
-    double *bounds;
-} nearest_task_t;
-
-static void *nearest_thread(void *arg) {
-    nearest_task_t *task = (nearest_task_t *)arg;
-    nearest_range(&task->job, task->bounds);
-    return NULL;
+static void nearest_points(void *arg, int64_t first, int64_t end) {
+    const nearest_ctx *c = (const nearest_ctx *)arg;
+    double *gbound = malloc(sizeof(double) * (size_t)(c->groups > 0 ? c->groups : 1));
+    if (gbound == NULL) abort(); /* a few KiB per thread */
+    nearest_range(c, first, end, gbound);
+    free(gbound);
 }
 
 int pb_nearest_distances(const double *points, int64_t n, const double *tri, int64_t m, double *out,
                          int threads) {
     if (n == 0) return 0;
     if (m == 0) return -1;
-    double *centre = malloc(sizeof(double) * 4 * (size_t)m);
+    int64_t groups = (m + GROUP - 1) / GROUP;
+    double *centre = malloc(sizeof(double) * (4 * (size_t)m + 4 * (size_t)groups));
     if (centre == NULL) return -2;
-    double *reach = centre + 3 * m;
+    double *reach = centre + 3 * m, *gcentre = reach + m, *greach = gcentre + 3 * groups;
     for (int64_t f = 0; f < m; f++) {
         const double *t = tri + 9 * f;
         double *c = centre + 3 * f;
@@ -855,31 +968,23 @@ int pb_nearest_distances(const double *points, int64_t n, const double *tri, int
         }
         reach[f] = r;
     }
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    if (threads > n) threads = (int)n;
-    if (threads < 1) threads = 1;
-    double *bounds = malloc(sizeof(double) * (size_t)m * (size_t)threads);
-    if (bounds == NULL) {
-        free(centre);
-        return -2;
+    for (int64_t g = 0; g < groups; g++) {
+        int64_t lo = g * GROUP, hi = py_min_i64(m, (g + 1) * GROUP);
+        for (int j = 0; j < 3; j++) {
+            double acc = 0.0;
+            for (int64_t f = lo; f < hi; f++) acc += centre[3 * f + j];
+            gcentre[3 * g + j] = acc / (double)(hi - lo);
+        }
+        double r = 0.0;
+        for (int64_t f = lo; f < hi; f++) {
+            double dx = centre[3 * f] - gcentre[3 * g], dy = centre[3 * f + 1] - gcentre[3 * g + 1];
+            double dz = centre[3 * f + 2] - gcentre[3 * g + 2];
+            r = py_max(r, sqrt(dx * dx + dy * dy + dz * dz) + reach[f]);
+        }
+        greach[g] = r;
     }
-    nearest_task_t tasks[MAX_THREADS];
-    pthread_t ids[MAX_THREADS];
-    int started[MAX_THREADS];
-    for (int t = 0; t < threads; t++) {
-        nearest_job_t job = {points, tri, centre, reach, m, n * t / threads, n * (t + 1) / threads, out};
-        tasks[t].job = job;
-        tasks[t].bounds = bounds + m * t;
-        started[t] = t > 0 && pthread_create(&ids[t], NULL, nearest_thread, &tasks[t]) == 0;
-    }
-    nearest_range(&tasks[0].job, tasks[0].bounds);
-    for (int t = 1; t < threads; t++) {
-        if (started[t])
-            pthread_join(ids[t], NULL);
-        else
-            nearest_range(&tasks[t].job, tasks[t].bounds); /* no thread to be had: this one does it */
-    }
-    free(bounds);
+    nearest_ctx ctx = {points, tri, centre, reach, gcentre, greach, m, groups, out, NULL};
+    parallel_ranges(n, threads, nearest_points, &ctx);
     free(centre);
     return 0;
 }
