@@ -24,7 +24,6 @@ import hashlib
 import json
 import os
 import shutil
-import socket
 import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -330,9 +329,16 @@ def _start_time(pid: int) -> str | None:
     return stat.rsplit(b")", 1)[-1].split()[19].decode()
 
 
+def _host() -> str:
+    """This machine's name (socket imported here: a bake's start-up skips it)."""
+    import socket
+
+    return socket.gethostname()
+
+
 def _owner_record() -> bytes:
     pid = os.getpid()
-    me = {"pid": pid, "start": _start_time(pid), "host": socket.gethostname()}
+    me = {"pid": pid, "start": _start_time(pid), "host": _host()}
     return json.dumps(me).encode() + b"\n"
 
 
@@ -347,7 +353,7 @@ def _owner_gone(folder: Path) -> bool:
         pid, start, host = int(owner["pid"]), owner["start"], owner["host"]
     except (PlanetbakeError, KeyError, TypeError, ValueError):
         return False
-    if host != socket.gethostname():
+    if host != _host():
         return False
     now = _start_time(pid)
     return now is None or (bool(start) and bool(now) and now != start)
