@@ -299,7 +299,7 @@ def _temp(root: Path, name: str, pid: int | None, start: str | None = None) -> P
         owner = {
             "pid": pid,
             "start": start or output._start_time(pid),
-            "host": output.socket.gethostname(),
+            "host": output._host(),
         }
         (folder / output.OWNER).write_text(json.dumps(owner))
     return folder
