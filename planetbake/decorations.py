@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from .assets import asset_lods
 from .layers import LAYERS, Ground, LayerKind, Placed
 from .scene import Instancer, MeshNode, Role, make_instancer
 
@@ -22,6 +21,8 @@ def prototypes(
     preset: Any, kind: str, variants: int, material: str, suffix: str = ""
 ) -> tuple[MeshNode, ...]:
     """``variants`` prototype MeshNodes ``<kind>_<v><suffix>``, each with its LOD chain."""
+    from .assets import asset_lods  # the generators load only for a bake that decorates
+
     out = []
     for v in range(variants):
         chain = asset_lods(kind, preset.seed, v, ratios=preset.output.asset_lods)

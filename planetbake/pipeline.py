@@ -128,7 +128,10 @@ def _stage_decorate(preset: Preset, st: BakeState) -> None:
     sphere = st.spheres[level]
     assert st.altitude is not None  # the terrain stage ran
     corners = (sphere.vertices * st.altitude[: len(sphere.vertices), None]).astype(np.float32)
-    top = float(np.sqrt((corners.astype(np.float64) ** 2).sum(-1)).max())
+    # Column by column, x + y then + z: the order of numpy's sum over the last axis;
+    # the square root of the largest square is the largest root (sqrt is monotonic).
+    x, y, z = (corners[:, k].astype(np.float64) for k in range(3))
+    top = float(np.sqrt(((x * x + y * y) + z * z).max()))
     # Only ground layers stand on the surface (an indexed LOD's triangles are a copy).
     ground = needs_surface(preset)
     surface = st.planet_lods[0].triangles() if ground else np.zeros((0, 3, 3), np.float32)

@@ -277,12 +277,6 @@ def test_a_like_for_like_bake_imports_no_stage_it_skips(tmp_path: Path) -> None:
     assert not [m for m in modules if m.startswith("planetbake.gltf.reader")]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="planetbake/decorations.py imports planetbake.assets at its top (the decorate "
-    "helper's file): `from .assets import asset_lods` belongs inside prototypes()",
-)
 def test_a_like_for_like_bake_imports_no_asset_generator(tmp_path: Path) -> None:
     assert [m for m in built_modules(tmp_path) if m.startswith("planetbake.assets")] == []
 
