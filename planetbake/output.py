@@ -37,6 +37,7 @@ from .interrupts import Interrupted, critical
 from .preset.model import Preset
 from .scene import Collider, Scene
 from .targets.colliders import naming
+from .writers import prepare as prepare_writers
 from .writers import write
 
 MANIFEST = "manifest.json"
@@ -132,6 +133,8 @@ def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
     groups.sort(key=len, reverse=True)  # stable: ties keep the preset's order
     if not groups:
         return
+    # Shared libraries load here, before any writer thread runs (writers.prepare).
+    prepare_writers([fmt for fmt, _, _ in jobs], scene)
     workers = max(1, min(len(groups) - 1, (os.cpu_count() or 1) - 1))
     with ThreadPoolExecutor(workers) as pool:
         others = [pool.submit(_write_group, g) for g in groups[1:]]

@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 from ..gltf.writer import material_json, to_glb, to_gltf
+from ..scene import Scene
 from . import register
 
-register("glb", to_glb)
-register("gltf", to_gltf)
+
+def _prepare(scene: Scene) -> None:
+    """The meshopt codec, for a target that compresses (writers.prepare)."""
+    if scene.target.compression == "meshopt":
+        import meshopt  # noqa: F401
+
+
+register("glb", to_glb, _prepare)
+register("gltf", to_gltf, _prepare)
 
 __all__ = ["material_json", "to_glb", "to_gltf"]

@@ -731,6 +731,11 @@ def fixed_zip_times(data: bytes) -> bytes:
     return bytes(out)
 
 
-register("usda", to_usda)
-register("usdc", to_usdc)
-register("usdz", to_usdz)
+def _prepare(scene: Scene) -> None:
+    """usd-core's modules (writers.prepare), before the writers' threads start."""
+    _import_pxr()
+
+
+register("usda", to_usda, _prepare)
+register("usdc", to_usdc, _prepare)
+register("usdz", to_usdz, _prepare)
