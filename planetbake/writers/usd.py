@@ -36,6 +36,7 @@ import struct
 import tempfile
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -397,11 +398,31 @@ def indexed(values: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     return np.ascontiguousarray(distinct, dtype=np.float32), inverse.reshape(-1).astype(np.int32)
 
 
-def _set_primvar(primvar, values: np.ndarray, array_type) -> None:
-    """Author ``values`` on ``primvar``, indexed when that is smaller (``indexed``)."""
+Packed = tuple[np.ndarray, np.ndarray] | None  # indexed()'s answer
+
+
+@dataclass(frozen=True)
+class PreparedMesh:
+    """What ``_define_mesh`` authors for a mesh, made by ``prepare_mesh`` (numpy
+    only, no pxr: it may run on another thread while stages are authored)."""
+
+    arrays: dict[str, tuple[np.ndarray, str]]  # mesh_arrays
+    packed: dict[str, Packed]  # indexed() of displayColor and st
+
+
+def prepare_mesh(mesh: TriMesh) -> PreparedMesh:
+    """``mesh_arrays(mesh)`` and the indexed form of its colours and uvs."""
+    a = mesh_arrays(mesh)
+    return PreparedMesh(
+        a, {name: indexed(a[name][0]) for name in ("displayColor", "st") if name in a}
+    )
+
+
+def _set_primvar(primvar, values: np.ndarray, array_type, packed: Packed) -> None:
+    """Author ``values`` on ``primvar``, indexed when that is smaller (``packed``:
+    ``indexed(values)``)."""
     from pxr import Vt
 
-    packed = indexed(values)
     if packed is None:
         primvar.Set(array_type.FromNumpy(values))
         return
@@ -410,11 +431,21 @@ def _set_primvar(primvar, values: np.ndarray, array_type) -> None:
     primvar.SetIndices(Vt.IntArray.FromNumpy(indices))
 
 
-def _define_mesh(stage, path, mesh: TriMesh, material: Material | None = None, material_path=None):
-    """A UsdGeom.Mesh at ``path``; bound to ``material`` (at ``material_path``) when given."""
+def _define_mesh(
+    stage,
+    path,
+    mesh: TriMesh,
+    material: Material | None = None,
+    material_path=None,
+    prepared: PreparedMesh | None = None,
+):
+    """A UsdGeom.Mesh at ``path``; bound to ``material`` (at ``material_path``) when given.
+    ``prepared``: ``prepare_mesh(mesh)``, when it was made ahead."""
     from pxr import Sdf, UsdGeom, UsdShade, Vt
 
-    a = mesh_arrays(mesh)
+    if prepared is None:
+        prepared = prepare_mesh(mesh)
+    a = prepared.arrays
     geom = UsdGeom.Mesh.Define(stage, path)
     geom.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
     points = Vt.Vec3fArray.FromNumpy(a["points"][0])
@@ -431,7 +462,8 @@ def _define_mesh(stage, path, mesh: TriMesh, material: Material | None = None, m
     geom.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
     if "displayColor" in a:
         colors, interpolation = a["displayColor"]
-        _set_primvar(geom.CreateDisplayColorPrimvar(interpolation), colors, Vt.Vec3fArray)
+        primvar = geom.CreateDisplayColorPrimvar(interpolation)
+        _set_primvar(primvar, colors, Vt.Vec3fArray, prepared.packed["displayColor"])
     elif material is not None:
         # Viewers and Unity's default import read displayColor, not the material.
         diffuse = np.array([material.diffuse], dtype=np.float32)
@@ -444,7 +476,7 @@ def _define_mesh(stage, path, mesh: TriMesh, material: Material | None = None, m
         st = UsdGeom.PrimvarsAPI(geom).CreatePrimvar(
             "st", Sdf.ValueTypeNames.TexCoord2fArray, interpolation
         )
-        _set_primvar(st, values, Vt.Vec2fArray)
+        _set_primvar(st, values, Vt.Vec2fArray, prepared.packed["st"])
     if material_path is not None:
         target = UsdShade.Material(stage.GetPrimAtPath(material_path))
         UsdShade.MaterialBindingAPI.Apply(geom.GetPrim()).Bind(target)
@@ -487,10 +519,17 @@ def _define_colliders(stage, root, scene: Scene, colliders: list[Collider]) -> N
             prim.SetCustomDataByKey("planetbake:tolerance", float(collider.tolerance))
 
 
-def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) -> None:
+def _write_asset(
+    path: Path,
+    node: MeshNode,
+    scene: Scene,
+    materials_file: str,
+    prepared: list[PreparedMesh] | None = None,
+) -> None:
     """/<node>: kind component, its Role in customData, Materials scope referencing
     ``materials_file``, the mesh where the target's LOD layout puts it (a variant per
-    level for a LOD chain), and the colliders that stand for it."""
+    level for a LOD chain), and the colliders that stand for it. ``prepared``:
+    ``prepare_mesh`` of each mesh of ``node.chain``, when made ahead."""
     from pxr import Kind, Sdf, Usd, UsdGeom, Vt
 
     layout = LOD_LAYOUTS[scene.target.usd_lods]
@@ -514,9 +553,10 @@ def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) 
     if layout.holder is not None:
         UsdGeom.Xform.Define(stage, root.GetPath().AppendPath(layout.holder))
     chain = node.chain
+    ahead = prepared if prepared is not None else [None] * len(chain)
     if len(chain) == 1:
         mesh_path = root.GetPath().AppendPath(layout.mesh_path(0))
-        _define_mesh(stage, mesh_path, chain[0], material, material_path)
+        _define_mesh(stage, mesh_path, chain[0], material, material_path, ahead[0])
     else:
         vset = prim.GetVariantSets().AddVariantSet(layout.variant_set)
         for i, mesh in enumerate(chain):
@@ -525,7 +565,7 @@ def _write_asset(path: Path, node: MeshNode, scene: Scene, materials_file: str) 
             vset.SetVariantSelection(name)
             with vset.GetVariantEditContext():
                 mesh_path = root.GetPath().AppendPath(layout.mesh_path(i))
-                _define_mesh(stage, mesh_path, mesh, material, material_path)
+                _define_mesh(stage, mesh_path, mesh, material, material_path, ahead[i])
         vset.SetVariantSelection("LOD0")
     colliders = [c for c in scene.colliders if c.owner == node.name]
     if colliders:
@@ -641,6 +681,9 @@ def _instanceable_references(root, inst: Instancer, paths: dict[str, str]) -> No
         ops.default = order
 
 
+# An asset of at least this many faces (all its LODs) has its arrays made ahead.
+AHEAD_FACES = 100_000
+
 # target.usd_instancing -> how an instancer is written below the scene root.
 INSTANCING: dict[str, Callable] = {
     "point_instancer": _point_instancer,
@@ -662,10 +705,23 @@ def write_layers(scene: Scene, stem: str, ext: str, folder: Path) -> dict[str, s
         if key in paths:
             (folder / paths[key]).parent.mkdir(parents=True, exist_ok=True)
             (folder / paths[key]).write_bytes(m.texture.data)  # type: ignore[union-attr]
-    _write_materials(folder / paths["@materials"], scene)
     materials_ref = "./" + Path(paths["@materials"]).name  # relative to assets/
-    for node in asset_nodes(scene):
-        _write_asset(folder / paths[node.name], node, scene, materials_ref)
+    nodes = asset_nodes(scene)
+    # The largest asset's arrays (the planet's LODs: welding, per-face checks,
+    # indexing) are made on a second thread while the other layers are
+    # authored, then its layer last; each layer is its own file, so the order
+    # changes no byte. numpy only there: pxr is already loaded (writers.prepare).
+    big = max(nodes, key=lambda n: sum(m.face_count for m in n.chain), default=None)
+    if big is not None and sum(m.face_count for m in big.chain) < AHEAD_FACES:
+        big = None
+    with ThreadPoolExecutor(1) as pool:
+        ahead = pool.submit(lambda: [prepare_mesh(m) for m in big.chain]) if big else None
+        _write_materials(folder / paths["@materials"], scene)
+        for node in nodes:
+            if node is not big:
+                _write_asset(folder / paths[node.name], node, scene, materials_ref)
+        if big is not None and ahead is not None:
+            _write_asset(folder / paths[big.name], big, scene, materials_ref, ahead.result())
     _write_main(folder / paths[""], scene, paths)
     return paths
 
