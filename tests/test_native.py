@@ -794,18 +794,3 @@ def test_nearest_distances_are_the_nearest_of_all_triangles(m: int) -> None:
     pts = np.concatenate([g.normal(size=(500, 3)) * 2.0, tri.reshape(-1, 3)[: 3 * m : 5] + 1e-3])
     got = c_hull.nearest_distances(pts, tri)
     assert np.allclose(got, _brute_nearest(pts, tri), rtol=1e-9, atol=1e-12)
-
-
-def test_vertex_normals_threads_do_not_change_bits() -> None:
-    # Level 7: 327,680 faces, split over up to 10 threads.
-    v, f = mesh(7, 11)
-    want = np.empty(v.shape)
-    nb_geometry.vertex_normals_rows(v, f, want)
-    try:
-        for threads in (1, 2, 3, 7):
-            _native.set_num_threads(threads)
-            got = np.empty(v.shape)
-            c_geometry.vertex_normals_rows(v, f, got)
-            assert got.tobytes() == want.tobytes(), threads
-    finally:
-        _native.set_num_threads(0)

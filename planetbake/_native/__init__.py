@@ -101,7 +101,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_soup_rows_f64": ((_P, _P, _I64, _P, _I64, _P, _I64, _P, _P, _P, _INT), _INT),
     "pb_soup_rows_f32": ((_P, _P, _I64, _P, _I64, _P, _I64, _P, _P, _P, _INT), _INT),
     "pb_vertex_normal_sums": ((_P, _I64, _P, _I64, _P), _INT),
-    "pb_vertex_normals_rows": ((_P, _I64, _P, _I64, _P, _P, _P, _INT), _INT),
+    "pb_vertex_normals_rows": ((_P, _I64, _P, _I64, _P, _P), _INT),
     "pb_split_count": ((_P, _I64, _I64, _P), _I64),
     "pb_split": ((_P, _I64, _P, _I64, _P, _P, _P, _P), _INT),
     "pb_nearest_faces": ((_P, _I64, _P, _P, _I64, _P, _P, _D, _P, _P, _P, _D, _P, _P), _INT),

@@ -86,9 +86,7 @@ def vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray
 
 
 def vertex_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
-    """out[v] = the unit of (sums[0, v] + sums[1, v]) + sums[2, v] (see vertex_normal_sums);
-    the faces' area vectors, then the vertices' sums, split over the process's threads
-    (each vertex's additions in the faces' order whatever the split)."""
+    """out[v] = the unit of (sums[0, v] + sums[1, v]) + sums[2, v] (see vertex_normal_sums)."""
     n = vertices.shape[0]
     v = address(vertices, np.float64, "vertices", (n, 3))
     f = indices(faces, n)
@@ -96,19 +94,9 @@ def vertex_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray
     address(f, np.int64, "faces", (m, 3))
     o = address(out, np.float64, "out", (n, 3), out=True)
     sums = np.zeros((3, n, 3))
-    workers = max(1, min(threads(), m // _SOUP_FACES_PER_THREAD))
-    area = np.empty((m, 3)) if workers > 1 else None  # the faces' area vectors, shared
-    status = lib().pb_vertex_normals_rows(
-        v,
-        n,
-        f.ctypes.data,
-        m,
-        sums.ctypes.data,
-        o,
-        None if area is None else area.ctypes.data,
-        workers,
+    check(
+        lib().pb_vertex_normals_rows(v, n, f.ctypes.data, m, sums.ctypes.data, o), "vertex normals"
     )
-    check(status, "vertex normals")
 
 
 def split(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

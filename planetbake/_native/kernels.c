@@ -422,58 +422,16 @@ int pb_vertex_normal_sums(const double *v, int64_t n, const int64_t *f, int64_t 
  * formula of mesh.vertex_normals in one call, without its (n, 3) temporaries.
  * sums (3, n, 3) zeros from the caller (numpy's large allocations get huge
  * pages: a fraction of the page faults of a calloc here). */
-typedef struct {
-    const double *v;
-    const int64_t *f;
-    int64_t n, m;
-    double *area, *sums, *out;
-} normals_ctx;
-
-static void area_range(void *arg, int64_t first, int64_t end) {
-    const normals_ctx *c = (const normals_ctx *)arg;
-    for (int64_t i = first; i < end; i++)
-        area_vector(c->v, c->f, i, &c->area[3 * i], &c->area[3 * i + 1], &c->area[3 * i + 2]);
-}
-
-/* The vertices first..end-1: every face adds its area vector to sums[k, v] for
- * its corners k that are among them, in face order (each thread scans every
- * face and keeps its own vertices: the order per vertex stays the faces'). */
-static void normal_rows_range(void *arg, int64_t first, int64_t end) {
-    const normals_ctx *c = (const normals_ctx *)arg;
-    int64_t n = c->n;
-    for (int64_t i = 0; i < c->m; i++)
-        for (int k = 0; k < 3; k++) {
-            int64_t a = c->f[3 * i + k];
-            if (a < first || a >= end) continue;
-            double *s = c->sums + 3 * (k * n + a);
-            s[0] += c->area[3 * i];
-            s[1] += c->area[3 * i + 1];
-            s[2] += c->area[3 * i + 2];
-        }
-    const double *s0 = c->sums, *s1 = c->sums + 3 * n, *s2 = c->sums + 6 * n;
-    double *out = c->out;
-    for (int64_t i = first; i < end; i++) {
+int pb_vertex_normals_rows(const double *v, int64_t n, const int64_t *f, int64_t m, double *sums,
+                           double *out) {
+    pb_vertex_normal_sums(v, n, f, m, sums);
+    const double *s0 = sums, *s1 = sums + 3 * n, *s2 = sums + 6 * n;
+    for (int64_t i = 0; i < n; i++) {
         double x = (s0[3 * i] + s1[3 * i]) + s2[3 * i];
         double y = (s0[3 * i + 1] + s1[3 * i + 1]) + s2[3 * i + 1];
         double z = (s0[3 * i + 2] + s1[3 * i + 2]) + s2[3 * i + 2];
         unit(x, y, z, &out[3 * i], &out[3 * i + 1], &out[3 * i + 2]);
     }
-}
-
-/* With threads > 1 the area vectors are computed first (area: (m, 3) scratch
- * from the caller, faces split over the threads), then each thread sums and
- * normalises a run of vertices; the same additions in the same order. */
-int pb_vertex_normals_rows(const double *v, int64_t n, const int64_t *f, int64_t m, double *sums,
-                           double *out, double *area, int threads) {
-    if (threads <= 1 || area == NULL) {
-        pb_vertex_normal_sums(v, n, f, m, sums);
-        normals_ctx none = {v, f, n, 0, NULL, sums, out};
-        normal_rows_range(&none, 0, n);
-        return 0;
-    }
-    normals_ctx ctx = {v, f, n, m, area, sums, out};
-    parallel_ranges(m, threads, area_range, &ctx);
-    parallel_ranges(n, threads, normal_rows_range, &ctx);
     return 0;
 }
 
