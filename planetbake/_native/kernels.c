@@ -204,39 +204,59 @@ static void noise_range(const noise_job_t *job) {
     free(s);
 }
 
-static void *noise_thread(void *arg) {
-    noise_range((const noise_job_t *)arg);
+/* Calls body(ctx, first, end) over [0, n) split into `threads` contiguous
+ * ranges, one per thread (this one takes the first; a thread that cannot be
+ * started has its range done here). For kernels whose every output row
+ * depends on its own input rows only: the bits do not depend on the split. */
+typedef void (*range_fn)(void *ctx, int64_t first, int64_t end);
+
+typedef struct {
+    range_fn body;
+    void *ctx;
+    int64_t first, end;
+} range_job_t;
+
+static void *range_thread(void *arg) {
+    range_job_t *job = (range_job_t *)arg;
+    job->body(job->ctx, job->first, job->end);
     return NULL;
+}
+
+static void parallel_ranges(int64_t n, int threads, range_fn body, void *ctx) {
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads > n) threads = (int)n;
+    if (threads <= 1) {
+        body(ctx, 0, n);
+        return;
+    }
+    range_job_t jobs[MAX_THREADS];
+    pthread_t ids[MAX_THREADS];
+    int started[MAX_THREADS];
+    for (int t = 0; t < threads; t++) {
+        range_job_t job = {body, ctx, n * t / threads, n * (t + 1) / threads};
+        jobs[t] = job;
+        started[t] = t > 0 && pthread_create(&ids[t], NULL, range_thread, &jobs[t]) == 0;
+    }
+    body(ctx, jobs[0].first, jobs[0].end);
+    for (int t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(ids[t], NULL);
+        else
+            body(ctx, jobs[t].first, jobs[t].end);
+    }
+}
+
+static void noise_blocks(void *arg, int64_t first, int64_t end) {
+    noise_job_t job = *(const noise_job_t *)arg;
+    job.first_block = first;
+    job.end_block = end;
+    noise_range(&job);
 }
 
 /* The blocks split into `threads` contiguous runs, one per thread. */
 static int run_noise(noise_job_t job, int threads) {
     pthread_once(&gpack_once, gpack_init);
-    int64_t blocks = (job.n + BLOCK - 1) / BLOCK;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    if (threads > blocks) threads = (int)blocks;
-    if (threads <= 1) {
-        job.first_block = 0;
-        job.end_block = blocks;
-        noise_range(&job);
-        return 0;
-    }
-    noise_job_t jobs[MAX_THREADS];
-    pthread_t ids[MAX_THREADS];
-    int started[MAX_THREADS];
-    for (int t = 0; t < threads; t++) {
-        jobs[t] = job;
-        jobs[t].first_block = blocks * t / threads;
-        jobs[t].end_block = blocks * (t + 1) / threads;
-        started[t] = t > 0 && pthread_create(&ids[t], NULL, noise_thread, &jobs[t]) == 0;
-    }
-    noise_range(&jobs[0]);
-    for (int t = 1; t < threads; t++) {
-        if (started[t])
-            pthread_join(ids[t], NULL);
-        else
-            noise_range(&jobs[t]); /* no thread to be had: this one does it */
-    }
+    parallel_ranges((job.n + BLOCK - 1) / BLOCK, threads, noise_blocks, &job);
     return 0;
 }
 
@@ -316,47 +336,6 @@ int pb_face_normals_rows(const double *v, const int64_t *f, int64_t m, double *o
     return 0;
 }
 
-/* Calls body(ctx, first, end) over [0, n) split into `threads` contiguous
- * ranges, one per thread (this one takes the first; a thread that cannot be
- * started has its range done here). For kernels whose every output row
- * depends on its own input rows only: the bits do not depend on the split. */
-typedef void (*range_fn)(void *ctx, int64_t first, int64_t end);
-
-typedef struct {
-    range_fn body;
-    void *ctx;
-    int64_t first, end;
-} range_job_t;
-
-static void *range_thread(void *arg) {
-    range_job_t *job = (range_job_t *)arg;
-    job->body(job->ctx, job->first, job->end);
-    return NULL;
-}
-
-static void parallel_ranges(int64_t n, int threads, range_fn body, void *ctx) {
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    if (threads > n) threads = (int)n;
-    if (threads <= 1) {
-        body(ctx, 0, n);
-        return;
-    }
-    range_job_t jobs[MAX_THREADS];
-    pthread_t ids[MAX_THREADS];
-    int started[MAX_THREADS];
-    for (int t = 0; t < threads; t++) {
-        range_job_t job = {body, ctx, n * t / threads, n * (t + 1) / threads};
-        jobs[t] = job;
-        started[t] = t > 0 && pthread_create(&ids[t], NULL, range_thread, &jobs[t]) == 0;
-    }
-    body(ctx, jobs[0].first, jobs[0].end);
-    for (int t = 1; t < threads; t++) {
-        if (started[t])
-            pthread_join(ids[t], NULL);
-        else
-            body(ctx, jobs[t].first, jobs[t].end);
-    }
-}
 
 /* Row 3i + k of the soup: vertices[faces[i, k]], face normal i, then
  * vertex_values[faces[i, k]] (kv wide) and face_values[i] (kf wide); the faces
