@@ -112,6 +112,7 @@ DEFAULT_LEVELS = (5, 6, 7, 8)
 QUICK_LEVELS = (4, 5, 6)
 DEFAULT_ICO_LEVELS = (6, 7, 8, 9)
 DEFAULT_MEMORY_LEVELS = (6, 7, 8, 9)
+MEMORY_REPEATS = 3  # bakes per level, the growth rows being their medians
 E2E_LEVEL = 8
 
 NOISE_POINTS = 1_000_000
@@ -580,13 +581,33 @@ def fit_estimate(rows: Sequence[dict]) -> dict:
     }
 
 
-def bench_memory(levels: Sequence[int]) -> dict:
-    """Peak memory and wall time of ``planetbake build --lod N`` per level, beside the estimate."""
+def bench_memory(levels: Sequence[int], repeats: int = MEMORY_REPEATS) -> dict:
+    """Peak memory and wall time of ``planetbake build --lod N`` per level, beside the estimate.
+
+    Each level ``repeats`` times, the levels taking turns, each run into a new
+    folder (no earlier bake to replace); the row is the median wall time and the
+    median peak. One run per level made the 8 -> 9 growth swing between 3.8x and
+    4.8x on the same code: level 9 touches about 3 GB, and how fast the kernel
+    hands out fresh pages varies from run to run on a shared machine.
+    """
+    runs: dict[int, list[dict]] = {level: [] for level in levels}
+    for _ in range(repeats):
+        for level in levels:
+            with tempfile.TemporaryDirectory(prefix="planetbake-bench-") as tmp:
+                runs[level].append(
+                    probe(planetbake_command("build", "--lod", str(level), "-o", tmp, "-q"))
+                )
     rows = []
     for level in levels:
-        with tempfile.TemporaryDirectory(prefix="planetbake-bench-") as tmp:
-            cmd = planetbake_command("build", "--lod", str(level), "-o", tmp, "-q")
-            measured = probe(cmd)
+        walls = sorted(r["wall_seconds"] for r in runs[level])
+        peaks = sorted(r["peak_bytes"] for r in runs[level])
+        cpus = sorted(r["cpu_seconds"] for r in runs[level])
+        measured = {
+            "wall_seconds": walls[len(walls) // 2],
+            "peak_bytes": peaks[len(peaks) // 2],
+            "cpu_seconds": cpus[len(cpus) // 2],
+            "all_wall_seconds": [r["wall_seconds"] for r in runs[level]],
+        }
         estimate = estimate_peak_bytes(with_overrides(Preset(), lod=level))
         rows.append(
             {
@@ -597,7 +618,11 @@ def bench_memory(levels: Sequence[int]) -> dict:
                 "estimate_error": estimate / measured["peak_bytes"] - 1.0,
             }
         )
-        print(f"  level {level}: {measured['peak_bytes'] / 2**20:,.0f} MiB peak", flush=True)
+        print(
+            f"  level {level}: {measured['peak_bytes'] / 2**20:,.0f} MiB peak, "
+            f"{measured['wall_seconds']:.2f} s (median of {repeats})",
+            flush=True,
+        )
     growth = [
         {
             "from": a["level"],
@@ -1337,7 +1362,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if args.memory_levels:
         print("== peak memory of `planetbake build --lod N`, fresh processes ==", flush=True)
-        results["memory"] = bench_memory(args.memory_levels)
+        results["memory"] = bench_memory(args.memory_levels, 1 if args.quick else MEMORY_REPEATS)
         memory = results["memory"]
         print(text_table(*memory_rows(memory)), flush=True)
         fit = memory["best_fit"]

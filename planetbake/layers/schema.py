@@ -20,7 +20,16 @@ MaterialName = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,63}$")]
 
 
 class Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    """The base of every preset section: immutable, unknown keys refused.
+
+    ``defer_build``: a section's validator is made when it is first validated
+    on its own. A preset is validated by Preset's validator, which holds its
+    sections' schemas inline, so the 19 section validators pydantic would
+    otherwise build at import time (about 0.05 s of every fresh process) are
+    mostly never built.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
 
 def ordered_range(lo: float, hi: float, name: str) -> Callable[[Any, tuple], tuple]:
