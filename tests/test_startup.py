@@ -307,3 +307,33 @@ def test_the_layers_state_the_placement_grids_least_spacing() -> None:
     from planetbake.layers import ground
 
     assert ground.MIN_SPACING == MIN_SPACING
+
+
+RUN_PROBE = textwrap.dedent(
+    """
+    import gc, json, os, sys
+    from planetbake import cli
+    before = "numpy" in sys.modules
+    cli.main = lambda: print(json.dumps({
+        "numpy_before_run": before,
+        "openblas": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "gc": gc.get_threshold()[0],
+    }))
+    cli.run()
+    """
+)
+
+
+@pytest.mark.parametrize("given", [None, "2"])
+def test_the_console_entry_sets_its_process_before_numpy_loads(given: str | None) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given  # a user's own setting is kept
+    out = subprocess.run(
+        [sys.executable, "-c", RUN_PROBE], cwd=ROOT, capture_output=True, text=True, env=env
+    )
+    assert out.returncode == 0, out.stderr
+    from planetbake.cli import GC_YOUNG_THRESHOLD
+
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got == {"numpy_before_run": False, "openblas": given or "1", "gc": GC_YOUNG_THRESHOLD}
