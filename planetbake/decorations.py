@@ -38,6 +38,11 @@ def prototypes(
     return tuple(out)
 
 
+def decorates(preset: Any) -> bool:
+    """Whether any layer kind has an active section in ``preset``."""
+    return any(k.sections(preset) for k in LAYERS.values())
+
+
 def needs_surface(preset: Any) -> bool:
     """Whether an active ground layer needs the planet surface's triangles."""
     return any(k.family == "ground" and k.sections(preset) for k in LAYERS.values())

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import __version__
-from .decorations import decorate, needs_surface
+from .decorations import decorate, decorates, needs_surface
 from .geometry.icosphere import Icosphere, icosphere_levels
 from .geometry.mesh import TriMesh, face_normals, flat_mesh, make_mesh, vertex_normals
 from .geometry.uv import with_uvs
@@ -121,6 +121,9 @@ def screen_coverage(levels: tuple[int, ...]) -> tuple[float, ...]:
 
 
 def _stage_decorate(preset: Preset, st: BakeState) -> None:
+    st.instancers = []
+    if not decorates(preset):
+        return  # nothing to place: not even the highest vertex is needed
     # Instances stand on the most detailed exported LOD: the surface engines draw.
     level = preset.planet.lods[0]
     # The highest exported vertex, from the LOD's own float32 positions: the

@@ -23,6 +23,7 @@ from planetbake._native import assets as c_assets
 from planetbake._native import geometry as c_geometry
 from planetbake._native import hull as c_hull
 from planetbake._native import noise as c_noise
+from planetbake._native import terrain as c_terrain
 from planetbake.assets import ASSET_KINDS, SPECIES, asset_lods
 from planetbake.assets import _kernels as nb_assets
 from planetbake.geometry import _hull as nb_hull
@@ -32,6 +33,8 @@ from planetbake.geometry import icosphere as icosphere_module
 from planetbake.noise import _kernels as nb_noise
 from planetbake.noise.perlin import doubled
 from planetbake.rng import permutation
+from planetbake.terrain import _kernels as nb_terrain
+from planetbake.terrain.palette import control_points, lookup
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -794,3 +797,56 @@ def test_nearest_distances_are_the_nearest_of_all_triangles(m: int) -> None:
     pts = np.concatenate([g.normal(size=(500, 3)) * 2.0, tri.reshape(-1, 3)[: 3 * m : 5] + 1e-3])
     got = c_hull.nearest_distances(pts, tri)
     assert np.allclose(got, _brute_nearest(pts, tri), rtol=1e-9, atol=1e-12)
+
+
+def _palette_case(seed: int) -> tuple:
+    """A random blended colour table and altitudes (awkward ones: on every knot, below and
+    above the table, NaN; tables whose faded edges meet, so two knots coincide)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 10))
+    colors = rng.random((n, 3))
+    weights = np.ones(n) if seed % 3 == 0 else rng.random(n) + 0.01
+    blend = (1.0, 0.5, float(rng.random()) + 1e-3)[seed % 3]
+    xs, ys = control_points(colors, weights, blend)
+    low, high = 0.9, 1.1
+    m = int(rng.integers(1, 3000))
+    altitude = low - 0.05 + rng.random(m) * 0.3
+    on_knots = rng.integers(0, len(xs), m // 3)
+    altitude[: len(on_knots)] = low + xs[on_knots] * (high - low)
+    altitude[rng.integers(0, m, m // 50)] = np.nan
+    return altitude, low, high, xs, ys, colors, weights, blend
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_palette_rows_match_numba_and_numpy_interp(seed: int) -> None:
+    altitude, low, high, xs, ys, colors, weights, blend = _palette_case(seed)
+    if seed % 3 == 0:
+        assert np.any(np.diff(xs) == 0.0)  # the table with coinciding knots is exercised
+    want = lookup((altitude - low) / (high - low), colors, weights, blend)
+    for fn in (c_terrain.palette_rows, nb_terrain.palette_rows):
+        out = np.empty((len(altitude), 3))
+        fn(altitude, low, high, xs, ys, out)
+        assert out.tobytes() == want.tobytes(), fn.__module__
+
+
+def test_palette_rows_refuse_a_table_of_one_knot() -> None:
+    with pytest.raises(IndexError):
+        c_terrain.palette_rows(
+            np.zeros(3), 0.0, 1.0, np.zeros(1), np.zeros((1, 3)), np.empty((3, 3))
+        )
+
+
+def test_palette_threads_do_not_change_bits() -> None:
+    # 7 * 65,536 rows: enough for the look-up to split them over every thread count.
+    altitude, low, high, xs, ys, colors, weights, blend = _palette_case(5)
+    altitude = np.resize(altitude, 7 << 16)
+    want = lookup((altitude - low) / (high - low), colors, weights, blend)
+    out = np.empty((len(altitude), 3))
+    try:
+        for threads in (1, 2, 3, 7):
+            _native.set_num_threads(threads)
+            out[:] = 0.0
+            c_terrain.palette_rows(altitude, low, high, xs, ys, out)
+            assert out.tobytes() == want.tobytes(), threads
+    finally:
+        _native.set_num_threads(0)

@@ -119,6 +119,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_nearest_distances": ((_P, _I64, _P, _I64, _P, _INT), _INT),
     "pb_plane_gaps": ((_P, _P, _I64, _P, _P, _I64, _P), _INT),
     "pb_radial_gap_max": ((_P, _P, _I64, _P, _I64, _P, _P, _P, _I64, _I64, _P), _INT),
+    "pb_palette_rows": ((_P, _I64, _D, _D, _P, _P, _I64, _P, _INT), _INT),
 }
 
 
@@ -188,11 +189,12 @@ _NUMBA = {
     "geometry": "planetbake.geometry._kernels",
     "assets": "planetbake.assets._kernels",
     "hull": "planetbake.geometry._hull",
+    "terrain": "planetbake.terrain._kernels",
 }
 
 
 def kernels(family: str) -> Any:
-    """The kernel module of ``family`` (noise, geometry, assets, hull) that ``backend()`` chose.
+    """The kernel module of ``family`` (noise, geometry, assets, hull, terrain) that ``backend()`` chose.
 
     Both modules have the same functions with the same arguments: the
     ``planetbake._native.<family>`` wrappers, or the numba module.

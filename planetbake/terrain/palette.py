@@ -23,6 +23,24 @@ def band_edges(weights: np.ndarray) -> np.ndarray:
     return edges
 
 
+def control_points(
+    colors: np.ndarray, weights: np.ndarray, blend: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The blended table as a piecewise-linear function of t: knots xs (2n,) in [0, 1],
+    nondecreasing, and their colours ys (2n, 3). Each band is flat between its
+    faded edges. colors (n, 3) linear RGB, weights (n,), blend > 0."""
+    edges = band_edges(weights)
+    n = colors.shape[0]
+    widths = np.diff(edges)
+    inner = edges[1:-1]
+    half = blend * 0.5 * np.minimum(widths[:-1], widths[1:])
+    xs = np.concatenate([[0.0], np.column_stack([inner - half, inner + half]).reshape(-1), [1.0]])
+    ys = np.empty((2 * n, 3))
+    ys[0::2] = colors
+    ys[1::2] = colors
+    return xs, ys
+
+
 def lookup(t: np.ndarray, colors: np.ndarray, weights: np.ndarray, blend: float) -> np.ndarray:
     """Colour of table position ``t``.
 
@@ -38,14 +56,7 @@ def lookup(t: np.ndarray, colors: np.ndarray, weights: np.ndarray, blend: float)
     if blend == 0.0:
         band = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n - 1)
         return colors[band]
-    widths = np.diff(edges)
-    inner = edges[1:-1]
-    half = blend * 0.5 * np.minimum(widths[:-1], widths[1:])
-    # Control points: each band is flat between its faded edges.
-    xs = np.concatenate([[0.0], np.column_stack([inner - half, inner + half]).reshape(-1), [1.0]])
-    ys = np.empty((2 * n, 3))
-    ys[0::2] = colors
-    ys[1::2] = colors
+    xs, ys = control_points(colors, weights, blend)
     return np.column_stack([np.interp(t, xs, ys[:, k]) for k in range(3)])
 
 
@@ -56,14 +67,29 @@ def palette_colors(palette: Palette) -> tuple[np.ndarray, np.ndarray]:
     return colors, weights
 
 
+# Altitudes from which color_by_altitude's blended table runs as one kernel pass
+# (three np.interp passes and their stacking below; the same bits).
+COMPILED_MIN_ROWS = 4096
+
+
 def color_by_altitude(
     altitude: np.ndarray, low: float, high: float, palette: Palette
 ) -> np.ndarray:
     """Linear RGB (m, 3) float64 for altitudes (m,), the table spanning [low, high]."""
     colors, weights = palette_colors(palette)
-    t = (
-        (np.asarray(altitude, dtype=np.float64) - low) / (high - low)
-        if high > low
-        else np.zeros_like(altitude)
-    )
+    altitude = np.asarray(altitude, dtype=np.float64)
+    if (
+        high > low
+        and palette.blend != 0.0
+        and colors.shape[0] > 1
+        and altitude.ndim == 1
+        and altitude.shape[0] >= COMPILED_MIN_ROWS
+    ):
+        from .._native import kernels
+
+        xs, ys = control_points(colors, weights, palette.blend)
+        out = np.empty((altitude.shape[0], 3), dtype=np.float64)
+        kernels("terrain").palette_rows(np.ascontiguousarray(altitude), low, high, xs, ys, out)
+        return out
+    t = (altitude - low) / (high - low) if high > low else np.zeros_like(altitude)
     return lookup(t, colors, weights, palette.blend)
