@@ -20,7 +20,6 @@ puts back a previous bake that a killed swap left aside.
 from __future__ import annotations
 
 import errno
-import hashlib
 import json
 import os
 import shutil
@@ -34,11 +33,12 @@ from . import __version__
 from .errors import BakeError, PlanetbakeError, ResourceError
 from .guarded import UnsafeInputError, clip, parse_json, read_bytes
 from .interrupts import Interrupted, critical
+from .parts import Payload, as_bytes, sha256_hex, write_to
 from .preset.model import Preset
 from .scene import Collider, Scene
 from .targets.colliders import naming
 from .writers import prepare as prepare_writers
-from .writers import write
+from .writers import write_parts
 
 MANIFEST = "manifest.json"
 # Written into a bake folder after the bake by `build --preview` and `preview`
@@ -118,8 +118,8 @@ def collider_scene(scene: Scene, collider: Collider) -> Scene:
     )
 
 
-def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
-    """Every output file of ``scene`` as (relative path, bytes), as each is made.
+def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, Payload]]:
+    """Every output file of ``scene`` as (relative path, bytes or Parts), as each is made.
 
     The formats run side by side: the one with the most writer calls (glTF,
     with its per-LOD and per-asset files) on this thread, file by file, the
@@ -150,16 +150,16 @@ def render_stream(scene: Scene, preset: Preset) -> Iterator[tuple[str, bytes]]:
 _FULL_MESSAGES = ("No space left on device", "Disk quota exceeded", "File too large")
 
 
-def _write_group(jobs: list[Job]) -> list[dict[str, bytes]]:
+def _write_group(jobs: list[Job]) -> list[dict[str, Payload]]:
     """``_write`` for each job of ``jobs`` in order (one pool task)."""
     return [_write(*job) for job in jobs]
 
 
-def _write(fmt: str, scene: Scene, stem: str) -> dict[str, bytes]:
-    """``write`` with a full TMPDIR (where the USD writers keep their layers while
+def _write(fmt: str, scene: Scene, stem: str) -> dict[str, Payload]:
+    """``write_parts`` with a full TMPDIR (where the USD writers keep their layers while
     serialising) turned into a ResourceError (exit 2), one line."""
     try:
-        return write(fmt, scene, stem)
+        return write_parts(fmt, scene, stem)
     except OSError as exc:
         if exc.errno in _UNWRITABLE:
             raise unwritable(tempfile.gettempdir(), exc) from None
@@ -177,7 +177,7 @@ def _write(fmt: str, scene: Scene, stem: str) -> dict[str, bytes]:
 
 def render_files(scene: Scene, preset: Preset) -> dict[str, bytes]:
     """Every output file of ``scene`` as bytes, by relative path, sorted."""
-    return dict(sorted(render_stream(scene, preset)))
+    return {name: as_bytes(data) for name, data in sorted(render_stream(scene, preset))}
 
 
 def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
@@ -233,24 +233,24 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
     }
 
 
-def _write_synced(path: Path, data: bytes) -> tuple[int, str]:
+def _write_synced(path: Path, data: Payload) -> tuple[int, str]:
     """Write, flush and fsync ``data`` to ``path``; its (size, sha256 hex)."""
     _write_file(path, data)
     return len(data), _digest(data)
 
 
-def _write_file(path: Path, data: bytes) -> None:
-    """Write, flush and fsync ``data`` to ``path``."""
+def _write_file(path: Path, data: Payload) -> None:
+    """Write, flush and fsync ``data`` to ``path`` (Parts buffer by buffer)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
-        f.write(data)
+        write_to(f, data)
         f.flush()
         os.fsync(f.fileno())
 
 
-def _digest(data: bytes) -> str:
+def _digest(data: Payload) -> str:
     """sha256 hex of ``data`` (hashlib releases the GIL)."""
-    return hashlib.sha256(data).hexdigest()
+    return sha256_hex(data)
 
 
 # errno values that mean "this place cannot take the bake": the user's to fix (exit 2).
@@ -597,7 +597,7 @@ def _swap(staging: Staging) -> None:
 
 
 def _write_all(
-    files: Iterable[tuple[str, bytes]], folder: Path, finish: Finish | None
+    files: Iterable[tuple[str, Payload]], folder: Path, finish: Finish | None
 ) -> dict[str, tuple[int, str]]:
     records: dict[str, tuple[int, str]] = {}
     # Written on threads (file writes and hashlib release the GIL): about twice
@@ -640,13 +640,13 @@ def _write_all(
 
 
 def commit_folder(
-    files: Iterable[tuple[str, bytes]] | dict[str, bytes],
+    files: Iterable[tuple[str, Payload]] | dict[str, bytes] | dict[str, Payload],
     target: Path | Staging,
     finish: Finish | None = None,
 ) -> dict[str, tuple[int, str]]:
     """Write ``files`` into ``target`` atomically (temporary folder, then renames).
 
-    files: (relative path, bytes) pairs, or a dict of them; each is written,
+    files: (relative path, bytes or Parts) pairs, or a dict of them; each is written,
     synced and hashed on a thread as it arrives and then dropped, so a stream
     of files never has to be in memory at once. finish: called with every
     file's (size, sha256) once all are written, returns the last files (the

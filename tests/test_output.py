@@ -150,14 +150,14 @@ def test_a_writer_failing_mid_stream_keeps_previous_output(tmp_path: Path, monke
     # have reached the temporary folder must still leave the old bake as it was.
     folder = _bake(tmp_path)
     before = tree(folder)
-    real = output.write
+    real = output.write_parts
 
     def usd_fails(fmt, scene, stem):
         if fmt == "usdc" and stem.startswith("planet"):
             raise RuntimeError("usd writer broke")
         return real(fmt, scene, stem)
 
-    monkeypatch.setattr(output, "write", usd_fails)
+    monkeypatch.setattr(output, "write_parts", usd_fails)
     result = run_cli("build", "--preset", "earthlike", "--lod", "3", "-o", str(tmp_path), "-q")
     assert result.exit_code == 1
     assert "usd writer broke" in result.stderr
@@ -181,3 +181,29 @@ def test_commit_folder_streams_and_records_every_file(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="written twice"):
         output.commit_folder(iter([("a", b"1"), ("a", b"2")]), tmp_path / "dup")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_parts_are_written_and_hashed_as_their_joined_bytes(tmp_path: Path) -> None:
+    import numpy as np
+
+    from planetbake.parts import Parts
+
+    arrays = [np.arange(7, dtype=np.float32), np.arange(5, dtype=np.uint16).reshape(5, 1)]
+    buffers = [b"head", memoryview(arrays[0]), b"", arrays[1].data, b"\0\0"]
+    joined = b"head" + arrays[0].tobytes() + arrays[1].tobytes() + b"\0\0"
+    parts = Parts(buffers)
+    assert len(parts) == len(joined) and bytes(parts) == joined
+    records = output.commit_folder(iter([("p.glb", parts), ("b.bin", joined)]), tmp_path / "out")
+    want = (len(joined), hashlib.sha256(joined).hexdigest())
+    assert records == {"p.glb": want, "b.bin": want}
+    assert tree(tmp_path / "out") == {"p.glb": joined, "b.bin": joined}
+
+
+def test_the_glb_parts_are_the_glb_writers_bytes() -> None:
+    from planetbake.writers import write, write_parts
+    from tests.helpers import planet_scene
+
+    scene = planet_scene()
+    parts = write_parts("glb", scene, "planet")
+    assert {k: bytes(v) for k, v in parts.items()} == write("glb", scene, "planet")
+    assert all(not isinstance(v, bytes) for v in parts.values())  # not joined on this path

@@ -29,6 +29,7 @@ import numpy as np
 from .. import __version__
 from ..geometry.mesh import TriMesh
 from ..materials import Material, emissive_split, roughness, specular_color_factor
+from ..parts import Parts
 from ..scene import MeshNode, Role, Scene
 from . import colliders, encode
 from .constants import (
@@ -60,9 +61,10 @@ from .extensions import khr_mesh_quantization as quantization
 class _Buffer:
     """Accumulates 4-byte aligned buffer views and their accessors.
 
-    The views are kept as memoryviews of the arrays themselves, not copies:
-    the file's bytes are joined once, at the end (a level-8 planet is about
-    190 MB, and every copy of it costs a tenth of a second or more).
+    The views are kept as memoryviews of the arrays themselves, not copies,
+    and a glb is those views in order (``Parts``): its bytes are joined only
+    where a caller asks for bytes (a level-8 planet is about 190 MB, and every
+    copy of it costs a tenth of a second or more).
     compress: views given a meshopt ``mode`` are stored compressed in buffer 0,
     their plain form's place in the fallback buffer 1 (``fallback`` bytes long;
     EXT_meshopt_compression).
@@ -738,6 +740,12 @@ def _json_bytes(doc: dict) -> bytes:
 
 def to_glb(scene: Scene, stem: str) -> dict[str, bytes]:
     """``{stem}.glb``: header, JSON chunk padded with spaces, BIN chunk padded with zeros."""
+    return {name: bytes(parts) for name, parts in glb_parts(scene, stem).items()}
+
+
+def glb_parts(scene: Scene, stem: str) -> dict[str, Parts]:
+    """``to_glb``'s file as Parts: the header, the JSON chunk and the scene's arrays
+    themselves, in file order (planetbake.output writes them without joining)."""
     doc, chunks = document(scene)
     size = sum(c.nbytes if isinstance(c, memoryview) else len(c) for c in chunks)
     # a multiple of 4: every view is padded; a fallback buffer (meshopt) after it
@@ -751,7 +759,7 @@ def to_glb(scene: Scene, stem: str) -> dict[str, bytes]:
         js,
         struct.pack("<I4s", size, b"BIN\0"),
     ]
-    return {f"{stem}.glb": b"".join([*head, *chunks])}  # the one copy of the data
+    return {f"{stem}.glb": Parts([*head, *chunks])}
 
 
 def to_gltf(scene: Scene, stem: str) -> dict[str, bytes]:

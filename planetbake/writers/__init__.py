@@ -4,6 +4,11 @@ Registry: each format module calls ``register(name, fn)`` once. A writer is
 ``fn(scene, stem) -> dict[file name, bytes]`` (one file for .glb, two for
 .gltf + .bin). Adding a format means adding one module and one import below.
 
+A format may also register ``parts``: the same files as ``fn`` with a large
+file as ``Parts`` (planetbake/parts.py: its buffers in order, not joined), which
+``write_parts`` returns and ``planetbake.output`` writes and hashes without
+joining; ``write`` always returns bytes.
+
 A format may also register ``prepare(scene)``: what its writer loads on first
 use (usd-core, the meshopt codec), loaded by ``prepare`` on the calling thread
 before the writers run side by side. Loading a shared library on one thread
@@ -16,20 +21,28 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from ..parts import Parts, Payload
 from ..scene import Scene
 
 Writer = Callable[[Scene, str], dict[str, bytes]]
+PartsWriter = Callable[[Scene, str], dict[str, Parts]]
 Prepare = Callable[[Scene], None]
 
 WRITERS: dict[str, Writer] = {}
+PARTS: dict[str, PartsWriter] = {}
 PREPARE: dict[str, Prepare] = {}
 
 
-def register(name: str, fn: Writer, prepare: Prepare | None = None) -> None:
-    """Make ``fn`` the writer for format ``name`` (``prepare``: what it loads first)."""
+def register(
+    name: str, fn: Writer, prepare: Prepare | None = None, parts: PartsWriter | None = None
+) -> None:
+    """Make ``fn`` the writer for format ``name`` (``prepare``: what it loads first;
+    ``parts``: ``fn``'s files as Parts)."""
     WRITERS[name] = fn
     if prepare is not None:
         PREPARE[name] = prepare
+    if parts is not None:
+        PARTS[name] = parts
 
 
 def prepare(formats: tuple[str, ...] | list[str], scene: Scene) -> None:
@@ -42,6 +55,13 @@ def prepare(formats: tuple[str, ...] | list[str], scene: Scene) -> None:
 def write(fmt: str, scene: Scene, stem: str) -> dict[str, bytes]:
     """The files of ``scene`` in format ``fmt``, named after ``stem``."""
     return WRITERS[fmt](scene, stem)
+
+
+def write_parts(fmt: str, scene: Scene, stem: str) -> dict[str, Payload]:
+    """``write``'s files, a format's large ones as Parts where it registered them."""
+    if fmt in PARTS:
+        return dict(PARTS[fmt](scene, stem))
+    return dict(WRITERS[fmt](scene, stem))
 
 
 from . import gltf  # noqa: E402,F401  (registers glb and gltf)

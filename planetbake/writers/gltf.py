@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..gltf.writer import material_json, to_glb, to_gltf
+from ..gltf.writer import glb_parts, material_json, to_glb, to_gltf
 from ..scene import Scene
 from . import register
 
@@ -13,7 +13,7 @@ def _prepare(scene: Scene) -> None:
         import meshopt  # noqa: F401
 
 
-register("glb", to_glb, _prepare)
+register("glb", to_glb, _prepare, parts=glb_parts)
 register("gltf", to_gltf, _prepare)
 
 __all__ = ["material_json", "to_glb", "to_gltf"]
