@@ -850,3 +850,36 @@ def test_palette_threads_do_not_change_bits() -> None:
             assert out.tobytes() == want.tobytes(), threads
     finally:
         _native.set_num_threads(0)
+
+
+def _face_rows_cases() -> list[np.ndarray]:
+    """Corner rows (3m, k) float32: per-face ones, and ones where one value breaks it
+    (first face, last face, a NaN, -0.0 beside 0.0, which is equal)."""
+    g = np.random.default_rng(3)
+    out = []
+    for k in (1, 3, 4):
+        rows = np.repeat(g.random((5000, k), dtype=np.float32), 3, axis=0)
+        out.append(rows)
+        for where, value in ((0, 2.0), (-1, 2.0), (7, np.nan)):
+            broken = rows.copy()
+            broken[where, k - 1] = value
+            out.append(broken)
+        signed = rows.copy()
+        signed[0::3, 0] = 0.0
+        signed[1::3, 0] = -0.0
+        signed[2::3, 0] = 0.0
+        out.append(signed)
+    return out
+
+
+@pytest.mark.parametrize("case", range(15))
+def test_face_rows_match_numba_and_numpy(case: int) -> None:
+    corners = _face_rows_cases()[case]
+    c = corners.reshape(-1, 3, corners.shape[1])
+    same = np.array_equal(c[:, 0], c[:, 1]) and np.array_equal(c[:, 0], c[:, 2])
+    assert same == (case % 5 in (0, 4))  # the cases are what they say
+    for k in (c_geometry, nb_geometry):
+        out = np.empty((len(c), corners.shape[1]), np.float32)
+        assert k.face_rows(corners, out) is same, k
+        if same:
+            assert out.tobytes() == np.ascontiguousarray(c[:, 0]).tobytes()

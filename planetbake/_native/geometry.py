@@ -22,6 +22,16 @@ def normalize_rows(v: np.ndarray, out: np.ndarray) -> None:
     )
 
 
+def face_rows(corners: np.ndarray, out: np.ndarray) -> bool:
+    """Whether every face's three corner rows of ``corners`` (3m, k) float32 are
+    equal (as numbers), out (m, k) holding corner 0's rows when they are."""
+    k = corners.shape[1]
+    m = corners.shape[0] // 3
+    c = address(corners, np.float32, "corners", (3 * m, k))
+    o = address(out, np.float32, "out", (m, k), out=True)
+    return bool(lib().pb_face_rows_f32(c, m, k, o))
+
+
 def face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
     """out[i] = normalize(np.cross(b - a, c - a)) of face i."""
     v = address(vertices, np.float64, "vertices", (None, 3))

@@ -1350,3 +1350,20 @@ int pb_palette_rows(const double *altitude, int64_t m, double low, double high, 
     parallel_ranges(m, threads, palette_range, &job);
     return 0;
 }
+
+/* --------------------------------------------------------------- per-face rows */
+
+/* geometry/_kernels.py::face_rows: whether each face's three corner rows of
+ * corners (3m, k) float32 are equal (compared as numbers: NaN never equal,
+ * -0.0 equal to 0.0, as numpy's ==), filling out (m, k) with corner 0's row as
+ * it goes; 1 when all agree, 0 at the first face whose corners differ. */
+int pb_face_rows_f32(const float *corners, int64_t m, int64_t k, float *out) {
+    for (int64_t i = 0; i < m; i++) {
+        const float *a = corners + 3 * k * i, *b = a + k, *c = b + k;
+        for (int64_t j = 0; j < k; j++) {
+            if (!(a[j] == b[j] && a[j] == c[j])) return 0;
+            out[k * i + j] = a[j];
+        }
+    }
+    return 1;
+}

@@ -48,6 +48,20 @@ def normalize_rows(v, out):
 
 
 @jit(**_OPTIONS)
+def face_rows(corners, out):
+    """Whether every face's three corner rows of corners (3m, k) are equal (as numbers),
+    out (m, k) holding corner 0's rows as far as they are (all of them when True)."""
+    k = corners.shape[1]
+    for i in range(corners.shape[0] // 3):
+        for j in range(k):
+            a = corners[3 * i, j]
+            if not (a == corners[3 * i + 1, j] and a == corners[3 * i + 2, j]):
+                return False
+            out[i, j] = a
+    return True
+
+
+@jit(**_OPTIONS)
 def face_normals_rows(vertices, faces, out):
     """out[i] = normalize(np.cross(b - a, c - a)) of face i."""
     for i in range(faces.shape[0]):

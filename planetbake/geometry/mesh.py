@@ -191,6 +191,22 @@ def normalize(v: np.ndarray) -> np.ndarray:
     return v / length[:, None]
 
 
+def face_rows(corners: np.ndarray) -> np.ndarray | None:
+    """The rows (m, k) of corner rows (3m, k) that are equal on each face's three
+    corners (compared as numbers, as ``==``), else None: a flat-shaded soup's
+    normals and face colours, written once per face. float32 in, float32 out."""
+    corners = np.ascontiguousarray(corners, dtype=np.float32)
+    m, k = corners.shape[0] // 3, corners.shape[1]
+    if m >= COMPILED_MIN_ROWS and corners.shape[0] == 3 * m:
+        from .._native import kernels
+
+        out = np.empty((m, k), dtype=np.float32)
+        return out if kernels("geometry").face_rows(corners, out) else None
+    c = corners.reshape(-1, 3, k)
+    same = np.array_equal(c[:, 0], c[:, 1]) and np.array_equal(c[:, 0], c[:, 2])
+    return np.ascontiguousarray(c[:, 0]) if same else None
+
+
 def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit normals (m, 3) of triangles ``faces`` (m, 3) over ``vertices`` (n, 3).
 

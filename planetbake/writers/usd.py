@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..geometry.mesh import TriMesh, unique_rows, weld
+from ..geometry.mesh import TriMesh, face_rows, unique_rows, weld
 from ..materials import Material, roughness
 from ..scene import Collider, Instancer, MeshNode, Role, Scene
 from . import register
@@ -333,13 +333,6 @@ def _write_materials(path: Path, scene: Scene) -> None:
 # --- meshes ---------------------------------------------------------------------
 
 
-def _per_face(corners: np.ndarray) -> np.ndarray | None:
-    """Rows (m, k) of corner rows (3 m, k) that are equal within each face, else None."""
-    c = corners.reshape(-1, 3, corners.shape[1])
-    same = np.array_equal(c[:, 0], c[:, 1]) and np.array_equal(c[:, 0], c[:, 2])
-    return np.ascontiguousarray(c[:, 0]) if same else None
-
-
 def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
     """The USD arrays of a TriMesh with their interpolation, by attribute name.
 
@@ -376,7 +369,7 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
         if data is None:
             continue
         data = np.ascontiguousarray(data, dtype=np.float32)
-        face = _per_face(data) if mesh.indices is None and name != "st" else None
+        face = face_rows(data) if mesh.indices is None and name != "st" else None
         if face is not None:
             out[name] = (face, "uniform")
         else:
