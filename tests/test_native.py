@@ -883,3 +883,18 @@ def test_face_rows_match_numba_and_numpy(case: int) -> None:
         assert k.face_rows(corners, out) is same, k
         if same:
             assert out.tobytes() == np.ascontiguousarray(c[:, 0]).tobytes()
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_rank_rows_match_numba_and_numpy_unique(k: int) -> None:
+    g = np.random.default_rng(k)
+    for n in (1, 2, 5, 4096, 60_000):
+        keys = g.integers(0, 40, size=(n, k)).astype(np.uint32)  # many repeats
+        keys[: n // 3] = g.integers(0, 2**32, size=(n // 3, k), dtype=np.uint64).astype(np.uint32)
+        want_rows, want_rank = np.unique(keys, axis=0, return_inverse=True)
+        for kern in (c_geometry, nb_geometry):
+            rank, first = np.empty(n, np.int64), np.empty(n, np.int64)
+            d = kern.rank_rows(keys, rank, first)
+            assert d == len(want_rows), kern
+            assert np.array_equal(rank, want_rank.reshape(-1)), kern
+            assert np.array_equal(keys[first[:d]], want_rows), kern

@@ -120,6 +120,7 @@ SIGNATURES: dict[str, tuple[tuple[Any, ...], Any]] = {
     "pb_plane_gaps": ((_P, _P, _I64, _P, _P, _I64, _P), _INT),
     "pb_radial_gap_max": ((_P, _P, _I64, _P, _I64, _P, _P, _P, _I64, _I64, _P), _INT),
     "pb_face_rows_f32": ((_P, _I64, _I64, _P), _INT),
+    "pb_rank_rows": ((_P, _I64, _I64, _P, _P), _I64),
     "pb_palette_rows": ((_P, _I64, _D, _D, _P, _P, _I64, _P, _INT), _INT),
 }
 

@@ -32,6 +32,22 @@ def face_rows(corners: np.ndarray, out: np.ndarray) -> bool:
     return bool(lib().pb_face_rows_f32(c, m, k, o))
 
 
+def rank_rows(keys: np.ndarray, rank: np.ndarray, first: np.ndarray) -> int:
+    """Each row of ``keys`` (n, k) uint32's index among the distinct rows sorted
+    lexicographically, in ``rank`` (n,) int64; first[r] a row of rank r; the
+    number of distinct rows."""
+    n, k = keys.shape
+    d = lib().pb_rank_rows(
+        address(keys, np.uint32, "keys", (n, k)),
+        n,
+        k,
+        address(rank, np.int64, "rank", (n,), out=True),
+        address(first, np.int64, "first", (n,), out=True),
+    )
+    check(d, "rank rows")
+    return int(d)
+
+
 def face_normals_rows(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray) -> None:
     """out[i] = normalize(np.cross(b - a, c - a)) of face i."""
     v = address(vertices, np.float64, "vertices", (None, 3))

@@ -1367,3 +1367,80 @@ int pb_face_rows_f32(const float *corners, int64_t m, int64_t k, float *out) {
     }
     return 1;
 }
+
+/* --------------------------------------------------------------- distinct rows */
+
+static int rows_less(const uint32_t *keys, int64_t k, int64_t a, int64_t b) {
+    const uint32_t *x = keys + k * a, *y = keys + k * b;
+    for (int64_t j = 0; j < k; j++)
+        if (x[j] != y[j]) return x[j] < y[j];
+    return 0;
+}
+
+/* geometry/mesh.py::unique_rows' ranks: keys (n, k) uint32 (each float's bits
+ * as an unsigned key in the floats' order); rank (n,) out: each row's index
+ * among the distinct rows sorted lexicographically; first (n,) out: first[r]
+ * a row of rank r, for r below the count of distinct rows, which is returned
+ * (-2: no memory). The distinct rows are found by hashing (the table's order
+ * never shows: ranks come from the sort of the distinct rows alone). */
+int64_t pb_rank_rows(const uint32_t *keys, int64_t n, int64_t k, int64_t *rank, int64_t *first) {
+    int64_t size = 2;
+    while (size < 2 * n) size <<= 1;
+    const int64_t mask = size - 1;
+    int64_t *slots = malloc(sizeof(int64_t) * (size_t)size);
+    int64_t *row_of = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
+    int64_t *order = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
+    int64_t *spare = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
+    if (!slots || !row_of || !order || !spare) {
+        free(slots), free(row_of), free(order), free(spare);
+        return -2;
+    }
+    for (int64_t s = 0; s < size; s++) slots[s] = -1;
+    int64_t d = 0;
+    for (int64_t i = 0; i < n; i++) {
+        const uint32_t *row = keys + k * i;
+        uint64_t h = 0x9E3779B97F4A7C15ull;
+        for (int64_t j = 0; j < k; j++) h = (h ^ row[j]) * 0x100000001B3ull;
+        h ^= h >> 29;
+        int64_t s = (int64_t)(h & (uint64_t)mask);
+        for (;;) {
+            int64_t g = slots[s];
+            if (g < 0) {
+                slots[s] = d;
+                row_of[d] = i;
+                rank[i] = d++;
+                break;
+            }
+            if (memcmp(keys + k * row_of[g], row, sizeof(uint32_t) * (size_t)k) == 0) {
+                rank[i] = g;
+                break;
+            }
+            s = (s + 1) & mask;
+        }
+    }
+    free(slots);
+    /* the distinct rows' groups sorted by their rows: bottom-up merge sort */
+    for (int64_t g = 0; g < d; g++) order[g] = g;
+    for (int64_t width = 1; width < d; width *= 2) {
+        for (int64_t lo = 0; lo < d; lo += 2 * width) {
+            int64_t mid = lo + width < d ? lo + width : d;
+            int64_t hi = lo + 2 * width < d ? lo + 2 * width : d;
+            int64_t a = lo, b = mid, o = lo;
+            while (a < mid && b < hi)
+                spare[o++] = rows_less(keys, k, row_of[order[b]], row_of[order[a]]) ? order[b++]
+                                                                                   : order[a++];
+            while (a < mid) spare[o++] = order[a++];
+            while (b < hi) spare[o++] = order[b++];
+        }
+        int64_t *t = order;
+        order = spare;
+        spare = t;
+    }
+    for (int64_t r = 0; r < d; r++) {
+        spare[order[r]] = r; /* the rank of each group */
+        first[r] = row_of[order[r]];
+    }
+    for (int64_t i = 0; i < n; i++) rank[i] = spare[rank[i]];
+    free(row_of), free(order), free(spare);
+    return d;
+}

@@ -47,6 +47,84 @@ def normalize_rows(v, out):
         out[i, 0], out[i, 1], out[i, 2] = _unit(v[i, 0], v[i, 1], v[i, 2])
 
 
+@jit(**_INLINE)
+def _rows_less(keys, a, b):
+    for j in range(keys.shape[1]):
+        if keys[a, j] != keys[b, j]:
+            return keys[a, j] < keys[b, j]
+    return False
+
+
+@jit(**_OPTIONS)
+def rank_rows(keys, rank, first):
+    """Each row of keys (n, k) uint32's index among the distinct rows sorted
+    lexicographically, in rank (n,); first[r] a row of rank r; the number of
+    distinct rows. Found by hashing, ranked by a merge sort of the distinct rows."""
+    n, k = keys.shape
+    size = 2
+    while size < 2 * n:
+        size <<= 1
+    mask = size - 1
+    slots = np.full(size, -1, np.int64)
+    row_of = np.empty(max(n, 1), np.int64)
+    d = 0
+    for i in range(n):
+        h = np.uint64(0x9E3779B97F4A7C15)
+        for j in range(k):
+            h = (h ^ np.uint64(keys[i, j])) * np.uint64(0x100000001B3)
+        h ^= h >> np.uint64(29)
+        s = np.int64(h & np.uint64(mask))
+        while True:
+            g = slots[s]
+            if g < 0:
+                slots[s] = d
+                row_of[d] = i
+                rank[i] = d
+                d += 1
+                break
+            same = True
+            for j in range(k):
+                if keys[row_of[g], j] != keys[i, j]:
+                    same = False
+                    break
+            if same:
+                rank[i] = g
+                break
+            s = (s + 1) & mask
+    order = np.arange(max(d, 1), dtype=np.int64)
+    spare = np.empty(max(d, 1), np.int64)
+    width = 1
+    while width < d:
+        for lo in range(0, d, 2 * width):
+            mid = min(lo + width, d)
+            hi = min(lo + 2 * width, d)
+            a, b, o = lo, mid, lo
+            while a < mid and b < hi:
+                if _rows_less(keys, row_of[order[b]], row_of[order[a]]):
+                    spare[o] = order[b]
+                    b += 1
+                else:
+                    spare[o] = order[a]
+                    a += 1
+                o += 1
+            while a < mid:
+                spare[o] = order[a]
+                a += 1
+                o += 1
+            while b < hi:
+                spare[o] = order[b]
+                b += 1
+                o += 1
+        order, spare = spare, order
+        width *= 2
+    for r in range(d):
+        spare[order[r]] = r
+        first[r] = row_of[order[r]]
+    for i in range(n):
+        rank[i] = spare[rank[i]]
+    return d
+
+
 @jit(**_OPTIONS)
 def face_rows(corners, out):
     """Whether every face's three corner rows of corners (3m, k) are equal (as numbers),
