@@ -889,12 +889,20 @@ def test_face_rows_match_numba_and_numpy(case: int) -> None:
 def test_rank_rows_match_numba_and_numpy_unique(k: int) -> None:
     g = np.random.default_rng(k)
     for n in (1, 2, 5, 4096, 60_000):
-        keys = g.integers(0, 40, size=(n, k)).astype(np.uint32)  # many repeats
-        keys[: n // 3] = g.integers(0, 2**32, size=(n // 3, k), dtype=np.uint64).astype(np.uint32)
-        want_rows, want_rank = np.unique(keys, axis=0, return_inverse=True)
+        rows = g.normal(size=(40, k)).astype(np.float32)[g.integers(0, 40, n)]  # repeats
+        rows[: n // 3] = g.normal(scale=1e3, size=(n // 3, k)).astype(np.float32)
+        rows[rows == 0.0] = 1.0  # no -0.0 (unique_rows hands those to numpy)
+        want_rows, want_rank = np.unique(rows, axis=0, return_inverse=True)
         for kern in (c_geometry, nb_geometry):
             rank, first = np.empty(n, np.int64), np.empty(n, np.int64)
-            d = kern.rank_rows(keys, rank, first)
+            d = kern.rank_rows(rows.view(np.uint32), rank, first)
             assert d == len(want_rows), kern
             assert np.array_equal(rank, want_rank.reshape(-1)), kern
-            assert np.array_equal(keys[first[:d]], want_rows), kern
+            assert rows[first[:d]].tobytes() == want_rows.tobytes(), kern
+
+
+def test_rank_rows_refuses_rows_wider_than_four() -> None:
+    with pytest.raises(ValueError, match="1 to 4 columns"):
+        c_geometry.rank_rows(
+            np.zeros((3, 5), np.uint32), np.empty(3, np.int64), np.empty(3, np.int64)
+        )

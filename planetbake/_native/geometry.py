@@ -32,18 +32,20 @@ def face_rows(corners: np.ndarray, out: np.ndarray) -> bool:
     return bool(lib().pb_face_rows_f32(c, m, k, o))
 
 
-def rank_rows(keys: np.ndarray, rank: np.ndarray, first: np.ndarray) -> int:
-    """Each row of ``keys`` (n, k) uint32's index among the distinct rows sorted
-    lexicographically, in ``rank`` (n,) int64; first[r] a row of rank r; the
-    number of distinct rows."""
-    n, k = keys.shape
+def rank_rows(bits: np.ndarray, rank: np.ndarray, first: np.ndarray) -> int:
+    """Each row of float32 rows' ``bits`` (n, k) uint32 (no NaN, no -0.0, k <= 4): its
+    index among the distinct rows sorted as numbers, lexicographically, in ``rank``
+    (n,) int64; first[r] a row of rank r; the number of distinct rows."""
+    n, k = bits.shape
     d = lib().pb_rank_rows(
-        address(keys, np.uint32, "keys", (n, k)),
+        address(bits, np.uint32, "bits", (n, k)),
         n,
         k,
         address(rank, np.int64, "rank", (n,), out=True),
         address(first, np.int64, "first", (n,), out=True),
     )
+    if d == -1:
+        raise ValueError(f"rank_rows takes rows of 1 to 4 columns, got {k}")
     check(d, "rank rows")
     return int(d)
 

@@ -1370,77 +1370,117 @@ int pb_face_rows_f32(const float *corners, int64_t m, int64_t k, float *out) {
 
 /* --------------------------------------------------------------- distinct rows */
 
-static int rows_less(const uint32_t *keys, int64_t k, int64_t a, int64_t b) {
-    const uint32_t *x = keys + k * a, *y = keys + k * b;
+/* A distinct row in the table below: its keys inline (at most RANK_MAX_K) and its group. */
+#define RANK_MAX_K 4
+typedef struct {
+    uint32_t key[RANK_MAX_K];
+    int64_t group; /* -1: empty slot */
+} rank_slot_t;
+
+static uint64_t row_hash(const uint32_t *row, int64_t k) {
+    uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (int64_t j = 0; j < k; j++) h = (h ^ row[j]) * 0x100000001B3ull;
+    return h ^ (h >> 29);
+}
+
+static int keys_less(const uint32_t *x, const uint32_t *y, int64_t k) {
     for (int64_t j = 0; j < k; j++)
         if (x[j] != y[j]) return x[j] < y[j];
     return 0;
 }
 
-/* geometry/mesh.py::unique_rows' ranks: keys (n, k) uint32 (each float's bits
- * as an unsigned key in the floats' order); rank (n,) out: each row's index
- * among the distinct rows sorted lexicographically; first (n,) out: first[r]
- * a row of rank r, for r below the count of distinct rows, which is returned
- * (-2: no memory). The distinct rows are found by hashing (the table's order
- * never shows: ranks come from the sort of the distinct rows alone). */
-int64_t pb_rank_rows(const uint32_t *keys, int64_t n, int64_t k, int64_t *rank, int64_t *first) {
-    int64_t size = 2;
-    while (size < 2 * n) size <<= 1;
-    const int64_t mask = size - 1;
-    int64_t *slots = malloc(sizeof(int64_t) * (size_t)size);
+/* geometry/mesh.py::unique_rows' ranks: bits (n, k) uint32, the bits of float32
+ * rows with no NaN and no -0.0, k <= 4 (each float's bits become an unsigned
+ * key in the floats' order: sign bit flipped for positives, every bit for
+ * negatives); rank (n,) out: each row's
+ * index among the distinct rows sorted lexicographically; first (n,) out:
+ * first[r] a row of rank r, for r below the count of distinct rows, which is
+ * returned (-2: no memory, -1: k too wide). The distinct rows are found with a
+ * hash table that holds their keys and grows with them (about twice the
+ * distinct rows, not the rows: it stays in cache), then sorted as records of
+ * their own; the table's order never shows, so neither does the hash. */
+int64_t pb_rank_rows(const uint32_t *bits, int64_t n, int64_t k, int64_t *rank, int64_t *first) {
+    if (k < 1 || k > RANK_MAX_K) return -1;
+    int64_t size = 1024, d = 0;
+    rank_slot_t *table = malloc(sizeof(rank_slot_t) * (size_t)size);
     int64_t *row_of = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
-    int64_t *order = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
-    int64_t *spare = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
-    if (!slots || !row_of || !order || !spare) {
-        free(slots), free(row_of), free(order), free(spare);
+    if (!table || !row_of) {
+        free(table), free(row_of);
         return -2;
     }
-    for (int64_t s = 0; s < size; s++) slots[s] = -1;
-    int64_t d = 0;
+    for (int64_t s = 0; s < size; s++) table[s].group = -1;
     for (int64_t i = 0; i < n; i++) {
-        const uint32_t *row = keys + k * i;
-        uint64_t h = 0x9E3779B97F4A7C15ull;
-        for (int64_t j = 0; j < k; j++) h = (h ^ row[j]) * 0x100000001B3ull;
-        h ^= h >> 29;
-        int64_t s = (int64_t)(h & (uint64_t)mask);
+        uint32_t row[RANK_MAX_K];
+        for (int64_t j = 0; j < k; j++) { /* the float's bits as a key in its order */
+            uint32_t b = bits[k * i + j];
+            row[j] = (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+        }
+        if (2 * (d + 1) > size) { /* grow: the distinct rows so far, rehashed */
+            int64_t bigger = 2 * size;
+            rank_slot_t *grown = malloc(sizeof(rank_slot_t) * (size_t)bigger);
+            if (!grown) {
+                free(table), free(row_of);
+                return -2;
+            }
+            for (int64_t s = 0; s < bigger; s++) grown[s].group = -1;
+            for (int64_t s = 0; s < size; s++) {
+                if (table[s].group < 0) continue;
+                int64_t t = (int64_t)(row_hash(table[s].key, k) & (uint64_t)(bigger - 1));
+                while (grown[t].group >= 0) t = (t + 1) & (bigger - 1);
+                grown[t] = table[s];
+            }
+            free(table);
+            table = grown;
+            size = bigger;
+        }
+        int64_t s = (int64_t)(row_hash(row, k) & (uint64_t)(size - 1));
         for (;;) {
-            int64_t g = slots[s];
-            if (g < 0) {
-                slots[s] = d;
+            rank_slot_t *slot = &table[s];
+            if (slot->group < 0) {
+                memcpy(slot->key, row, sizeof(uint32_t) * (size_t)k);
+                slot->group = d;
                 row_of[d] = i;
                 rank[i] = d++;
                 break;
             }
-            if (memcmp(keys + k * row_of[g], row, sizeof(uint32_t) * (size_t)k) == 0) {
-                rank[i] = g;
+            if (memcmp(slot->key, row, sizeof(uint32_t) * (size_t)k) == 0) {
+                rank[i] = slot->group;
                 break;
             }
-            s = (s + 1) & mask;
+            s = (s + 1) & (size - 1);
         }
     }
-    free(slots);
-    /* the distinct rows' groups sorted by their rows: bottom-up merge sort */
-    for (int64_t g = 0; g < d; g++) order[g] = g;
+    /* the distinct rows as records (keys, group), merge-sorted by their keys */
+    rank_slot_t *rec = malloc(sizeof(rank_slot_t) * (size_t)(d ? d : 1));
+    rank_slot_t *spare = malloc(sizeof(rank_slot_t) * (size_t)(d ? d : 1));
+    int64_t *rank_of = malloc(sizeof(int64_t) * (size_t)(d ? d : 1));
+    if (!rec || !spare || !rank_of) {
+        free(table), free(row_of), free(rec), free(spare), free(rank_of);
+        return -2;
+    }
+    int64_t m = 0;
+    for (int64_t s = 0; s < size; s++)
+        if (table[s].group >= 0) rec[m++] = table[s];
+    free(table);
     for (int64_t width = 1; width < d; width *= 2) {
         for (int64_t lo = 0; lo < d; lo += 2 * width) {
             int64_t mid = lo + width < d ? lo + width : d;
             int64_t hi = lo + 2 * width < d ? lo + 2 * width : d;
             int64_t a = lo, b = mid, o = lo;
             while (a < mid && b < hi)
-                spare[o++] = rows_less(keys, k, row_of[order[b]], row_of[order[a]]) ? order[b++]
-                                                                                   : order[a++];
-            while (a < mid) spare[o++] = order[a++];
-            while (b < hi) spare[o++] = order[b++];
+                spare[o++] = keys_less(rec[b].key, rec[a].key, k) ? rec[b++] : rec[a++];
+            while (a < mid) spare[o++] = rec[a++];
+            while (b < hi) spare[o++] = rec[b++];
         }
-        int64_t *t = order;
-        order = spare;
+        rank_slot_t *t = rec;
+        rec = spare;
         spare = t;
     }
     for (int64_t r = 0; r < d; r++) {
-        spare[order[r]] = r; /* the rank of each group */
-        first[r] = row_of[order[r]];
+        rank_of[rec[r].group] = r;
+        first[r] = row_of[rec[r].group];
     }
-    for (int64_t i = 0; i < n; i++) rank[i] = spare[rank[i]];
-    free(row_of), free(order), free(spare);
+    for (int64_t i = 0; i < n; i++) rank[i] = rank_of[rank[i]];
+    free(row_of), free(rec), free(spare), free(rank_of);
     return d;
 }

@@ -56,11 +56,17 @@ def _rows_less(keys, a, b):
 
 
 @jit(**_OPTIONS)
-def rank_rows(keys, rank, first):
-    """Each row of keys (n, k) uint32's index among the distinct rows sorted
-    lexicographically, in rank (n,); first[r] a row of rank r; the number of
-    distinct rows. Found by hashing, ranked by a merge sort of the distinct rows."""
-    n, k = keys.shape
+def rank_rows(bits, rank, first):
+    """Each row of float32 rows' bits (n, k) uint32 (no NaN, no -0.0): its index among
+    the distinct rows sorted as numbers, lexicographically, in rank (n,); first[r] a
+    row of rank r; the number of distinct rows. Found by hashing the rows' ordered
+    keys, ranked by a merge sort of the distinct rows."""
+    n, k = bits.shape
+    keys = np.empty((n, k), np.uint32)
+    for i in range(n):
+        for j in range(k):
+            b = bits[i, j]
+            keys[i, j] = ~b if b & np.uint32(0x80000000) else b | np.uint32(0x80000000)
     size = 2
     while size < 2 * n:
         size <<= 1

@@ -110,13 +110,13 @@ def unique_rows(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         distinct, inverse = np.unique(v, axis=0, return_inverse=True)
         return distinct, inverse.reshape(-1)
     bits = v.view(np.uint32)
-    if n >= COMPILED_MIN_ROWS:
-        # One kernel pass: the distinct rows by hashing, ranked by sorting them alone.
+    if n >= COMPILED_MIN_ROWS and k <= 4:
+        # One kernel pass: the distinct rows by hashing the same ordered keys as
+        # below, ranked by sorting the distinct rows alone.
         from .._native import kernels
 
-        keys32 = np.where(bits & _SIGN, ~bits, bits | _SIGN)
         rank64, first = np.empty(n, np.int64), np.empty(n, np.int64)
-        d = kernels("geometry").rank_rows(keys32, rank64, first)
+        d = kernels("geometry").rank_rows(bits, rank64, first)
         return v[first[:d]], rank64.astype(np.intp, copy=False)
     keys = np.where(bits & _SIGN, ~bits, bits | _SIGN).astype(np.uint64)
     if k == 1:
