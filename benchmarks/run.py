@@ -690,7 +690,8 @@ def bench_startup(cold: bool = True) -> dict:
     return out
 
 
-FRESH_REPEATS = 3  # median of 3 fresh processes per row, the rows taking turns
+# median of 5 fresh processes per row, the rows taking turns (of 3, a row wandered by 0.1 s)
+FRESH_REPEATS = 5
 STARTUP_REPEATS = 5
 
 
