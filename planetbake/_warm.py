@@ -11,7 +11,9 @@ bakes below run with ``PLANETBAKE_KERNELS=numba``, whatever is built.
 What it runs is small bakes, not a list of signatures: every built-in preset
 and the embedded default at a low level, and the default with smooth shading
 (the one path no built-in takes), so the kernels see exactly the argument
-types a real bake passes them, whatever the pipeline's code does. Nothing is
+types a real bake passes them, whatever the pipeline's code does; then the USD
+writer's arrays of each bake's meshes (``writers.usd.prepare_mesh``, which runs
+the welding, per-face and indexing kernels without pxr). Nothing is
 written to disk but the cache itself. A cache that cannot be written (a
 read-only install) makes this a slow no-op, never an error.
 """
@@ -59,14 +61,20 @@ def numba_kernels() -> Iterator[None]:
 
 
 def warm(verbose: bool = False) -> float:
-    """Bake every warm-up preset in memory (no files) on the numba kernels; the seconds taken."""
+    """Bake every warm-up preset in memory (no files) on the numba kernels, and make
+    the USD writer's arrays of every mesh (``prepare_mesh``: numpy and the kernels
+    that weld, find per-face rows and index primvars; no pxr, no file); the seconds taken."""
     from .pipeline import bake
+    from .writers.usd import asset_nodes, prepare_mesh
 
     t0 = time.perf_counter()
     with numba_kernels():
         for name, preset in warm_presets():
             t = time.perf_counter()
-            bake(preset)  # type: ignore[arg-type]
+            scene = bake(preset)  # type: ignore[arg-type]
+            for node in asset_nodes(scene):
+                for mesh in node.chain:
+                    prepare_mesh(mesh)
             if verbose:
                 print(f"  kernels for {name:<16} {time.perf_counter() - t:6.2f} s", file=sys.stderr)
     return time.perf_counter() - t0
