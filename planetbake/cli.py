@@ -160,14 +160,14 @@ def run() -> None:
     """The ``planetbake`` console script and ``python -m planetbake``: one command, one process.
 
     Two settings of such a process, made before numpy loads (a library user's
-    process keeps its own):
+    process keeps its own), and one at its end:
 
     - OpenBLAS gets one thread (unless OPENBLAS_NUM_THREADS is set). A bake's
       matrix products are (n, 3) by (3, 3); OpenBLAS's idle threads spin beside
       the bake's own kernel threads for the second core: 0.13 s of CPU of a
       like-for-like bake at --lod 8 (0.86 -> 0.73 s user, fresh, median of 16).
-      The products' bits do not depend on the thread count (the golden bakes
-      are the same; tests/test_startup.py).
+      The products' bits do not depend on the thread count (the console
+      script bakes the golden bytes: tests/test_golden_bakes.py).
     - The cyclic garbage collector starts a young-generation pass every 100,000
       new objects instead of 700. Start-up creates some 300,000 objects (click,
       pydantic, the preset models) and frees almost none, so every pass was

@@ -236,7 +236,7 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
 def _write_synced(path: Path, data: Payload) -> tuple[int, str]:
     """Write, flush and fsync ``data`` to ``path``; its (size, sha256 hex)."""
     _write_file(path, data)
-    return len(data), _digest(data)
+    return len(data), sha256_hex(data)
 
 
 def _write_file(path: Path, data: Payload) -> None:
@@ -246,11 +246,6 @@ def _write_file(path: Path, data: Payload) -> None:
         write_to(f, data)
         f.flush()
         os.fsync(f.fileno())
-
-
-def _digest(data: Payload) -> str:
-    """sha256 hex of ``data`` (hashlib releases the GIL)."""
-    return sha256_hex(data)
 
 
 # errno values that mean "this place cannot take the bake": the user's to fix (exit 2).
@@ -622,7 +617,7 @@ def _write_all(
                 pending[name] = (
                     len(data),
                     pool.submit(_write_file, folder / name, data),
-                    pool.submit(_digest, data),
+                    pool.submit(sha256_hex, data),
                 )
                 del data
                 while len(pending) > workers:

@@ -39,16 +39,21 @@ class Parts:
 Payload = bytes | Parts  # what a writer returns for one file
 
 
+def buffers(data: Payload) -> Iterable[bytes | memoryview]:
+    """``data``'s buffers in file order (bytes are one buffer)."""
+    return data if isinstance(data, Parts) else (data,)
+
+
 def write_to(f: BinaryIO, data: Payload) -> None:
     """Write ``data`` to the binary file ``f``, buffer by buffer."""
-    for buffer in data if isinstance(data, Parts) else (data,):
+    for buffer in buffers(data):
         f.write(buffer)
 
 
 def sha256_hex(data: Payload) -> str:
     """sha256 hex of ``data``'s bytes (hashlib releases the GIL on large buffers)."""
     h = hashlib.sha256()
-    for buffer in data if isinstance(data, Parts) else (data,):
+    for buffer in buffers(data):
         h.update(buffer)
     return h.hexdigest()
 

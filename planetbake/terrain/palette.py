@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..color import srgb_to_linear
+from ..geometry.mesh import COMPILED_MIN_ROWS
 from ..preset.model import Palette
 
 
@@ -67,11 +68,6 @@ def palette_colors(palette: Palette) -> tuple[np.ndarray, np.ndarray]:
     return colors, weights
 
 
-# Altitudes from which color_by_altitude's blended table runs as one kernel pass
-# (three np.interp passes and their stacking below; the same bits).
-COMPILED_MIN_ROWS = 4096
-
-
 def color_by_altitude(
     altitude: np.ndarray, low: float, high: float, palette: Palette
 ) -> np.ndarray:
@@ -85,6 +81,7 @@ def color_by_altitude(
         and altitude.ndim == 1
         and altitude.shape[0] >= COMPILED_MIN_ROWS
     ):
+        # One kernel pass instead of three np.interp passes and their stacking (same bits).
         from .._native import kernels
 
         xs, ys = control_points(colors, weights, palette.blend)
