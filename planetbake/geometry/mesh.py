@@ -30,6 +30,9 @@ class TriMesh:
                the corners, a third of the points. None otherwise.
     biome:     (n,) uint8 the biome index of each vertex (``scene.Biomes`` names
                them; a soup's three corners carry their face's), or None.
+    flow:      (n,) float32 a river ribbon's corners: how far its cross-section is
+               from its river's mouth along the flow, in planet radii (0 at the
+               mouth; terrain/water.py), or None.
     """
 
     positions: np.ndarray
@@ -39,6 +42,7 @@ class TriMesh:
     uvs: np.ndarray | None = None
     welded: tuple[np.ndarray, np.ndarray] | None = None
     biome: np.ndarray | None = None
+    flow: np.ndarray | None = None
 
     @property
     def vertex_count(self) -> int:
@@ -143,6 +147,7 @@ def make_mesh(
     uvs: np.ndarray | None = None,
     welded: tuple[np.ndarray, np.ndarray] | None = None,
     biome: np.ndarray | None = None,
+    flow: np.ndarray | None = None,
 ) -> TriMesh:
     """Build a TriMesh with the canonical dtypes, read-only arrays."""
     pos = np.ascontiguousarray(positions, dtype=np.float32)
@@ -163,10 +168,13 @@ def make_mesh(
     kind = None if biome is None else np.ascontiguousarray(biome, dtype=np.uint8)
     if kind is not None and kind.shape != (pos.shape[0],):
         raise ValueError(f"biome {kind.shape} does not fit {pos.shape[0]} vertices")
-    for a in [pos, nrm, col, idx, uv, kind, *(shared or ())]:
+    down = None if flow is None else np.ascontiguousarray(flow, dtype=np.float32)
+    if down is not None and down.shape != (pos.shape[0],):
+        raise ValueError(f"flow {down.shape} does not fit {pos.shape[0]} vertices")
+    for a in [pos, nrm, col, idx, uv, kind, down, *(shared or ())]:
         if a is not None:
             a.setflags(write=False)
-    return TriMesh(pos, nrm, col, idx, uv, welded=shared, biome=kind)
+    return TriMesh(pos, nrm, col, idx, uv, welded=shared, biome=kind, flow=down)
 
 
 def with_biome(mesh: TriMesh, biome: np.ndarray) -> TriMesh:

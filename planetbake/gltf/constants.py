@@ -58,6 +58,8 @@ CHUNK_BIN = b"BIN\0"
 # underscore) and the mesh ``extras`` key naming the indices, in order.
 BIOME_ATTRIBUTE = "_BIOME"
 BIOMES_KEY = "biomes"
+# A river ribbon corner's distance to its river's mouth (TriMesh.flow), float per vertex.
+FLOW_ATTRIBUTE = "_FLOW"
 
 # The node ``extras`` key holding a planetbake Role (planet, ocean, ground, ...).
 ROLE_KEY = "role"

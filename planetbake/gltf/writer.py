@@ -40,6 +40,7 @@ from .constants import (
     BYTE,
     ELEMENT_ARRAY_BUFFER,
     FLOAT,
+    FLOW_ATTRIBUTE,
     LINEAR,
     LINEAR_MIPMAP_LINEAR,
     LOD_KEY,
@@ -266,6 +267,13 @@ def _primitive(
             target=ARRAY_BUFFER,
             mode="ATTRIBUTES",
         )
+    if mesh.flow is not None:
+        flow = np.ascontiguousarray(mesh.flow, np.float32)
+        attributes[FLOW_ATTRIBUTE] = buf.add(
+            flow,
+            target=ARRAY_BUFFER,
+            accessor={"componentType": FLOAT, "count": int(flow.shape[0]), "type": "SCALAR"},
+        )
     prim: dict = {"attributes": attributes}
     if mesh.indices is not None:
         idx, accessor = encode.index_array(mesh.indices, mesh.vertex_count)
@@ -319,6 +327,9 @@ def _compact_primitive(
         columns["TEXCOORD_0"] = (rows, {"componentType": FLOAT, "type": "VEC2"}, "NONE")
     if mesh.biome is not None:
         columns[BIOME_ATTRIBUTE] = (_biome_rows(mesh.biome), dict(BIOME_ACCESSOR), "NONE")
+    if mesh.flow is not None:
+        rows = np.ascontiguousarray(mesh.flow, np.float32).reshape(-1, 1)
+        columns[FLOW_ATTRIBUTE] = (rows, {"componentType": FLOAT, "type": "SCALAR"}, "NONE")
 
     indices = None if mesh.indices is None else mesh.indices.reshape(-1).astype(np.uint32)
     streams: dict[str, bytes | None] = dict.fromkeys([*columns, "indices"])

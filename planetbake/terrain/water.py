@@ -124,6 +124,21 @@ def _main_donors(river: np.ndarray, recv: np.ndarray, acc: np.ndarray) -> np.nda
     return donor
 
 
+def mouth_distance(river: np.ndarray, recv: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """(V,) how far each river vertex is from its river's mouth along ``recv``, the
+    sum of its segments' ``step`` (V,) down to the first vertex that is no river's
+    (the sea, a lake: 0 there and at every other non-river vertex). Pointer
+    jumping: each round doubles the reach, so rounds are log2 of the longest river."""
+    n = len(recv)
+    dist = np.where(river, step, 0.0)
+    up = np.where(river, recv, np.arange(n))
+    for _ in range(64):
+        if (up[up] == up).all():
+            break
+        dist, up = dist + dist[up], up[up]
+    return dist
+
+
 def rivers(
     s: Surface,
     alt: np.ndarray,
@@ -180,9 +195,16 @@ def rivers(
         positions, normals = hydro.ribbons(
             seg, recv, donor, np.ascontiguousarray(river, np.uint8), unit, section, width
         )
-        river_mesh = make_mesh(positions, normals)
         d = unit[recv[seg]] - unit[seg]
-        length = float(np.sqrt(d[:, 0] * d[:, 0] + d[:, 2] * d[:, 2] + d[:, 1] * d[:, 1]).sum())
+        step = np.sqrt(d[:, 0] * d[:, 0] + d[:, 2] * d[:, 2] + d[:, 1] * d[:, 1])
+        length = float(step.sum())
+        steps = np.zeros(len(alt))
+        steps[seg] = step
+        mouth = mouth_distance(river, recv, steps)
+        up, down = mouth[seg], mouth[recv[seg]]
+        # Corners (a b c) (a c d): a b the upstream cross-section, c d the downstream.
+        along = np.stack([up, up, down, up, down, down], axis=1).reshape(-1)
+        river_mesh = make_mesh(positions, normals, flow=along)
         heads = int(np.count_nonzero(donor[seg] < 0))
     lake_mesh, lake_area = _lake_mesh(unit, faces, flow.W, lake)
     count = int(lake.max()) + 1 if (lake >= 0).any() else 0

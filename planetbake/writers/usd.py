@@ -340,7 +340,7 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
     faceVertexCounts (m,) int32 ("uniform"); normals, displayColor (when the
     mesh has colours) and st (when it has uvs, t up) float32; biome (m,) int32
     ("uniform") for a soup with ``TriMesh.biome`` (its faces'), per point for an
-    indexed mesh.
+    indexed mesh; flow (float32, per corner) for a river's ``TriMesh.flow``.
 
     An indexed mesh gives everything per point ("vertex"). A soup writes its
     welded points: the ones it knows (``TriMesh.welded``, the planet's), else
@@ -381,6 +381,8 @@ def mesh_arrays(mesh: TriMesh) -> dict[str, tuple[np.ndarray, str]]:
             out["biome"] = (np.ascontiguousarray(mesh.biome[0::3], dtype=np.int32), "uniform")
         else:
             out["biome"] = (np.ascontiguousarray(mesh.biome, dtype=np.int32), "vertex")
+    if mesh.flow is not None:  # a river's corners: each its cross-section's, in face order
+        out["flow"] = (np.ascontiguousarray(mesh.flow, dtype=np.float32), corners)
     return out
 
 
@@ -415,9 +417,12 @@ class PreparedMesh:
 def prepare_mesh(mesh: TriMesh) -> PreparedMesh:
     """``mesh_arrays(mesh)`` and the indexed form of its colours and uvs."""
     a = mesh_arrays(mesh)
-    return PreparedMesh(
-        a, {name: indexed(a[name][0]) for name in ("displayColor", "st") if name in a}
-    )
+    packed: dict[str, Packed] = {
+        name: indexed(a[name][0]) for name in ("displayColor", "st") if name in a
+    }
+    if "flow" in a:
+        packed["flow"] = indexed(a["flow"][0].reshape(-1, 1))
+    return PreparedMesh(a, packed)
 
 
 def _set_primvar(primvar, values: np.ndarray, array_type, packed: Packed) -> None:
@@ -488,6 +493,17 @@ def _define_mesh(
         )
         biome.Set(Vt.IntArray.FromNumpy(values))
         biome.GetAttr().SetCustomDataByKey("biomes", Vt.StringArray(list(biome_names)))
+    if "flow" in a:
+        # A river corner's distance to its mouth (planet radii): check reads the flow from it.
+        values, interpolation = a["flow"]
+        flow = UsdGeom.PrimvarsAPI(geom).CreatePrimvar(
+            "flow", Sdf.ValueTypeNames.FloatArray, interpolation
+        )
+        packed = prepared.packed["flow"]
+        if packed is not None:
+            values, index = packed[0].reshape(-1), packed[1]
+            flow.SetIndices(Vt.IntArray.FromNumpy(index))
+        flow.Set(Vt.FloatArray.FromNumpy(np.ascontiguousarray(values)))
     if material_path is not None:
         target = UsdShade.Material(stage.GetPrimAtPath(material_path))
         UsdShade.MaterialBindingAPI.Apply(geom.GetPrim()).Bind(target)
