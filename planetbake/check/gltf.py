@@ -20,7 +20,16 @@ import numpy as np
 
 from ..gltf import validate
 from ..gltf.accessors import read_accessor
-from ..gltf.constants import FLOAT, LOD_KEY, NORMALIZE_DIVISORS, ROLE_KEY, TRIANGLES
+from ..gltf.constants import (
+    BIOME_ATTRIBUTE,
+    BIOMES_KEY,
+    FLOAT,
+    FLOW_ATTRIBUTE,
+    LOD_KEY,
+    NORMALIZE_DIVISORS,
+    ROLE_KEY,
+    TRIANGLES,
+)
 from ..gltf.document import GltfError, GltfFile, load
 from ..gltf.extensions.msft_lod import MAX_LEVELS
 from ..gltf.graph import lod_groups, node_level
@@ -33,6 +42,7 @@ from . import geometry as geo
 from .images import check_images
 from .report import CheckRun
 from .runner import Emit, fmt_list, fmt_point, run_check
+from .water import Ground, Soup, check_biome_values, check_clear, check_lakes, check_rivers
 
 # Roles whose meshes are closed spheres: the planet (its LOD chain, the albedo-baked
 # copy) and the ocean. Instances on the ground, and those above it.
@@ -524,6 +534,89 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
                 )
 
 
+def _soup(gf: GltfFile, it: MeshItem) -> Soup:
+    """A water mesh's corners in scene space and, for a river, its _FLOW per corner."""
+    corners = transform_points(it.world, it.triangles().reshape(-1, 3)).reshape(-1, 3, 3)
+    flow = None
+    index = (it.attributes or {}).get(FLOW_ATTRIBUTE)
+    if index is not None:
+        values = np.asarray(read_accessor(gf, index), np.float64).reshape(-1)
+        flow = (
+            values[: len(values) // 3 * 3].reshape(-1, 3)
+            if it.indices is None
+            else values[it.indices]
+        )
+    return Soup(it.label(), it.pointer, corners, flow)
+
+
+def water_items(items: list[MeshItem]) -> tuple[list[MeshItem], list[MeshItem]]:
+    """(rivers, lakes) drawn at LOD0, by the role written."""
+    rivers = [it for it in items if it.role == Role.RIVER and it.instances is None]
+    lakes = [it for it in items if it.role == Role.LAKE and it.instances is None]
+    return rivers, lakes
+
+
+def ground_of(gf: GltfFile, items: list[MeshItem], facts: Facts) -> Ground | None:
+    """The planet's LOD0 surface, the sea level and the tolerance's scale."""
+    planet = next((it for it in items if it.role in PLANETS and (it.lod or (0, 0))[1] == 0), None)
+    if planet is None:
+        return None
+    tri = transform_points(planet.world, planet.triangles().reshape(-1, 3)).reshape(-1, 3, 3)
+    verts, faces = facts.get("weld-world", planet, lambda: geo.weld(tri))
+    shape = preset_shape(gf)
+    radius = shape[0] if shape else float(np.nanmax(geo.radii(verts)))
+    sea = shape[2] if shape else None
+    return Ground(verts, faces, sea, radius, quantization_error(gf, planet))
+
+
+def check_water(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+    """Rivers descend to the sea or a lake, lakes are flat in their basins, and no
+    ground instance stands in either (check/water.py)."""
+    rivers, lakes = water_items(items)
+    if not rivers and not lakes:
+        return
+    ground = ground_of(gf, items, facts)
+    if ground is None:
+        emit("/nodes", "has rivers or lakes but no planet at LOD0 to hold them")
+        return
+    slack = max([ground.slack, *(quantization_error(gf, it) for it in rivers + lakes)])
+    ground = Ground(ground.vertices, ground.faces, ground.sea, ground.radius, slack)
+    lake_soups = [_soup(gf, it) for it in lakes]
+    river_soups = [_soup(gf, it) for it in rivers]
+    for soup in river_soups:
+        check_rivers(soup, lake_soups, ground, emit)
+    for soup in lake_soups:
+        check_lakes(soup, ground, emit)
+    placed = [it for it in items if it.role == Role.GROUND]
+    bases = []
+    for it in placed:
+        if it.instances is None:
+            continue
+        attrs = f"/nodes/{it.node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
+        bases.append((it.name, attrs, transform_points(it.world, it.instances.positions)))
+    plain = [it for it in placed if it.instances is None]
+    if plain:  # instances as plain nodes (godot, unreal): each node's origin is its base
+        origins = np.array([it.world[:3, 3] for it in plain], np.float64)
+        bases.append(("ground instances (plain nodes)", f"/nodes/{plain[0].node}", origins))
+    check_clear(bases, river_soups + lake_soups, emit, slack)
+
+
+def check_biomes(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
+    """Every _BIOME value is an index into its mesh's extras.biomes."""
+    meshes = gf.doc.get("meshes") or []
+    seen: set[str] = set()
+    for it in items:
+        index = (it.attributes or {}).get(BIOME_ATTRIBUTE)
+        if index is None or it.pointer in seen:
+            continue
+        seen.add(it.pointer)
+        mesh = int(it.pointer.split("/")[2])
+        extras = meshes[mesh].get("extras") if isinstance(meshes[mesh], dict) else None
+        names = extras.get(BIOMES_KEY) if isinstance(extras, dict) else None
+        values = read_accessor(gf, index, normalize=False)
+        check_biome_values(it.label(), f"/meshes/{mesh}/extras/{BIOMES_KEY}", values, names, emit)
+
+
 def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], GltfFile | None]:
     """Every check of the glTF file ``folder / rel``; also the file, when it could be read."""
     holder: dict = {}
@@ -575,5 +668,7 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
         run_check("geometry.lod_nesting", rel, lambda e: check_lod_nesting(gf, items, e)),
         run_check("geometry.bounds", rel, lambda e: check_bounds(gf, items, e)),
         run_check("geometry.instances", rel, lambda e: check_instances(gf, items, facts, e)),
+        run_check("water", rel, lambda e: check_water(gf, items, facts, e)),
+        run_check("biomes", rel, lambda e: check_biomes(gf, items, e)),
     ]
     return runs, gf

@@ -609,6 +609,99 @@ def check_counts(stage, manifest: dict, emit: Emit) -> None:
             )
 
 
+def _corner_values(mesh, name: str, corners: int) -> np.ndarray | None:
+    """The primvar ``name`` of ``mesh`` per face corner, in faceVertexIndices order
+    (faceVarying flattened; vertex through the indices), or None."""
+    from pxr import UsdGeom
+
+    primvar = UsdGeom.PrimvarsAPI(mesh).GetPrimvar(name)
+    if not primvar or not primvar.HasAuthoredValue():
+        return None
+    values = _array(primvar.ComputeFlattened()).astype(np.float64).reshape(-1)
+    if primvar.GetInterpolation() == UsdGeom.Tokens.vertex:
+        idx = _array(mesh.GetFaceVertexIndicesAttr().Get()).reshape(-1)
+        values = values[idx]
+    return values if len(values) == corners else None
+
+
+def check_water(stage, emit: Emit, scene: bool = True) -> None:
+    """The rivers and lakes of the stage (by role) as check/water.py holds them in
+    glTF: rivers descend (their ``flow`` primvar gives the direction) to the sea or a
+    lake, lakes are flat inside their basins, nothing on the ground stands in them;
+    and every ``biome`` primvar value is one of its customData names. ``scene``: the
+    bake's main layer (an asset layer of rivers alone has no planet to hold them)."""
+    from pxr import UsdGeom
+
+    from .water import Ground, Soup, check_biome_values, check_clear, check_lakes, check_rivers
+
+    emit = once(emit)
+    planet = None
+    sea: float | None = None
+    rivers: dict[str, Soup] = {}
+    lakes: dict[str, Soup] = {}
+    placed: dict[str, np.ndarray] = {}
+    for selection in _selections(stage):
+        lod0 = all(v == "LOD0" for _, v in selection.values())
+        for prim in stage.Traverse():
+            element = _where(str(prim.GetPath()), selection)
+            role = role_of(prim)
+            parts = str(prim.GetPath()).split("/")
+            name = parts[2] if len(parts) > 2 else prim.GetName()  # the component's
+            if prim.IsA(UsdGeom.Mesh):
+                mesh = UsdGeom.Mesh(prim)
+                pts = _array(mesh.GetPointsAttr().Get())
+                idx = _array(mesh.GetFaceVertexIndicesAttr().Get()).reshape(-1)
+                if not len(pts) or len(idx) % 3 or (len(idx) and idx.max() >= len(pts)):
+                    continue  # usd.geometry says why
+                biome = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("biome")
+                if biome and biome.HasAuthoredValue() and lod0:
+                    names = biome.GetAttr().GetCustomDataByKey("biomes")
+                    names = list(names) if names is not None else None
+                    check_biome_values(
+                        name, element + ".primvars:biome", _array(biome.Get()), names, emit
+                    )
+                corners = _world_points(prim, pts)[idx].reshape(-1, 3, 3)
+                if role == Role.PLANET and planet is None and lod0:
+                    planet = corners
+                elif role == Role.OCEAN and sea is None:
+                    sea = float(np.median(geo.radii(_world_points(prim, pts))))
+                elif role == Role.RIVER and element not in rivers:
+                    flow = _corner_values(mesh, "flow", len(idx))
+                    rivers[element] = Soup(
+                        name, element, corners, None if flow is None else flow.reshape(-1, 3)
+                    )
+                elif role == Role.LAKE and element not in lakes:
+                    lakes[element] = Soup(name, element, corners)
+            elif role == Role.GROUND and element not in placed:
+                if prim.IsA(UsdGeom.PointInstancer):
+                    inst = UsdGeom.PointInstancer(prim)
+                    positions = _array(inst.GetPositionsAttr().Get())
+                    if len(positions) and np.isfinite(positions).all():
+                        placed[element] = _world_points(prim, positions)
+                elif instance_group(prim):
+                    world = _instance_positions(prim, element, lambda *_: None)
+                    if world is not None:
+                        placed[element] = world
+    if not rivers and not lakes:
+        return
+    if planet is None:
+        if scene:
+            emit("/", "has rivers or lakes but no planet at LOD0 to hold them")
+        return
+    verts, faces = geo.weld(planet.astype(np.float32))
+    ground = Ground(verts, faces, sea, float(np.nanmax(geo.radii(verts))))
+    for soup in rivers.values():
+        check_rivers(soup, list(lakes.values()), ground, emit)
+    for soup in lakes.values():
+        check_lakes(soup, ground, emit)
+    water = [*rivers.values(), *lakes.values()]
+    check_clear(
+        [(element, element + ".positions", world) for element, world in placed.items()],
+        water,
+        emit,
+    )
+
+
 def check_usd(folder: Path, rel: str, manifest: dict | None = None) -> list[CheckRun]:
     """Every check of the USD layer ``folder / rel`` (opened as a stage of its own);
     ``manifest`` (the bake's, for its main layer) adds the count checks."""
@@ -624,6 +717,7 @@ def check_usd(folder: Path, rel: str, manifest: dict | None = None) -> list[Chec
     runs.append(run_check("usd.validators", rel, lambda e: check_validators(stage, e)))
     runs.append(run_check("usd.geometry", rel, lambda e: check_geometry(stage, e)))
     runs.append(run_check("usd.layout", rel, lambda e: check_layout(stage, e)))
+    runs.append(run_check("usd.water", rel, lambda e: check_water(stage, e, manifest is not None)))
     if manifest is not None:
         runs.append(run_check("usd.counts", rel, lambda e: check_counts(stage, manifest, e)))
     return runs
