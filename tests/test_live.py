@@ -315,3 +315,32 @@ def test_the_viewer_ignores_coverages_check_refuses(coverage) -> None:
         default_thresholds(3),
         False,
     )
+
+
+def test_rivers_and_lakes_are_drawn_and_toggle_with_the_ocean(tmp_path: Path) -> None:
+    """A bake with rivers and lakes (a test preset): the viewer loads both as items of the
+    ocean's group, draws them, and O hides them with the ocean."""
+    import json
+
+    from planetbake.live.scene import choose, load_live_scene
+    from tests.helpers import run_cli
+    from tests.test_rivers import SPEC
+
+    preset = tmp_path / "wet.yaml"
+    preset.write_text(json.dumps({"name": "wet", **SPEC}))
+    result = run_cli("build", str(preset), "--format", "glb", "-o", str(tmp_path), "-q")
+    assert result.exit_code == 0, result.output
+    scene = load_live_scene(tmp_path / "wet" / "planet.glb")
+    water = {i for i, it in enumerate(scene.items) if it.name in ("ocean", "rivers", "lakes")}
+    assert {scene.items[i].name for i in water} == {"ocean", "rivers", "lakes"}
+    assert {scene.items[i].group for i in water} == {"ocean"}
+    rivers = next(it for it in scene.items if it.name == "rivers")
+    assert rivers.levels[0].face_count > 50 and len(rivers.levels) == 1
+    eye = scene.centre + np.array([0.0, 0.0, 4.0 * scene.radius])
+
+    def drawn(hidden: frozenset[str]) -> set[str]:
+        chosen = choose(scene, eye, 40.0, 1.0, hidden=hidden)
+        return {scene.items[c.item].name for c in chosen}
+
+    assert {"ocean", "rivers", "lakes"} <= drawn(frozenset())
+    assert not {"ocean", "rivers", "lakes"} & drawn(frozenset({"ocean"}))

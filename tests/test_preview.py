@@ -497,3 +497,54 @@ def test_build_with_preview(tmp_path: Path) -> None:
     listed = [f["path"] for f in json.loads((folder / "manifest.json").read_text())["files"]]
     assert "preview.png" not in listed
     assert run_cli("check", str(folder), "-q").exit_code == 0
+
+
+def test_rivers_and_lakes_are_drawn_where_they_are(renderer, tmp_path: Path) -> None:
+    """A planet with rivers and lakes (a test preset: no built-in has rivers): the water's
+    draws change the picture exactly where their triangles project, in the ocean's blue."""
+    from planetbake.preview import _draws, _views
+    from planetbake.scene import Role
+    from tests.test_rivers import SPEC
+
+    preset = tmp_path / "wet.yaml"
+    off = {"enabled": False}  # nothing between the camera and the ground
+    preset.write_text(json.dumps({"name": "wet", **SPEC, "clouds": off, "ring": off}))
+    result = run_cli("build", str(preset), "--format", "glb", "-o", str(tmp_path), "-q")
+    assert result.exit_code == 0, result.output
+    gf = load_scene(tmp_path / "wet")
+    options = PreviewOptions(width=SIZE, height=SIZE, yaw=270, pitch=20)  # a lake district
+    ds = _draws(gf, 0)
+    water = [d for d in ds if d.role in (Role.RIVER, Role.LAKE)]
+    assert {d.name for d in water} == {"rivers", "lakes"}
+    views = _views(ds, options, [options.yaw])
+    (wet,) = renderer.render(ds, views, options.style())
+    (dry,) = renderer.render([d for d in ds if d not in water], views, options.style())
+    assert np.array_equal(render_still(gf, options, renderer), wet[..., :3])  # what preview draws
+    changed = np.abs(wet[..., :3].astype(np.int16) - dry[..., :3]).max(axis=-1) > 24
+    # Where the water's corners and centres project: those facing the camera, and those
+    # above the ground (a lake's shore faces reach under the banks) to be seen.
+    from planetbake.check import geometry as geo
+
+    tri = np.concatenate([d.triangles().astype(np.float64) for d in water])
+    points = np.concatenate([tri.reshape(-1, 3), tri.mean(axis=1)])
+    planet = next(d for d in ds if d.role == Role.PLANET)
+    verts, faces = geo.weld(planet.triangles())
+    above = geo.radii(points) > geo.surface_radius(verts, faces, points)
+    to_eye = views[0].eye - points
+    cosine = (points * to_eye).sum(axis=1) / (geo.radii(points) * geo.radii(to_eye))
+    facing = cosine > 0.3
+    seen = above[facing]
+    clip = np.c_[points[facing], np.ones(int(facing.sum()))] @ views[0].view_proj.T
+    ndc = clip[:, :2] / clip[:, 3:]
+    px = np.clip(((ndc[:, 0] + 1) / 2 * SIZE).astype(int), 0, SIZE - 1)
+    py = np.clip(((1 - ndc[:, 1]) / 2 * SIZE).astype(int), 0, SIZE - 1)
+    near = np.zeros((SIZE, SIZE), bool)
+    for dy in range(-3, 4):  # the water's footprint, 3 pixels wide around its points
+        for dx in range(-3, 4):
+            near[np.clip(py + dy, 0, SIZE - 1), np.clip(px + dx, 0, SIZE - 1)] = True
+    assert changed.sum() > 200  # the water is drawn (367 pixels here)
+    assert changed[~near].sum() <= 0.02 * changed.sum()  # and only where it is
+    # Most of its points above the ground show it (0.72 of 719 here; trees hide the rest).
+    assert changed[py, px][seen].mean() > 0.5
+    shown = wet[..., :3][changed].astype(np.float64).mean(axis=0)
+    assert shown[2] > shown[0] + 20, shown  # the ocean material's blue

@@ -1,7 +1,8 @@
 """What ``planetbake view`` shows and hides: toggle groups and their keys.
 
 A group is a root node's role where the writer records one that is not an
-instancer's (the planet, its albedo LOD, the ocean, colliders), else the root
+instancer's (the planet, its albedo LOD, the ocean with the rivers and lakes:
+all the water one toggle, colliders), else the root
 node's name: an instancer is named by its layer key (``layers.BUILTIN``), and
 files without roles are grouped by name too. The keys of the layer groups come
 from the layer table, so a new built-in kind gets its toggle where it is declared.
@@ -18,6 +19,8 @@ ROLE_GROUPS = {
     Role.PLANET: "planet",
     Role.ALBEDO: "planet",
     Role.OCEAN: "ocean",
+    Role.RIVER: "ocean",  # the water shows and hides as one
+    Role.LAKE: "ocean",
     Role.COLLIDER: "colliders",
 }
 GROUPS = ("planet", "ocean", *BUILTIN, "colliders")
