@@ -59,3 +59,47 @@ def test_the_asset_validator_finds_nothing(target: str, engine, tmp_path: Path) 
         for i in engine.validate(str(out / "few" / "planet.usdc")).issues()
     ]
     assert issues == [], issues[:10]
+
+
+WET = """\
+name: wet
+seed: 7
+planet: {lods: [5, 4, 3]}
+terrain: {offset: -0.15, max_deformation: 0.1}
+climate: {}
+erosion: {steps: 2}
+rivers: {min_lake: 0.0001}
+rocks: {count: 12}
+clouds: {enabled: false}
+ring: {enabled: false}
+"""
+
+
+@pytest.mark.parametrize("target", ["generic", "unreal"])
+def test_rivers_and_lakes_are_components_the_validator_finds_clean(
+    target: str, engine, tmp_path: Path
+) -> None:
+    """Rivers and lakes (issue 23) are their own components, laid out as the ocean is:
+    kind component under the assembly, their own asset layer, no LOD variants."""
+    from pxr import Kind, Usd
+
+    preset = tmp_path / "wet.yaml"
+    preset.write_text(WET)
+    out = tmp_path / "out"
+    args = ["build", str(preset), "--target", target, "--format", "usdc"]
+    result = run_cli(*args, "-o", str(out), "-q")
+    assert result.exit_code == 0, result.output
+    scene = out / "wet" / "planet.usdc"
+    stage = Usd.Stage.Open(str(scene))
+    for name, role in (("ocean", "ocean"), ("rivers", "river"), ("lakes", "lake")):
+        prim = stage.GetPrimAtPath(f"/wet/{name}")
+        assert Usd.ModelAPI(prim).GetKind() == Kind.Tokens.component, name
+        assert prim.GetCustomDataByKey("planetbake:role") == role
+        assert not prim.GetVariantSets().GetNames()
+        assert (out / "wet" / "assets" / f"planet_{name}.usdc").is_file()
+    issues = [
+        f"{type(i.rule).__name__ if not isinstance(i.rule, type) else i.rule.__name__}: "
+        f"{i.message} ({i.at})"
+        for i in engine.validate(str(scene)).issues()
+    ]
+    assert issues == [], issues[:10]
