@@ -133,3 +133,18 @@ def test_a_bake_with_rivers_and_lakes(tmp_path: Path, validate_gltf) -> None:
         assert report["numErrors"] == 0 and report["numWarnings"] == 0, report["messages"]
     result = run_cli("check", str(folder))
     assert result.exit_code == 0, result.output
+
+
+def test_mouth_distance_sums_each_river_down_to_its_mouth() -> None:
+    """Pointer jumping gives each river vertex the plain walk's distance to its mouth."""
+    rng = np.random.default_rng(3)
+    n = 400
+    recv = np.array([max(v - 1 - int(rng.integers(0, 3)), 0) for v in range(n)])  # a forest
+    river = (np.arange(n) % 7 != 0) & (recv != np.arange(n))
+    step = rng.uniform(0.001, 0.01, n)
+    got = wa.mouth_distance(river, recv, step)
+    for v in range(n):
+        want, u = 0.0, v
+        while river[u]:
+            want, u = want + step[u], recv[u]
+        assert got[v] == pytest.approx(want, rel=1e-12, abs=0)
