@@ -333,12 +333,13 @@ def test_quaternion_helpers():
 
 @pytest.mark.parametrize("level", [0, 1, 4, 8])
 def test_located_faces_are_icosphere_locate_s(level):
-    """placement's descent kernel gives geometry.icosphere.locate's faces, ties included."""
-    from planetbake.assets.placement import _locate
+    """geometry.icosphere.locate (the kernel) gives the numpy reference's faces, ties included."""
+    from tests.references import locate as reference
+
     from planetbake.geometry.icosphere import icosphere, locate
 
     s = icosphere(min(level, 5))
     mids = normalize(s.vertices[s.faces[:, [0, 1]]].sum(axis=1))  # on edges: ties
     dirs = normalize(np.random.default_rng(level).normal(size=(5000, 3)))
     dirs = np.ascontiguousarray(np.concatenate([dirs, s.vertices, mids]))
-    assert np.array_equal(_locate(dirs, level), locate(dirs, level))
+    assert np.array_equal(locate(dirs, level), reference(dirs, level))

@@ -368,7 +368,7 @@ def test_locate_faces_are_icosphere_locate(level: int) -> None:
     d[0] = np.nan
     got = np.empty(len(d), np.int64)
     c_assets.locate_faces(d, edges, corners, level, got)
-    assert np.array_equal(got, icosphere_module.locate(d, level))
+    assert np.array_equal(got, ref.locate(d, level))
     assert 0 <= got[0] < 20 * 4**level  # a NaN direction still names a face
 
 

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 
 from .. import fmath
-from ..geometry.icosphere import MAX_LEVEL, icosahedron
+from ..geometry.icosphere import locate
 from ..geometry.mesh import normalize
 from ..geometry.sphere_grid import (  # noqa: F401  (MIN_SPACING re-exported)
     MAX_GRID_CELLS,
@@ -308,30 +308,11 @@ def _search_point(
     return points, face, normals
 
 
-def _locate(d: np.ndarray, level: int) -> np.ndarray:
-    """``geometry.icosphere.locate(d, level)`` for unit directions d (n, 3): the same faces.
-
-    One kernel call doing locate's arithmetic row by row, in its order (locate
-    makes ~30 numpy calls per level); the icosahedron's corners and edge
-    products are locate's.
-    """
-    from .._native import assets as kernels
-
-    if not 0 <= level <= MAX_LEVEL:
-        raise ValueError(f"icosphere level must lie in 0..{MAX_LEVEL}, got {level}")
-    base = icosahedron()
-    corners = np.ascontiguousarray(base.vertices[base.faces], dtype=np.float64)
-    edges = np.ascontiguousarray(np.cross(corners, np.roll(corners, -1, axis=1)))
-    face = np.empty(d.shape[0], dtype=np.int64)
-    kernels.locate_faces(np.ascontiguousarray(d, dtype=np.float64), edges, corners, level, face)
-    return face
-
-
 def _sphere_point(
     tri: np.ndarray, d: np.ndarray, level: int, chunk: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``surface_point`` on a displaced icosphere of ``level``: located, then confirmed."""
-    face = _locate(d, level)
+    face = locate(d, level)
     t3 = tri[face].astype(np.float64)
     # The located face holds the ray in exact arithmetic; float32 corners may
     # put an edge a hair to the side of it, hence the looser tolerance.

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mesh import normalize
-from .vectors import dot
 
 _PHI = (1.0 + math.sqrt(5.0)) / 2.0  # sqrt: IEEE fixes its bits, pow(5, 0.5) is libm's
 
@@ -111,49 +110,27 @@ def counts(level: int) -> tuple[int, int]:
     return 10 * 4**level + 2, 20 * 4**level
 
 
-def _unit_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """normalize(a + b) for rows (n, 3), summed as ``_split`` sums: the same bits."""
-    x = a + b
-    length = np.sqrt(x[:, 0] * x[:, 0] + x[:, 2] * x[:, 2] + x[:, 1] * x[:, 1])
-    return x / length[:, None]
-
-
-def _side(d: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """det(p, q, d) per row: > 0 where ``d`` lies left of the great circle p -> q."""
-    return dot(d, np.cross(p, q))
-
-
 def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     """The face (n,) int64 of the level-``level`` icosphere each direction points into.
 
     dirs: (n, 3) directions (any length but 0). Descends the subdivision from
-    the icosahedron: face i of a level has children 4i .. 4i + 3 (see
-    ``subdivide``), whose edges lie on great circles through the midpoints, so
-    the four children tile their parent's cone exactly and a ray from the
-    centre meets the face it is located in however far each vertex was moved
-    along its own radius. O(n * level) work, no search over faces; a direction
-    on an edge goes to one of its faces (the same one every run).
+    the icosahedron (``_native/src/assets.c::pb_locate_faces``): face i of a level
+    has children 4i .. 4i + 3 (see ``subdivide``), whose edges lie on great circles
+    through the unit midpoints, so the four children tile their parent's cone
+    exactly and a ray from the centre meets the face it is located in however far
+    each vertex was moved along its own radius. O(n * level) work, no search over
+    faces; a direction on an edge goes to one of its faces (the same one every run).
+    Level 0: the face whose least edge-plane product is largest; below it the child
+    whose edge planes the direction is inside of, else the middle child.
     """
+    from .._native import assets as kernels
+
     if not 0 <= level <= MAX_LEVEL:
         raise ValueError(f"icosphere level must lie in 0..{MAX_LEVEL}, got {level}")
-    d = np.asarray(dirs, dtype=np.float64).reshape(-1, 3)
+    d = np.ascontiguousarray(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
     base = icosahedron()
-    corners = base.vertices[base.faces]  # (20, 3, 3)
-    # Level 0: the face whose three edge planes d is most inside of.
-    edges = np.cross(corners, np.roll(corners, -1, axis=1))  # (20, 3, 3): a x b, b x c, c x a
-    inside = dot(d[:, None, None, :], edges[None]).min(axis=2)
-    face = np.argmax(inside, axis=1).astype(np.int64)
-    a, b, c = (corners[face, k] for k in range(3))
-    for _ in range(level):
-        ab, bc, ca = _unit_sum(a, b), _unit_sum(b, c), _unit_sum(c, a)
-        # Children (a, ab, ca), (b, bc, ab), (c, ca, bc) lie left of their
-        # inner edge; the middle child (ab, bc, ca) right of all three.
-        s = np.stack([_side(d, ab, ca), _side(d, bc, ab), _side(d, ca, bc)], axis=1)
-        k = np.argmax(s, axis=1)
-        k = np.where(s[np.arange(len(d)), k] > 0, k, 3)
-        face = 4 * face + k
-        na = np.choose(k[:, None], [a, b, c, ab])
-        nb = np.choose(k[:, None], [ab, bc, ca, bc])
-        nc = np.choose(k[:, None], [ca, ab, bc, ca])
-        a, b, c = na, nb, nc
+    corners = np.ascontiguousarray(base.vertices[base.faces], dtype=np.float64)
+    edges = np.ascontiguousarray(np.cross(corners, np.roll(corners, -1, axis=1)))
+    face = np.empty(d.shape[0], dtype=np.int64)
+    kernels.locate_faces(d, edges, corners, level, face)
     return face

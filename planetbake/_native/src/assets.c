@@ -232,14 +232,14 @@ PB_API int64_t pb_admit_darts(const double *q, int64_t m, int32_t *grid, int64_t
     return added;
 }
 
-/* geometry/icosphere.py::_unit_sum of one row */
+/* tests/references.py::_unit_sum of one row */
 PB_INLINE void unit_sum(const double *a, const double *b, double *out) {
     double x = a[0] + b[0], y = a[1] + b[1], z = a[2] + b[2];
     double length = sqrt(x * x + z * z + y * y);
     out[0] = x / length, out[1] = y / length, out[2] = z / length;
 }
 
-/* geometry/icosphere.py::_side of one row: d . (p x q) */
+/* tests/references.py::_side of one row: d . (p x q) */
 PB_INLINE double side(const double *d, const double *p, const double *q) {
     return pb_dot_xzy(d[0], d[1], d[2], p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]);
 }
