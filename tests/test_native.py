@@ -915,7 +915,7 @@ def test_flood_kernels_refuse_what_they_cannot_read() -> None:
         c_hydro.accumulate(np.array([n], np.int64), np.arange(n, dtype=np.int64), np.empty(n))
     with pytest.raises(ValueError, match="shape"):
         c_hydro.stream_power(
-            order, np.arange(n, dtype=np.int64), np.empty(n - 1), np.empty(n),
+            np.arange(n, dtype=np.int64), np.arange(n, dtype=np.int64), np.empty(n - 1), np.empty(n),
             np.zeros(n, np.uint8), 0.1, 0.5, 1.0, h.copy(),
         )  # fmt: skip
 

@@ -127,59 +127,66 @@ PB_API int pb_vertex_areas(int64_t nv, const double *unit, const int64_t *faces,
 
 /* ------------------------------------------------------------- a binary heap on (key, id) */
 
+/* (key, id) pairs held inline: the flood's and Dijkstra's queue, ordered by key, then
+ * id (a total order: what pops, and when, does not depend on the heap's layout).
+ * Keeping the keys beside the ids spares each comparison two loads from a
+ * vertex-sized array: at level 8 the flood took half the time of a heap of ids. ``pos`` (by vertex:
+ * index in the heap, or -1) is kept when not NULL, for a decrease of a key. Pop moves
+ * the hole to a leaf along the lesser children, then sifts the last item up there. */
 typedef struct {
-    const double *key; /* by vertex */
-    int64_t *heap;     /* vertex ids */
-    int64_t *pos;      /* by vertex: index in heap, or -1 */
-    int64_t n;
-} heap_t;
+    double k;
+    int64_t v;
+} pq_item;
 
-PB_INLINE int heap_less(const heap_t *h, int64_t a, int64_t b) {
-    double ka = h->key[a], kb = h->key[b];
-    return ka < kb || (ka == kb && a < b);
+typedef struct {
+    pq_item *a;
+    int64_t *pos;
+    int64_t n;
+} pq_t;
+
+PB_INLINE int pq_less(pq_item x, pq_item y) { return x.k < y.k || (x.k == y.k && x.v < y.v); }
+
+PB_INLINE void pq_put(pq_t *q, int64_t i, pq_item x) {
+    q->a[i] = x;
+    if (q->pos) q->pos[x.v] = i;
 }
 
-static void heap_up(heap_t *h, int64_t i) {
-    int64_t v = h->heap[i];
+static void pq_sift_up(pq_t *q, int64_t i, pq_item x) {
     while (i > 0) {
         int64_t parent = (i - 1) >> 1;
-        int64_t p = h->heap[parent];
-        if (!heap_less(h, v, p)) break;
-        h->heap[i] = p;
-        if (h->pos) h->pos[p] = i;
+        if (!pq_less(x, q->a[parent])) break;
+        pq_put(q, i, q->a[parent]);
         i = parent;
     }
-    h->heap[i] = v;
-    if (h->pos) h->pos[v] = i;
+    pq_put(q, i, x);
 }
 
-static void heap_down(heap_t *h, int64_t i) {
-    int64_t v = h->heap[i];
-    for (;;) {
-        int64_t c = 2 * i + 1;
-        if (c >= h->n) break;
-        if (c + 1 < h->n && heap_less(h, h->heap[c + 1], h->heap[c])) c++;
-        if (!heap_less(h, h->heap[c], v)) break;
-        h->heap[i] = h->heap[c];
-        if (h->pos) h->pos[h->heap[i]] = i;
-        i = c;
-    }
-    h->heap[i] = v;
-    if (h->pos) h->pos[v] = i;
+static void pq_push(pq_t *q, double k, int64_t v) {
+    pq_item x = {k, v};
+    pq_sift_up(q, q->n++, x);
 }
 
-static void heap_push(heap_t *h, int64_t v) {
-    h->heap[h->n++] = v;
-    heap_up(h, h->n - 1);
+/* the key of v (in the heap) lowered to k */
+static void pq_decrease(pq_t *q, double k, int64_t v) {
+    pq_item x = {k, v};
+    pq_sift_up(q, q->pos[v], x);
 }
 
-static int64_t heap_pop(heap_t *h) {
-    int64_t top = h->heap[0];
-    h->n--;
-    if (h->pos) h->pos[top] = -1;
-    if (h->n > 0) {
-        h->heap[0] = h->heap[h->n];
-        heap_down(h, 0);
+static int64_t pq_pop(pq_t *q) {
+    int64_t top = q->a[0].v;
+    if (q->pos) q->pos[top] = -1;
+    q->n--;
+    if (q->n > 0) {
+        pq_item last = q->a[q->n];
+        int64_t i = 0;
+        for (;;) {
+            int64_t c = 2 * i + 1;
+            if (c >= q->n) break;
+            if (c + 1 < q->n && pq_less(q->a[c + 1], q->a[c])) c++;
+            pq_put(q, i, q->a[c]);
+            i = c;
+        }
+        pq_sift_up(q, i, last);
     }
     return top;
 }
@@ -195,13 +202,12 @@ static int64_t heap_pop(heap_t *h) {
 PB_API int pb_dijkstra(int64_t nv, const int64_t *off, const int64_t *nb, const double *unit,
                        const uint8_t *source, const double *wind, const double *height,
                        double upwind, double uphill, double *dist) {
-    heap_t h;
-    h.key = dist;
-    h.heap = (int64_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int64_t));
+    pq_t h;
+    h.a = (pq_item *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(pq_item));
     h.pos = (int64_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int64_t));
     uint8_t *done = (uint8_t *)calloc((size_t)(nv > 0 ? nv : 1), 1);
-    if (!h.heap || !h.pos || !done) {
-        free(h.heap);
+    if (!h.a || !h.pos || !done) {
+        free(h.a);
         free(h.pos);
         free(done);
         return -2;
@@ -216,10 +222,10 @@ PB_API int pb_dijkstra(int64_t nv, const int64_t *off, const int64_t *nb, const 
         int inner = 1; /* a source whose neighbours are all sources relaxes nothing */
         for (int64_t k = off[v]; k < off[v + 1] && inner; k++) inner = source[nb[k]] != 0;
         if (inner) done[v] = 1;
-        else heap_push(&h, v);
+        else pq_push(&h, 0.0, v);
     }
     while (h.n > 0) {
-        int64_t u = heap_pop(&h);
+        int64_t u = pq_pop(&h);
         done[u] = 1;
         for (int64_t k = off[u]; k < off[u + 1]; k++) {
             int64_t v = nb[k];
@@ -240,12 +246,12 @@ PB_API int pb_dijkstra(int64_t nv, const int64_t *off, const int64_t *nb, const 
             double d = dist[u] + cost;
             if (d < dist[v]) {
                 dist[v] = d;
-                if (h.pos[v] < 0) heap_push(&h, v);
-                else heap_up(&h, h.pos[v]);
+                if (h.pos[v] < 0) pq_push(&h, d, v);
+                else pq_decrease(&h, d, v);
             }
         }
     }
-    free(h.heap);
+    free(h.a);
     free(h.pos);
     free(done);
     return 0;
@@ -265,15 +271,14 @@ PB_API int pb_dijkstra(int64_t nv, const int64_t *off, const int64_t *nb, const 
 PB_API int64_t pb_priority_flood(int64_t nv, const int64_t *off, const int64_t *nb,
                                  const double *h, const uint8_t *state, double *W,
                                  int64_t *parent, int64_t *order) {
-    heap_t q;
-    q.key = W;
-    q.pos = NULL;
+    pq_t q;
     q.n = 0;
-    q.heap = (int64_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int64_t));
+    q.pos = NULL;
+    q.a = (pq_item *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(pq_item));
     int64_t *pit = (int64_t *)malloc((size_t)(nv > 0 ? nv : 1) * sizeof(int64_t));
     uint8_t *closed = (uint8_t *)malloc((size_t)(nv > 0 ? nv : 1));
-    if (!q.heap || !pit || !closed) {
-        free(q.heap);
+    if (!q.a || !pit || !closed) {
+        free(q.a);
         free(pit);
         free(closed);
         return -2;
@@ -284,10 +289,10 @@ PB_API int64_t pb_priority_flood(int64_t nv, const int64_t *off, const int64_t *
         closed[v] = state[v] != 0;
     }
     for (int64_t v = 0; v < nv; v++)
-        if (state[v] == 1) heap_push(&q, v);
+        if (state[v] == 1) pq_push(&q, W[v], v);
     int64_t head = 0, tail = 0, count = 0;
     while (q.n > 0 || head < tail) {
-        int64_t c = head < tail ? pit[head++] : heap_pop(&q);
+        int64_t c = head < tail ? pit[head++] : pq_pop(&q);
         order[count++] = c;
         for (int64_t k = off[c]; k < off[c + 1]; k++) {
             int64_t n = nb[k];
@@ -299,12 +304,12 @@ PB_API int64_t pb_priority_flood(int64_t nv, const int64_t *off, const int64_t *
                 pit[tail++] = n;
             } else {
                 W[n] = h[n];
-                heap_push(&q, n);
+                pq_push(&q, W[n], n);
             }
         }
         if (head == tail) head = tail = 0;
     }
-    free(q.heap);
+    free(q.a);
     free(pit);
     free(closed);
     return count;
