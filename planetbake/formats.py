@@ -99,7 +99,8 @@ MAP_KINDS: dict[str, MapKind] = {
     for k in (
         MapKind("height", 1, 16, "16-bit grey, 0 the lowest and 65535 the highest altitude"),
         MapKind("normal", 3, 8, "object-space unit normals, 8-bit RGB (n / 2 + 0.5)"),
-        MapKind("color", 3, 8, "the palette's colour, 8-bit sRGB"),
+        MapKind("color", 3, 8, "the palette's colour (with a climate, the biomes'), 8-bit sRGB"),
+        MapKind("biome", 1, 8, "each pixel's biome, an 8-bit index (names in the manifest)"),
     )
 }
 

@@ -34,7 +34,17 @@ from .materials import Material, Texture
 from .preset.materials import resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
-from .scene import Biomes, Collider, Instancer, MeshNode, Role, Scene, SurfaceMaps, WaterSummary
+from .scene import (
+    Biomes,
+    Collider,
+    Instancer,
+    MapMesh,
+    MeshNode,
+    Role,
+    Scene,
+    SurfaceMaps,
+    WaterSummary,
+)
 from .terrain.climate import Climate
 from .terrain.height import TerrainParams, altitude_range, altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
@@ -50,6 +60,7 @@ class BakeState:
     terrain: TerrainParams | None = None  # the preset's terrain, converted once
     height: np.ndarray | None = None  # (V_max,) float64 height units, finest level's vertices
     altitude: np.ndarray | None = None  # (V_max,) float64, finest level's vertices
+    function_altitude: np.ndarray | None = None  # the height function's, before erosion
     climate: Climate | None = None  # the preset's climate at the finest level's vertices
     biomes: Biomes | None = None  # each LOD's face biomes (with a climate)
     water: list[MeshNode] = field(default_factory=list)  # the rivers' and lakes' nodes
@@ -78,6 +89,7 @@ def _stage_terrain(preset: Preset, st: BakeState) -> None:
     st.terrain = preset.terrain.params(preset.textures)
     st.height = heights(finest.vertices, st.terrain, preset.seed)
     st.altitude = altitudes(st.height, preset.planet.radius, st.terrain)
+    st.function_altitude = st.altitude
 
 
 def _stage_erosion(preset: Preset, st: BakeState) -> None:
@@ -434,12 +446,14 @@ def _stage_albedo(preset: Preset, st: BakeState) -> None:
     )
 
 
-def surface_maps(preset: Preset, terrain: TerrainParams) -> SurfaceMaps | None:
+def surface_maps(preset: Preset, st: BakeState) -> SurfaceMaps | None:
     """What the maps writer samples (``output.maps``), or None when it is off: the
-    terrain stage's height function and the shade stage's palette, as functions."""
+    terrain stage's height function and the shade stage's palette, as functions, and
+    where the bake went beyond them (erosion, rivers, a climate) LOD0's own part."""
     cfg = preset.output.maps
-    if cfg is None:
+    if cfg is None or st.terrain is None:
         return None
+    terrain = st.terrain
     radius, seed = preset.planet.radius, preset.seed
     low, high = palette_span(preset)
     palette = preset.palette.params()
@@ -451,7 +465,31 @@ def surface_maps(preset: Preset, terrain: TerrainParams) -> SurfaceMaps | None:
         return color_by_altitude(alt, low, high, palette)
 
     bottom, top = altitude_range(radius, terrain)
-    return SurfaceMaps(tuple(cfg.kinds), cfg.projection, cfg.size, altitude, color, bottom, top)
+    mesh = None
+    assert st.altitude is not None and st.function_altitude is not None
+    delta = st.altitude - st.function_altitude
+    if delta.any() or st.biomes is not None:
+        level = preset.planet.lods[0]
+        sphere = st.spheres[level]
+        colors = biome = None
+        if st.biomes is not None:
+            lod0 = st.planet_lods[0]
+            assert lod0.colors is not None  # planet LODs are always coloured
+            corners = lod0.colors if lod0.indices is None else lod0.colors[lod0.indices]
+            colors = np.asarray(corners, dtype=np.float64).reshape(-1, 3, 3)
+            biome = st.biomes.faces[level]
+        mesh = MapMesh(
+            level,
+            sphere.vertices,
+            sphere.faces,
+            delta if delta.any() else None,
+            colors,
+            biome,
+            st.biomes.names if st.biomes is not None else (),
+        )
+    return SurfaceMaps(
+        tuple(cfg.kinds), cfg.projection, cfg.size, altitude, color, bottom, top, mesh
+    )
 
 
 def _stage_assemble(preset: Preset, st: BakeState) -> None:
@@ -498,7 +536,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         tuple(st.instancers),
         target,
         tuple(st.colliders),
-        surface_maps(preset, st.terrain) if st.terrain is not None else None,
+        surface_maps(preset, st),
         tuple(st.warnings),
         biomes=st.biomes,
         water=st.water_summary,

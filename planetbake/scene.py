@@ -143,9 +143,33 @@ class Collider:
 
 
 @dataclass(frozen=True, eq=False)
+class MapMesh:
+    """What the maps read from the finest level where the bake made the surface more
+    than the height function (``SurfaceMaps.mesh``): a pixel's value there is
+    interpolated on the face its direction falls in (``geometry.icosphere.locate``),
+    by the direction's barycentric weights on the face's unit corners.
+
+    level: the icosphere level of LOD0 (its faces are that level's); unit (V, 3)
+    float64 its vertices; faces (F, 3) int64; delta: (V,) float64 the altitude the
+    bake added to the height function at each vertex (erosion, carved beds, filled
+    depressions: 0 elsewhere), or None; colors: (F, 3, 3) float64 linear RGB of each
+    face's corners in LOD0 (with a climate: the biomes' colours), or None; biome:
+    (F,) uint8 each face's index into ``names`` (with a climate), or None.
+    """
+
+    level: int
+    unit: np.ndarray
+    faces: np.ndarray
+    delta: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    biome: np.ndarray | None = None
+    names: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
 class SurfaceMaps:
     """The maps a bake writes (``output.maps``): the surface as functions of direction,
-    which the maps writer samples pixel by pixel (never the mesh).
+    which the maps writer samples pixel by pixel (never the mesh's vertices alone).
 
     kinds: names of ``formats.MAP_KINDS``, in the preset's order; projection: a
     name of ``formats.PROJECTIONS``; size: the image's (or a face's) width in
@@ -153,7 +177,9 @@ class SurfaceMaps:
     (n,) float64, the very function the planet's vertices were displaced by;
     color: altitudes (n,) float64 -> linear RGB (n, 3) float64, the palette the
     planet's vertices were coloured by; low, high: the altitudes stored as 0 and
-    65535 in the height map (the height function's bounds, so every sample fits).
+    65535 in the height map (the height function's bounds, so every sample fits);
+    mesh: what the bake changed beyond the height function and the palette (erosion,
+    rivers, a climate's biomes and colours), or None when nothing did.
     """
 
     kinds: tuple[str, ...]
@@ -163,6 +189,7 @@ class SurfaceMaps:
     color: Callable[[np.ndarray], np.ndarray]
     low: float
     high: float
+    mesh: MapMesh | None = None
 
 
 @dataclass(frozen=True, eq=False)

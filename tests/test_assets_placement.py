@@ -334,9 +334,8 @@ def test_quaternion_helpers():
 @pytest.mark.parametrize("level", [0, 1, 4, 8])
 def test_located_faces_are_icosphere_locate_s(level):
     """geometry.icosphere.locate (the kernel) gives the numpy reference's faces, ties included."""
-    from tests.references import locate as reference
-
     from planetbake.geometry.icosphere import icosphere, locate
+    from tests.references import locate as reference
 
     s = icosphere(min(level, 5))
     mids = normalize(s.vertices[s.faces[:, [0, 1]]].sum(axis=1))  # on edges: ties

@@ -141,7 +141,8 @@ def test_the_maps_bytes_do_not_depend_on_the_band(monkeypatch: pytest.MonkeyPatc
 @pytest.mark.parametrize(
     ("maps", "needle", "key"),
     [
-        ("{kinds: [height, bump]}", "'height', 'normal' or 'color'", "output.maps.kinds[1]"),
+        ("{kinds: [height, bump]}", "'normal', 'color' or 'biome'", "output.maps.kinds[1]"),
+        ("{kinds: [height, biome]}", "a biome map needs a climate", "output.maps.kinds[1]"),
         ("{kinds: [height, height]}", "twice: height", "output.maps.kinds"),
         ("{projection: mercator}", "'equirect' or 'cube'", "output.maps.projection"),
         ("{projection: cube, size: 8192}", "at most 4096 pixels wide", "output.maps.size"),
@@ -188,7 +189,7 @@ def test_the_guard_counts_the_largest_maps_and_says_which_key_to_lower(
     monkeypatch.setattr(resources, "limits", lambda: [resources.Limit("a small box", 1 << 30)])
     with pytest.raises(ResourceError, match="output.maps.size"):
         resources.check_memory(preset)
-    assert sum(k.bit_depth * k.channels for k in MAP_KINDS.values()) == 64
+    assert sum(k.bit_depth * k.channels for k in MAP_KINDS.values()) == 72  # with biome
 
 
 # -- bakes -----------------------------------------------------------------------------
@@ -248,12 +249,12 @@ def test_a_cube_pixel_looking_at_a_lod0_vertex_holds_its_altitude(tmp_path: Path
 def test_equirect_maps_are_the_height_function_at_every_pixel_and_seamless(
     tmp_path: Path,
 ) -> None:
-    from planetbake.pipeline import surface_maps
+    from planetbake.pipeline import bake
 
     folder, manifest = bake_maps(tmp_path, "{size: 256}", lods="[2]")
     assert manifest["maps"]["files"] == ["maps/height.png", "maps/normal.png", "maps/color.png"]
-    preset = load_preset(tmp_path / "m.yaml")
-    maps = surface_maps(preset, preset.terrain.params())
+    maps = bake(load_preset(tmp_path / "m.yaml")).maps
+    assert maps is not None and maps.mesh is None  # nothing but the height function
     assert maps is not None
     with Image.open(folder / "maps" / "height.png") as img:
         assert img.size == (256, 128) and img.mode == "I;16"
@@ -312,16 +313,21 @@ def test_the_colour_map_s_codes_are_linear_to_srgb8_s() -> None:
 @pytest.mark.bake
 def test_making_maps_calls_no_transcendental_of_numpy_or_libm() -> None:
     # test_fmath's tripwire (numpy's and math's functions trapped), around the maps
-    # writer of both projections instead of the built-ins' bakes.
+    # writer of both projections instead of the built-ins' bakes, LOD0's part included
+    # (erosion's altitudes, the climate's colours and biomes).
     from tests.test_fmath import run_tripwire
 
     run_tripwire(
         "from planetbake.preset.loader import load_preset_text\n"
-        "from planetbake.pipeline import surface_maps\n"
+        "from planetbake.pipeline import bake\n"
         "from planetbake.writers.maps import write_maps\n"
+        "kinds = '[height, normal, color, biome]'\n"
         "for proj in ('equirect', 'cube'):\n"
-        "    p = load_preset_text('output: {maps: {projection: %s, size: 32}}' % proj, 't.yaml')\n"
-        "    assert len(write_maps(surface_maps(p, p.terrain.params()))) > 1\n"
+        "    p = load_preset_text('planet: {lods: [3]}\\nclimate: {}\\nerosion: {steps: 1}\\n'\n"
+        "        'output: {maps: {projection: %s, size: 32, kinds: %s}}' % (proj, kinds), 't.yaml')\n"
+        "    maps = bake(p).maps\n"
+        "    assert maps.mesh is not None and maps.mesh.delta is not None\n"
+        "    assert len(write_maps(maps)) > 1\n"
     )
 
 
@@ -367,3 +373,97 @@ def test_check_finds_a_wrong_altitude_text_depth_size_or_file_list(tmp_path: Pat
     )
     (root / "maps" / "height.png").write_bytes(encode_png(np.zeros((8, 16, 3), np.uint8)))
     assert "bit depth and colour type (8, 2), expected (16, 0)" in findings(entry)[0]
+
+
+def mesh_maps(kinds: tuple[str, ...], level: int = 2) -> SurfaceMaps:
+    """synthetic's functions plus a MapMesh on the level-``level`` icosphere: a bump
+    added at every vertex, each face's corners coloured by their ids, biomes 0..3."""
+    from planetbake.geometry.icosphere import icosphere
+    from planetbake.scene import MapMesh
+
+    s = icosphere(level)
+    delta = 0.01 * ((np.arange(len(s.vertices)) % 7) - 3.0)
+    colors = np.broadcast_to((s.faces % 5)[:, :, None] / 4.0, (*s.faces.shape, 3)).copy()
+    biome = (np.arange(len(s.faces)) % 4).astype(np.uint8)
+    mesh = MapMesh(level, s.vertices, s.faces, delta, colors, biome, ("a", "b", "c", "d"))
+    base = synthetic(kinds, "equirect", 32, 0.05)
+    return SurfaceMaps(kinds, "equirect", 32, base.altitude, base.color, 0.85, 1.15, mesh)
+
+
+def test_with_a_map_mesh_a_pixel_takes_its_face_s_corners() -> None:
+    """At a vertex's direction the height is the function plus that vertex's delta; at a
+    face's centre the colour is its corners' mean and the biome its face's."""
+    maps = mesh_maps(("height", "color", "biome"))
+    mesh = maps.mesh
+    assert mesh is not None and mesh.delta is not None and mesh.colors is not None
+    got = writer.sample(maps, mesh.unit[None], 0)
+    want = writer.quantise_height(maps.altitude(mesh.unit) + mesh.delta, maps.low, maps.high)
+    assert np.abs(got["height"][0].astype(int) - want.astype(int)).max() <= 1
+    centres = mesh.unit[mesh.faces].sum(axis=1)
+    centres /= np.sqrt((centres * centres).sum(axis=1))[:, None]
+    got = writer.sample(maps, centres[None], 0)
+    assert np.array_equal(got["biome"][0], mesh.biome)
+    assert np.abs(got["color"][0].astype(int) - writer.srgb8(mesh.colors.mean(axis=1))).max() <= 1
+
+
+def test_check_finds_a_biome_index_without_a_name(tmp_path: Path) -> None:
+    from planetbake.check.maps import check_maps
+
+    maps = mesh_maps(("height", "biome"))
+    for name, data in writer.write_maps(maps).items():
+        (tmp_path / name).parent.mkdir(exist_ok=True)
+        (tmp_path / name).write_bytes(bytes(data))
+    entry = writer.record(maps)
+    assert entry["biomes"] == ["a", "b", "c", "d"]
+
+    def findings(entry: dict) -> list[str]:
+        runs = check_maps(tmp_path, {"maps": entry})
+        return [f"{f.file} {f.element}: {f.message}" for r in runs for f in r.findings]
+
+    assert findings(entry) == []
+    assert findings({**entry, "biomes": ["a", "b"]}) == [
+        "maps/biome.png IDAT: biome index 3 has no name (2 biomes listed)"
+    ]
+    assert findings({k: v for k, v in entry.items() if k != "biomes"})[0].startswith(
+        "manifest.json /maps/biomes"
+    )
+
+
+@pytest.mark.bake
+def test_maps_show_erosion_rivers_and_biomes_at_lod0_vertices(tmp_path: Path) -> None:
+    """With a climate, erosion and carved rivers, a pixel at a LOD0 vertex's direction
+    holds the bake's altitude there (not the height function's), the biome map holds
+    LOD0's face biomes, the manifest names them, and check passes."""
+    from planetbake.pipeline import bake
+
+    extra = "climate: {}\nerosion: {steps: 4}\nrivers: {carve: 0.01, threshold: 0.002}\n"
+    preset = tmp_path / "m.yaml"
+    preset.write_text(
+        "name: m\nplanet: {lods: [4, 3]}\n" + extra
+        + "output:\n  formats: [glb]\n  maps: {kinds: [height, normal, color, biome], size: 64}\n"
+    )  # fmt: skip
+    scene = bake(load_preset(preset))
+    maps = scene.maps
+    assert maps is not None and maps.mesh is not None and maps.mesh.delta is not None
+    moved = np.flatnonzero(maps.mesh.delta)
+    assert moved.size > 100  # erosion and the beds changed many vertices
+    unit, alt = lod0_altitudes(preset)  # the soup's corners: the bake's altitudes
+    got = writer.sample(maps, unit[None], 0)["height"][0]
+    step = (maps.high - maps.low) / 65535
+    assert np.abs(maps.low + got * step - alt).max() <= step / 2 + 1e-6 * maps.high
+    plain = maps.altitude(unit)
+    assert np.abs(plain - alt).max() > 100 * step  # the height function alone is not it
+    assert scene.biomes is not None
+    sphere_faces = scene.biomes.faces[4]
+    centres = maps.mesh.unit[maps.mesh.faces].sum(axis=1)
+    centres /= np.sqrt((centres * centres).sum(axis=1))[:, None]
+    assert np.array_equal(writer.sample(maps, centres[None], 0)["biome"][0], sphere_faces)
+    result = run_cli("build", str(preset), "-o", str(tmp_path / "out"), "-q")
+    assert result.exit_code == 0, result.stderr
+    folder = tmp_path / "out" / "m"
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["maps"]["biomes"] == list(scene.biomes.names)
+    with Image.open(folder / "maps" / "biome.png") as img:
+        assert img.mode == "L" and int(np.asarray(img).max()) < len(scene.biomes.names)
+    checked = run_cli("check", str(folder))
+    assert checked.exit_code == 0, checked.output

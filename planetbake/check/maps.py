@@ -3,8 +3,9 @@
 The entry names a projection and kinds of ``formats``' tables and lists exactly
 their files (``formats.map_files``); each file is a PNG of its kind's channels and
 bit depth at the entry's width and height, with good chunks; a height map carries
-the entry's altitudes of 0 and 65535 in its tEXt chunks and decodes (an RGB map's
-pixels are not decoded: its chunks' CRCs are checked).
+the entry's altitudes of 0 and 65535 in its tEXt chunks and decodes; a biome map's
+pixels are each an index into the entry's ``biomes`` names (an RGB map's pixels are
+not decoded: its chunks' CRCs are checked).
 """
 
 from __future__ import annotations
@@ -65,6 +66,11 @@ def check_entry(entry: object, emit: Emit) -> None:
     low, high = entry.get("min_altitude"), entry.get("max_altitude")
     if not all(isinstance(v, int | float) for v in (low, high)) or not low < high:  # type: ignore[operator]
         emit("/maps", f"min_altitude {low!r} and max_altitude {high!r} are not increasing")
+    names = entry.get("biomes")
+    if "biome" in kinds and not (
+        isinstance(names, list) and names and all(isinstance(n, str) and n for n in names)
+    ):
+        emit("/maps/biomes", f"{clip(names)} is not a list of biome names (the biome map's)")
 
 
 def check_image(root: Path, rel: str, kind: str, entry: dict, emit: Emit) -> None:
@@ -89,6 +95,17 @@ def check_image(root: Path, rel: str, kind: str, entry: dict, emit: Emit) -> Non
         check_png_chunks(data)
     except ValueError as exc:
         emit("", str(exc))
+        return
+    if kind == "biome":
+        try:
+            pixels, _ = decode_gray(data)
+        except ValueError as exc:
+            emit("IDAT", str(exc))
+            return
+        names = entry.get("biomes")
+        count = len(names) if isinstance(names, list) else 0
+        if pixels.size and int(pixels.max()) >= count:
+            emit("IDAT", f"biome index {int(pixels.max())} has no name ({count} biomes listed)")
         return
     if kind != "height":
         return

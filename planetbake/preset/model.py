@@ -1023,6 +1023,15 @@ def material_reference_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
             if name not in known:
                 problems.append((("rivers", key), unknown(name)))
     problems += _biome_problems(preset)
+    maps = getattr(getattr(preset, "output", None), "maps", None)
+    if maps is not None and "biome" in maps.kinds and preset.section("climate") is None:
+        i = maps.kinds.index("biome")
+        problems.append(
+            (
+                ("output", "maps", "kinds", i),
+                "a biome map needs a climate (`climate:` in the preset)",
+            )
+        )
     layers: list[tuple[tuple, str]] = []
     for kind in LAYERS.values():
         if kind.many:

@@ -13,6 +13,15 @@ longitude wrap and the cube edges (both sides of an edge sample one function).
   halo past the image's edges: the wrap, across the pole, into the next face), so
   one altitude per pixel serves every kind; stored as round(255 (n / 2 + 0.5)).
 - color: the palette's colour at the pixel's altitude, 8-bit sRGB.
+- biome: with a climate, the biome index of LOD0's face the pixel's direction falls
+  in, 8-bit grey (the names in the manifest).
+
+Where the bake made more of the surface than the height function (erosion, rivers,
+a climate: ``SurfaceMaps.mesh``), each pixel is located on LOD0's faces
+(``geometry.icosphere.locate``) and takes, by its direction's barycentric weights on
+the face's unit corners, the altitude the bake added at the corners (so a pixel at a
+vertex's direction holds that vertex's altitude) and, with a climate, the corners'
+colours: the maps show what the planet shows.
 
 The images are made band by band (BAND_PIXELS pixels of float64 work at a time)
 into streamed PNGs (``images.PngWriter``): memory holds a band and the
@@ -29,6 +38,7 @@ import numpy as np
 
 from ..color import linear_to_srgb8
 from ..formats import MAP_KINDS, PROJECTIONS, map_files
+from ..geometry.icosphere import locate
 from ..geometry.projection import cube_dirs, equirect_dirs
 from ..geometry.vectors import dot, norm
 from ..images import PngWriter
@@ -43,7 +53,12 @@ from . import register
 # level 1 packs the height map as tightly as level 6 at twice the speed (0.709 against
 # 0.701 of the raw rows, 22 against 11 MB/s) and the colour map within 6 % at 2.5
 # times; the normal map at level 3 is 6 % over level 6 at 3.4 times the speed.
-ENCODING: dict[str, tuple[int, int]] = {"height": (1, 1), "normal": (1, 3), "color": (0, 1)}
+ENCODING: dict[str, tuple[int, int]] = {
+    "height": (1, 1),
+    "normal": (1, 3),
+    "color": (0, 1),
+    "biome": (0, 1),
+}
 # Pixels sampled at once: about 300 bytes of float64 work each (directions, surface
 # points, differences, normals, the noise kernels' scratch), some 80 MiB a band.
 BAND_PIXELS = 1 << 18
@@ -96,18 +111,44 @@ def encode_normals(n: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True, eq=False)
 class Band:
     """One band of an image as the samplers see it: ``dirs`` (r + 2 halo, w + 2 halo, 3)
-    unit directions, ``alt`` their altitudes, ``halo`` the pixels past each edge."""
+    unit directions, ``alt`` their altitudes, ``halo`` the pixels past each edge; with
+    ``maps.mesh``, ``face`` (r + 2 halo, w + 2 halo) int64 the LOD0 face of each
+    direction and ``weights`` (..., 3) its barycentric weights, else None."""
 
     maps: SurfaceMaps
     dirs: np.ndarray
     alt: np.ndarray
     halo: int
+    face: np.ndarray | None = None
+    weights: np.ndarray | None = None
+
+    def inside(self, a: np.ndarray) -> np.ndarray:
+        """The band's own pixels (r, w, ...) of an array over the halo'd band."""
+        k = self.halo
+        return a[k : a.shape[0] - k, k : a.shape[1] - k]
 
     @property
     def inner(self) -> np.ndarray:
         """The altitudes (r, w) of the band's own pixels."""
-        k = self.halo
-        return self.alt[k : self.alt.shape[0] - k, k : self.alt.shape[1] - k]
+        return self.inside(self.alt)
+
+
+def barycentric(dirs: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(n, 3) weights of directions (n, 3) on the spherical triangles of unit corners
+    (n, 3, 3) they fall in: det(d, b, c), det(d, c, a), det(d, a, b), over their sum
+    (the ray's point on the flat triangle; (1, 0, 0) at corner a, up to rounding)."""
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    w = np.stack([dot(dirs, np.cross(b, c)), dot(dirs, np.cross(c, a)), dot(dirs, np.cross(a, b))], axis=1)  # fmt: skip
+    return w / ((w[:, 0] + w[:, 1]) + w[:, 2])[:, None]
+
+
+def _blend(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """sum_k weights[:, k] values[:, k], summed in corner order: (n,) or (n, c)."""
+    if values.ndim == 3:
+        weights = weights[:, :, None]
+    return (weights[:, 0] * values[:, 0] + weights[:, 1] * values[:, 1]) + weights[:, 2] * values[
+        :, 2
+    ]
 
 
 def _height(band: Band) -> np.ndarray:
@@ -120,7 +161,19 @@ def _normal(band: Band) -> np.ndarray:
 
 def _color(band: Band) -> np.ndarray:
     inner = band.inner
-    return srgb8(band.maps.color(inner.reshape(-1)).reshape(*inner.shape, 3))
+    mesh = band.maps.mesh
+    if mesh is None or mesh.colors is None:
+        return srgb8(band.maps.color(inner.reshape(-1)).reshape(*inner.shape, 3))
+    assert band.face is not None and band.weights is not None
+    face = band.inside(band.face).reshape(-1)
+    rgb = _blend(band.inside(band.weights).reshape(-1, 3), mesh.colors[face])
+    return srgb8(rgb.reshape(*inner.shape, 3))
+
+
+def _biome(band: Band) -> np.ndarray:
+    mesh = band.maps.mesh
+    assert mesh is not None and mesh.biome is not None and band.face is not None
+    return mesh.biome[band.inside(band.face)]
 
 
 # Each kind of formats.MAP_KINDS: its pixels of a band, (r, w) or (r, w, 3).
@@ -128,6 +181,7 @@ SAMPLERS: dict[str, Callable[[Band], np.ndarray]] = {
     "height": _height,
     "normal": _normal,
     "color": _color,
+    "biome": _biome,
 }
 HALO = {"normal": 1}  # pixels past the edges a kind needs (central differences)
 
@@ -136,8 +190,17 @@ def sample(maps: SurfaceMaps, dirs: np.ndarray, halo: int) -> dict[str, np.ndarr
     """Each kind of ``maps.kinds`` over a band of directions (r + 2 halo, w + 2 halo, 3):
     height (r, w) uint16, normal and color (r, w, 3) uint8. The altitude is evaluated
     once per direction for every kind (the halo only where normals need it)."""
-    alt = maps.altitude(dirs.reshape(-1, 3)).reshape(dirs.shape[:2])
-    band = Band(maps, dirs, alt, halo)
+    flat = dirs.reshape(-1, 3)
+    alt = maps.altitude(flat)
+    face = weights = None
+    mesh = maps.mesh
+    if mesh is not None:
+        located = locate(flat, mesh.level)
+        weights = barycentric(flat, mesh.unit[mesh.faces[located]])
+        if mesh.delta is not None:
+            alt = alt + _blend(weights, mesh.delta[mesh.faces[located]])
+        face, weights = located.reshape(dirs.shape[:2]), weights.reshape(*dirs.shape[:2], 3)
+    band = Band(maps, dirs, alt.reshape(dirs.shape[:2]), halo, face, weights)
     return {kind: SAMPLERS[kind](band) for kind in maps.kinds}
 
 
@@ -212,6 +275,7 @@ def record(maps: SurfaceMaps) -> dict:
         "files": [name for kind in maps.kinds for name in map_files(kind, maps.projection)],
         "min_altitude": float(maps.low),
         "max_altitude": float(maps.high),
+        **({"biomes": list(maps.mesh.names)} if "biome" in maps.kinds and maps.mesh else {}),
     }
 
 
