@@ -46,6 +46,7 @@ from .scene import (
     WaterSummary,
 )
 from .terrain.climate import Climate
+from .terrain.erosion import Surface
 from .terrain.height import TerrainParams, altitude_range, altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
 
@@ -61,6 +62,7 @@ class BakeState:
     height: np.ndarray | None = None  # (V_max,) float64 height units, finest level's vertices
     altitude: np.ndarray | None = None  # (V_max,) float64, finest level's vertices
     function_altitude: np.ndarray | None = None  # the height function's, before erosion
+    surface: Surface | None = None  # the finest level's graph (erosion, climate, rivers)
     climate: Climate | None = None  # the preset's climate at the finest level's vertices
     biomes: Biomes | None = None  # each LOD's face biomes (with a climate)
     water: list[MeshNode] = field(default_factory=list)  # the rivers' and lakes' nodes
@@ -92,6 +94,17 @@ def _stage_terrain(preset: Preset, st: BakeState) -> None:
     st.function_altitude = st.altitude
 
 
+def finest_surface(preset: Preset, st: BakeState) -> Surface:
+    """The finest level's graph (``terrain.erosion.surface``), built once per bake for
+    the erosion, climate and rivers stages."""
+    if st.surface is None:
+        from .terrain.erosion import surface
+
+        finest = st.spheres[preset.planet.lods[0]]
+        st.surface = surface(finest.vertices, finest.faces)
+    return st.surface
+
+
 def _stage_erosion(preset: Preset, st: BakeState) -> None:
     # The finest level's heights eroded once, before anything reads them: every LOD
     # takes a prefix of the same altitudes, so the LODs stay exactly nested. In height
@@ -100,12 +113,11 @@ def _stage_erosion(preset: Preset, st: BakeState) -> None:
     section = preset.section("erosion")
     if section is None or preset.terrain.max_deformation == 0:
         return
-    from .terrain.erosion import erode, surface
+    from .terrain.erosion import erode
 
     assert st.terrain is not None and st.height is not None
-    finest = st.spheres[preset.planet.lods[0]]
     st.height = erode(
-        surface(finest.vertices, finest.faces),
+        finest_surface(preset, st),
         st.height,
         st.terrain.sea_level,
         1.0 / st.terrain.max_deformation,
@@ -121,7 +133,7 @@ def _stage_climate(preset: Preset, st: BakeState) -> None:
     section = preset.section("climate")
     if section is None:
         return
-    from .terrain.climate import climate, mesh_graph
+    from .terrain.climate import climate
 
     assert st.terrain is not None and st.height is not None and st.altitude is not None
     finest = st.spheres[preset.planet.lods[0]]
@@ -135,7 +147,7 @@ def _stage_climate(preset: Preset, st: BakeState) -> None:
         st.height,
         st.terrain.sea_level,
         ocean,
-        mesh_graph(finest.faces, n),
+        finest_surface(preset, st).graph,
         section.params(preset.palette.blend),
         preset.seed,
     )
@@ -175,17 +187,13 @@ def _stage_rivers(preset: Preset, st: BakeState) -> None:
     section = preset.section("rivers")
     if section is None:
         return
-    from .terrain.erosion import surface
     from .terrain.water import rivers
 
     assert st.terrain is not None and st.altitude is not None
-    finest = st.spheres[preset.planet.lods[0]]
     radius = preset.planet.radius
     sea = sea_altitude(radius, st.terrain)
     rain = None if st.climate is None else st.climate.moisture
-    water = rivers(
-        surface(finest.vertices, finest.faces), st.altitude, sea, radius, section.params(), rain
-    )
+    water = rivers(finest_surface(preset, st), st.altitude, sea, radius, section.params(), rain)
     st.altitude = water.altitude
     for name, mesh, material, role in (
         ("rivers", water.rivers, section.material, Role.RIVER),

@@ -14,6 +14,7 @@ from planetbake.geometry.icosphere import icosphere
 from planetbake.preset.model import Climate, Preset
 from planetbake.resources import estimate_stages
 from planetbake.terrain import climate as cl
+from planetbake.terrain.erosion import surface
 from planetbake.terrain.palette import color_by_altitude
 
 DEFAULT = Climate()
@@ -22,7 +23,7 @@ DEFAULT = Climate()
 def _sphere(level: int = 5):  # type: ignore[no-untyped-def]
     sphere = icosphere(level)
     unit = np.ascontiguousarray(sphere.vertices, np.float64)
-    return unit, cl.mesh_graph(sphere.faces, len(unit))
+    return unit, surface(unit, sphere.faces).graph
 
 
 def _params(**changes: float) -> cl.ClimateParams:

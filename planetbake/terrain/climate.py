@@ -106,14 +106,6 @@ def wind_directions(unit: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(east * sign[:, None])
 
 
-def mesh_graph(faces: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray]:
-    """The CSR neighbour lists (offsets (nv + 1,), neighbours (E,), int64, sorted by id)
-    of a closed mesh's faces (m, 3) over ``nv`` vertices (src/hydro.c)."""
-    from .._native import hydro
-
-    return hydro.adjacency(np.ascontiguousarray(faces, np.int64), nv)
-
-
 def ocean_distance(
     graph: tuple[np.ndarray, np.ndarray],
     unit: np.ndarray,

@@ -14,7 +14,7 @@
 
 /* ------------------------------------------------------------- the graph */
 
-/* adjacency (climate.py: mesh_graph): offsets (nv + 1,) and neighbours (3 nf,) of a closed
+/* adjacency (erosion.py: surface): offsets (nv + 1,) and neighbours (3 nf,) of a closed
  * triangle mesh: the vertices its faces join to each vertex, each once, sorted by id.
  * Returns 0, -1 for a face index out of range, -3 when a vertex's neighbours are not
  * its outgoing half-edges' ends once each (not a closed 2-manifold). */
