@@ -88,16 +88,23 @@ def table(r: dict) -> str:
     )
 
 
+def section(size: int = 4096, lod: int = 6, repeats: int = 1) -> dict:
+    """The figures (make bench's section), printed and written to results/maps.json."""
+    print(f"== maps {size} x {size // 2} beside the planet's stages, --lod {lod} ==", flush=True)
+    result = bench(size, lod, repeats)
+    print(table(result), end="\n\n", flush=True)
+    RESULTS.parent.mkdir(exist_ok=True)
+    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=4096, help="map width (height: half)")
     parser.add_argument("--lod", type=int, default=6, help="the planet's level")
     parser.add_argument("--repeats", type=int, default=1, help="best of this many")
     args = parser.parse_args()
-    result = bench(args.size, args.lod, args.repeats)
-    print(table(result))
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
+    section(args.size, args.lod, args.repeats)
 
 
 if __name__ == "__main__":
