@@ -364,6 +364,45 @@ def test_emitted_commands_make_the_same_bytes(tmp_path):
     assert bake_hashes(tmp_path / "farm", farm) == bake_hashes(tmp_path / "here", here)
 
 
+def test_a_farm_job_folder_holds_its_inputs_and_bakes_the_pools_bytes(tmp_path):
+    """A job whose preset reads a texture and a height map (below its folder) gets a copy
+    of each in its job folder; its build line bakes there with no absolute path in any
+    file, byte for byte the pool's bake (the paths recorded as the preset wrote them)."""
+    import shutil
+
+    examples = Path(__file__).resolve().parent.parent / "examples"
+    (tmp_path / "img").mkdir()
+    shutil.copy(examples / "moss.png", tmp_path / "img" / "moss.png")
+    shutil.copy(examples / "height.png", tmp_path / "height.png")
+    (tmp_path / "tex.yaml").write_text(
+        TINY.replace("name: tiny", "name: tex")
+        + "materials: {terrain: {texture: img/moss.png}}\n"
+        + "terrain: {layers: [{kind: ridged, weight: 0.8}, {kind: map, path: height.png, weight: 0.2}]}\n"
+    )
+    path = write_catalogue(tmp_path, "presets: [tex.yaml]\nlod: 2\n")
+    farm = tmp_path / "farm"
+    res = CliRunner().invoke(main, ["catalogue", str(path), "-o", str(farm), "--emit-commands"])
+    assert res.exit_code == 0, res.output
+    (line,) = res.stdout.strip().splitlines()
+    assert "--allow-external-textures" not in line  # its inputs are its own
+    (job,) = [p for p in farm.iterdir() if p.is_dir()]
+    assert (job / "img" / "moss.png").read_bytes() == (tmp_path / "img" / "moss.png").read_bytes()
+    assert (job / "height.png").read_bytes() == (tmp_path / "height.png").read_bytes()
+    assert str(tmp_path) not in (job / "preset.yaml").read_text()
+    moved = tmp_path / "elsewhere"  # the job folder bakes alone, wherever it is
+    shutil.move(str(job), moved)
+    built = CliRunner().invoke(main, ["build", str(moved / "preset.yaml"), "-o", str(moved), "-q"])
+    assert built.exit_code == 0, built.output
+    for f in (moved / "tex").rglob("*"):
+        if f.is_file():
+            assert str(tmp_path).encode() not in f.read_bytes(), f
+    shutil.move(str(moved), job)
+    farm_run = run_catalogue(path, farm, executor="serial", pictures=False)
+    assert farm_run["results"][0]["status"] == "skipped"  # the farm's bake counts as complete
+    here = run_catalogue(path, tmp_path / "here", executor="serial", pictures=False)
+    assert bake_hashes(farm, farm_run) == bake_hashes(tmp_path / "here", here)
+
+
 def test_example_catalogue_expands():
     example = Path(__file__).resolve().parent.parent / "examples" / "catalogue.yaml"
     cat, jobs = expand(example)

@@ -75,12 +75,16 @@ class Job:
 
     @property
     def inputs(self) -> tuple[Path, ...]:
-        """The files the job reads: its preset file (if any) and its textures."""
+        """The files the job reads: its preset file (if any), its textures and its
+        terrain maps (``kind: map``)."""
         paths = [Path(self.source_file)] if self.source_file else []
         folder = Path(self.source_dir) if self.source_dir else Path.cwd()
         for decl in self.preset.get("materials", {}).values():
             if decl.get("texture"):
                 paths.append(folder / decl["texture"])
+        for layer in self.preset.get("terrain", {}).get("layers", []):
+            if layer.get("path"):
+                paths.append(folder / layer["path"])
         return tuple(paths)
 
     def to_preset(self) -> Preset:

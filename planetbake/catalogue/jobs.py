@@ -53,23 +53,57 @@ class JobResult:
         }
 
 
+def input_paths(job: Job) -> list[tuple[str, str]]:
+    """(path as the preset writes it, guarded-read limit) of every file the job's
+    preset reads: each material's texture and each terrain map layer's PNG."""
+    out = [
+        (decl["texture"], "texture")
+        for decl in job.preset.get("materials", {}).values()
+        if decl.get("texture")
+    ]
+    layers = job.preset.get("terrain", {}).get("layers", [])
+    return out + [(layer["path"], "map") for layer in layers if layer.get("path")]
+
+
+def copied(job: Job, rel: str) -> bool:
+    """Whether the job folder holds its own copy of input ``rel``: a plain relative
+    path below the preset's folder (no ``..``, not absolute) that meets none of the
+    job folder's own names (job.json, preset.yaml, the bake's folder). Other inputs
+    (outside the folder, with --allow-external-textures) are named absolutely."""
+    path = Path(rel)
+    if path.is_absolute() or ".." in path.parts or not path.parts:
+        return False
+    if any(part.startswith(".") for part in path.parts):  # planetbake's temporary names
+        return False
+    return path.parts[0] not in (JOB_FILE, PRESET_FILE, job.name)
+
+
 def job_preset_text(job: Job) -> str:
-    """The job's complete preset as YAML (JSON is YAML) for ``planetbake build``;
-    texture paths are made absolute so the file works from the job folder."""
+    """The job's complete preset as YAML (JSON is YAML) for ``planetbake build``. Its
+    inputs keep the paths the catalogue's preset wrote, relative to the job folder,
+    which holds a copy of each (``prepare_folder``): so a farm's bake records what
+    the pool's records, and no absolute path. An input that cannot be copied there
+    (``copied``) is named by its absolute path instead."""
     data = json.loads(json.dumps(job.preset))
-    if job.source_dir:
-        for decl in data.get("materials", {}).values():
-            if decl.get("texture"):
-                decl["texture"] = str(Path(job.source_dir) / decl["texture"])
+    folder = Path(job.source_dir) if job.source_dir else Path.cwd()
+    for decl in data.get("materials", {}).values():
+        if decl.get("texture") and not copied(job, decl["texture"]):
+            decl["texture"] = str(folder / decl["texture"])
+    for layer in data.get("terrain", {}).get("layers", []):
+        if layer.get("path") and not copied(job, layer["path"]):
+            layer["path"] = str(folder / layer["path"])
     return json.dumps(data, indent=2, sort_keys=True) + "\n"
 
 
 def has_textures(job: Job) -> bool:
-    return any(d.get("texture") for d in job.preset.get("materials", {}).values())
+    """Whether the job's build reads an input outside its folder (it needs
+    ``--allow-external-textures``)."""
+    return any(not copied(job, rel) for rel, _ in input_paths(job))
 
 
 def prepare_folder(root: Path, job: Job) -> Path:
-    """Create ``root/<job folder>`` with job.json and preset.yaml (each atomically),
+    """Create ``root/<job folder>`` with job.json, preset.yaml and a copy of each input
+    the preset names below its folder (each atomically, so the folder bakes alone),
     after checking again that the folder is this job's (``files.job_folder_problem``:
     ResourceError otherwise). Leftovers of an interrupted bake are the bake's own
     ``output.prepare``'s to remove (by their owner markers)."""
@@ -80,6 +114,15 @@ def prepare_folder(root: Path, job: Job) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     record = {"generator": GENERATOR, **job.describe(), "code": code_hash()}
     write_atomic(folder / JOB_FILE, json.dumps(record, indent=2).encode() + b"\n")
+    source = Path(job.source_dir) if job.source_dir else Path.cwd()
+    for rel, limit in input_paths(job):  # after job.json: the folder is ours from here
+        if copied(job, rel):
+            data = read_bytes(source / rel, limit=LIMITS[limit])
+            (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+            real = Path(os.path.realpath(folder / rel))
+            if not real.is_relative_to(os.path.realpath(folder)):
+                raise refused(folder / rel, "leads out of its job folder (a symbolic link)")
+            write_atomic(folder / rel, data)
     write_atomic(folder / PRESET_FILE, job_preset_text(job).encode())
     return folder
 
