@@ -79,6 +79,11 @@ RIVERS_BYTES_PER_FACE = 150
 # unfiltered then: 506 MB of compressed files) against 1,120 MiB counted here; at
 # 4096 x 2048 beside a level-8 planet, 316 MiB.
 MAPS_BAND_BYTES = 96 * MiB
+# With erosion, rivers or a climate each band also locates its pixels on LOD0's faces
+# (face ids, barycentric weights, the corners gathered: about 200 bytes a pixel more);
+# measured: 4096 x 2048 beside a level-5 planet with a climate and erosion peaked 31 MiB
+# over the same maps without (182 against 151 MiB).
+MAPS_MESH_BAND_BYTES = 56 * MiB
 # A terrain map layer (kind: map): its uint16 samples, and Pillow's decoded image
 # beside them while they are copied: 4 bytes a pixel.
 MAP_LAYER_BYTES_PER_PIXEL = 4
@@ -153,6 +158,8 @@ def estimate_stages(
     maps = preset.output.maps
     if maps is not None:
         stages["maps"] = maps_memory(maps.kinds, maps.projection, maps.size)
+        if any(preset.section(key) is not None for key in ("climate", "erosion", "rivers")):
+            stages["maps"] += MAPS_MESH_BAND_BYTES  # the pixels located on LOD0
     if preview:
         stages["preview"] = preview_memory(finest, preview_pixels)
     return stages

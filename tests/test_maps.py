@@ -186,6 +186,11 @@ def test_the_guard_counts_the_largest_maps_and_says_which_key_to_lower(
     stages = resources.estimate_stages(preset)
     raw = 16384 * 8192 * (2 + 3 + 3)  # height 16-bit grey, normal and color RGB8
     assert stages["maps"] == resources.MAPS_BAND_BYTES + raw
+    eroded = load_preset_text(
+        "name: a\nplanet: {lods: [2]}\nerosion: {}\noutput: {maps: {size: 16384}}\n", "a.yaml"
+    )  # its pixels are located on LOD0 too
+    extra = resources.estimate_stages(eroded)["maps"] - stages["maps"]
+    assert extra == resources.MAPS_MESH_BAND_BYTES
     monkeypatch.setattr(resources, "limits", lambda: [resources.Limit("a small box", 1 << 30)])
     with pytest.raises(ResourceError, match="output.maps.size"):
         resources.check_memory(preset)
