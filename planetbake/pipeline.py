@@ -488,7 +488,6 @@ def surface_maps(preset: Preset, st: BakeState) -> SurfaceMaps | None:
             biome = st.biomes.faces[level]
         mesh = MapMesh(
             level,
-            sphere.vertices,
             sphere.faces,
             delta if delta.any() else None,
             colors,

@@ -149,8 +149,8 @@ class MapMesh:
     interpolated on the face its direction falls in (``geometry.icosphere.locate``),
     by the direction's barycentric weights on the face's unit corners.
 
-    level: the icosphere level of LOD0 (its faces are that level's); unit (V, 3)
-    float64 its vertices; faces (F, 3) int64; delta: (V,) float64 the altitude the
+    level: the icosphere level of LOD0 (its faces are that level's); faces (F, 3)
+    int64 that level's; delta: (V,) float64 the altitude the
     bake added to the height function at each vertex (erosion, carved beds, filled
     depressions: 0 elsewhere), or None; colors: (F, 3, 3) float64 linear RGB of each
     face's corners in LOD0 (with a climate: the biomes' colours), or None; biome:
@@ -158,7 +158,6 @@ class MapMesh:
     """
 
     level: int
-    unit: np.ndarray
     faces: np.ndarray
     delta: np.ndarray | None = None
     colors: np.ndarray | None = None

@@ -427,3 +427,17 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
         nc = np.choose(k[:, None], [ca, ab, bc, ca])
         a, b, c = na, nb, nc
     return face
+
+
+def locate_weights(dirs: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """``locate``'s faces and the barycentric weights (n, 3) on the located face's unit
+    corners (the level's vertices, in its faces' order): d.(b x c), d.(c x a), d.(a x b)
+    over their sum."""
+    from planetbake.geometry.icosphere import icosphere
+
+    d = np.asarray(dirs, dtype=np.float64).reshape(-1, 3)
+    face = locate(d, level)
+    s = icosphere(level)
+    a, b, c = (s.vertices[s.faces[face, k]] for k in range(3))
+    w = np.stack([_side(d, b, c), _side(d, c, a), _side(d, a, b)], axis=1)
+    return face, w / ((w[:, 0] + w[:, 1]) + w[:, 2])[:, None]

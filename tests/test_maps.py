@@ -390,7 +390,7 @@ def mesh_maps(kinds: tuple[str, ...], level: int = 2) -> SurfaceMaps:
     delta = 0.01 * ((np.arange(len(s.vertices)) % 7) - 3.0)
     colors = np.broadcast_to((s.faces % 5)[:, :, None] / 4.0, (*s.faces.shape, 3)).copy()
     biome = (np.arange(len(s.faces)) % 4).astype(np.uint8)
-    mesh = MapMesh(level, s.vertices, s.faces, delta, colors, biome, ("a", "b", "c", "d"))
+    mesh = MapMesh(level, s.faces, delta, colors, biome, ("a", "b", "c", "d"))
     base = synthetic(kinds, "equirect", 32, 0.05)
     return SurfaceMaps(kinds, "equirect", 32, base.altitude, base.color, 0.85, 1.15, mesh)
 
@@ -398,13 +398,16 @@ def mesh_maps(kinds: tuple[str, ...], level: int = 2) -> SurfaceMaps:
 def test_with_a_map_mesh_a_pixel_takes_its_face_s_corners() -> None:
     """At a vertex's direction the height is the function plus that vertex's delta; at a
     face's centre the colour is its corners' mean and the biome its face's."""
+    from planetbake.geometry.icosphere import icosphere
+
     maps = mesh_maps(("height", "color", "biome"))
     mesh = maps.mesh
     assert mesh is not None and mesh.delta is not None and mesh.colors is not None
-    got = writer.sample(maps, mesh.unit[None], 0)
-    want = writer.quantise_height(maps.altitude(mesh.unit) + mesh.delta, maps.low, maps.high)
+    unit = icosphere(mesh.level).vertices
+    got = writer.sample(maps, unit[None], 0)
+    want = writer.quantise_height(maps.altitude(unit) + mesh.delta, maps.low, maps.high)
     assert np.abs(got["height"][0].astype(int) - want.astype(int)).max() <= 1
-    centres = mesh.unit[mesh.faces].sum(axis=1)
+    centres = unit[mesh.faces].sum(axis=1)
     centres /= np.sqrt((centres * centres).sum(axis=1))[:, None]
     got = writer.sample(maps, centres[None], 0)
     assert np.array_equal(got["biome"][0], mesh.biome)
@@ -439,6 +442,7 @@ def test_maps_show_erosion_rivers_and_biomes_at_lod0_vertices(tmp_path: Path) ->
     """With a climate, erosion and carved rivers, a pixel at a LOD0 vertex's direction
     holds the bake's altitude there (not the height function's), the biome map holds
     LOD0's face biomes, the manifest names them, and check passes."""
+    from planetbake.geometry.icosphere import icosphere
     from planetbake.pipeline import bake
 
     extra = "climate: {}\nerosion: {steps: 4}\nrivers: {carve: 0.01, threshold: 0.002}\n"
@@ -460,7 +464,7 @@ def test_maps_show_erosion_rivers_and_biomes_at_lod0_vertices(tmp_path: Path) ->
     assert np.abs(plain - alt).max() > 100 * step  # the height function alone is not it
     assert scene.biomes is not None
     sphere_faces = scene.biomes.faces[4]
-    centres = maps.mesh.unit[maps.mesh.faces].sum(axis=1)
+    centres = icosphere(4).vertices[maps.mesh.faces].sum(axis=1)
     centres /= np.sqrt((centres * centres).sum(axis=1))[:, None]
     assert np.array_equal(writer.sample(maps, centres[None], 0)["biome"][0], sphere_faces)
     result = run_cli("build", str(preset), "-o", str(tmp_path / "out"), "-q")

@@ -370,6 +370,11 @@ def test_locate_faces_are_icosphere_locate(level: int) -> None:
     c_assets.locate_faces(d, edges, corners, level, got)
     assert np.array_equal(got, ref.locate(d, level))
     assert 0 <= got[0] < 20 * 4**level  # a NaN direction still names a face
+    weights = np.empty((len(d), 3))
+    c_assets.locate_faces(d, edges, corners, level, got, weights)
+    face, want = ref.locate_weights(d[1:], level)  # the corners the descent found are the
+    assert np.array_equal(got[1:], face)  # level's vertices, bit for bit
+    assert weights[1:].tobytes() == want.tobytes()
 
 
 # --- collider kernels (src/hull.c) ------------------------------------------------------

@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import I64, INT, D, P, bind
+from . import I64, INT, D, P, bind, threads
 from ._arrays import address, check
+
+# rows below which a second thread costs more than it saves (a row is a few hundred ns)
+_ROWS_PER_THREAD = 1 << 14
 
 SIGNATURES = {
     "pb_admit_darts": (
@@ -19,7 +22,7 @@ SIGNATURES = {
         I64,
     ),
     "pb_flat_soup": ((P, I64, D, P, P, P), I64),
-    "pb_locate_faces": ((P, I64, P, P, I64, P), INT),
+    "pb_locate_faces": ((P, I64, P, P, I64, P, P, INT), INT),
     "pb_nearest_faces": ((P, I64, P, P, I64, P, P, D, P, P, P, D, P, P), INT),
     "pb_throw_darts": (
         (P, I64, I64, P, P, P, I64, P, I64, P, I64, D, D, I64, I64, P, P),
@@ -172,10 +175,19 @@ def admit_darts(
 
 
 def locate_faces(
-    d: np.ndarray, edges: np.ndarray, corners: np.ndarray, level: int, face: np.ndarray
+    d: np.ndarray,
+    edges: np.ndarray,
+    corners: np.ndarray,
+    level: int,
+    face: np.ndarray,
+    weights: np.ndarray | None = None,
 ) -> None:
     """geometry.icosphere.locate: face[i] (n,) int64, the face of the level-``level``
-    icosphere that direction d[i] (n, 3) points into, by locate's arithmetic.
+    icosphere that direction d[i] (n, 3) points into, by locate's arithmetic; with
+    ``weights`` (n, 3) float64, also d[i]'s barycentric weights on that face's corners
+    (a, b, c as the icosphere's faces list them): d.(b x c), d.(c x a), d.(a x b) over
+    their sum, each product as the descent's side tests take it. The rows split over the
+    process's threads.
 
     edges (20, 3, 3): np.cross of each icosahedron face's corners ``corners`` (20,
     3, 3) with the next corner (a x b, b x c, c x a). Level 0: the face whose least
@@ -191,6 +203,8 @@ def locate_faces(
         address(corners, np.float64, "corners", (20, 3, 3)),
         int(level),
         address(face, np.int64, "face", (n,), out=True),
+        None if weights is None else address(weights, np.float64, "weights", (n, 3), out=True),
+        max(1, min(threads(), n // _ROWS_PER_THREAD)),
     )
     check(status, "locate faces")
 

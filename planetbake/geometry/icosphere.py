@@ -123,6 +123,21 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     Level 0: the face whose least edge-plane product is largest; below it the child
     whose edge planes the direction is inside of, else the middle child.
     """
+    return _locate(dirs, level, False)[0]
+
+
+def locate_weights(dirs: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """``locate``'s faces (n,) and each direction's barycentric weights (n, 3) float64 on
+    its face's unit corners, in the order ``faces`` lists them: d.(b x c), d.(c x a),
+    d.(a x b) over their sum (the ray's point on the flat triangle; (1, 0, 0) at corner
+    a up to rounding). The corners are the descent's midpoints, the very bits of the
+    level's vertices."""
+    face, weights = _locate(dirs, level, True)
+    assert weights is not None
+    return face, weights
+
+
+def _locate(dirs: np.ndarray, level: int, weigh: bool) -> tuple[np.ndarray, np.ndarray | None]:
     from .._native import assets as kernels
 
     if not 0 <= level <= MAX_LEVEL:
@@ -132,5 +147,6 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     corners = np.ascontiguousarray(base.vertices[base.faces], dtype=np.float64)
     edges = np.ascontiguousarray(np.cross(corners, np.roll(corners, -1, axis=1)))
     face = np.empty(d.shape[0], dtype=np.int64)
-    kernels.locate_faces(d, edges, corners, level, face)
-    return face
+    weights = np.empty((d.shape[0], 3)) if weigh else None
+    kernels.locate_faces(d, edges, corners, level, face, weights)
+    return face, weights

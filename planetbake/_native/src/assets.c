@@ -244,11 +244,19 @@ PB_INLINE double side(const double *d, const double *p, const double *q) {
     return pb_dot_xzy(d[0], d[1], d[2], p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]);
 }
 
-/* locate_faces (assets.py): geometry.icosphere.locate, level 0 from
- * the icosahedron's edge products edges (20, 3, 3) and corners (20, 3, 3). */
-PB_API int pb_locate_faces(const double *d, int64_t n, const double *edges, const double *corners, int64_t level,
-                    int64_t *face) {
-    for (int64_t i = 0; i < n; i++) {
+typedef struct {
+    const double *d, *edges, *corners;
+    int64_t level;
+    int64_t *face;
+    double *weights;
+} locate_job_t;
+
+static void locate_range(void *ctx, int64_t first, int64_t end) {
+    const locate_job_t *job = (const locate_job_t *)ctx;
+    const double *d = job->d, *edges = job->edges, *corners = job->corners;
+    int64_t level = job->level, *face = job->face;
+    double *weights = job->weights;
+    for (int64_t i = first; i < end; i++) {
         const double *di = d + 3 * i;
         int64_t f = 0;
         double top = 0.0;
@@ -286,7 +294,23 @@ PB_API int pb_locate_faces(const double *d, int64_t n, const double *edges, cons
             memcpy(t[2], nc, sizeof nc);
         }
         face[i] = f;
+        if (weights) {
+            double w0 = side(di, t[1], t[2]), w1 = side(di, t[2], t[0]), w2 = side(di, t[0], t[1]);
+            double sum = (w0 + w1) + w2;
+            weights[3 * i] = w0 / sum, weights[3 * i + 1] = w1 / sum, weights[3 * i + 2] = w2 / sum;
+        }
     }
+}
+
+/* locate_faces (assets.py): geometry.icosphere.locate, level 0 from
+ * the icosahedron's edge products edges (20, 3, 3) and corners (20, 3, 3); with
+ * weights (n, 3) not NULL, also each direction's barycentric weights on its face's
+ * corners a, b, c: d.(b x c), d.(c x a), d.(a x b) over their sum. Rows split over
+ * `threads` threads (each row depends on its direction alone). */
+PB_API int pb_locate_faces(const double *d, int64_t n, const double *edges, const double *corners, int64_t level,
+                    int64_t *face, double *weights, int threads) {
+    locate_job_t job = {d, edges, corners, level, face, weights};
+    pb_parallel_ranges(n, threads, locate_range, &job);
     return 0;
 }
 
