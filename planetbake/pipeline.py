@@ -34,8 +34,19 @@ from .materials import Material, Texture
 from .preset.materials import resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
-from .scene import Biomes, Collider, Instancer, MeshNode, Role, Scene, SurfaceMaps, WaterSummary
+from .scene import (
+    Biomes,
+    Collider,
+    Instancer,
+    MapMesh,
+    MeshNode,
+    Role,
+    Scene,
+    SurfaceMaps,
+    WaterSummary,
+)
 from .terrain.climate import Climate
+from .terrain.erosion import Surface
 from .terrain.height import TerrainParams, altitude_range, altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
 
@@ -50,6 +61,8 @@ class BakeState:
     terrain: TerrainParams | None = None  # the preset's terrain, converted once
     height: np.ndarray | None = None  # (V_max,) float64 height units, finest level's vertices
     altitude: np.ndarray | None = None  # (V_max,) float64, finest level's vertices
+    function_altitude: np.ndarray | None = None  # the height function's, before erosion
+    surface: Surface | None = None  # the finest level's graph (erosion, climate, rivers)
     climate: Climate | None = None  # the preset's climate at the finest level's vertices
     biomes: Biomes | None = None  # each LOD's face biomes (with a climate)
     water: list[MeshNode] = field(default_factory=list)  # the rivers' and lakes' nodes
@@ -78,6 +91,18 @@ def _stage_terrain(preset: Preset, st: BakeState) -> None:
     st.terrain = preset.terrain.params(preset.textures)
     st.height = heights(finest.vertices, st.terrain, preset.seed)
     st.altitude = altitudes(st.height, preset.planet.radius, st.terrain)
+    st.function_altitude = st.altitude
+
+
+def finest_surface(preset: Preset, st: BakeState) -> Surface:
+    """The finest level's graph (``terrain.erosion.surface``), built once per bake for
+    the erosion, climate and rivers stages."""
+    if st.surface is None:
+        from .terrain.erosion import surface
+
+        finest = st.spheres[preset.planet.lods[0]]
+        st.surface = surface(finest.vertices, finest.faces)
+    return st.surface
 
 
 def _stage_erosion(preset: Preset, st: BakeState) -> None:
@@ -88,12 +113,11 @@ def _stage_erosion(preset: Preset, st: BakeState) -> None:
     section = preset.section("erosion")
     if section is None or preset.terrain.max_deformation == 0:
         return
-    from .terrain.erosion import erode, surface
+    from .terrain.erosion import erode
 
     assert st.terrain is not None and st.height is not None
-    finest = st.spheres[preset.planet.lods[0]]
     st.height = erode(
-        surface(finest.vertices, finest.faces),
+        finest_surface(preset, st),
         st.height,
         st.terrain.sea_level,
         1.0 / st.terrain.max_deformation,
@@ -109,7 +133,7 @@ def _stage_climate(preset: Preset, st: BakeState) -> None:
     section = preset.section("climate")
     if section is None:
         return
-    from .terrain.climate import climate, mesh_graph
+    from .terrain.climate import climate
 
     assert st.terrain is not None and st.height is not None and st.altitude is not None
     finest = st.spheres[preset.planet.lods[0]]
@@ -123,7 +147,7 @@ def _stage_climate(preset: Preset, st: BakeState) -> None:
         st.height,
         st.terrain.sea_level,
         ocean,
-        mesh_graph(finest.faces, n),
+        finest_surface(preset, st).graph,
         section.params(preset.palette.blend),
         preset.seed,
     )
@@ -163,17 +187,13 @@ def _stage_rivers(preset: Preset, st: BakeState) -> None:
     section = preset.section("rivers")
     if section is None:
         return
-    from .terrain.erosion import surface
     from .terrain.water import rivers
 
     assert st.terrain is not None and st.altitude is not None
-    finest = st.spheres[preset.planet.lods[0]]
     radius = preset.planet.radius
     sea = sea_altitude(radius, st.terrain)
     rain = None if st.climate is None else st.climate.moisture
-    water = rivers(
-        surface(finest.vertices, finest.faces), st.altitude, sea, radius, section.params(), rain
-    )
+    water = rivers(finest_surface(preset, st), st.altitude, sea, radius, section.params(), rain)
     st.altitude = water.altitude
     for name, mesh, material, role in (
         ("rivers", water.rivers, section.material, Role.RIVER),
@@ -434,12 +454,14 @@ def _stage_albedo(preset: Preset, st: BakeState) -> None:
     )
 
 
-def surface_maps(preset: Preset, terrain: TerrainParams) -> SurfaceMaps | None:
+def surface_maps(preset: Preset, st: BakeState) -> SurfaceMaps | None:
     """What the maps writer samples (``output.maps``), or None when it is off: the
-    terrain stage's height function and the shade stage's palette, as functions."""
+    terrain stage's height function and the shade stage's palette, as functions, and
+    where the bake went beyond them (erosion, rivers, a climate) LOD0's own part."""
     cfg = preset.output.maps
-    if cfg is None:
+    if cfg is None or st.terrain is None:
         return None
+    terrain = st.terrain
     radius, seed = preset.planet.radius, preset.seed
     low, high = palette_span(preset)
     palette = preset.palette.params()
@@ -451,7 +473,30 @@ def surface_maps(preset: Preset, terrain: TerrainParams) -> SurfaceMaps | None:
         return color_by_altitude(alt, low, high, palette)
 
     bottom, top = altitude_range(radius, terrain)
-    return SurfaceMaps(tuple(cfg.kinds), cfg.projection, cfg.size, altitude, color, bottom, top)
+    mesh = None
+    assert st.altitude is not None and st.function_altitude is not None
+    delta = st.altitude - st.function_altitude
+    if delta.any() or st.biomes is not None:
+        level = preset.planet.lods[0]
+        sphere = st.spheres[level]
+        colors = biome = None
+        if st.biomes is not None:
+            lod0 = st.planet_lods[0]
+            assert lod0.colors is not None  # planet LODs are always coloured
+            corners = lod0.colors if lod0.indices is None else lod0.colors[lod0.indices]
+            colors = np.asarray(corners, dtype=np.float64).reshape(-1, 3, 3)
+            biome = st.biomes.faces[level]
+        mesh = MapMesh(
+            level,
+            sphere.faces,
+            delta if delta.any() else None,
+            colors,
+            biome,
+            st.biomes.names if st.biomes is not None else (),
+        )
+    return SurfaceMaps(
+        tuple(cfg.kinds), cfg.projection, cfg.size, altitude, color, bottom, top, mesh
+    )
 
 
 def _stage_assemble(preset: Preset, st: BakeState) -> None:
@@ -498,7 +543,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         tuple(st.instancers),
         target,
         tuple(st.colliders),
-        surface_maps(preset, st.terrain) if st.terrain is not None else None,
+        surface_maps(preset, st),
         tuple(st.warnings),
         biomes=st.biomes,
         water=st.water_summary,

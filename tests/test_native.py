@@ -368,8 +368,13 @@ def test_locate_faces_are_icosphere_locate(level: int) -> None:
     d[0] = np.nan
     got = np.empty(len(d), np.int64)
     c_assets.locate_faces(d, edges, corners, level, got)
-    assert np.array_equal(got, icosphere_module.locate(d, level))
+    assert np.array_equal(got, ref.locate(d, level))
     assert 0 <= got[0] < 20 * 4**level  # a NaN direction still names a face
+    weights = np.empty((len(d), 3))
+    c_assets.locate_faces(d, edges, corners, level, got, weights)
+    face, want = ref.locate_weights(d[1:], level)  # the corners the descent found are the
+    assert np.array_equal(got[1:], face)  # level's vertices, bit for bit
+    assert weights[1:].tobytes() == want.tobytes()
 
 
 # --- collider kernels (src/hull.c) ------------------------------------------------------
@@ -915,7 +920,7 @@ def test_flood_kernels_refuse_what_they_cannot_read() -> None:
         c_hydro.accumulate(np.array([n], np.int64), np.arange(n, dtype=np.int64), np.empty(n))
     with pytest.raises(ValueError, match="shape"):
         c_hydro.stream_power(
-            order, np.arange(n, dtype=np.int64), np.empty(n - 1), np.empty(n),
+            np.arange(n, dtype=np.int64), np.arange(n, dtype=np.int64), np.empty(n - 1), np.empty(n),
             np.zeros(n, np.uint8), 0.1, 0.5, 1.0, h.copy(),
         )  # fmt: skip
 
