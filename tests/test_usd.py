@@ -616,7 +616,13 @@ def test_guard_refuses_large_files_folders_and_missing_ones(tmp_path: Path) -> N
 def test_usdz_layers_inside_the_package_open(tmp_path: Path) -> None:
     save(write("usdz", cube_scene(), "box"), tmp_path)
     runs = check_usd(tmp_path, "box.usdz")
-    assert [r.check for r in runs] == ["usd.open", "usd.validators", "usd.geometry", "usd.layout"]
+    assert [r.check for r in runs] == [
+        "usd.open",
+        "usd.validators",
+        "usd.geometry",
+        "usd.layout",
+        "usd.water",
+    ]
     assert [f for r in runs for f in r.findings] == []
 
 
@@ -652,7 +658,7 @@ def test_a_texture_linked_from_outside_is_a_finding_and_the_stage_still_checks(
         "assets/textures/t.png (named by assets/box_materials.usdc): resolves outside the bake "
         "folder"
     ]
-    assert set(runs) == {"usd.open", "usd.validators", "usd.geometry", "usd.layout"}
+    assert set(runs) == {"usd.open", "usd.validators", "usd.geometry", "usd.layout", "usd.water"}
 
 
 THREADED = """

@@ -515,7 +515,13 @@ def test_usdz_of_each_target_checks_clean(tmp_path, target) -> None:
     scene = _collider_scene(target).with_target(TARGETS[target])
     save(write("usdz", scene, "tiny"), tmp_path)
     runs = check_usd(tmp_path, "tiny.usdz")
-    assert [r.check for r in runs] == ["usd.open", "usd.validators", "usd.geometry", "usd.layout"]
+    assert [r.check for r in runs] == [
+        "usd.open",
+        "usd.validators",
+        "usd.geometry",
+        "usd.layout",
+        "usd.water",
+    ]
     assert [f.message for r in runs for f in r.findings] == []
     stage = Usd.Stage.Open(str(tmp_path / "tiny.usdz"))
     pieces = [
