@@ -556,31 +556,30 @@ def water_items(items: list[MeshItem]) -> tuple[list[MeshItem], list[MeshItem]]:
     return rivers, lakes
 
 
-def ground_of(gf: GltfFile, items: list[MeshItem], facts: Facts) -> Ground | None:
+def ground_of(gf: GltfFile, items: list[MeshItem]) -> Ground | None:
     """The planet's LOD0 surface, the sea level and the tolerance's scale."""
     planet = next((it for it in items if it.role in PLANETS and (it.lod or (0, 0))[1] == 0), None)
     if planet is None:
         return None
     tri = transform_points(planet.world, planet.triangles().reshape(-1, 3)).reshape(-1, 3, 3)
-    verts, faces = facts.get("weld-world", planet, lambda: geo.weld(tri))
     shape = preset_shape(gf)
-    radius = shape[0] if shape else float(np.nanmax(geo.radii(verts)))
+    radius = shape[0] if shape else float(np.nanmax(geo.radii(tri.reshape(-1, 3))))
     sea = shape[2] if shape else None
-    return Ground(verts, faces, sea, radius, quantization_error(gf, planet))
+    return Ground(tri, sea, radius, quantization_error(gf, planet))
 
 
-def check_water(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+def check_water(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
     """Rivers descend to the sea or a lake, lakes are flat in their basins, and no
     ground instance stands in either (check/water.py)."""
     rivers, lakes = water_items(items)
     if not rivers and not lakes:
         return
-    ground = ground_of(gf, items, facts)
+    ground = ground_of(gf, items)
     if ground is None:
         emit("/nodes", "has rivers or lakes but no planet at LOD0 to hold them")
         return
     slack = max([ground.slack, *(quantization_error(gf, it) for it in rivers + lakes)])
-    ground = Ground(ground.vertices, ground.faces, ground.sea, ground.radius, slack)
+    ground = Ground(ground.triangles, ground.sea, ground.radius, slack)
     lake_soups = [_soup(gf, it) for it in lakes]
     river_soups = [_soup(gf, it) for it in rivers]
     for soup in river_soups:
@@ -668,7 +667,7 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
         run_check("geometry.lod_nesting", rel, lambda e: check_lod_nesting(gf, items, e)),
         run_check("geometry.bounds", rel, lambda e: check_bounds(gf, items, e)),
         run_check("geometry.instances", rel, lambda e: check_instances(gf, items, facts, e)),
-        run_check("water", rel, lambda e: check_water(gf, items, facts, e)),
+        run_check("water", rel, lambda e: check_water(gf, items, e)),
         run_check("biomes", rel, lambda e: check_biomes(gf, items, e)),
     ]
     return runs, gf

@@ -688,8 +688,7 @@ def check_water(stage, emit: Emit, scene: bool = True) -> None:
         if scene:
             emit("/", "has rivers or lakes but no planet at LOD0 to hold them")
         return
-    verts, faces = geo.weld(planet.astype(np.float32))
-    ground = Ground(verts, faces, sea, float(np.nanmax(geo.radii(verts))))
+    ground = Ground(planet, sea, float(np.nanmax(geo.radii(planet.reshape(-1, 3)))))
     for soup in rivers.values():
         check_rivers(soup, list(lakes.values()), ground, emit)
     for soup in lakes.values():

@@ -51,12 +51,11 @@ class Soup:
 
 @dataclass(frozen=True)
 class Ground:
-    """The planet's LOD0 surface: welded vertices (V, 3) and faces (F, 3), scene
-    space; sea: the sea level radius (None when unknown); radius: the planet's;
-    slack: extra tolerance in scene units (quantisation)."""
+    """The planet's LOD0 surface: its triangles (F, 3, 3) in scene space; sea: the sea
+    level radius (None when unknown); radius: the planet's; slack: extra tolerance in
+    scene units (quantisation)."""
 
-    vertices: np.ndarray
-    faces: np.ndarray
+    triangles: np.ndarray
     sea: float | None
     radius: float
     slack: float = 0.0
@@ -67,10 +66,15 @@ class Ground:
         return FLOW_TOLERANCE * self.radius + 2 * self.slack
 
     def under(self, directions: np.ndarray) -> np.ndarray:
-        """(k,) the ground's radius along each direction (NaN where none)."""
+        """(k,) the ground's radius along each direction (NaN where none): the ray's hit
+        on the planet, found by descending the icosphere where the faces are one in its
+        order (O(k * level)), else by binning them."""
         if not len(directions):
             return np.zeros(0)
-        return geo.surface_radius(self.vertices, self.faces, directions)
+        faces = len(self.triangles)
+        level = next((k for k in range(16) if 20 * 4**k == faces), None)
+        points, _, _ = surface_point(self.triangles, directions, level=level)
+        return geo.radii(points)
 
 
 def corner_ids(corners: np.ndarray) -> np.ndarray:
