@@ -10,7 +10,9 @@ files hold the main file's LODs, and the manifest's counts; and that every glTF
 file keeps its bake target's promise (check/targets.py: required extensions,
 LOD layout, collider names, attribute encodings and quantisation bounds); and the
 maps (check/maps.py: the manifest's maps entry, each file's format, size, chunks
-and a height map's altitudes). Raises InputError
+and a height map's altitudes); and the water and biomes (check/water.py: rivers
+descend to the sea or a lake, lakes flat in their basins, nothing standing in
+them, every biome value named; glTF and USD). Raises InputError
 only for a folder that does not exist; everything wrong inside it is a finding.
 """
 
