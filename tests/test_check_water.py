@@ -294,13 +294,18 @@ def _prims(layer):
 
 
 @pytest.mark.parametrize("target", ["godot", "unreal", "web"])
-def test_targets_lay_water_out_as_the_ocean_and_pass(tmp_path: Path, target: str) -> None:
+def test_targets_lay_water_out_as_the_ocean_and_pass(
+    tmp_path: Path, target: str, validate_gltf
+) -> None:
     """Rivers and lakes are their own plain nodes (role river, lake), beside the ocean and
     like it: one level, no LOD group, no colliders; in USD their own components; check
-    holds their rules on each target's files."""
+    holds their rules on each target's files, and the Khronos validator finds them clean
+    (_FLOW included, compressed and quantised for web)."""
     folder = _bake(tmp_path, "--target", target)
     report = check_folder(folder)
     assert report.ok, report.to_text()
+    for result in validate_gltf([folder / "planet.glb"]):
+        assert result["numErrors"] == 0 and result["numWarnings"] == 0, result["messages"]
     doc, _ = read_glb((folder / "planet.glb").read_bytes())
     by_role = {}
     for i, n in enumerate(doc["nodes"]):
