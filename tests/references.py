@@ -372,3 +372,25 @@ def components(offsets, neighbours, mask):  # type: ignore[no-untyped-def]
                     queue.append(n)
         count += 1
     return label
+
+
+def tile_rings(faces: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_native.tiles.tile_rings`` as a plain walk: each vertex's faces by half-edge
+    (the face holding v -> w, w the corner after v), started at the face whose corner
+    before v is v's smallest neighbour, stepping to the face holding v -> (the corner
+    before v); the neighbour of each step is that corner."""
+    after: list[dict[int, tuple[int, int]]] = [{} for _ in range(nv)]
+    for f, (a, b, c) in enumerate(faces.tolist()):
+        for v, w, u in ((a, b, c), (b, c, a), (c, a, b)):
+            after[v][w] = (f, u)  # face f holds v -> w; u is the corner before v
+    offsets, ring, nbr = [0], [], []
+    for v in range(nv):
+        before = {u: (f, w) for w, (f, u) in after[v].items()}
+        u = min(before)
+        f = before[u][0]
+        for _ in range(len(after[v])):
+            ring.append(f)
+            nbr.append(u)
+            f, u = after[v][u]
+        offsets.append(len(ring))
+    return np.array(offsets, np.int64), np.array(ring, np.int64), np.array(nbr, np.int64)

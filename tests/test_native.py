@@ -31,6 +31,7 @@ from planetbake._native import hull as c_hull
 from planetbake._native import hydro as c_hydro
 from planetbake._native import noise as c_noise
 from planetbake._native import terrain as c_terrain
+from planetbake._native import tiles as c_tiles
 from planetbake.assets import ASSET_KINDS, SPECIES, asset_lods
 from planetbake.geometry import collider
 from planetbake.geometry import icosphere as icosphere_module
@@ -259,6 +260,43 @@ def test_split_is_the_sorted_subdivision(level: int) -> None:
 def test_split_refuses_an_open_mesh() -> None:
     with pytest.raises(ValueError, match="closed"):
         c_geometry.split(np.eye(3), np.array([[0, 1, 2]], np.int64))
+
+
+# --- tile kernels (src/tiles.c) ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("level", [0, 1, 3, 5])
+def test_tile_rings_are_the_half_edge_walk(level: int) -> None:
+    s = icosphere_module.icosphere(level)
+    want = ref.tile_rings(s.faces, len(s.vertices))
+    got = c_tiles.tile_rings(s.faces, len(s.vertices))
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_tile_rings_of_a_shuffled_mesh_are_the_walk_s_too() -> None:
+    # Faces in another order and each rotated: the same rings as faces, by face index.
+    s = icosphere_module.icosphere(2)
+    g = np.random.default_rng(4)
+    faces = np.roll(s.faces[g.permutation(len(s.faces))], 1, axis=1)
+    want = ref.tile_rings(faces, len(s.vertices))
+    got = c_tiles.tile_rings(faces, len(s.vertices))
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_tile_rings_refuse_what_is_not_a_closed_oriented_surface() -> None:
+    s = icosphere_module.icosphere(1)
+    with pytest.raises(ValueError, match="one ring"):
+        c_tiles.tile_rings(s.faces[1:], len(s.vertices))  # a hole
+    with pytest.raises(ValueError, match="no face"):
+        c_tiles.tile_rings(s.faces, len(s.vertices) + 1)  # a vertex of no face
+    flipped = s.faces.copy()
+    flipped[0] = flipped[0, ::-1]
+    with pytest.raises(ValueError, match="one ring"):
+        c_tiles.tile_rings(flipped, len(s.vertices))
+    with pytest.raises(IndexError):
+        c_tiles.tile_rings(s.faces, 5)
 
 
 def test_soup_threads_do_not_change_bits() -> None:
