@@ -22,6 +22,7 @@ from pathlib import Path
 from . import __version__
 from .errors import ResourceError
 from .formats import per_part as per_part_formats
+from .formats import tiles_files
 from .output import _UNWRITABLE, MANIFEST, Staging, commit_folder, prepare, unwritable
 from .parts import Payload, as_bytes
 from .preset.model import Preset
@@ -30,6 +31,7 @@ from .targets.colliders import naming
 from .writers import prepare as prepare_writers
 from .writers import write_parts
 from .writers.maps import record as maps_record
+from .writers.tiles import record as tiles_record
 
 # The writer threads of render_stream, by name (tests look for them).
 WRITER_THREADS = "planetbake-writer"
@@ -83,6 +85,8 @@ def render_jobs(scene: Scene, preset: Preset) -> list[Job]:
                     jobs.append((fmt, collider_scene(scene, collider), collider_stem(collider)))
     if scene.maps is not None:
         jobs.append(("maps", scene, "maps"))  # every map file (formats.map_files)
+    if scene.tiles is not None:
+        jobs.append(("tiles", scene, "tiles"))  # formats.tiles_files
     return jobs
 
 
@@ -178,7 +182,8 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
     collider (owner, pieces, faces, convex, tolerance in planet radii, the piece
     names the target gives them and, for targets that put them in files, the files),
     with ``output.maps`` the maps (``writers.maps.record``: files, faces and the
-    altitudes of the height map's 0 and 65535), with a climate each biome's faces at
+    altitudes of the height map's 0 and 65535), with ``output.tiles`` the tiles
+    (``writers.tiles.record``: level, style, count, pentagons, topology digest, files), with a climate each biome's faces at
     LOD0 (in the order of the files' indices), and with rivers their count and total
     length (planet radii) and the lakes' count and area (planet radii squared).
 
@@ -214,6 +219,11 @@ def manifest(scene: Scene, files: dict[str, tuple[int, str]]) -> dict:
         for c in scene.colliders
     ]
     extra = {"maps": maps_record(scene.maps)} if scene.maps is not None else {}
+    if scene.tiles is not None:  # only with output.tiles: other manifests keep their bytes
+        extra["tiles"] = {
+            **tiles_record(scene.tiles),
+            "files": tiles_files(scene.target.formats),
+        }
     out = {
         "generator": f"planetbake {__version__}",
         "preset": scene.name,

@@ -80,7 +80,7 @@ def summary() -> str:
 # Outputs beside the formats: written when their own preset section asks (not
 # named in ``output.formats``), by the writer module given, registered like a
 # format's (``writers.register``).
-OUTPUTS: dict[str, str] = {"maps": "planetbake.writers.maps"}
+OUTPUTS: dict[str, str] = {"maps": "planetbake.writers.maps", "tiles": "planetbake.writers.tiles"}
 
 
 @dataclass(frozen=True)
@@ -148,3 +148,21 @@ def map_files(kind: str, projection: str) -> list[str]:
         f"maps/{kind}_{face}.png" if face else f"maps/{kind}.png"
         for face in PROJECTIONS[projection].faces
     ]
+
+
+# The hex tiles (``output.tiles``): the Goldberg dual of the level-n icosphere, one
+# tile per icosphere vertex, 10 * 4^n + 2 of them. Level 7 (163,842 tiles; tiles.json
+# about 60 MB) is the largest a preset can ask for.
+TILES_MAX_LEVEL = 7
+TILE_STYLES: dict[str, str] = {
+    "flat": "each tile a fan on the displaced surface (its centre and corners at their altitudes)",
+    "thick": "each tile a prism whose top is flat at its mean altitude (the terraced hex look)",
+}
+TILES_JSON = "tiles.json"
+
+
+def tiles_files(formats: tuple[str, ...] | list[str]) -> list[str]:
+    """The files of ``output.tiles`` for a bake of ``formats``: tiles.json, tiles.glb,
+    and with USD formats tiles.usda (usda) and tiles.usdc (usdc or usdz: one layer)."""
+    usd = [".usda" if f == "usda" else ".usdc" for f in formats if FORMATS[f].family == "usd"]
+    return [TILES_JSON, "tiles.glb", *(f"tiles{s}" for s in sorted(set(usd)))]

@@ -33,6 +33,7 @@ LIMITS: dict[str, int] = {
     "json": 64 * MiB,  # a .gltf's JSON or a manifest
     "gltf": 4096 * MiB,  # glb's length field is 32 bits; the reader's budget bounds memory
     "usd": 4096 * MiB,
+    "tiles": 256 * MiB,  # tiles.json: a level-7 tiling (the largest) is about 60 MB
 }
 MAX_JSON_DEPTH = 64
 # POSIX's O_NONBLOCK, 0 where the platform has none (Windows)

@@ -34,7 +34,17 @@ from .materials import Material, Texture
 from .preset.materials import resolve_materials
 from .preset.model import Preset
 from .resources import check_memory
-from .scene import Biomes, Collider, Instancer, MeshNode, Role, Scene, SurfaceMaps, WaterSummary
+from .scene import (
+    Biomes,
+    Collider,
+    Instancer,
+    MeshNode,
+    Role,
+    Scene,
+    SurfaceMaps,
+    Tiles,
+    WaterSummary,
+)
 from .terrain.climate import Climate
 from .terrain.height import TerrainParams, altitude_range, altitudes, heights, sea_altitude
 from .terrain.palette import color_by_altitude
@@ -61,6 +71,7 @@ class BakeState:
     standalone: list[MeshNode] = field(default_factory=list)
     colliders: list[Collider] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)  # Scene.warnings
+    tiles: Tiles | None = None  # output.tiles
     scene: Scene | None = None
 
 
@@ -454,6 +465,71 @@ def surface_maps(preset: Preset, terrain: TerrainParams) -> SurfaceMaps | None:
     return SurfaceMaps(tuple(cfg.kinds), cfg.projection, cfg.size, altitude, color, bottom, top)
 
 
+# How far below the terrain's lowest possible altitude a thick tile's walls reach, in
+# planet radii: every wall has height, even under the lowest tile.
+TILE_BASE_DEPTH = 0.01
+
+
+def _stage_tiles(preset: Preset, st: BakeState) -> None:
+    # The tiles sample the height function itself (as the maps do) at each tile's
+    # centre and corners: any level, coarser or finer than the planet's LODs.
+    cfg = preset.output.tiles
+    if cfg is None:
+        return
+    from .geometry.icosphere import icosphere
+    from .geometry.tiles import corner_sums, goldberg, tile_mesh
+
+    assert st.terrain is not None
+    terrain, radius = st.terrain, preset.planet.radius
+    tiling = goldberg(st.spheres.get(cfg.level) or icosphere(cfg.level))
+
+    def altitude(unit: np.ndarray) -> np.ndarray:
+        return altitudes(heights(unit, terrain, preset.seed), radius, terrain)
+
+    centre_alt, corner_alt = altitude(tiling.centres), altitude(tiling.corners)
+    mean = (centre_alt + corner_sums(tiling, corner_alt)) / (tiling.degrees + 1.0)
+    sea = sea_altitude(radius, terrain)
+    land = mean > sea if preset.ocean.enabled else np.ones(tiling.count, bool)
+    low, high = palette_span(preset)
+    palette = preset.palette.params()
+    colors = color_by_altitude(mean, low, high, palette)
+    biome = names = None
+    if st.climate is not None:  # tile i is the finest level's vertex i (validated)
+        from .terrain import climate as cl
+
+        params = st.climate.params
+        t = st.climate.temperature[: tiling.count]
+        m = st.climate.moisture[: tiling.count]
+        flat = np.ones(tiling.count)  # a tile has no slope: never rock
+        ocean_alt = sea if preset.ocean.enabled else None
+        biome = cl.biome_indices(t, m, mean, flat, ocean_alt, params)
+        names = params.names
+        dry = np.flatnonzero(biome != len(params.biomes) + 1)
+        if dry.size:
+            colors[dry] = cl.land_colors(
+                t[dry], m[dry], mean[dry], biome[dry], sea, high, params, palette.blend
+            )
+    if cfg.style == "thick":
+        base = altitude_range(radius, terrain)[0] - TILE_BASE_DEPTH * radius
+        positions, triangles, owner = tile_mesh(tiling, mean, mean[tiling.owner], base)
+    else:
+        positions, triangles, owner = tile_mesh(tiling, centre_alt, corner_alt)
+    st.tiles = Tiles(
+        tiling,
+        cfg.style,
+        mean,
+        land,
+        biome,
+        names,
+        colors,
+        radius,
+        sea,
+        positions.astype(np.float32),
+        triangles.astype(np.uint32),
+        owner.astype(np.uint32),
+    )
+
+
 def _stage_assemble(preset: Preset, st: BakeState) -> None:
     planet = MeshNode(
         name="planet",
@@ -502,6 +578,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         tuple(st.warnings),
         biomes=st.biomes,
         water=st.water_summary,
+        tiles=st.tiles,
     )
 
 
@@ -518,6 +595,7 @@ STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
     ("materials", _stage_materials),
     ("texcoords", _stage_texcoords),
     ("albedo", _stage_albedo),
+    ("tiles", _stage_tiles),
     ("assemble", _stage_assemble),
 ]
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from .geometry.instances import Instances  # the container itself: no asset generator loads
 from .geometry.mesh import TriMesh
+from .geometry.tiles import Tiling
 from .materials import Material
 from .targets import DEFAULT, TARGETS, Target
 
@@ -34,6 +35,7 @@ class Role(StrEnum):
     COLLIDER = "collider"  # collision geometry, never drawn
     RIVER = "river"  # river ribbons on the surface
     LAKE = "lake"  # lake surfaces, flat at their spill levels
+    TILES = "tiles"  # the hex tiles of output.tiles (tiles.glb), one mesh
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,6 +187,35 @@ class Biomes:
         return {name: int(c) for name, c in zip(self.names, counts, strict=False)}
 
 
+@dataclass(frozen=True, eq=False)
+class Tiles:
+    """The hex tiles a bake writes (``output.tiles``): the tiling and what each tile is.
+
+    tiling: the Goldberg dual (``geometry.tiles``); style: "flat" or "thick";
+    altitude: (T,) float64 each tile's mean altitude (the height function at its
+    centre and corners, equal weights); land: (T,) bool, above the sea (every tile
+    without an ocean); biome: (T,) uint8 indices into ``biome_names`` with a
+    climate, else None; colors: (T, 3) float64 linear RGB, the palette's (or the
+    biome's) colour at the tile's altitude; radius and sea: the planet's radius
+    and the sea's altitude. The mesh: positions (n, 3) float32, triangles (m, 3)
+    uint32 counter-clockwise seen from outside, vertex_tile (n,) uint32 the tile of
+    each vertex (tile-major: a tile's vertices, then the next tile's).
+    """
+
+    tiling: Tiling
+    style: str
+    altitude: np.ndarray
+    land: np.ndarray
+    biome: np.ndarray | None
+    biome_names: tuple[str, ...] | None
+    colors: np.ndarray
+    radius: float
+    sea: float
+    positions: np.ndarray
+    triangles: np.ndarray
+    vertex_tile: np.ndarray
+
+
 @dataclass(frozen=True)
 class WaterSummary:
     """What the rivers stage made, for the manifest: rivers (their heads), their total
@@ -214,7 +245,9 @@ class Scene:
     warnings: one line each about what the bake did not do as asked (a layer
     that placed nothing), for the caller to show; never written into a file;
     biomes: the planet's biomes (``Biomes``) when the preset has a climate;
-    water: the rivers' and lakes' summary when it has rivers.
+    water: the rivers' and lakes' summary when it has rivers;
+    tiles: the hex tiles (``output.tiles``), None when it is off (a subset carries
+    none: only the bake's own scene writes them).
     """
 
     name: str
@@ -229,6 +262,7 @@ class Scene:
     warnings: tuple[str, ...] = ()
     biomes: Biomes | None = None
     water: WaterSummary | None = None
+    tiles: Tiles | None = None
 
     @property
     def instancing(self) -> str:

@@ -10,7 +10,9 @@ files hold the main file's LODs, and the manifest's counts; and that every glTF
 file keeps its bake target's promise (check/targets.py: required extensions,
 LOD layout, collider names, attribute encodings and quantisation bounds); and the
 maps (check/maps.py: the manifest's maps entry, each file's format, size, chunks
-and a height map's altitudes). Raises InputError
+and a height map's altitudes); and the tiles (check/tiles.py: the tiling's
+adjacency, pentagons, areas and digest, tiles.glb's feature IDs and property
+table against tiles.json and the extensions' rules). Raises InputError
 only for a folder that does not exist; everything wrong inside it is a finding.
 """
 
@@ -36,6 +38,7 @@ from .maps import check_maps
 from .report import CheckRun, Finding, Report
 from .runner import Emit, run_check
 from .targets import target_runs
+from .tiles import check_tiles
 from .usd import check_usd
 
 GLTF_SUFFIXES = suffixes("gltf")
@@ -143,7 +146,10 @@ def check_folder(folder: str | Path) -> Report:
             )
     main = next((loaded[f"planet{s}"] for s in GLTF_SUFFIXES if f"planet{s}" in loaded), None)
     lods = manifest.get("lods") if isinstance(manifest, dict) else None
+    tiles = set(_tiles_files(manifest))
     for rel, gf in loaded.items():
+        if rel in tiles:
+            continue  # plain float glTF whatever the target (check/tiles.py holds it)
         levels = len(lods) if gf is main and isinstance(lods, list) else None
         report.runs.extend(target_runs(rel, gf, manifest, levels))
     if manifest is not None and main is not None:
@@ -156,10 +162,19 @@ def check_folder(folder: str | Path) -> Report:
         if refused is not None:  # usd-core would open a FIFO and wait, or follow a symlink out
             report.runs.append(CheckRun("usd.open", rel, (Finding("usd.open", rel, "", refused),)))
             continue
-        main_layer = "/" not in rel and manifest is not None  # the counts hold for the scene
+        # the counts hold for the scene (not for the tiles' layer)
+        main_layer = "/" not in rel and manifest is not None and rel not in tiles
         report.runs.extend(check_usd(root, rel, manifest if main_layer else None))
     report.runs.extend(check_maps(root, manifest))
+    report.runs.extend(check_tiles(root, manifest))
     return report
+
+
+def _tiles_files(manifest: dict | None) -> list[str]:
+    """The files of the manifest's ``tiles`` entry (none without one)."""
+    entry = manifest.get("tiles") if isinstance(manifest, dict) else None
+    files = entry.get("files") if isinstance(entry, dict) else None
+    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else []
 
 
 __all__ = ["Finding", "Report", "check_folder"]

@@ -168,6 +168,12 @@ SPECS: dict[str, dict[str, P]] = {
     "texture": {"sampler": _id("samplers"), "source": _id("images"), "name": P("str")},
     # Extensions planetbake writes (others are only checked for being declared).
     **{name: module.SCHEMA for name, module in EXTENSIONS.items()},
+    # the named object specs an extension's schema refers to (its nested objects)
+    **{
+        key: spec
+        for module in EXTENSIONS.values()
+        for key, spec in getattr(module, "SPECS", {}).items()
+    },
 }
 ALWAYS_ALLOWED = ("extensions", "extras")
 _TYPES: dict[str, type | tuple[type, ...]] = {

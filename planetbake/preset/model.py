@@ -23,7 +23,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ..color import parse_color
-from ..formats import MAP_KINDS, PROJECTIONS
+from ..formats import MAP_KINDS, PROJECTIONS, TILE_STYLES, TILES_MAX_LEVEL
 from ..formats import names as format_names
 from ..formats import summary as format_summary
 from ..layers import LAYERS
@@ -681,6 +681,21 @@ class Maps(_Frozen):
         return size
 
 
+class Tiles(_Frozen):
+    """Hex tiles for game logic (tiles.json, tiles.glb): the Goldberg dual of the
+    level-n icosphere, 10 * 4^n + 2 tiles, 12 of them pentagons."""
+
+    level: Int = Field(
+        4,
+        ge=0,
+        le=TILES_MAX_LEVEL,
+        description=f"Icosphere level n (0..{TILES_MAX_LEVEL}): 10 * 4^n + 2 tiles",
+    )
+    style: Literal["flat", "thick"] = Field(
+        "flat", description="; ".join(f"{k}: {v}" for k, v in TILE_STYLES.items())
+    )
+
+
 def _target_names() -> list[str]:
     from ..targets import names
 
@@ -746,6 +761,10 @@ class Output(_Frozen):
     maps: Maps | None = Field(
         None,
         description="Height, normal and colour maps of the surface (maps/); off when absent",
+    )
+    tiles: Tiles | None = Field(
+        None,
+        description="Hex tiles with adjacency (tiles.json, tiles.glb); off when absent",
     )
 
     def resolved(self) -> Target:
@@ -840,8 +859,9 @@ class PresetCore(_Frozen):
         sections that are off unless set (OPTIONAL_KEYS) and a layer's ``biomes``."""
         data = self.model_dump(mode="json")
         output = data.get("output")
-        if isinstance(output, dict) and output.get("maps") is None:
-            output.pop("maps", None)
+        for key in ("maps", "tiles"):
+            if isinstance(output, dict) and output.get(key) is None:
+                output.pop(key, None)
         for layer in data["terrain"]["layers"]:
             if layer.get("path") is None:  # a noise layer: the map keys mean nothing
                 layer.pop("path", None)
@@ -1023,6 +1043,20 @@ def material_reference_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
             if name not in known:
                 problems.append((("rivers", key), unknown(name)))
     problems += _biome_problems(preset)
+    output = getattr(preset, "output", None)  # added by preset_model
+    tiles = output.tiles if output is not None else None
+    if (
+        tiles is not None
+        and preset.section("climate") is not None
+        and tiles.level > preset.planet.lods[0]
+    ):
+        problems.append(
+            (
+                ("output", "tiles", "level"),
+                f"level {tiles.level} is finer than the planet's LOD0 (level "
+                f"{preset.planet.lods[0]}), where the climate that gives tiles their biomes is",
+            )
+        )
     layers: list[tuple[tuple, str]] = []
     for kind in LAYERS.values():
         if kind.many:

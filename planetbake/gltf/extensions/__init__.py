@@ -12,7 +12,9 @@ from types import ModuleType
 
 from . import (
     emissive_strength,
+    ext_mesh_features,
     ext_meshopt_compression,
+    ext_structural_metadata,
     gpu_instancing,
     khr_mesh_quantization,
     msft_lod,
@@ -30,13 +32,17 @@ EXTENSIONS: dict[str, ModuleType] = {
         khr_mesh_quantization,
         ext_meshopt_compression,
         node_visibility,
+        ext_mesh_features,
+        ext_structural_metadata,
     )
 }
 
 __all__ = [
     "EXTENSIONS",
     "emissive_strength",
+    "ext_mesh_features",
     "ext_meshopt_compression",
+    "ext_structural_metadata",
     "gpu_instancing",
     "khr_mesh_quantization",
     "msft_lod",
