@@ -79,6 +79,13 @@ RIVERS_BYTES_PER_FACE = 150
 # unfiltered then: 506 MB of compressed files) against 1,120 MiB counted here; at
 # 4096 x 2048 beside a level-8 planet, 316 MiB.
 MAPS_BAND_BYTES = 96 * MiB
+# The hex tiles (output.tiles): the tiling (centres, rings, corners), the height
+# function at every centre and corner, the mesh (thick: 13 vertices and 18 triangles a
+# hexagon, in float64 and int64 before their float32 and uint32 copies), tiles.json's
+# text and tiles.glb's views, kept until the bake folder writes them. Measured (build,
+# peak RSS, December 2026): level 7 thick, 163,842 tiles, 450 MiB over the same bake
+# without tiles (2.9 KB a tile); flat 440 MiB.
+TILES_BYTES_PER_TILE = 3400
 # A terrain map layer (kind: map): its uint16 samples, and Pillow's decoded image
 # beside them while they are copied: 4 bytes a pixel.
 MAP_LAYER_BYTES_PER_PIXEL = 4
@@ -124,7 +131,7 @@ def estimate_stages(
     preset: Preset, *, preview: bool = False, preview_pixels: int = 512 * 512
 ) -> dict[str, int]:
     """Estimated peak bytes by stage: 'planet' (imports, LODs, decorations,
-    colliders, writing, terrain map layers), 'ocean', 'albedo', 'maps', and 'preview' when ``preview``. The bake's
+    colliders, writing, terrain map layers), 'ocean', 'albedo', 'maps', 'tiles', and 'preview' when ``preview``. The bake's
     stages stay in memory together; the preview runs after the bake's memory is freed."""
     finest = faces(preset.planet.lods[0])
     per_face = BYTES_PER_FACE + (COLLIDER_BYTES_PER_FACE if preset.output.colliders else 0)
@@ -153,6 +160,9 @@ def estimate_stages(
     maps = preset.output.maps
     if maps is not None:
         stages["maps"] = maps_memory(maps.kinds, maps.projection, maps.size)
+    tiles = preset.output.tiles
+    if tiles is not None:
+        stages["tiles"] = TILES_BYTES_PER_TILE * (10 * 4**tiles.level + 2)
     if preview:
         stages["preview"] = preview_memory(finest, preview_pixels)
     return stages
@@ -303,4 +313,6 @@ def check_memory(preset: Preset, *, preview: bool = False) -> None:
         advice = "choose a lower ocean.level or a lower --lod"
     elif stages.get("maps", 0) > stages["planet"]:
         advice = "choose a smaller output.maps.size or fewer kinds"
+    elif stages.get("tiles", 0) > stages["planet"]:
+        advice = "choose a lower output.tiles.level"
     check_need(need, what, advice)

@@ -403,6 +403,6 @@ def _check_ids(gf: GltfFile, t: Tiling, emit: Emit) -> None:
             i = int(differ[0])
             emit(
                 f"{pointer}/properties/{name}",
-                f"tile {i}'s {name} is {got[i]!r}, tiles.json says {values[i]!r} "
+                f"tile {i}'s {name} is {got[i].item()!r}, tiles.json says {values[i].item()!r} "
                 f"({differ.size} tiles differ)",
             )

@@ -16,8 +16,10 @@ same preset and seed):
   centre and the corners, equal weights), ``land`` (true above the sea) and, with a
   climate, ``biome`` (a name).
 
-Unit vectors are rounded to 8 decimals (about 1e-8 radii: a corner shared by three
-tiles is the same numbers in each); altitudes are written as the float64 they are.
+Unit vectors are rounded to 8 decimals and written at a fixed width (a space or
+'-', then d.dddddddd: about 1e-8 radii, and a corner shared by three tiles is the
+same text in each), ids right-aligned at the width of the largest (spaces are JSON
+whitespace); altitudes are written as the float64 they are (shortest repr).
 """
 
 from __future__ import annotations
@@ -56,35 +58,86 @@ def record(tiles: Tiles) -> dict:
     }
 
 
+def fixed_units(values: np.ndarray) -> np.ndarray:
+    """(n, 11) uint8: each value of [-1, 1] as JSON text of fixed width, a sign ('-', or
+    a space: JSON whitespace) then d.dddddddd, rounded to 8 decimals."""
+    v = np.rint(np.asarray(values, np.float64) * 1e8).astype(np.int64)
+    a = np.abs(v)
+    out = np.empty((len(v), 11), np.uint8)
+    out[:, 0] = np.where(v < 0, ord("-"), ord(" "))
+    out[:, 1] = ord("0") + a // 100_000_000
+    out[:, 2] = ord(".")
+    for k in range(8):  # the decimals, last first
+        out[:, 10 - k] = ord("0") + (a // 10**k) % 10
+    return out
+
+
+def fixed_ints(values: np.ndarray, width: int) -> np.ndarray:
+    """(n, width) uint8: non-negative integers right-aligned in ``width`` characters,
+    led by spaces (JSON whitespace)."""
+    v = np.asarray(values, np.int64)
+    out = np.full((len(v), width), ord(" "), np.uint8)
+    for k in range(width):
+        digit = ord("0") + (v // 10**k) % 10
+        keep = (v >= 10**k) | (k == 0)
+        out[:, width - 1 - k] = np.where(keep, digit, ord(" "))
+    return out
+
+
+def _rows(cells: np.ndarray, groups: int, left: bytes, right: bytes) -> bytes:
+    """Rows of ``groups`` fixed-width cells each as ``left cell,cell,... right,`` text."""
+    n, width = cells.shape
+    cells = cells.reshape(-1, groups, width)
+    out = np.empty((len(cells), groups, width + 1), np.uint8)
+    out[:, :, :width] = cells
+    out[:, :, width] = ord(",")
+    flat = out.reshape(len(cells), -1)
+    row = np.empty((len(cells), len(left) + flat.shape[1] + len(right)), np.uint8)
+    row[:, : len(left)] = np.frombuffer(left, np.uint8)
+    row[:, len(left) : len(left) + flat.shape[1] - 1] = flat[:, :-1]
+    row[:, len(left) + flat.shape[1] - 1 :] = np.frombuffer(right + b",", np.uint8)
+    return row.tobytes()
+
+
 def tiles_json(tiles: Tiles) -> bytes:
-    """tiles.json's bytes (see the module's layout)."""
+    """tiles.json's bytes (see the module's layout). The numbers are made into text in
+    numpy, each of a fixed width (unit vectors 11 characters, ids as wide as the
+    largest), so each tile's text is slices of a few byte strings."""
     t = tiles.tiling
-    centres = np.round(t.centres, DECIMALS).tolist()
-    corners = np.round(t.corners, DECIMALS).tolist()
-    neighbours = t.neighbours.tolist()
+    count, width = t.count, len(str(max(t.count - 1, 0)))
+    centre = _rows(fixed_units(t.centres.reshape(-1)), 3, b"[", b"]")
+    corner = _rows(fixed_units(t.corners.reshape(-1)), 3, b"[", b"]")
+    near = _rows(fixed_ints(t.neighbours, width)[:, None, :].reshape(-1, width), 1, b"", b"")
+    ids = fixed_ints(np.arange(count), width).tobytes()
+    c_len, r_len, n_len = 38, 38, width + 1
     bounds = t.offsets.tolist()
-    altitude = tiles.altitude.tolist()
-    land = tiles.land.tolist()
+    altitude = list(map(repr, tiles.altitude.tolist()))
+    land = [b"true" if x else b"false" for x in tiles.land.tolist()]
     names = tiles.biome_names
-    biome = [names[b] for b in tiles.biome.tolist()] if tiles.biome is not None and names else None
-    # One object per tile, in id order: serialising, the numbers made above in numpy.
+    if tiles.biome is not None and names is not None:
+        labels = [json.dumps(n).encode() for n in names]
+        tail = [b',"biome":' + labels[b] + b"}" for b in tiles.biome.tolist()]
+    else:
+        tail = [b"}"] * count
+    # Serialising only: each tile's text is slices of the texts made above.
     rows = [
-        {
-            "id": i,
-            "centre": centres[i],
-            "corners": corners[bounds[i] : bounds[i + 1]],
-            "neighbours": neighbours[bounds[i] : bounds[i + 1]],
-            "altitude": altitude[i],
-            "land": land[i],
-            **({"biome": biome[i]} if biome is not None else {}),
-        }
-        for i in range(t.count)
+        b'{"id":%s,"centre":%s,"corners":[%s],"neighbours":[%s],"altitude":%s,"land":%s%s'
+        % (
+            ids[width * i : width * (i + 1)],
+            centre[c_len * i : c_len * (i + 1) - 1],
+            corner[r_len * bounds[i] : r_len * bounds[i + 1] - 1],
+            near[n_len * bounds[i] : n_len * bounds[i + 1] - 1],
+            altitude[i].encode(),
+            land[i],
+            tail[i],
+        )
+        for i in range(count)
     ]
     head = {"format": "planetbake-tiles", "version": 1, **record(tiles)}
     if names is not None and tiles.biome is not None:
         head["biomes"] = list(names)
-    doc = {**head, "tiles": rows}
-    return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode() + b"\n"
+    text = json.dumps(head, separators=(",", ":"), allow_nan=False).encode()
+    return text[:-1] + b',"tiles":[' + b",".join(rows) + b"]}\n"
 
 
 def asset(scene: Scene) -> dict:
