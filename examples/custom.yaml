@@ -165,3 +165,6 @@ output:                  # what files a bake writes, for which engine
     kinds: [height, normal, color]  # 16-bit height, object-space normals, sRGB palette colour
     projection: equirect # equirect (2:1, longitude 0 at the left edge) or cube (px nx py ny pz nz)
     size: 256            # width in pixels: equirect 256 x 128, a cube face 256 x 256
+  tiles:                 # hex tiles with adjacency, tiles.json + tiles.glb (README: Tiles); off when absent
+    level: 4             # the dual of the level-n icosphere: 10 * 4^n + 2 tiles, 12 pentagons (ids 0..11)
+    style: thick         # flat: fans on the displaced surface; thick: prisms stepped by altitude
