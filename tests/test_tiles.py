@@ -393,3 +393,22 @@ def test_check_catches_tampered_tiles(
     rel = "tiles.json" if file == "json" else "tiles.glb"
     lines = [line for line in result.output.splitlines() if line.startswith(f"FAIL {rel}: ")]
     assert any(message in line and line.endswith(f"[{check}]") for line in lines), result.output
+
+
+@pytest.mark.bake
+def test_making_tiles_calls_no_transcendental_of_numpy_or_libm() -> None:
+    # test_fmath's tripwire (numpy's and math's functions trapped), around a bake of the
+    # tiles (both styles, a climate's biomes) and their writer.
+    from tests.test_fmath import run_tripwire
+
+    run_tripwire(
+        "from planetbake.preset.loader import load_preset_text\n"
+        "from planetbake.pipeline import bake\n"
+        "from planetbake.writers import write\n"
+        "for style in ('flat', 'thick'):\n"
+        "    p = load_preset_text('planet: {lods: [3]}\\nvegetation: []\\nrocks: {count: 0}\\n'\n"
+        "        'clouds: {enabled: false}\\nring: {enabled: false}\\nclimate: {}\\n'\n"
+        "        'output: {formats: [glb, usdc], colliders: false, tiles: {level: 2, style: %s}}'\n"
+        "        % style, 't.yaml')\n"
+        "    assert len(write('tiles', bake(p), 'tiles')) == 3\n"
+    )
