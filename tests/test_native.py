@@ -406,7 +406,7 @@ def test_locate_faces_are_icosphere_locate(level: int) -> None:
     d[0] = np.nan
     got = np.empty(len(d), np.int64)
     c_assets.locate_faces(d, edges, corners, level, got)
-    assert np.array_equal(got, icosphere_module.locate(d, level))
+    assert np.array_equal(got, ref.locate(d, level))
     assert 0 <= got[0] < 20 * 4**level  # a NaN direction still names a face
 
 
@@ -953,7 +953,7 @@ def test_flood_kernels_refuse_what_they_cannot_read() -> None:
         c_hydro.accumulate(np.array([n], np.int64), np.arange(n, dtype=np.int64), np.empty(n))
     with pytest.raises(ValueError, match="shape"):
         c_hydro.stream_power(
-            order, np.arange(n, dtype=np.int64), np.empty(n - 1), np.empty(n),
+            np.arange(n, dtype=np.int64), np.arange(n, dtype=np.int64), np.empty(n - 1), np.empty(n),
             np.zeros(n, np.uint8), 0.1, 0.5, 1.0, h.copy(),
         )  # fmt: skip
 
