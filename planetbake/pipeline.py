@@ -508,20 +508,31 @@ TILE_BASE_DEPTH = 0.01
 
 
 def _stage_tiles(preset: Preset, st: BakeState) -> None:
-    # The tiles sample the height function itself (as the maps do) at each tile's
-    # centre and corners: any level, coarser or finer than the planet's LODs.
+    # The tiles sample the height function (as the maps do) at each tile's centre and
+    # corners, at any level, coarser or finer than the planet's LODs; where the bake
+    # changed LOD0 beyond it (erosion, carved beds, filled depressions) the change is
+    # interpolated on LOD0's faces as the maps take it, so a tile is where the planet is.
     cfg = preset.output.tiles
     if cfg is None:
         return
-    from .geometry.icosphere import icosphere
+    from .geometry.icosphere import barycentric, icosphere, locate
     from .geometry.tiles import corner_sums, goldberg, tile_mesh
 
-    assert st.terrain is not None
+    assert st.terrain is not None and st.altitude is not None
+    assert st.function_altitude is not None
     terrain, radius = st.terrain, preset.planet.radius
     tiling = goldberg(st.spheres.get(cfg.level) or icosphere(cfg.level))
+    delta = st.altitude - st.function_altitude
+    level0 = preset.planet.lods[0]
+    lod0 = st.spheres[level0]
 
     def altitude(unit: np.ndarray) -> np.ndarray:
-        return altitudes(heights(unit, terrain, preset.seed), radius, terrain)
+        alt = altitudes(heights(unit, terrain, preset.seed), radius, terrain)
+        if delta.any():
+            corners = lod0.faces[locate(unit, level0)]
+            w, d = barycentric(unit, lod0.vertices[corners]), delta[corners]
+            alt = alt + ((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) + w[:, 2] * d[:, 2])
+        return alt
 
     centre_alt, corner_alt = altitude(tiling.centres), altitude(tiling.corners)
     mean = (centre_alt + corner_sums(tiling, corner_alt)) / (tiling.degrees + 1.0)

@@ -219,8 +219,8 @@ class Tiles:
     """The hex tiles a bake writes (``output.tiles``): the tiling and what each tile is.
 
     tiling: the Goldberg dual (``geometry.tiles``); style: "flat" or "thick";
-    altitude: (T,) float64 each tile's mean altitude (the height function at its
-    centre and corners, equal weights); land: (T,) bool, above the sea (every tile
+    altitude: (T,) float64 each tile's mean altitude (the surface at its centre and
+    corners, equal weights: the height function and LOD0's changes to it); land: (T,) bool, above the sea (every tile
     without an ocean); biome: (T,) uint8 indices into ``biome_names`` with a
     climate, else None; colors: (T, 3) float64 linear RGB, the palette's (or the
     biome's) colour at the tile's altitude; radius and sea: the planet's radius

@@ -412,3 +412,29 @@ def test_making_tiles_calls_no_transcendental_of_numpy_or_libm() -> None:
         "        % style, 't.yaml')\n"
         "    assert len(write('tiles', bake(p), 'tiles')) == 3\n"
     )
+
+
+@pytest.mark.bake
+def test_with_erosion_and_rivers_a_flat_tile_s_centre_is_on_the_planet(tmp_path: Path) -> None:
+    # Tile i's centre is LOD0's vertex i: with the bake's changes to LOD0 (erosion,
+    # carved beds, filled lakes) interpolated as the maps take them, it sits on the
+    # planet's vertex, not on the height function's surface.
+    from planetbake.pipeline import bake
+
+    base = "planet: {lods: [4]}\nvegetation: []\nrocks: {count: 0}\nclouds: {enabled: false}\n"
+    base += (
+        "ring: {enabled: false}\noutput: {formats: [glb], colliders: false, tiles: {level: 3}}\n"
+    )
+    (tmp_path / "e.yaml").write_text(base + "erosion: {}\nrivers: {}\n")
+    (tmp_path / "n.yaml").write_text(base)
+    eroded, plain = (bake(load_preset(tmp_path / f"{n}.yaml")) for n in ("e", "n"))
+    t = eroded.tiles
+    assert t is not None and plain.tiles is not None
+    assert not np.array_equal(t.altitude, plain.tiles.altitude)
+    points, _ = eroded.node("planet").mesh.welded
+    points = np.asarray(points, np.float64)
+    radii = np.sqrt((points * points).sum(axis=1))
+    nearest = np.argmax(t.tiling.centres @ (points / radii[:, None]).T, axis=1)
+    rows = t.tiling.offsets[:-1] + np.arange(t.tiling.count)  # each tile's centre vertex
+    centre = np.asarray(t.positions[rows], np.float64)
+    assert np.allclose(np.sqrt((centre * centre).sum(axis=1)), radii[nearest], rtol=0, atol=1e-6)

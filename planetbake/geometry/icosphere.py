@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mesh import normalize
+from .vectors import dot
 
 _PHI = (1.0 + math.sqrt(5.0)) / 2.0  # sqrt: IEEE fixes its bits, pow(5, 0.5) is libm's
 
@@ -134,3 +135,12 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     face = np.empty(d.shape[0], dtype=np.int64)
     kernels.locate_faces(d, edges, corners, level, face)
     return face
+
+
+def barycentric(dirs: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(n, 3) weights of directions (n, 3) on the spherical triangles of unit corners
+    (n, 3, 3) they fall in: det(d, b, c), det(d, c, a), det(d, a, b), over their sum
+    (the ray's point on the flat triangle; (1, 0, 0) at corner a, up to rounding)."""
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    w = np.stack([dot(dirs, np.cross(b, c)), dot(dirs, np.cross(c, a)), dot(dirs, np.cross(a, b))], axis=1)  # fmt: skip
+    return w / ((w[:, 0] + w[:, 1]) + w[:, 2])[:, None]

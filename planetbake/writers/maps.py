@@ -38,7 +38,7 @@ import numpy as np
 
 from ..color import linear_to_srgb8
 from ..formats import MAP_KINDS, PROJECTIONS, map_files
-from ..geometry.icosphere import locate
+from ..geometry.icosphere import barycentric, locate
 from ..geometry.projection import cube_dirs, equirect_dirs
 from ..geometry.vectors import dot, norm
 from ..images import PngWriter
@@ -131,15 +131,6 @@ class Band:
     def inner(self) -> np.ndarray:
         """The altitudes (r, w) of the band's own pixels."""
         return self.inside(self.alt)
-
-
-def barycentric(dirs: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """(n, 3) weights of directions (n, 3) on the spherical triangles of unit corners
-    (n, 3, 3) they fall in: det(d, b, c), det(d, c, a), det(d, a, b), over their sum
-    (the ray's point on the flat triangle; (1, 0, 0) at corner a, up to rounding)."""
-    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-    w = np.stack([dot(dirs, np.cross(b, c)), dot(dirs, np.cross(c, a)), dot(dirs, np.cross(a, b))], axis=1)  # fmt: skip
-    return w / ((w[:, 0] + w[:, 1]) + w[:, 2])[:, None]
 
 
 def _blend(weights: np.ndarray, values: np.ndarray) -> np.ndarray:

@@ -12,8 +12,8 @@ same preset and seed):
 - ``tiles``: one object per tile in id order: ``id``, ``centre`` (unit vector),
   ``corners`` (unit vectors, counter-clockwise seen from outside), ``neighbours``
   (neighbour k across the edge from corner k to corner k + 1; neighbour 0 the
-  smallest id), ``altitude`` (the mean altitude: the height function at the
-  centre and the corners, equal weights), ``land`` (true above the sea) and, with a
+  smallest id), ``altitude`` (the mean altitude: the surface at the centre and the
+  corners, equal weights, ``pipeline._stage_tiles``), ``land`` (true above the sea) and, with a
   climate, ``biome`` (a name).
 
 Unit vectors are rounded to 8 decimals and written at a fixed width (a space or
