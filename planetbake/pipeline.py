@@ -575,6 +575,7 @@ def _stage_tiles(preset: Preset, st: BakeState) -> None:
         positions.astype(np.float32),
         triangles.astype(np.uint32),
         owner.astype(np.uint32),
+        face_normals(positions, triangles).astype(np.float32),
     )
 
 

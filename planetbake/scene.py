@@ -226,7 +226,9 @@ class Tiles:
     biome's) colour at the tile's altitude; radius and sea: the planet's radius
     and the sea's altitude. The mesh: positions (n, 3) float32, triangles (m, 3)
     uint32 counter-clockwise seen from outside, vertex_tile (n,) uint32 the tile of
-    each vertex (tile-major: a tile's vertices, then the next tile's).
+    each vertex (tile-major: a tile's vertices, then the next tile's), normals (m, 3)
+    float32 each triangle's unit normal (USD's uniform normals; glTF's clients shade
+    the triangles flat themselves).
     """
 
     tiling: Tiling
@@ -241,6 +243,7 @@ class Tiles:
     positions: np.ndarray
     triangles: np.ndarray
     vertex_tile: np.ndarray
+    normals: np.ndarray
 
 
 @dataclass(frozen=True)

@@ -438,3 +438,15 @@ def test_with_erosion_and_rivers_a_flat_tile_s_centre_is_on_the_planet(tmp_path:
     rows = t.tiling.offsets[:-1] + np.arange(t.tiling.count)  # each tile's centre vertex
     centre = np.asarray(t.positions[rows], np.float64)
     assert np.allclose(np.sqrt((centre * centre).sum(axis=1)), radii[nearest], rtol=0, atol=1e-6)
+
+
+@pytest.mark.bake
+def test_the_asset_validator_finds_nothing_in_the_usd_layer(thick: Path) -> None:
+    pytest.importorskip("omni.asset_validator")  # requirements/dev.lock pins it
+    import logging
+
+    from omni.asset_validator import ValidationEngine
+
+    logging.getLogger("omni.asset_validator").setLevel(logging.WARNING)
+    issues = ValidationEngine(variants=True).validate(str(thick / "tiles.usdc")).issues()
+    assert [str(i.message) for i in issues] == []

@@ -2,11 +2,11 @@
 
 /Tiles (an Xform, kind component, customData planetbake:role "tiles") holding one
 UsdGeom.Mesh ``Mesh``: the tiles' triangles as tiles.glb has them (the same points
-and order), ``displayColor`` per vertex, and per-vertex int primvars ``tileId``
-(the tile of each vertex, as glTF's _FEATURE_ID_0) plus per-tile arrays in the
-prim's customData are left out: the per-tile properties (altitude, land, biome)
-are uniform primvars ``tileAltitude``, ``tileLand`` and ``tileBiome`` (one value
-per triangle, its tile's), so a USD reader needs no other file.
+and order), uniform normals (one per triangle: flat), ``displayColor`` per vertex
+(each tile's colour, indexed), the per-vertex int primvar ``tileId`` (the tile of
+each vertex, as glTF's _FEATURE_ID_0), and the per-tile properties as indexed
+uniform primvars ``tileAltitude``, ``tileLand`` and ``tileBiome`` (one value per
+tile, each triangle indexing its tile's), so a USD reader needs no other file.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ def tiles_layer(scene: Scene, name: str) -> bytes:
             tri = np.ascontiguousarray(tiles.triangles, np.int32)
             geom.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(tri), 3, np.int32)))
             geom.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(tri.reshape(-1)))
+            geom.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(tiles.normals)))
+            geom.SetNormalsInterpolation(UsdGeom.Tokens.uniform)  # one per triangle: flat
             geom.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
             colors = np.clip(tiles.colors, 0.0, 1.0).astype(np.float32)
             # Each tile's colour once, indexed by vertex (a repeated value is indexed).
