@@ -83,8 +83,8 @@ MAPS_BAND_BYTES = 96 * MiB
 # function at every centre and corner, the mesh (thick: 13 vertices and 18 triangles a
 # hexagon, in float64 and int64 before their float32 and uint32 copies), tiles.json's
 # text and tiles.glb's views, kept until the bake folder writes them. Measured (build,
-# peak RSS, December 2026): level 7 thick, 163,842 tiles, 450 MiB over the same bake
-# without tiles (2.9 KB a tile); flat 440 MiB.
+# peak RSS, December 2026): level 7 thick, 163,842 tiles, 450 to 473 MiB over the same
+# bake without tiles (about 3 KB a tile); flat 440 MiB.
 TILES_BYTES_PER_TILE = 3400
 # A terrain map layer (kind: map): its uint16 samples, and Pillow's decoded image
 # beside them while they are copied: 4 bytes a pixel.
