@@ -79,6 +79,11 @@ RIVERS_BYTES_PER_FACE = 150
 # unfiltered then: 506 MB of compressed files) against 1,120 MiB counted here; at
 # 4096 x 2048 beside a level-8 planet, 316 MiB.
 MAPS_BAND_BYTES = 96 * MiB
+# With erosion, rivers or a climate each band also locates its pixels on LOD0's faces
+# (face ids, barycentric weights, the corners gathered: about 200 bytes a pixel more);
+# measured: 4096 x 2048 beside a level-5 planet with a climate and erosion peaked 31 MiB
+# over the same maps without (182 against 151 MiB).
+MAPS_MESH_BAND_BYTES = 56 * MiB
 # The hex tiles (output.tiles): the tiling (centres, rings, corners), the height
 # function at every centre and corner, the mesh (thick: 13 vertices and 18 triangles a
 # hexagon, in float64 and int64 before their float32 and uint32 copies), tiles.json's
@@ -160,6 +165,8 @@ def estimate_stages(
     maps = preset.output.maps
     if maps is not None:
         stages["maps"] = maps_memory(maps.kinds, maps.projection, maps.size)
+        if any(preset.section(key) is not None for key in ("climate", "erosion", "rivers")):
+            stages["maps"] += MAPS_MESH_BAND_BYTES  # the pixels located on LOD0
     tiles = preset.output.tiles
     if tiles is not None:
         stages["tiles"] = TILES_BYTES_PER_TILE * (10 * 4**tiles.level + 2)
