@@ -450,3 +450,25 @@ def test_the_asset_validator_finds_nothing_in_the_usd_layer(thick: Path) -> None
     logging.getLogger("omni.asset_validator").setLevel(logging.WARNING)
     issues = ValidationEngine(variants=True).validate(str(thick / "tiles.usdc")).issues()
     assert [str(i.message) for i in issues] == []
+
+
+@pytest.mark.bake
+def test_check_refuses_tiles_glb_chunks_padded_to_4_only(thick: Path, tmp_path: Path) -> None:
+    from tests.test_check import write_glb
+
+    folder = tmp_path / "hex"
+    shutil.copytree(thick, folder)
+    doc, binary = read_glb((folder / "tiles.glb").read_bytes())
+    for extra in range(4):  # a JSON chunk 4 bytes off a multiple of 8
+        doc["asset"]["extras"]["pad"] = "x" * extra
+        data = write_glb(doc, bytes(binary))
+        if (20 + struct.unpack_from("<I", data, 12)[0]) % 8:
+            break
+    (folder / "tiles.glb").write_bytes(data)
+    rehash(folder, "tiles.glb")
+    result = run_cli("check", str(folder))
+    assert result.exit_code == 1
+    assert (
+        "FAIL tiles.glb: header: the GLB chunks' data do not start at multiples of 8"
+        in result.output
+    )
