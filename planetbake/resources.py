@@ -89,8 +89,9 @@ MAPS_MESH_BAND_BYTES = 56 * MiB
 # hexagon, in float64 and int64 before their float32 and uint32 copies), tiles.json's
 # text and tiles.glb's views, kept until the bake folder writes them. Measured (build,
 # peak RSS, December 2026): level 7 thick, 163,842 tiles, 450 to 473 MiB over the same
-# bake without tiles (about 3 KB a tile); flat 440 MiB.
-TILES_BYTES_PER_TILE = 3400
+# bake without tiles (about 3 KB a tile), 557 MiB with tiles.usdc too (3.5 KB); flat
+# 440 MiB. Counted with some room: 4 KB.
+TILES_BYTES_PER_TILE = 4096
 # A terrain map layer (kind: map): its uint16 samples, and Pillow's decoded image
 # beside them while they are copied: 4 bytes a pixel.
 MAP_LAYER_BYTES_PER_PIXEL = 4
