@@ -472,3 +472,21 @@ def test_check_refuses_tiles_glb_chunks_padded_to_4_only(thick: Path, tmp_path: 
         "FAIL tiles.glb: header: the GLB chunks' data do not start at multiples of 8"
         in result.output
     )
+
+
+@pytest.mark.bake
+def test_tiles_glb_is_plain_float_gltf_for_a_compressing_target(tmp_path: Path) -> None:
+    # web quantises and compresses its files (and requires both extensions); tiles.glb is
+    # game data, plain float for every target, and check holds it to that, not to web.
+    path = tmp_path / "w.yaml"
+    path.write_text(PRESET.format(level=2, style="flat", climate="").replace("glb, usdc", "glb"))
+    result = run_cli("build", str(path), "--target", "web", "-o", str(tmp_path / "out"), "-q")
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / "out" / "hex"
+    doc, _ = read_glb((folder / "tiles.glb").read_bytes())
+    assert "extensionsRequired" not in doc
+    assert {a["componentType"] for a in doc["accessors"]} == {5126, 5125}  # FLOAT, UINT indices
+    planet, _ = read_glb((folder / "planet.glb").read_bytes())
+    assert "EXT_meshopt_compression" in planet["extensionsRequired"]
+    result = run_cli("check", str(folder))
+    assert result.exit_code == 0, result.output
