@@ -558,7 +558,9 @@ def _stage_tiles(preset: Preset, st: BakeState) -> None:
                 t[dry], m[dry], mean[dry], biome[dry], sea, high, params, palette.blend
             )
     if cfg.style == "thick":
-        base = altitude_range(radius, terrain)[0] - TILE_BASE_DEPTH * radius
+        # below every top even where the bake went under the height function's bound
+        bottom = min(altitude_range(radius, terrain)[0], float(mean.min()))
+        base = bottom - TILE_BASE_DEPTH * radius
         positions, triangles, owner = tile_mesh(tiling, mean, mean[tiling.owner], base)
     else:
         positions, triangles, owner = tile_mesh(tiling, centre_alt, corner_alt)
