@@ -490,7 +490,6 @@ def surface_maps(preset: Preset, st: BakeState) -> SurfaceMaps | None:
             biome = st.biomes.faces[level]
         mesh = MapMesh(
             level,
-            sphere.vertices,
             sphere.faces,
             delta if delta.any() else None,
             colors,
@@ -515,7 +514,7 @@ def _stage_tiles(preset: Preset, st: BakeState) -> None:
     cfg = preset.output.tiles
     if cfg is None:
         return
-    from .geometry.icosphere import barycentric, icosphere, locate
+    from .geometry.icosphere import icosphere, locate_weights
     from .geometry.tiles import corner_sums, goldberg, tile_mesh
 
     assert st.terrain is not None and st.altitude is not None
@@ -524,13 +523,13 @@ def _stage_tiles(preset: Preset, st: BakeState) -> None:
     tiling = goldberg(st.spheres.get(cfg.level) or icosphere(cfg.level))
     delta = st.altitude - st.function_altitude
     level0 = preset.planet.lods[0]
-    lod0 = st.spheres[level0]
+    lod0 = st.spheres[level0]  # its faces' corners: what locate_weights weighs
 
     def altitude(unit: np.ndarray) -> np.ndarray:
         alt = altitudes(heights(unit, terrain, preset.seed), radius, terrain)
         if delta.any():
-            corners = lod0.faces[locate(unit, level0)]
-            w, d = barycentric(unit, lod0.vertices[corners]), delta[corners]
+            face, w = locate_weights(unit, level0)
+            d = delta[lod0.faces[face]]
             alt = alt + ((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) + w[:, 2] * d[:, 2])
         return alt
 

@@ -429,6 +429,20 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     return face
 
 
+def locate_weights(dirs: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """``locate``'s faces and the barycentric weights (n, 3) on the located face's unit
+    corners (the level's vertices, in its faces' order): d.(b x c), d.(c x a), d.(a x b)
+    over their sum."""
+    from planetbake.geometry.icosphere import icosphere
+
+    d = np.asarray(dirs, dtype=np.float64).reshape(-1, 3)
+    face = locate(d, level)
+    s = icosphere(level)
+    a, b, c = (s.vertices[s.faces[face, k]] for k in range(3))
+    w = np.stack([_side(d, b, c), _side(d, c, a), _side(d, a, b)], axis=1)
+    return face, w / ((w[:, 0] + w[:, 1]) + w[:, 2])[:, None]
+
+
 def tile_rings(faces: np.ndarray, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``_native.tiles.tile_rings`` as a plain walk: each vertex's faces by half-edge
     (the face holding v -> w, w the corner after v), started at the face whose corner

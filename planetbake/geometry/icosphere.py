@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mesh import normalize
-from .vectors import dot
 
 _PHI = (1.0 + math.sqrt(5.0)) / 2.0  # sqrt: IEEE fixes its bits, pow(5, 0.5) is libm's
 
@@ -124,6 +123,21 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     Level 0: the face whose least edge-plane product is largest; below it the child
     whose edge planes the direction is inside of, else the middle child.
     """
+    return _locate(dirs, level, False)[0]
+
+
+def locate_weights(dirs: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """``locate``'s faces (n,) and each direction's barycentric weights (n, 3) float64 on
+    its face's unit corners, in the order ``faces`` lists them: d.(b x c), d.(c x a),
+    d.(a x b) over their sum (the ray's point on the flat triangle; (1, 0, 0) at corner
+    a up to rounding). The corners are the descent's midpoints, the very bits of the
+    level's vertices."""
+    face, weights = _locate(dirs, level, True)
+    assert weights is not None
+    return face, weights
+
+
+def _locate(dirs: np.ndarray, level: int, weigh: bool) -> tuple[np.ndarray, np.ndarray | None]:
     from .._native import assets as kernels
 
     if not 0 <= level <= MAX_LEVEL:
@@ -133,14 +147,6 @@ def locate(dirs: np.ndarray, level: int) -> np.ndarray:
     corners = np.ascontiguousarray(base.vertices[base.faces], dtype=np.float64)
     edges = np.ascontiguousarray(np.cross(corners, np.roll(corners, -1, axis=1)))
     face = np.empty(d.shape[0], dtype=np.int64)
-    kernels.locate_faces(d, edges, corners, level, face)
-    return face
-
-
-def barycentric(dirs: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """(n, 3) weights of directions (n, 3) on the spherical triangles of unit corners
-    (n, 3, 3) they fall in: det(d, b, c), det(d, c, a), det(d, a, b), over their sum
-    (the ray's point on the flat triangle; (1, 0, 0) at corner a, up to rounding)."""
-    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-    w = np.stack([dot(dirs, np.cross(b, c)), dot(dirs, np.cross(c, a)), dot(dirs, np.cross(a, b))], axis=1)  # fmt: skip
-    return w / ((w[:, 0] + w[:, 1]) + w[:, 2])[:, None]
+    weights = np.empty((d.shape[0], 3)) if weigh else None
+    kernels.locate_faces(d, edges, corners, level, face, weights)
+    return face, weights

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..color import linear_to_srgb8
 from ..formats import MAP_KINDS, PROJECTIONS, map_files
-from ..geometry.icosphere import barycentric, locate
+from ..geometry.icosphere import locate_weights
 from ..geometry.projection import cube_dirs, equirect_dirs
 from ..geometry.vectors import dot, norm
 from ..images import PngWriter
@@ -186,8 +186,7 @@ def sample(maps: SurfaceMaps, dirs: np.ndarray, halo: int) -> dict[str, np.ndarr
     face = weights = None
     mesh = maps.mesh
     if mesh is not None:
-        located = locate(flat, mesh.level)
-        weights = barycentric(flat, mesh.unit[mesh.faces[located]])
+        located, weights = locate_weights(flat, mesh.level)
         if mesh.delta is not None:
             alt = alt + _blend(weights, mesh.delta[mesh.faces[located]])
         face, weights = located.reshape(dirs.shape[:2]), weights.reshape(*dirs.shape[:2], 3)
