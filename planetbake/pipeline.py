@@ -533,7 +533,11 @@ def _stage_tiles(preset: Preset, st: BakeState) -> None:
             alt = alt + ((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) + w[:, 2] * d[:, 2])
         return alt
 
-    centre_alt, corner_alt = altitude(tiling.centres), altitude(tiling.corners)
+    # A tile's centre is the icosphere vertex of its id: at a level the bake has, its
+    # altitude is already known (the coarser levels' vertices are a prefix).
+    known = cfg.level <= level0
+    centre_alt = st.altitude[: tiling.count] if known else altitude(tiling.centres)
+    corner_alt = altitude(tiling.corners)
     mean = (centre_alt + corner_sums(tiling, corner_alt)) / (tiling.degrees + 1.0)
     sea = sea_altitude(radius, terrain)
     land = mean > sea if preset.ocean.enabled else np.ones(tiling.count, bool)
