@@ -71,8 +71,9 @@ timed (section 7 says what a fresh process pays for that).
    ``live`` extra, and with planetbake as it was at 57ab19a (numba, llvmlite).
 11. Fresh processes (issue 13's targets): the naive script, like for like, the
    default bake, ``--help`` and ``presets``, the growth per level.
-12. Maps (benchmarks/maps.py, issue 24): ``output.maps`` at 4096 x 2048, all
-   kinds, per pixel against the terrain stage per LOD0 vertex.
+12. Maps and tiles (benchmarks/maps.py, issue 24): ``output.maps`` at 4096 x 2048,
+   all kinds, per pixel against the terrain stage per LOD0 vertex; ``output.tiles``
+   at level 7, thick: the tiles stage and writing beside the planet's stages.
 13. Climate, erosion and water (benchmarks/water.py, issue 23): priority-flood
    and flow accumulation on the level-8 graph beside fastscapelib's on the same
    triangles and on a grid of the same cell count, and the three stages' seconds
@@ -1395,7 +1396,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(text_table(*fresh_rows(results)), flush=True)
     print(load_line(results), end="\n\n", flush=True)
 
-    results["maps"] = __import__("maps").section(1024 if args.quick else 4096)  # benchmarks/maps.py
+    results["maps"] = __import__("maps").section(  # benchmarks/maps.py
+        1024 if args.quick else 4096, tiles=5 if args.quick else 7
+    )
     results["water"] = __import__("water").section(6 if args.quick else 8)  # benchmarks/water.py
     results["live"] = __import__("live").bench_live(args.quick)  # benchmarks/live.py
     results["serve"] = __import__("serve").bench_serve(args.quick)  # benchmarks/serve.py
