@@ -12,6 +12,7 @@ moves another. Nothing here reads the preset.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -123,17 +124,25 @@ def decorate(
     empty when ``needs_surface`` is false); world.terrain_top: the highest
     altitude of that surface (clouds float above it); world.level: the
     icosphere level of that LOD (faces in icosphere order), which lets
-    placement locate faces by descent instead of searching.
+    placement locate faces by descent instead of searching. Ground sections are
+    placed in registry order (vegetation's list in order, then rocks), each handed
+    the positions of every ground instance before it (``World.taken``), which it
+    keeps its ``clearance`` from: a rock never stands through a tree.
     """
     out: list[Instancer] = []
+    taken: list[np.ndarray] = []  # ground instances so far, scene units
     for kind in LAYERS.values():
         placed = []
         for s in sections:
             if s.kind is not kind:
                 continue
-            p = s.kind.place(s.section, s.index, world)
+            ground = s.kind.family == "ground"
+            here = replace(world, taken=np.concatenate(taken)) if ground and taken else world
+            p = s.kind.place(s.section, s.index, here)
             if p.instances.count:
                 placed.append(p)
+                if ground:
+                    taken.append(np.asarray(p.instances.positions, np.float64) * p.scale)
             elif warn is not None:
                 warn(f"{label(s)} ({p.asset}) placed no instances; no prototypes written for it")
         if (inst := _instancer(world, kind, placed)) is not None:

@@ -12,6 +12,7 @@ from planetbake.assets.placement import (
     instance_transforms,
     latitude_degrees,
     moisture_field,
+    near_any,
     place_clouds,
     poisson_sphere,
     scatter,
@@ -286,6 +287,64 @@ def test_scatter_end_to_end(planet):
     assert np.array_equal(inst.positions, again.positions)
     other = scatter(planet.triangles, planet.height, rules, pose, SEED, "rocks", **kw)
     assert not np.array_equal(inst.positions[:10], other.positions[:10])
+
+
+@pytest.mark.parametrize(("n", "m", "distance"), [(400, 300, 0.1), (900, 2000, 0.03), (50, 0, 0.1)])
+def test_near_any_is_brute_force(n, m, distance):
+    g = np.random.default_rng(n)
+    q = normalize(g.normal(size=(n, 3))) * g.uniform(0.9, 1.1, (n, 1))
+    p = normalize(g.normal(size=(m, 3)))
+    q[::7] = np.nan  # dropped sites are never near
+    d2 = ((q[:, None] - p[None]) ** 2).sum(axis=2)
+    expected = (d2 < distance * distance).any(axis=1) if m else np.zeros(n, bool)
+    assert np.array_equal(near_any(q, p, distance), expected)
+    assert not near_any(q, p, 0.0).any()
+    # Exactly at the distance is not nearer than it (a strict bound).
+    assert not near_any(np.array([[0.0, 0.0, 0.5]]), np.array([[0.0, 0.0, 0.0]]), 0.5).any()
+
+
+def test_scatter_keeps_its_clearance_from_taken_instances(planet):
+    rules = Scatter(height=(0.0, 2.0), max_slope=60.0).rules()
+    pose = InstanceRules(size=0.02)
+    kw = dict(spacing=0.05, prototypes=2, sea_radius=planet.sea_radius)
+    trees = scatter(planet.triangles, planet.height, rules, pose, SEED, "trees", **kw)
+    free = scatter(planet.triangles, planet.height, rules, pose, SEED, "rocks", **kw)
+    taken = trees.positions.astype(np.float64)
+    rocks = scatter(
+        planet.triangles,
+        planet.height,
+        rules,
+        pose,
+        SEED,
+        "rocks",
+        taken=taken,
+        clearance=0.04,
+        **kw,
+    )
+    gap = np.sqrt(((rocks.positions[:, None] - taken[None]) ** 2).sum(axis=2)).min(axis=1)
+    assert rocks.count > 20 and gap.min() >= 0.04 - 0.02 * 0.05  # (bases sink a little)
+    # The sites kept are the free layer's own (upright: the same directions), less the close ones.
+    theirs = normalize(free.positions.astype(np.float64))
+    mine = normalize(rocks.positions.astype(np.float64))
+    assert rocks.count < free.count
+    assert np.abs(mine[:, None] - theirs[None]).max(axis=2).min(axis=1).max() < 1e-6
+
+
+def test_clusters_gather_a_layer_into_patches(planet):
+    pose = InstanceRules(size=0.02)
+    kw = dict(spacing=0.03, prototypes=2, sea_radius=planet.sea_radius)
+    even = Scatter(height=(0.0, 2.0), max_slope=60.0).rules()
+    patchy = Scatter(height=(0.0, 2.0), max_slope=60.0, clusters=4.0).rules()
+    a = scatter(planet.triangles, planet.height, even, pose, SEED, "rocks", **kw)
+    b = scatter(planet.triangles, planet.height, patchy, pose, SEED, "rocks", **kw)
+
+    def crowding(p: np.ndarray) -> float:
+        """Mean count of neighbours within 0.1, per instance, over the mean density."""
+        d2 = ((p[:, None] - p[None]) ** 2).sum(axis=2)
+        return float((d2 < 0.01).sum(axis=1).mean() - 1) / len(p)
+
+    assert 0.1 * a.count < b.count < 0.7 * a.count
+    assert crowding(b.positions) > 1.8 * crowding(a.positions)  # gathered, not thinned evenly
 
 
 def test_clouds_on_a_shell_facing_up(planet):

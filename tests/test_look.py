@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from planetbake.gltf import document, walk
@@ -52,3 +53,27 @@ def test_a_layer_that_places_nothing_warns_once_and_writes_no_prototypes(tmp_pat
     assert as_json.stderr.count("warning") == 1
     quiet = run_cli("build", str(preset), "-o", str(tmp_path), "--format", "glb", "-q")
     assert quiet.exit_code == 0 and quiet.stderr == ""
+
+
+def _ground(folder: Path) -> dict[str, np.ndarray]:
+    """{layer name: (n, 3) instance positions} of a bake's ground instancers (LOD0)."""
+    out: dict[str, list[np.ndarray]] = {}
+    for d in walk.draws(document.load(folder / "planet.glb"), 0):
+        if d.instances is not None and d.role is not None and d.role.value == "ground":
+            pts = np.asarray(d.instances.positions, np.float64) @ d.world[:3, :3].T + d.world[:3, 3]
+            out.setdefault(d.name.rsplit("_", 1)[0], []).append(pts)
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+@pytest.mark.bake
+def test_rocks_keep_their_clearance_from_every_plant(tmp_path: Path) -> None:
+    """The default world: no rock closer than its clearance (0.02 radii) to a tree, bush
+    or palm, and no plant closer than its own to one of an earlier layer."""
+    result = run_cli("build", "-o", str(tmp_path), "--format", "glb", "--lod", "4", "-q")
+    assert result.exit_code == 0, result.stderr
+    layers = _ground(tmp_path / "default")
+    rocks = layers.pop("rocks_rock")
+    plants = np.concatenate(list(layers.values()))
+    assert len(rocks) > 50 and len(plants) > 200
+    gap = np.sqrt(((rocks[:, None] - plants[None]) ** 2).sum(axis=2)).min()
+    assert gap >= 0.02 * 0.99, gap  # bases sink a hair along the normal

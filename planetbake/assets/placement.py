@@ -344,7 +344,9 @@ class SiteRules:
     ``layers.ground.Scatter.rules()``). height: band of height above sea level
     (terrain height units); max_slope: degrees; latitude: band of |latitude|,
     degrees; moisture: band of the moisture field (-1..1: any); density: the
-    probability of keeping a site that passes; count: at most this many, or None."""
+    probability of keeping a site that passes; count: at most this many, or None;
+    clusters: the frequency (cells per planet radius) of a noise that gathers the
+    kept sites into patches (``cluster_weight``), or None for the even spread."""
 
     height: tuple[float, float] = (0.02, 1.0)
     max_slope: float = 30.0
@@ -352,6 +354,7 @@ class SiteRules:
     moisture: tuple[float, float] = (-1.0, 1.0)
     density: float = 1.0
     count: int | None = None
+    clusters: float | None = None
 
 
 @dataclass(frozen=True)
@@ -379,6 +382,7 @@ def select(
     sea_radius: float | None = None,
     moisture: np.ndarray | None = None,
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+    weight: np.ndarray | None = None,
 ) -> np.ndarray:
     """Indices (m,) int64, ascending, of the candidates that pass ``rules``.
 
@@ -399,6 +403,8 @@ def select(
     sea_radius: if given, the surface point must also lie farther than this
     from the centre (above the ocean sphere the bake exports).
     moisture: (n,) field in [-1, 1], needed when ``rules.moisture`` restricts.
+    weight: (n,) in [0, 1] multiplies ``density`` per candidate (a cluster noise,
+    ``cluster_weight``), or None.
     rng: draws one uniform per candidate (thinning) and, with ``count``, one
     permutation of the survivors, whatever the other rules decide.
     """
@@ -419,7 +425,8 @@ def select(
             raise ValueError("rules.moisture restricts the band but no moisture field was given")
         m = np.asarray(moisture, dtype=np.float64)
         keep &= (m >= rules.moisture[0]) & (m <= rules.moisture[1])
-    keep &= rng.uniform(size=n) < rules.density
+    keep_p = rules.density if weight is None else rules.density * np.asarray(weight, np.float64)
+    keep &= rng.uniform(size=n) < keep_p
     idx = np.flatnonzero(keep)
     if rules.count is not None:
         order = rng.permutation(idx.size)
@@ -500,6 +507,70 @@ def moisture_field(
     return fbm(np.asarray(dirs, dtype=np.float64), permutation(seed, name), p)
 
 
+def cluster_weight(dirs: np.ndarray, frequency: float, seed: int, name: str) -> np.ndarray:
+    """The keep weight (n,) float64 in [0, 1] of a clustered layer at unit ``dirs`` (n, 3).
+
+    A 3-octave fBm of ``frequency`` cells per planet radius (the permutation
+    ``rng.permutation(seed, name, "clusters")``) through a smoothstep from -0.05 to
+    0.3: about a third of the surface holds patches of full density, fading at
+    their rims, the rest stays bare (an fBm's values cluster around 0).
+    """
+    f = fbm(
+        np.asarray(dirs, np.float64),
+        permutation(seed, name, "clusters"),
+        FractalParams(octaves=3, frequency=frequency),
+    )
+    t = np.clip((f + 0.05) / 0.35, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def near_any(queries: np.ndarray, points: np.ndarray, distance: float) -> np.ndarray:
+    """Which ``queries`` (n, 3) lie closer than ``distance`` to any of ``points`` (m, 3).
+
+    Returns (n,) bool; NaN queries are never near. A uniform grid of cells at
+    least ``distance`` wide holds the points (sorted by cell key); each query
+    looks in its own cell and the 26 around it, and every pair found is
+    measured exactly (float64, straight-line distance): array work of O((n + m)
+    log m) plus the pairs, no loop over points.
+    """
+    q = np.asarray(queries, np.float64).reshape(-1, 3)
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    out = np.zeros(q.shape[0], bool)
+    finite = np.all(np.isfinite(q), axis=1)
+    if distance <= 0 or p.shape[0] == 0 or not finite.any():
+        return out
+    qi = np.flatnonzero(finite)
+    qf = q[qi]
+    lo = np.minimum(p.min(axis=0), qf.min(axis=0))
+    span = float((np.maximum(p.max(axis=0), qf.max(axis=0)) - lo).max())
+    # Cells wider than ``distance`` are still exact; 2**20 per axis keeps keys in int64.
+    cell = max(float(distance), span / float(1 << 20), 1e-300)
+    dim = int(span / cell) + 3  # one empty cell of margin on each side
+
+    def key(c: np.ndarray) -> np.ndarray:
+        return (c[..., 0] * dim + c[..., 1]) * dim + c[..., 2]
+
+    pc = np.floor((p - lo) / cell).astype(np.int64) + 1
+    pkey = key(pc)
+    order = np.argsort(pkey, kind="stable")
+    skey = pkey[order]
+    near = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+    qc = np.floor((qf - lo) / cell).astype(np.int64) + 1
+    qkey = key(qc[:, None, :] + near[None]).reshape(-1)  # (n * 27,)
+    start = np.searchsorted(skey, qkey, side="left")
+    counts = np.searchsorted(skey, qkey, side="right") - start
+    total = int(counts.sum())
+    if total == 0:
+        return out
+    owner = np.repeat(np.repeat(np.arange(qf.shape[0]), near.shape[0]), counts)
+    first = np.repeat(start - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    cand = order[first + np.arange(total)]
+    gap = qf[owner] - p[cand]
+    close = dot(gap, gap) < float(distance) * float(distance)
+    out[qi[np.unique(owner[close])]] = True
+    return out
+
+
 def scatter(
     triangles: np.ndarray,
     height_fn: Callable[[np.ndarray], np.ndarray],
@@ -517,12 +588,17 @@ def scatter(
     level: int | None = None,
     face_ok: np.ndarray | None = None,
     avoid: np.ndarray | None = None,
+    taken: np.ndarray | None = None,
+    clearance: float = 0.0,
 ) -> Instances:
     """One layer of instances on the mesh ``triangles`` (F, 3, 3).
 
     face_ok: (F,) bool, the faces of ``triangles`` instances may stand on (a
     layer's biomes), or None: any. avoid: (W, 3, 3) triangles (rivers, lakes) no
-    instance may stand under or over, or None.
+    instance may stand under or over, or None. taken: (T, 3) positions of the
+    instances already placed by other layers, or None; no site closer than
+    ``clearance`` (the triangles' units) to one of them is kept (``near_any``).
+    With ``rules.clusters`` the density follows ``cluster_weight`` of the stream name.
 
     level: the icosphere level of ``triangles`` when they are a planet LOD
     (see ``surface_point``): the same faces (a ray along an edge may take
@@ -542,6 +618,8 @@ def scatter(
     if avoid is not None and len(avoid):
         _, wet, _ = surface_point(avoid, dirs)
         ok &= wet < 0
+    if taken is not None and clearance > 0:
+        ok &= ~near_any(np.where(ok[:, None], points, np.nan), taken, clearance)
     if not ok.all():
         # NaN rows are dropped by select, which draws its numbers all the same: a
         # layer's biomes or the water never move another site's draws.
@@ -557,6 +635,7 @@ def scatter(
         sea_radius=sea_radius,
         moisture=moist,
         axis=axis,
+        weight=None if rules.clusters is None else cluster_weight(dirs, rules.clusters, seed, name),
     )
     return instance_transforms(
         points[keep], normals[keep], pose, generator(seed, name, "pose"), prototypes, axis

@@ -44,7 +44,9 @@ class World:
     highest altitude of that surface, scene units. face_biome: (F,) uint8 the
     biome of each face of that surface, with ``biome_names``, or None without a
     climate; water: (W, 3, 3) triangles of the rivers and lakes, where nothing
-    stands (None without).
+    stands (None without); taken: (T, 3) float64 positions, scene units, of the
+    instances the ground layers before this one placed (None: none), which a
+    ground layer keeps its ``clearance`` from.
     """
 
     seed: int
@@ -58,6 +60,7 @@ class World:
     face_biome: Any = None
     biome_names: tuple[str, ...] = ()
     water: Any = None
+    taken: Any = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -31,6 +31,20 @@ class Scatter(Frozen):
         None, ge=0, le=200000, description="At most this many instances (None: all that pass)"
     )
     density: Float = Field(1.0, ge=0, le=1, description="Probability of keeping a site that passes")
+    clearance: Float = Field(
+        0.02,
+        ge=0,
+        le=0.5,
+        description="Least distance, in planet radii, from this layer's instances to those of "
+        "the ground layers placed before it (vegetation in order, then rocks); 0: none",
+    )
+    clusters: Float | None = Field(
+        None,
+        ge=0.5,
+        le=64,
+        description="Gather the instances into patches: the frequency (cells per planet radius) "
+        "of a noise density that replaces the even spread; None: even",
+    )
     height: Range = Field(
         (0.02, 1.0), description="Band of height above sea level (terrain height units)"
     )
@@ -54,7 +68,13 @@ class Scatter(Frozen):
         from ..assets.placement import SiteRules
 
         return SiteRules(
-            self.height, self.max_slope, self.latitude, self.moisture, self.density, self.count
+            self.height,
+            self.max_slope,
+            self.latitude,
+            self.moisture,
+            self.density,
+            self.count,
+            self.clusters,
         )
 
 
@@ -90,4 +110,6 @@ def place_on_ground(layer: Scatter, name: str, prototypes: int, align: str, worl
         level=world.level,
         face_ok=face_ok,
         avoid=world.water,
+        taken=world.taken,
+        clearance=layer.clearance * world.radius,
     )
