@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -47,15 +48,16 @@ def asset_coverage(faces: tuple[int, ...]) -> tuple[float, ...]:
 
 
 def prototypes(
-    world: World, kind: str, variants: int, material: str, suffix: str = ""
+    world: World, kind: str, variants: int, material: str, suffix: str = "", params: Any = None
 ) -> tuple[MeshNode, ...]:
     """``variants`` prototype MeshNodes ``<kind>_<v><suffix>``, each with its LOD chain
-    and the chain's screen coverages (``asset_coverage``)."""
+    (of the generator's ``params``, None: its defaults) and the chain's screen
+    coverages (``asset_coverage``)."""
     from .assets import asset_lods  # the generators load only for a bake that decorates
 
     out = []
     for v in range(variants):
-        chain = asset_lods(kind, world.seed, v, ratios=world.asset_lods)
+        chain = asset_lods(kind, world.seed, v, params=params, ratios=world.asset_lods)
         out.append(
             MeshNode(
                 f"{kind}_{v}{suffix}",
@@ -79,21 +81,28 @@ def needs_surface(sections: tuple[Section, ...]) -> bool:
 def _instancer(world: World, kind: LayerKind, placed: list[Placed]) -> Instancer | None:
     """One Instancer of ``kind`` from its sections' placements, or None if empty.
 
-    Sections that mesh the same (asset, material, variants) share prototypes;
-    a second set of one asset kind is named ``<asset>_<v>_<material>_<variants>``.
+    Sections that mesh the same (asset, material, variants, params) share
+    prototypes; a second set of one asset kind is named
+    ``<asset>_<v>_<material>_<variants>``, and ``_<k>`` follows (k the set's
+    number among the kind's) where that name is taken (the same material and
+    variants, other colours).
     """
     if not placed:
         return None
     protos: list[MeshNode] = []
-    first: dict[tuple[str, str, int], int] = {}
+    first: dict[tuple[str, str, int, Any], int] = {}
+    suffixes: set[tuple[str, str]] = set()
     offsets = []
     for p in placed:
-        key = (p.asset, p.material, p.variants)
+        key = (p.asset, p.material, p.variants, p.params)
         if key not in first:
-            same_asset = any(k[0] == p.asset for k in first)
+            same_asset = sum(k[0] == p.asset for k in first)
             suffix = f"_{p.material}_{p.variants}" if same_asset else ""
+            if (p.asset, suffix) in suffixes:
+                suffix += f"_{same_asset}"
+            suffixes.add((p.asset, suffix))
             first[key] = len(protos)
-            protos.extend(prototypes(world, p.asset, p.variants, p.material, suffix))
+            protos.extend(prototypes(world, p.asset, p.variants, p.material, suffix, p.params))
         offsets.append(first[key])
     return make_instancer(
         kind.key,

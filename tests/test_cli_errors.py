@@ -75,6 +75,30 @@ CASES = {
         "terrain.layers[0].kind",
     ),
     "not-a-mapping": ("- 1\n- 2\n", ["must be a mapping"], 1, None),
+    "clearance-out-of-range": (
+        "clouds: {enabled: false}\nrocks:\n  clearance: -0.1\n",
+        ["greater than or equal to 0"],
+        3,
+        "rocks.clearance",
+    ),
+    "clusters-too-fine": (
+        "vegetation:\n  - kind: bush\n    clusters: 100\n",
+        ["less than or equal to 64"],
+        3,
+        "vegetation[0].clusters",
+    ),
+    "bad-foliage-colour": (
+        "vegetation:\n  - kind: bush\n  - kind: palm\n    foliage: orange\n",
+        ["colour 'orange'"],
+        4,
+        "vegetation[1].foliage",
+    ),
+    "bad-rock-colour": (
+        "rocks:\n  color: [1, 2, 3]\n",
+        ["colour"],
+        2,
+        "rocks.color",
+    ),
     "climate-out-of-range": (
         GOOD + "climate:\n  equator: 500\n",
         ["less than or equal to 100"],

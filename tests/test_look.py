@@ -77,3 +77,42 @@ def test_rocks_keep_their_clearance_from_every_plant(tmp_path: Path) -> None:
     assert len(rocks) > 50 and len(plants) > 200
     gap = np.sqrt(((rocks[:, None] - plants[None]) ** 2).sum(axis=2)).min()
     assert gap >= 0.02 * 0.99, gap  # bases sink a hair along the normal
+
+
+@pytest.mark.parametrize("kind", ["broadleaf", "conifer", "palm", "bush", "cactus", "dead"])
+def test_a_tree_layer_sets_foliage_and_bark_colours_not_tints(kind: str) -> None:
+    """Orange foliage is orange (the colour replaces the species' green; ``diffuse``
+    multiplies it and gave olive), and the bark is the bark asked for; the shape stays."""
+    from planetbake.assets.trees import SPECIES
+    from planetbake.color import srgb_to_linear
+    from planetbake.layers.vegetation import TreeLayer
+
+    layer = TreeLayer(kind=kind, foliage="#e07020", bark="#3050a0")
+    stock = SPECIES[kind](None, 5)
+    mine = SPECIES[kind](layer.params(), 5)
+    assert np.array_equal(stock.positions, mine.positions)
+    species = SPECIES[kind]
+    for wanted, fields in ((layer.foliage, species.foliage), (layer.bark, species.bark)):
+        if not fields:
+            continue
+        target = srgb_to_linear(wanted)
+        # Each corner's colour is the base colour times a brightness jitter: its
+        # direction (the hue) is the base's.
+        c = mine.colors[:, :3].astype(np.float64)
+        unit = c / np.linalg.norm(c, axis=1)[:, None]
+        near = unit @ (target / np.linalg.norm(target))
+        assert (near > 0.9999).mean() > 0.2, (kind, fields)
+    assert TreeLayer(kind=kind).params() is None  # no colours: the species' own, as before
+
+
+def test_a_rock_layer_sets_its_colour() -> None:
+    from planetbake.assets import rock
+    from planetbake.color import srgb_to_linear
+    from planetbake.layers.rocks import RockLayer
+
+    mine = rock(RockLayer(color="#b5653a").params(), 3)
+    c = mine.colors[:, :3].astype(np.float64)
+    target = srgb_to_linear((0xB5 / 255, 0x65 / 255, 0x3A / 255))
+    cos = (c / np.linalg.norm(c, axis=1)[:, None]) @ (target / np.linalg.norm(target))
+    assert cos.min() > 0.9999 and np.array_equal(mine.positions, rock(None, 3).positions)
+    assert RockLayer().params() is None

@@ -71,7 +71,8 @@ class Placed:
     variants: prototypes of that kind; material: their material; instances:
     ``assets.transforms.Instances`` with prototype indices in 0..variants-1;
     scale: multiplies positions and scales (1 for scene units, the planet
-    radius for instances placed in planet radii).
+    radius for instances placed in planet radii); params: the asset generator's
+    frozen params for the prototypes (a layer's colours), or None for its defaults.
     """
 
     asset: str
@@ -79,6 +80,7 @@ class Placed:
     material: str
     instances: Instances
     scale: float = 1.0
+    params: Any = None
 
 
 Place = Callable[[Any, int, World], Placed]

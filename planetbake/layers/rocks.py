@@ -6,7 +6,7 @@ from pydantic import Field
 
 from . import LayerKind, Placed, World, register
 from .ground import MIN_SPACING, Scatter, place_on_ground
-from .schema import Bool, Float, MaterialName, Range
+from .schema import Bool, Color, Float, MaterialName, Range
 
 
 class RockLayer(Scatter):
@@ -18,12 +18,24 @@ class RockLayer(Scatter):
     max_slope: Float = Field(60.0, ge=0, le=90, description="Steepest ground, in degrees")
     height: Range = Field((0.0, 2.0), description="Band of height above sea level")
     material: MaterialName = "rock"
+    color: Color | None = Field(
+        None, description="Rock colour (sRGB) of the prototypes' faces; None: the stock grey"
+    )
+
+    def params(self) -> object:
+        """The rock generator's params with this layer's colour, or None (the stock rock)."""
+        if self.color is None:
+            return None
+        from ..assets.rocks import RockParams
+        from ..color import srgb_to_linear
+
+        return RockParams(color=tuple(float(x) for x in srgb_to_linear(self.color)))  # type: ignore[arg-type]
 
 
 def place(layer: RockLayer, index: int, world: World) -> Placed:
     """Rocks on the face normal, from the streams ``rocks``."""
     placed = place_on_ground(layer, "rocks", layer.variants, "normal", world)
-    return Placed("rock", layer.variants, layer.material, placed)
+    return Placed("rock", layer.variants, layer.material, placed, params=layer.params())
 
 
 register(LayerKind("rocks", "ground", RockLayer, place, RockLayer))

@@ -9,7 +9,7 @@ from pydantic import Field
 
 from . import LayerKind, Placed, World, register
 from .ground import Scatter, place_on_ground
-from .schema import Choice, MaterialName
+from .schema import Choice, Color, MaterialName
 
 
 def _species() -> Iterable[str]:
@@ -28,6 +28,22 @@ class TreeLayer(Scatter):
 
     kind: SpeciesName = Field(description="Tree species (a key of assets.trees.SPECIES)")
     material: MaterialName = Field("foliage", description="Material (multiplies vertex colours)")
+    foliage: Color | None = Field(
+        None, description="Leaf, needle, frond or cactus colour (sRGB), instead of the species' own"
+    )
+    bark: Color | None = Field(
+        None, description="Trunk and branch colour (sRGB), instead of the species' own"
+    )
+
+    def params(self) -> object:
+        """The species' generator params with this layer's colours, or None (its own)."""
+        from ..assets.trees import SPECIES
+        from ..color import srgb_to_linear
+
+        def lin(c: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
+            return None if c is None else tuple(float(x) for x in srgb_to_linear(c))  # type: ignore[return-value]
+
+        return SPECIES[self.kind].coloured(lin(self.foliage), lin(self.bark))
 
 
 def _default() -> tuple[TreeLayer, ...]:
@@ -43,7 +59,7 @@ def place(layer: TreeLayer, index: int, world: World) -> Placed:
     """Upright trees; layer ``index`` draws from the streams ``vegetation/<index>/<kind>``."""
     name = f"vegetation/{index}/{layer.kind}"
     placed = place_on_ground(layer, name, layer.variants, "radial", world)
-    return Placed(layer.kind, layer.variants, layer.material, placed)
+    return Placed(layer.kind, layer.variants, layer.material, placed, params=layer.params())
 
 
 register(

@@ -11,11 +11,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
-    BeforeValidator,
     Field,
     PrivateAttr,
     ValidationInfo,
-    WithJsonSchema,
     create_model,
     field_validator,
     model_validator,
@@ -28,7 +26,7 @@ from ..formats import names as format_names
 from ..formats import summary as format_summary
 from ..layers import LAYERS
 from ..layers import builtin as _builtin_layers  # noqa: F401  (registers the layer kinds)
-from ..layers.schema import Bool, Choice, Float, Int, MaterialName
+from ..layers.schema import Bool, Choice, Color, Float, Int, MaterialName
 from ..layers.schema import Frozen as _Frozen
 from ..noise.fractal import FRACTALS
 
@@ -44,24 +42,6 @@ if TYPE_CHECKING:
     from ..terrain.palette import PaletteParams
     from ..terrain.water import RiverParams
 
-Color = Annotated[
-    tuple[float, float, float],
-    BeforeValidator(parse_color),
-    WithJsonSchema(
-        {
-            "anyOf": [
-                {"type": "string", "pattern": "^#([0-9a-fA-F]{3}|[0-9a-fA-F]{6})$"},
-                {
-                    "type": "array",
-                    "items": {"type": "number", "minimum": 0, "maximum": 1},
-                    "minItems": 3,
-                    "maxItems": 3,
-                },
-            ],
-            "description": "sRGB colour: '#rrggbb', '#rgb' or [r, g, b] in [0, 1]",
-        }
-    ),
-]
 Shading = Literal["flat", "smooth"]
 
 MAX_SUBDIVISION = 14  # = geometry.icosphere.MAX_LEVEL
@@ -837,7 +817,8 @@ class PresetCore(_Frozen):
         left out while it is off (absent), and a noise layer's map keys (``path``,
         ``range``): a preset written before the maps existed keeps its canonical
         form, and so its digests, catalogue keys and the bytes of its files. So are the
-        sections that are off unless set (OPTIONAL_KEYS) and a layer's ``biomes``."""
+        sections that are off unless set (OPTIONAL_KEYS) and a layer's unset keys
+        (UNSET_LAYER_KEYS: ``biomes``, ``clusters``, colours)."""
         data = self.model_dump(mode="json")
         output = data.get("output")
         if isinstance(output, dict) and output.get("maps") is None:
@@ -852,12 +833,15 @@ class PresetCore(_Frozen):
         for kind in LAYERS.values():
             items = data.get(kind.key)
             for item in items if isinstance(items, list) else [items]:
-                if isinstance(item, dict) and item.get("biomes", 0) is None:
-                    del item["biomes"]
+                for key in UNSET_LAYER_KEYS:
+                    if isinstance(item, dict) and key in item and item[key] is None:
+                        del item[key]
         return data
 
 
 OPTIONAL_KEYS = ("climate", "erosion", "rivers")
+# A layer's keys that mean "not used" when None, left out of the canonical form then.
+UNSET_LAYER_KEYS = ("biomes", "clusters", "color", "foliage", "bark")
 
 
 def preset_model() -> type[PresetCore]:

@@ -197,12 +197,30 @@ class Species:
     params: the species' frozen params dataclass (its defaults are the species).
     skeleton: (params, Generator) -> TreeSkeleton, draws all the randomness.
     mesh: (TreeSkeleton, params) -> TriMesh, deterministic.
+    foliage, bark: the names of the params' linear RGB fields that a layer's
+    ``foliage`` and ``bark`` colours set (``coloured``); empty where the species has none.
     """
 
     name: str
     params: type
     skeleton: Callable[[Any, np.random.Generator], TreeSkeleton]
     mesh: Callable[[TreeSkeleton, Any], TriMesh]
+    foliage: tuple[str, ...] = ()
+    bark: tuple[str, ...] = ()
+
+    def coloured(
+        self,
+        foliage: tuple[float, float, float] | None = None,
+        bark: tuple[float, float, float] | None = None,
+    ) -> Any:
+        """The species' default params with its foliage and bark colours (linear RGB)
+        replaced where given; None when neither is (the defaults, unchanged). The
+        colours replace the built-in ones, they do not multiply them."""
+        if foliage is None and bark is None:
+            return None
+        changes = {k: foliage for k in self.foliage if foliage is not None}
+        changes.update({k: bark for k in self.bark if bark is not None})
+        return replace(self.params(), **changes)
 
     def __call__(self, params: Any = None, rng: RngLike = 0, variant: int = 0) -> TriMesh:
         """The tree for ``params`` (None: defaults) from ``rng`` (Generator or seed).

@@ -94,4 +94,4 @@ def mesh(skel: TreeSkeleton, params: BroadleafParams) -> TriMesh:
     return soup(parts)
 
 
-register(Species("broadleaf", BroadleafParams, skeleton, mesh))
+register(Species("broadleaf", BroadleafParams, skeleton, mesh, foliage=("leaves",), bark=("bark",)))

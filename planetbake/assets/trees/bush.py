@@ -57,4 +57,4 @@ skeleton = broadleaf.skeleton
 mesh = broadleaf.mesh
 
 
-register(Species("bush", BushParams, skeleton, mesh))
+register(Species("bush", BushParams, skeleton, mesh, foliage=("leaves",), bark=("bark",)))

@@ -66,4 +66,4 @@ def mesh(skel: TreeSkeleton, params: CactusParams) -> TriMesh:
     return soup(wood_part(skel, (p.sides,), p.skin, tint=0.05, ribs=p.ribs, dome=p.dome))
 
 
-register(Species("cactus", CactusParams, skeleton, mesh))
+register(Species("cactus", CactusParams, skeleton, mesh, foliage=("skin",)))

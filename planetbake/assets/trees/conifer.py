@@ -93,4 +93,4 @@ def mesh(skel: TreeSkeleton, params: ConiferParams) -> TriMesh:
     return soup(parts)
 
 
-register(Species("conifer", ConiferParams, skeleton, mesh))
+register(Species("conifer", ConiferParams, skeleton, mesh, foliage=("needles",), bark=("bark",)))

@@ -51,4 +51,4 @@ def mesh(skel: TreeSkeleton, params: DeadParams) -> TriMesh:
     return soup(wood_part(skel, params.sides, params.bark, tint=0.12))
 
 
-register(Species("dead", DeadParams, skeleton, mesh))
+register(Species("dead", DeadParams, skeleton, mesh, bark=("bark",)))

@@ -111,4 +111,4 @@ def mesh(skel: TreeSkeleton, params: PalmParams) -> TriMesh:
     return soup(parts)
 
 
-register(Species("palm", PalmParams, skeleton, mesh))
+register(Species("palm", PalmParams, skeleton, mesh, foliage=("fronds",), bark=("bark",)))
