@@ -90,14 +90,14 @@ def _instancer(world: World, kind: LayerKind, placed: list[Placed]) -> Instancer
     if not placed:
         return None
     protos: list[MeshNode] = []
-    first: dict[tuple[str, str, int, Any], int] = {}
+    first: dict[tuple[str, str, int, Any, str], int] = {}
     suffixes: set[tuple[str, str]] = set()
     offsets = []
     for p in placed:
-        key = (p.asset, p.material, p.variants, p.params)
+        key = (p.asset, p.material, p.variants, p.params, p.tag)
         if key not in first:
             same_asset = sum(k[0] == p.asset for k in first)
-            suffix = f"_{p.material}_{p.variants}" if same_asset else ""
+            suffix = f"_{p.tag}" if p.tag else f"_{p.material}_{p.variants}" if same_asset else ""
             if (p.asset, suffix) in suffixes:
                 suffix += f"_{same_asset}"
             suffixes.add((p.asset, suffix))
@@ -147,13 +147,16 @@ def decorate(
                 continue
             ground = s.kind.family == "ground"
             here = replace(world, taken=np.concatenate(taken)) if ground and taken else world
-            p = s.kind.place(s.section, s.index, here)
-            if p.instances.count:
-                placed.append(p)
-                if ground:
-                    taken.append(np.asarray(p.instances.positions, np.float64) * p.scale)
-            elif warn is not None:
-                warn(f"{label(s)} ({p.asset}) placed no instances; no prototypes written for it")
+            got = s.kind.place(s.section, s.index, here)
+            sets = [p for p in (got if isinstance(got, tuple) else (got,)) if p.instances.count]
+            placed.extend(sets)
+            if ground:
+                taken.extend(np.asarray(p.instances.positions, np.float64) * p.scale for p in sets)
+            if not sets and warn is not None:
+                asset = (
+                    got[0].asset if isinstance(got, tuple) and got else getattr(got, "asset", "")
+                )
+                warn(f"{label(s)} ({asset}) placed no instances; no prototypes written for it")
         if (inst := _instancer(world, kind, placed)) is not None:
             out.append(inst)
     return tuple(out)

@@ -125,6 +125,24 @@ CASES = {
         13,
         "vegetation[0].biomes[1]",
     ),
+    "unknown-rock-biome": (
+        GOOD + "climate: {}\nrocks:\n  by_biome:\n    desert: {color: '#aa6633'}\n    jungle: {}\n",
+        ["unknown biome 'jungle'"],
+        14,
+        "rocks.by_biome.jungle",
+    ),
+    "rock-biomes-need-a-climate": (
+        GOOD + "rocks:\n  by_biome:\n    desert: {size: 0.01}\n",
+        ["by_biome needs a climate"],
+        12,
+        "rocks.by_biome",
+    ),
+    "rock-biome-size": (
+        GOOD + "climate: {}\nrocks:\n  by_biome:\n    desert: {size: 0}\n",
+        ["greater than 0"],
+        13,
+        "rocks.by_biome.desert.size",
+    ),
     "erosion-steps-capped": (
         GOOD + "erosion:\n  steps: 1000\n",
         ["less than or equal to 64"],

@@ -116,3 +116,60 @@ def test_a_rock_layer_sets_its_colour() -> None:
     cos = (c / np.linalg.norm(c, axis=1)[:, None]) @ (target / np.linalg.norm(target))
     assert cos.min() > 0.9999 and np.array_equal(mine.positions, rock(None, 3).positions)
     assert RockLayer().params() is None
+
+
+BY_BIOME = """\
+seed: 7
+planet: {lods: [5, 4]}
+climate: {}
+vegetation: []
+rocks:
+  size: 0.01
+  spacing: 0.03
+  by_biome:
+    desert: {color: "#b87848", size: 0.004}
+    grassland: {size: 0.02}
+clouds: {enabled: false}
+ring: {enabled: false}
+"""
+
+
+@pytest.mark.bake
+def test_rocks_take_their_biome_s_colour_and_size(tmp_path: Path, validate_gltf) -> None:
+    """A biome that sets a colour has its own rock prototypes (``rock_<v>_<biome>``) in
+    it; a biome that sets a size alone keeps the layer's meshes at its size; the sites
+    are those of the layer without ``by_biome``."""
+    from planetbake.color import srgb_to_linear
+
+    def bake(text: str, name: str) -> dict[str, walk.Draw]:
+        (tmp_path / f"{name}.yaml").write_text(text)
+        result = run_cli("build", str(tmp_path / f"{name}.yaml"), "-o", str(tmp_path), "-q")
+        assert result.exit_code == 0, result.stderr
+        files = sorted((tmp_path / name).rglob("*.glb"))
+        for report in validate_gltf(files):
+            assert (report["numErrors"], report["numWarnings"]) == (0, 0), report["messages"]
+        gf = document.load(tmp_path / name / "planet.glb")
+        return {d.name: d for d in walk.draws(gf, 0) if d.instances is not None}
+
+    mine = bake(BY_BIOME, "mine")
+    looks = BY_BIOME[BY_BIOME.index("  by_biome:") : BY_BIOME.index("clouds:")]
+    plain = bake(BY_BIOME.replace(looks, ""), "plain")
+    assert set(plain) == {f"rocks_rock_{v}" for v in range(3)}
+    assert set(mine) == set(plain) | {f"rocks_rock_{v}_desert" for v in range(3)}
+    desert = mine["rocks_rock_0_desert"]
+    target = srgb_to_linear((0xB8 / 255, 0x78 / 255, 0x48 / 255))
+    c = desert.colors.astype(np.float64)[:, :3]
+    cos = (c / np.linalg.norm(c, axis=1)[:, None]) @ (target / np.linalg.norm(target))
+    assert cos.min() > 0.999
+
+    def scales(draws: dict[str, walk.Draw], names: list[str]) -> np.ndarray:
+        return np.concatenate([draws[n].instances.scales[:, 1] for n in names if n in draws])
+
+    small = scales(mine, [f"rocks_rock_{v}_desert" for v in range(3)])
+    assert small.size and small.max() <= 0.004 * 1.2 + 1e-6
+    every = scales(mine, list(mine))
+    assert every.max() > 0.01 * 1.2  # grassland's are larger than the layer's
+    positions = [np.concatenate([d.instances.positions for d in x.values()]) for x in (mine, plain)]
+    dirs = [p / np.linalg.norm(p, axis=1)[:, None] for p in positions]
+    assert len(dirs[0]) == len(dirs[1])
+    assert np.abs(np.sort(dirs[0], axis=0) - np.sort(dirs[1], axis=0)).max() < 1e-3

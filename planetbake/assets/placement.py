@@ -471,9 +471,14 @@ def instance_transforms(
     rng: np.random.Generator,
     prototypes: int,
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+    size: np.ndarray | None = None,
+    group: np.ndarray | None = None,
 ) -> Instances:
     """Instances standing on ``points`` (n, 3) with surface ``normals`` (n, 3).
 
+    size: (n,) factors on ``rules.size`` per instance, or None; group: (n,) int,
+    each instance's prototype set: its prototype index is ``group * prototypes``
+    plus the one drawn (None: set 0).
     Draws, in this order: n scale factors, n yaws, n prototype indices.
     """
     pts = np.asarray(points, dtype=np.float64)
@@ -482,8 +487,12 @@ def instance_transforms(
     radial = normalize(pts)
     up = radial if rules.align == "radial" else nrm
     scale = rules.size * rng.uniform(rules.scale_jitter[0], rules.scale_jitter[1], size=n)
+    if size is not None:
+        scale = scale * np.asarray(size, np.float64)
     yaw = rng.uniform(0.0, 2.0 * math.pi, size=n)
     protos = pick_prototypes(n, prototypes, rng, rules.prototype_weights)
+    if group is not None:
+        protos = protos + np.asarray(group, protos.dtype) * prototypes
     cos = np.clip(dot(up, nrm), 1e-3, 1.0)
     tilt = np.sqrt(1.0 - cos * cos) / cos  # tan of the angle between the up and the face
     sink = scale * (rules.sink + rules.footprint * tilt)
@@ -590,6 +599,8 @@ def scatter(
     avoid: np.ndarray | None = None,
     taken: np.ndarray | None = None,
     clearance: float = 0.0,
+    face_size: np.ndarray | None = None,
+    face_group: np.ndarray | None = None,
 ) -> Instances:
     """One layer of instances on the mesh ``triangles`` (F, 3, 3).
 
@@ -599,6 +610,8 @@ def scatter(
     instances already placed by other layers, or None; no site closer than
     ``clearance`` (the triangles' units) to one of them is kept (``near_any``).
     With ``rules.clusters`` the density follows ``cluster_weight`` of the stream name.
+    face_size: (F,) factors on ``pose.size`` by the face an instance stands on, and
+    face_group: (F,) int its prototype set (``instance_transforms``), or None.
 
     level: the icosphere level of ``triangles`` when they are a planet LOD
     (see ``surface_point``): the same faces (a ray along an edge may take
@@ -637,8 +650,16 @@ def scatter(
         axis=axis,
         weight=None if rules.clusters is None else cluster_weight(dirs, rules.clusters, seed, name),
     )
+    where = np.maximum(face[keep], 0)
     return instance_transforms(
-        points[keep], normals[keep], pose, generator(seed, name, "pose"), prototypes, axis
+        points[keep],
+        normals[keep],
+        pose,
+        generator(seed, name, "pose"),
+        prototypes,
+        axis,
+        size=None if face_size is None else face_size[where],
+        group=None if face_group is None else face_group[where],
     )
 
 

@@ -72,7 +72,9 @@ class Placed:
     ``assets.transforms.Instances`` with prototype indices in 0..variants-1;
     scale: multiplies positions and scales (1 for scene units, the planet
     radius for instances placed in planet radii); params: the asset generator's
-    frozen params for the prototypes (a layer's colours), or None for its defaults.
+    frozen params for the prototypes (a layer's colours), or None for its defaults;
+    tag: names the prototypes ``<asset>_<v>_<tag>`` (one section's sets of one
+    asset, such as rocks by biome), or "" for the usual names.
     """
 
     asset: str
@@ -81,9 +83,10 @@ class Placed:
     instances: Instances
     scale: float = 1.0
     params: Any = None
+    tag: str = ""
 
 
-Place = Callable[[Any, int, World], Placed]
+Place = Callable[[Any, int, World], "Placed | tuple[Placed, ...]"]
 
 
 @dataclass(frozen=True, eq=False)

@@ -78,11 +78,21 @@ class Scatter(Frozen):
         )
 
 
-def place_on_ground(layer: Scatter, name: str, prototypes: int, align: str, world: World) -> Any:
+def place_on_ground(
+    layer: Scatter,
+    name: str,
+    prototypes: int,
+    align: str,
+    world: World,
+    face_size: Any = None,
+    face_group: Any = None,
+) -> Any:
     """``assets.transforms.Instances`` of one ground layer on ``world.surface``.
 
     name: the layer's random stream name; align: "radial" (upright) or
-    "normal" (on the face normal); sizes are the layer's, times the radius.
+    "normal" (on the face normal); sizes are the layer's, times the radius, times
+    ``face_size`` (F,) of the face stood on if given; ``face_group`` (F,) int picks
+    the prototype set by face (``placement.scatter``).
     """
     from ..assets.placement import InstanceRules, moisture_field, scatter
     from ..terrain.height import heights
@@ -112,4 +122,6 @@ def place_on_ground(layer: Scatter, name: str, prototypes: int, align: str, worl
         avoid=world.water,
         taken=world.taken,
         clearance=layer.clearance * world.radius,
+        face_size=face_size,
+        face_group=face_group,
     )

@@ -841,7 +841,7 @@ class PresetCore(_Frozen):
 
 OPTIONAL_KEYS = ("climate", "erosion", "rivers")
 # A layer's keys that mean "not used" when None, left out of the canonical form then.
-UNSET_LAYER_KEYS = ("biomes", "clusters", "color", "foliage", "bark")
+UNSET_LAYER_KEYS = ("biomes", "clusters", "color", "foliage", "bark", "by_biome")
 
 
 def preset_model() -> type[PresetCore]:
@@ -955,7 +955,8 @@ def _chain_problems(materials: dict[str, MaterialDecl], unknown) -> list[tuple[t
 
 
 def _biome_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
-    """(key path, message) for a layer's ``biomes`` naming no biome of the climate."""
+    """(key path, message) for a layer's ``biomes`` or ``by_biome`` naming no biome of
+    the climate."""
     climate = preset.section("climate")
     names = set(climate.names) if climate is not None else set()
     problems: list[tuple[tuple, str]] = []
@@ -970,6 +971,15 @@ def _biome_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
                 if name not in names:
                     known = ", ".join(sorted(names))
                     problems.append(((*where, j), f"unknown biome {name!r}; known: {known}"))
+            looks = getattr(s, "by_biome", None) or {}
+            at = where[:-1] + ("by_biome",)
+            for name in looks:
+                if climate is None:
+                    problems.append((at, "by_biome needs a climate (`climate:` in the preset)"))
+                    break
+                if name not in names:
+                    known = ", ".join(sorted(names))
+                    problems.append(((*at, name), f"unknown biome {name!r}; known: {known}"))
     return problems
 
 
