@@ -70,7 +70,7 @@ CASES = {
     ),
     "unknown-kind": (
         "terrain:\n  layers:\n    - kind: ridgd\n",
-        ["'fbm', 'hetero', 'ridged' or 'map'"],
+        ["'fbm', 'hetero', 'ridged', 'terraced' or 'map'"],
         3,
         "terrain.layers[0].kind",
     ),

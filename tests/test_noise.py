@@ -15,6 +15,7 @@ from planetbake.geometry.icosphere import icosphere_levels
 from planetbake.noise import FRACTALS, perlin3
 from planetbake.noise.fractal import FractalParams, fbm, fractal, hetero, ridged
 from planetbake.noise.perlin import doubled
+from planetbake.noise.terrace import terraced
 from planetbake.preset.model import NoiseLayer, Preset, Terrain
 from planetbake.terrain.height import heights
 
@@ -254,6 +255,8 @@ def test_independent_of_chunking(perm):
 
 # --- fractal sums ------------------------------------------------------------------
 
+FLAT = {"terraced"}  # kinds whose values are piecewise constant by design
+
 PARAM_SETS = [
     FractalParams(),
     FractalParams(octaves=1),
@@ -270,10 +273,12 @@ def test_registry_matches_preset_kinds():
     for kind in FRACTALS:
         assert NoiseLayer(kind=kind).kind == kind
     assert NoiseLayer(kind="map", path="h.png").kind == "map"
-    with pytest.raises(ValueError, match="Input should be 'fbm', 'hetero', 'ridged' or 'map'"):
+    with pytest.raises(
+        ValueError, match="Input should be 'fbm', 'hetero', 'ridged', 'terraced' or 'map'"
+    ):
         NoiseLayer(kind="worley")
     assert FRACTALS["fbm"] is fbm and FRACTALS["hetero"] is hetero
-    assert FRACTALS["ridged"] is ridged
+    assert FRACTALS["ridged"] is ridged and FRACTALS["terraced"] is terraced
 
 
 @pytest.mark.parametrize("kind", sorted(FRACTALS))
@@ -284,8 +289,9 @@ def test_fractal_range_and_determinism(perm, kind, params):
     assert out.shape == (20_000,) and out.dtype == np.float64
     assert np.all(np.isfinite(out))
     assert np.all((out >= -1.0) & (out <= 1.0))
-    # The normalisation is a true bound, so the clip is a safety net, not the rule.
-    assert np.mean(np.abs(out) == 1.0) < 0.01
+    # The normalisation is a true bound, so the clip is a safety net, not the rule
+    # (terraced noise is flat on purpose: its lowest and highest treads are -1 and 1).
+    assert kind in FLAT or np.mean(np.abs(out) == 1.0) < 0.01
     assert out.std() > 0.02
     again = FRACTALS[kind](pts.copy(), rng.permutation(1, "terrain", 0), params)
     assert again.tobytes() == out.tobytes()
@@ -298,7 +304,8 @@ def test_fractal_seed_changes_output(perm, kind):
     pts = np.random.default_rng(29).uniform(-4, 4, (5000, 3))
     a = fractal(kind, pts, perm, FractalParams())
     b = fractal(kind, pts, rng.permutation(2, "terrain", 0), FractalParams())
-    assert np.mean(a != b) > 0.95
+    # Two terraced fields share their tread levels: a point may lie on the same one in both.
+    assert np.mean(a != b) > (0.6 if kind in FLAT else 0.95)
 
 
 @pytest.mark.parametrize("frequency", [1.0, 1.7, 4.0])
@@ -571,7 +578,30 @@ def np_ridged(points, perm, params):
     return np.clip(2.0 * result / (bound * norm) - 1.0, -1.0, 1.0)
 
 
-NP_FRACTALS = {"fbm": np_fbm, "hetero": np_hetero, "ridged": np_ridged}
+def np_terraced(pts, perm, params):
+    """noise.terrace.terraced's formula over numpy's fBm, in its order."""
+    steps = float(params.steps)
+    t = (np.clip(2.0 * np_fbm(pts, perm, params), -1.0, 1.0) + 1.0) * 0.5 * steps
+    k = np.minimum(np.floor(t), steps - 1.0)
+    f = np.clip((t - k - (1.0 - 0.3)) / 0.3, 0.0, 1.0)
+    return 2.0 * (k + f * f * (3.0 - 2.0 * f)) / steps - 1.0
+
+
+NP_FRACTALS = {"fbm": np_fbm, "hetero": np_hetero, "ridged": np_ridged, "terraced": np_terraced}
+
+
+@pytest.mark.parametrize("steps", [1, 3, 6])
+def test_terraced_noise_is_flat_treads_and_steep_risers(sphere6, steps):
+    """Most of the surface lies exactly on one of ``steps`` + 1 tread levels (mesa tops
+    and the floors between), the rest on the risers between them."""
+    params = FractalParams(octaves=4, frequency=1.6, steps=steps)
+    h = FRACTALS["terraced"](sphere6[0], rng.permutation(2, "terrain", 0), params)
+    assert h.min() >= -1.0 and h.max() <= 1.0
+    levels = 2.0 * np.arange(steps + 1) / steps - 1.0
+    on_tread = np.isclose(h[:, None], levels[None], atol=1e-12).any(axis=1)
+    assert on_tread.mean() > 0.6
+    used = np.unique(np.round(h[on_tread], 9))
+    assert len(used) >= min(steps, 3)
 
 
 def _kernel_points() -> np.ndarray:

@@ -34,6 +34,7 @@ class FractalParams:
     persistence: amplitude ratio between octaves (about 0.5).
     offset: hetero: height at which detail starts; ridged: ridge offset (about 1).
     gain: ridged only, how strongly one octave's ridges weight the next (about 2).
+    steps: terraced only, the number of terraces (``noise.terrace``).
     """
 
     octaves: int = 6
@@ -42,6 +43,7 @@ class FractalParams:
     persistence: float = 0.5
     offset: float = 1.0
     gain: float = 2.0
+    steps: int = 6
 
 
 def _octaves(params: FractalParams) -> tuple[np.ndarray, np.ndarray, float]:

@@ -58,7 +58,8 @@ class NoiseLayer(_Frozen):
         "ridged",
         description="A key of noise.fractal.FRACTALS, or map. fbm: plain fractal sum; hetero: "
         "Musgrave's heterogeneous multifractal (smooth lowlands, jagged highlands); "
-        "ridged: Musgrave's ridged multifractal; map: an equirect height map (path, range)",
+        "ridged: Musgrave's ridged multifractal; terraced: an fBm stepped into flat terraces "
+        "(mesas; steps); map: an equirect height map (path, range)",
     )
     path: str | None = Field(
         None,
@@ -82,6 +83,9 @@ class NoiseLayer(_Frozen):
         description="ridged: ridge offset; hetero: detail starts at height offset - 1",
     )
     gain: Float = Field(2.0, ge=0, le=8, description="ridged: feedback of one octave on the next")
+    steps: Int | None = Field(
+        None, ge=1, le=64, description="terraced: the number of terraces (default 6)"
+    )
 
     @field_validator("range")
     @classmethod
@@ -151,6 +155,7 @@ class Terrain(_Frozen):
                 persistence=n.persistence,
                 offset=n.offset,
                 gain=n.gain,
+                steps=6 if n.steps is None else n.steps,
             )
 
         layers = tuple(HeightLayer(n.kind, n.weight, source(n)) for n in self.layers)
@@ -827,6 +832,8 @@ class PresetCore(_Frozen):
             if layer.get("path") is None:  # a noise layer: the map keys mean nothing
                 layer.pop("path", None)
                 layer.pop("range", None)
+            if layer.get("steps", 0) is None:  # not a terraced layer's: as before it existed
+                del layer["steps"]
         for key in OPTIONAL_KEYS:
             if data.get(key) is None:
                 data.pop(key, None)
