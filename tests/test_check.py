@@ -651,6 +651,6 @@ def test_usd_instances_and_points(instanced: Path, tmp_path: Path) -> None:
         ("usd.geometry", "planet.usdc"): [
             f"/earthlike/ocean/{nan}expected finite numbers",
             "/earthlike/rocks.positions: 1 of 40 instances are off the planet's surface, first "
-            "instance 3 +0.2069 from it; expected on the LOD0 surface",
+            "instance 3 +0.2064 from it; expected on the LOD0 surface",
         ],
     }

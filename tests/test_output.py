@@ -65,8 +65,11 @@ def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
         "meshes",
         "colliders",
         "biomes",  # earthlike has a climate: each biome's LOD0 faces
+        "rivers",  # and rivers and lakes
+        "lakes",
     }
     assert sum(b["faces"] for b in manifest["biomes"]) == manifest["lods"][0]["faces"]
+    assert manifest["rivers"]["count"] > 0 and manifest["lakes"]["count"] > 0
     assert manifest["target"]["name"] == "generic"
 
 

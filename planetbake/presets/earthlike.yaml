@@ -27,6 +27,8 @@ ocean:
   level: 5
 materials:
   ocean: {diffuse: "#2a6fb5", specular: "#b0b0b0", shininess: 140, opacity: 0.65}
+  lake: {diffuse: "#2c6fb0", opacity: 0.85}    # fresh water reads blue over its shallow bed
+  river: {diffuse: "#3a86c8", opacity: 0.9}
 climate:                # biomes from temperature and moisture (the built-in Whittaker-style table)
   wind: 2               # a rain shadow: moisture travels badly against the prevailing winds
   uphill: 0.3           # and over high ground
@@ -36,6 +38,20 @@ vegetation:             # each kind in its biomes, by altitude above the sea
   - {kind: conifer, height: [0.02, 0.8], biomes: [taiga], size: 0.04}
   - {kind: bush, height: [0.02, 0.6], biomes: [grassland, savanna], size: 0.018, spacing: 0.07}
   - {kind: cactus, height: [0.02, 0.6], biomes: [desert], size: 0.022, spacing: 0.08}
-rocks: {size: 0.014, spacing: 0.07, height: [0.3, 2.0]}
+erosion: {steps: 6}     # rivers cut valleys, slopes settle
+rivers:                 # depressions filled; lakes where they hold water, rivers to the sea
+  threshold: 0.0006
+  width: 0.005
+  max_width: 0.014
+rocks:                  # small, in the mountains and the dry lands, coloured by biome
+  size: 0.007
+  spacing: 0.05
+  height: [0.05, 2.0]
+  biomes: [rock, tundra, taiga, desert, grassland, ice]
+  clusters: 5
+  by_biome:
+    desert: {color: "#b87848", size: 0.009}
+    ice: {color: "#c8d4de"}
+    grassland: {size: 0.005}
 clouds: {coverage: 0.5, radius: 1.2}
 ring: {enabled: false}
