@@ -12,14 +12,17 @@ terrain:
     - {kind: ridged, weight: 0.6, frequency: 1.8, octaves: 6, gain: 3.0}
     - {kind: hetero, weight: 0.4, frequency: 1.0, octaves: 6, offset: 1.2}
 palette:
-  blend: 0.15
+  blend: 0.25
   range: [-1, 1]
   bands:                # lava below the sea level -0.25 (the lowest 3 of 8 weights)
     - {color: "#ff6a00", weight: 1.5}
     - {color: "#b02800", weight: 1.5}
-    - {color: "#1a1414", weight: 2}
-    - {color: "#3a3030", weight: 2}
-    - {color: "#8a8580", weight: 1}
+    - {color: "#9a2c0a", weight: 0.35}   # a glowing crust along the lava's shores
+    - {color: "#3e1a10", weight: 0.5}    # cooling crust
+    - {color: "#1e1818", weight: 1.6}    # basalt
+    - {color: "#3d3634", weight: 1.5}
+    - {color: "#7d756e", weight: 0.8}    # ash on the high ridges
+    - {color: "#aaa29a", weight: 0.25}
 ocean:
   level: 5
 materials:
@@ -38,7 +41,9 @@ assign:
   ocean: lava
 vegetation:             # only the dead survive
   - {kind: dead, height: [0.1, 0.6], size: 0.03, spacing: 0.12, density: 0.5, material: bark}
-rocks: {size: 0.016, spacing: 0.09, max_slope: 75, height: [0.0, 2.0], material: basalt}
+rocks:                  # basalt blocks, dark and gathered in fields (they were white specks)
+  {size: 0.008, spacing: 0.035, max_slope: 75, height: [0.0, 2.0], material: basalt,
+   color: "#3e3632", clusters: 6}
 clouds:                 # ash clouds
   coverage: 0.55
   material: ash
