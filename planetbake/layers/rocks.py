@@ -24,7 +24,7 @@ class RockLayer(Scatter):
     """Rocks, aligned to the surface normal."""
 
     enabled: Bool = True
-    size: Float = Field(0.015, gt=0, le=1, description="Rock height, in planet radii")
+    size: Float = Field(0.008, gt=0, le=1, description="Rock height, in planet radii")
     spacing: Float = Field(0.06, ge=MIN_SPACING, lt=2, description="Least distance between rocks")
     max_slope: Float = Field(60.0, ge=0, le=90, description="Steepest ground, in degrees")
     height: Range = Field((0.0, 2.0), description="Band of height above sea level")

@@ -31,6 +31,6 @@ vegetation:             # beaches and green island tops
   - {kind: palm, height: [0.0, 0.12], size: 0.03, spacing: 0.04}
   - {kind: broadleaf, height: [0.08, 1.0], size: 0.028, spacing: 0.04}
   - {kind: bush, height: [0.02, 1.0], size: 0.014, spacing: 0.05}
-rocks: {size: 0.01, spacing: 0.08, height: [0.0, 2.0], count: 120}
+rocks: {size: 0.006, spacing: 0.08, height: [0.0, 2.0], count: 120}
 clouds: {coverage: 0.6, spacing: 0.25}
 ring: {enabled: false}

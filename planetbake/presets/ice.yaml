@@ -30,7 +30,8 @@ materials:
 vegetation:             # a little taiga near the equator, nothing tropical
   - {kind: conifer, height: [0.05, 0.5], latitude: [0, 35], size: 0.035, spacing: 0.06}
   - {kind: dead, height: [0.1, 0.8], latitude: [0, 50], size: 0.03, spacing: 0.15, material: bark}
-rocks: {size: 0.016, spacing: 0.08, height: [0.0, 2.0]}
+rocks:                  # dark moraine boulders in patches on the ice (they were even polka dots)
+  {size: 0.008, spacing: 0.035, height: [0.0, 2.0], color: "#55606c", clusters: 5}
 clouds: {coverage: 0.35}
 ring:                   # an icy ring with the Cassini-like gap
   enabled: true
