@@ -16,7 +16,7 @@ terrain:                 # displacement of the icosphere along its radius
   offset: -0.1           # added after scaling
   sea_level: 0.0         # -1 deepest .. 1 highest
   layers:                # noise layers (or height maps), summed with their weights
-    - kind: hetero       # fbm (plain sum), hetero (smooth lowlands, jagged peaks) or ridged
+    - kind: hetero       # fbm (plain sum), hetero (smooth lowlands, jagged peaks), ridged or terraced
       weight: 0.6        # weight of this layer in the sum
       octaves: 7         # noise evaluations summed
       frequency: 1.3     # noise cells per planet radius
@@ -25,6 +25,7 @@ terrain:                 # displacement of the icosphere along its radius
       offset: 1.0        # hetero: detail starts at height offset - 1; ridged: ridge offset
       gain: 2.0          # ridged: feedback of one octave on the next
     - {kind: ridged, weight: 0.4, frequency: 2.4, octaves: 5, gain: 2.0}  # sharp ridges
+    - {kind: terraced, weight: 0.1, frequency: 2.0, octaves: 4, steps: 6}  # mesas: steps flat treads, steep risers
     - {kind: map, path: height.png, weight: 0.2, range: [-1, 1]}  # a bake's maps/height.png beside this file; range: heights of its 0 and 65535
 palette:                 # colour table indexed by altitude
   range: [-0.8, 0.8]     # heights at the bottom and top of the table
@@ -117,12 +118,16 @@ vegetation:              # tree layers, one species each; listed in their preset
     moisture: [-1, 1]    # band of the moisture noise (-1..1: any)
     biomes: [frost, heath]  # only on faces of these biomes (the climate's names, rock, ocean)
     material: foliage    # multiplies the vertex colours
+    foliage: "#2f6b3a"   # needle colour (sRGB), instead of the species' own (leave out: its own)
+    bark: "#5a3d28"      # trunk and branch colour (leave out: the species' own)
+    clearance: 0.02      # least distance (planet radii) to the ground layers placed before this one
+    clusters: 3          # gather into patches: a noise density of this frequency (leave out: even)
   - {kind: broadleaf, height: [0.05, 0.4], latitude: [0, 60], size: 0.035}  # lowland trees
   - {kind: bush, height: [0.02, 0.6], size: 0.018, spacing: 0.07, moisture: [-1, 0.2]}  # dry scrub
 rocks:                   # one layer of rocks aligned to the ground
   enabled: true          # false: no rocks
   variants: 3            # different rock meshes
-  size: 0.015            # rock height, in planet radii
+  size: 0.008            # rock height, in planet radii
   spacing: 0.06          # least distance between rocks on the unit sphere
   count: 600             # at most this many
   density: 0.8           # probability of keeping a site that passes
@@ -132,6 +137,11 @@ rocks:                   # one layer of rocks aligned to the ground
   moisture: [-1, 1]      # band of the moisture noise
   biomes: [heath, frost, rock]  # only on faces of these biomes (leave out: any)
   material: rock         # the built-in rock material
+  color: "#7d7670"       # rock colour (sRGB; leave out: the stock grey)
+  clearance: 0.02        # least distance (planet radii) to every tree, bush and cactus
+  clusters: 5            # gathered in patches by a noise density (leave out: an even spread)
+  by_biome:              # colour and size of the rocks standing in these biomes (needs a climate)
+    heath: {color: "#8a6a4a", size: 0.01}
 clouds:                  # puffs in a shell above the highest terrain
   enabled: true          # false: no clouds
   variants: 4            # different cloud meshes

@@ -4,8 +4,9 @@
 
 Bakes each preset at its own levels of detail (glb only) into a temporary folder,
 renders it from the written planet.glb and writes OUT_DIR/<name>.png (default
-examples/, 320 pixels), then prints a Markdown table for the README. Needs
-OpenGL through EGL, like `planetbake preview`.
+examples/, 320 pixels), and the close-ups of CLOSEUPS as OUT_DIR/<name>_closeup.png,
+then prints a Markdown table for the README. Needs OpenGL through EGL, like
+`planetbake preview`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,12 @@ from pathlib import Path
 from planetbake.commands import bake_command, list_presets
 from planetbake.images import encode_png
 from planetbake.preview import PreviewOptions, Renderer, load_scene, render_still
+
+
+# Close-ups for the README's gallery: preset -> the camera (yaw, pitch in degrees,
+# distance in scene units) over a spot worth seeing, and the image size. earthlike's
+# looks down on a river running through taiga to the sea, beside a rocky ridge.
+CLOSEUPS = {"earthlike": ((82.6, -47.4, 1.3), (640, 400))}
 
 
 def main() -> int:
@@ -34,9 +41,16 @@ def main() -> int:
             name = row["name"]
             preset = None if name == "default" else name
             report = bake_command(None, preset, tmp, formats=("glb",))
-            image = render_still(load_scene(report["folder"]), options, r)
+            scene = load_scene(report["folder"])
+            image = render_still(scene, options, r)
             (out / f"{name}.png").write_bytes(encode_png(image))
             print(f"wrote {out / name}.png", file=sys.stderr)
+            if name in CLOSEUPS:
+                (yaw, pitch, distance), (w, h) = CLOSEUPS[name]
+                view = PreviewOptions(w, h, yaw=yaw, pitch=pitch, distance=distance, fov=25.0)
+                image = render_still(scene, view, r)
+                (out / f"{name}_closeup.png").write_bytes(encode_png(image))
+                print(f"wrote {out / name}_closeup.png", file=sys.stderr)
     print("| preset | preview |\n|---|---|")
     for row in rows:
         print(f"| `{row['name']}` | ![{row['name']}]({out.name}/{row['name']}.png) |")

@@ -34,8 +34,8 @@ climate:                # biomes from temperature and moisture (the built-in Whi
   uphill: 0.3           # and over high ground
 vegetation:             # each kind in its biomes, by altitude above the sea
   - {kind: palm, height: [0.0, 0.15], biomes: [rainforest, savanna], size: 0.035, spacing: 0.07}
-  - {kind: broadleaf, height: [0.02, 0.5], biomes: [temperate_forest, rainforest], size: 0.035}
-  - {kind: conifer, height: [0.02, 0.8], biomes: [taiga], size: 0.04}
+  - {kind: broadleaf, height: [0.02, 0.5], biomes: [temperate_forest, rainforest], size: 0.035, spacing: 0.035}
+  - {kind: conifer, height: [0.02, 0.8], biomes: [taiga], size: 0.04, spacing: 0.035}
   - {kind: bush, height: [0.02, 0.6], biomes: [grassland, savanna], size: 0.018, spacing: 0.07}
   - {kind: cactus, height: [0.02, 0.6], biomes: [desert], size: 0.022, spacing: 0.08}
 erosion: {steps: 6}     # rivers cut valleys, slopes settle
