@@ -20,7 +20,6 @@ from planetbake.commands import bake_command, list_presets
 from planetbake.images import encode_png
 from planetbake.preview import PreviewOptions, Renderer, load_scene, render_still
 
-
 # Close-ups for the README's gallery: preset -> the camera (yaw, pitch in degrees,
 # distance in scene units) over a spot worth seeing, and the image size. earthlike's
 # looks down on a river running through taiga to the sea, beside a rocky ridge.
