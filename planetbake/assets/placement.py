@@ -537,10 +537,11 @@ def near_any(queries: np.ndarray, points: np.ndarray, distance: float) -> np.nda
     """Which ``queries`` (n, 3) lie closer than ``distance`` to any of ``points`` (m, 3).
 
     Returns (n,) bool; NaN queries are never near. A uniform grid of cells at
-    least ``distance`` wide holds the points (sorted by cell key); each query
-    looks in its own cell and the 26 around it, and every pair found is
-    measured exactly (float64, straight-line distance): array work of O((n + m)
-    log m) plus the pairs, no loop over points.
+    least twice ``distance`` wide holds the points (sorted by cell key); a point
+    within ``distance`` of a query lies in the query's own cell or, along each
+    axis, the neighbour on the side the query is nearer to: 8 cells per query.
+    Every pair found is measured exactly (float64, straight-line distance):
+    array work of O((n + m) log m) plus the pairs, no loop over points.
     """
     q = np.asarray(queries, np.float64).reshape(-1, 3)
     p = np.asarray(points, np.float64).reshape(-1, 3)
@@ -552,31 +553,32 @@ def near_any(queries: np.ndarray, points: np.ndarray, distance: float) -> np.nda
     qf = q[qi]
     lo = np.minimum(p.min(axis=0), qf.min(axis=0))
     span = float((np.maximum(p.max(axis=0), qf.max(axis=0)) - lo).max())
-    # Cells wider than ``distance`` are still exact; 2**20 per axis keeps keys in int64.
-    cell = max(float(distance), span / float(1 << 20), 1e-300)
+    # Wider cells stay exact; 2**20 per axis keeps the keys in int64.
+    cell = max(2.0 * float(distance), span / float(1 << 20), 1e-300)
     dim = int(span / cell) + 3  # one empty cell of margin on each side
 
     def key(c: np.ndarray) -> np.ndarray:
         return (c[..., 0] * dim + c[..., 1]) * dim + c[..., 2]
 
-    pc = np.floor((p - lo) / cell).astype(np.int64) + 1
-    pkey = key(pc)
+    pkey = key(np.floor((p - lo) / cell).astype(np.int64) + 1)
     order = np.argsort(pkey, kind="stable")
     skey = pkey[order]
-    near = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
-    qc = np.floor((qf - lo) / cell).astype(np.int64) + 1
-    qkey = key(qc[:, None, :] + near[None]).reshape(-1)  # (n * 27,)
+    t = (qf - lo) / cell
+    own = np.floor(t).astype(np.int64) + 1
+    side = np.where(t - (own - 1) < 0.5, -1, 1)  # the nearer neighbour on each axis
+    corners = np.array([(i, j, k) for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    qkey = key(own[:, None, :] + corners[None] * side[:, None, :]).reshape(-1)  # (n * 8,)
     start = np.searchsorted(skey, qkey, side="left")
     counts = np.searchsorted(skey, qkey, side="right") - start
     total = int(counts.sum())
     if total == 0:
         return out
-    owner = np.repeat(np.repeat(np.arange(qf.shape[0]), near.shape[0]), counts)
+    owner = np.repeat(np.repeat(np.arange(qf.shape[0]), corners.shape[0]), counts)
     first = np.repeat(start - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
     cand = order[first + np.arange(total)]
     gap = qf[owner] - p[cand]
     close = dot(gap, gap) < float(distance) * float(distance)
-    out[qi[np.unique(owner[close])]] = True
+    out[qi[owner[close]]] = True
     return out
 
 
