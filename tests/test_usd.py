@@ -274,6 +274,8 @@ def test_asset_layers_are_referenced_relatively(written) -> None:
     assert refs == {
         "planet": ["./assets/planet_planet.usdc"],
         "ocean": ["./assets/planet_ocean.usdc"],
+        "rivers": ["./assets/planet_rivers.usdc"],  # earthlike has rivers and lakes
+        "lakes": ["./assets/planet_lakes.usdc"],
     }
     for path in (main.parent / "assets").glob("planet_[po]*.usdc"):
         deps = Sdf.Layer.FindOrOpen(str(path)).GetCompositionAssetDependencies()
@@ -398,6 +400,8 @@ def test_usdz_is_an_aligned_zip_usd_opens(scenes, tmp_path: Path) -> None:
             "assets/planet_materials.usdc",
             "assets/planet_planet.usdc",
             "assets/planet_ocean.usdc",
+            "assets/planet_rivers.usdc",
+            "assets/planet_lakes.usdc",
             *protos,
         }
         for info in infos:
@@ -415,8 +419,9 @@ def test_usdz_is_an_aligned_zip_usd_opens(scenes, tmp_path: Path) -> None:
     ]
     assert guides and all("/Colliders/" in m for m in guides)  # the colliders, never drawn
     meshes = [m for m in meshes if m not in guides]
-    assert meshes[:2] == ["/earthlike/planet/Geom/mesh", "/earthlike/ocean/Geom/mesh"]
-    assert all("/Prototypes/" in m for m in meshes[2:]) and len(meshes) > 2
+    water = ["/earthlike/rivers/Geom/mesh", "/earthlike/lakes/Geom/mesh"]  # earthlike's rivers
+    assert meshes[:4] == ["/earthlike/planet/Geom/mesh", "/earthlike/ocean/Geom/mesh", *water]
+    assert all("/Prototypes/" in m for m in meshes[4:]) and len(meshes) > 4
     for _ in lod_selections(stage):
         assert validation_errors(stage) == []
 
@@ -451,7 +456,7 @@ def test_every_node_and_instancer_records_its_role(written, scenes) -> None:
     root = stage.GetDefaultPrim()
     for node in scene.nodes:
         assert root.GetChild(node.name).GetCustomDataByKey("planetbake:role") == node.role
-    assert {n.role for n in scene.nodes} == {Role.PLANET, Role.OCEAN}
+    assert {n.role for n in scene.nodes} == {Role.PLANET, Role.OCEAN, Role.RIVER, Role.LAKE}
     roles = {}
     for inst in scene.instancers:
         prim = root.GetChild(inst.name)
