@@ -43,6 +43,7 @@ from .scene import (
     Role,
     Scene,
     SurfaceMaps,
+    Tiles,
     WaterSummary,
 )
 from .terrain.climate import Climate
@@ -74,6 +75,7 @@ class BakeState:
     standalone: list[MeshNode] = field(default_factory=list)
     colliders: list[Collider] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)  # Scene.warnings
+    tiles: Tiles | None = None  # output.tiles
     scene: Scene | None = None
 
 
@@ -499,6 +501,89 @@ def surface_maps(preset: Preset, st: BakeState) -> SurfaceMaps | None:
     )
 
 
+# How far below the terrain's lowest possible altitude a thick tile's walls reach, in
+# planet radii: every wall has height, even under the lowest tile.
+TILE_BASE_DEPTH = 0.01
+
+
+def _stage_tiles(preset: Preset, st: BakeState) -> None:
+    # The tiles sample the height function (as the maps do) at each tile's centre and
+    # corners, at any level, coarser or finer than the planet's LODs; where the bake
+    # changed LOD0 beyond it (erosion, carved beds, filled depressions) the change is
+    # interpolated on LOD0's faces as the maps take it, so a tile is where the planet is.
+    cfg = preset.output.tiles
+    if cfg is None:
+        return
+    from .geometry.icosphere import icosphere, locate_weights
+    from .geometry.tiles import corner_sums, goldberg, tile_mesh
+
+    assert st.terrain is not None and st.altitude is not None
+    assert st.function_altitude is not None
+    terrain, radius = st.terrain, preset.planet.radius
+    tiling = goldberg(st.spheres.get(cfg.level) or icosphere(cfg.level))
+    delta = st.altitude - st.function_altitude
+    level0 = preset.planet.lods[0]
+    lod0 = st.spheres[level0]  # its faces' corners: what locate_weights weighs
+
+    def altitude(unit: np.ndarray) -> np.ndarray:
+        alt = altitudes(heights(unit, terrain, preset.seed), radius, terrain)
+        if delta.any():
+            face, w = locate_weights(unit, level0)
+            d = delta[lod0.faces[face]]
+            alt = alt + ((w[:, 0] * d[:, 0] + w[:, 1] * d[:, 1]) + w[:, 2] * d[:, 2])
+        return alt
+
+    # A tile's centre is the icosphere vertex of its id: at a level the bake has, its
+    # altitude is already known (the coarser levels' vertices are a prefix).
+    known = cfg.level <= level0
+    centre_alt = st.altitude[: tiling.count] if known else altitude(tiling.centres)
+    corner_alt = altitude(tiling.corners)
+    mean = (centre_alt + corner_sums(tiling, corner_alt)) / (tiling.degrees + 1.0)
+    sea = sea_altitude(radius, terrain)
+    land = mean > sea if preset.ocean.enabled else np.ones(tiling.count, bool)
+    low, high = palette_span(preset)
+    palette = preset.palette.params()
+    colors = color_by_altitude(mean, low, high, palette)
+    biome = names = None
+    if st.climate is not None:  # tile i is the finest level's vertex i (validated)
+        from .terrain import climate as cl
+
+        params = st.climate.params
+        t = st.climate.temperature[: tiling.count]
+        m = st.climate.moisture[: tiling.count]
+        flat = np.ones(tiling.count)  # a tile has no slope: never rock
+        ocean_alt = sea if preset.ocean.enabled else None
+        biome = cl.biome_indices(t, m, mean, flat, ocean_alt, params)
+        names = params.names
+        dry = np.flatnonzero(biome != len(params.biomes) + 1)
+        if dry.size:
+            colors[dry] = cl.land_colors(
+                t[dry], m[dry], mean[dry], biome[dry], sea, high, params, palette.blend
+            )
+    if cfg.style == "thick":
+        # below every top even where the bake went under the height function's bound
+        bottom = min(altitude_range(radius, terrain)[0], float(mean.min()))
+        base = bottom - TILE_BASE_DEPTH * radius
+        positions, triangles, owner = tile_mesh(tiling, mean, mean[tiling.owner], base)
+    else:
+        positions, triangles, owner = tile_mesh(tiling, centre_alt, corner_alt)
+    st.tiles = Tiles(
+        tiling,
+        cfg.style,
+        mean,
+        land,
+        biome,
+        names,
+        colors,
+        radius,
+        sea,
+        positions.astype(np.float32),
+        triangles.astype(np.uint32),
+        owner.astype(np.uint32),
+        face_normals(positions, triangles).astype(np.float32),
+    )
+
+
 def _stage_assemble(preset: Preset, st: BakeState) -> None:
     planet = MeshNode(
         name="planet",
@@ -547,6 +632,7 @@ def _stage_assemble(preset: Preset, st: BakeState) -> None:
         tuple(st.warnings),
         biomes=st.biomes,
         water=st.water_summary,
+        tiles=st.tiles,
     )
 
 
@@ -563,6 +649,7 @@ STAGES: list[tuple[str, Callable[[Preset, BakeState], None]]] = [
     ("materials", _stage_materials),
     ("texcoords", _stage_texcoords),
     ("albedo", _stage_albedo),
+    ("tiles", _stage_tiles),
     ("assemble", _stage_assemble),
 ]
 

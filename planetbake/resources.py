@@ -84,6 +84,14 @@ MAPS_BAND_BYTES = 96 * MiB
 # measured: 4096 x 2048 beside a level-5 planet with a climate and erosion peaked 31 MiB
 # over the same maps without (182 against 151 MiB).
 MAPS_MESH_BAND_BYTES = 56 * MiB
+# The hex tiles (output.tiles): the tiling (centres, rings, corners), the height
+# function at every centre and corner, the mesh (thick: 13 vertices and 18 triangles a
+# hexagon, in float64 and int64 before their float32 and uint32 copies), tiles.json's
+# text and tiles.glb's views, kept until the bake folder writes them. Measured (build,
+# peak RSS, December 2026): level 7 thick, 163,842 tiles, 450 to 473 MiB over the same
+# bake without tiles (about 3 KB a tile), 557 MiB with tiles.usdc too (3.5 KB); flat
+# 440 MiB. Counted with some room: 4 KB.
+TILES_BYTES_PER_TILE = 4096
 # A terrain map layer (kind: map): its uint16 samples, and Pillow's decoded image
 # beside them while they are copied: 4 bytes a pixel.
 MAP_LAYER_BYTES_PER_PIXEL = 4
@@ -129,7 +137,7 @@ def estimate_stages(
     preset: Preset, *, preview: bool = False, preview_pixels: int = 512 * 512
 ) -> dict[str, int]:
     """Estimated peak bytes by stage: 'planet' (imports, LODs, decorations,
-    colliders, writing, terrain map layers), 'ocean', 'albedo', 'maps', and 'preview' when ``preview``. The bake's
+    colliders, writing, terrain map layers), 'ocean', 'albedo', 'maps', 'tiles', and 'preview' when ``preview``. The bake's
     stages stay in memory together; the preview runs after the bake's memory is freed."""
     finest = faces(preset.planet.lods[0])
     per_face = BYTES_PER_FACE + (COLLIDER_BYTES_PER_FACE if preset.output.colliders else 0)
@@ -160,6 +168,9 @@ def estimate_stages(
         stages["maps"] = maps_memory(maps.kinds, maps.projection, maps.size)
         if any(preset.section(key) is not None for key in ("climate", "erosion", "rivers")):
             stages["maps"] += MAPS_MESH_BAND_BYTES  # the pixels located on LOD0
+    tiles = preset.output.tiles
+    if tiles is not None:
+        stages["tiles"] = TILES_BYTES_PER_TILE * (10 * 4**tiles.level + 2)
     if preview:
         stages["preview"] = preview_memory(finest, preview_pixels)
     return stages
@@ -310,4 +321,6 @@ def check_memory(preset: Preset, *, preview: bool = False) -> None:
         advice = "choose a lower ocean.level or a lower --lod"
     elif stages.get("maps", 0) > stages["planet"]:
         advice = "choose a smaller output.maps.size or fewer kinds"
+    elif stages.get("tiles", 0) > stages["planet"]:
+        advice = "choose a lower output.tiles.level"
     check_need(need, what, advice)
