@@ -12,6 +12,8 @@ moves another. Nothing here reads the preset.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -46,15 +48,16 @@ def asset_coverage(faces: tuple[int, ...]) -> tuple[float, ...]:
 
 
 def prototypes(
-    world: World, kind: str, variants: int, material: str, suffix: str = ""
+    world: World, kind: str, variants: int, material: str, suffix: str = "", params: Any = None
 ) -> tuple[MeshNode, ...]:
     """``variants`` prototype MeshNodes ``<kind>_<v><suffix>``, each with its LOD chain
-    and the chain's screen coverages (``asset_coverage``)."""
+    (of the generator's ``params``, None: its defaults) and the chain's screen
+    coverages (``asset_coverage``)."""
     from .assets import asset_lods  # the generators load only for a bake that decorates
 
     out = []
     for v in range(variants):
-        chain = asset_lods(kind, world.seed, v, ratios=world.asset_lods)
+        chain = asset_lods(kind, world.seed, v, params=params, ratios=world.asset_lods)
         out.append(
             MeshNode(
                 f"{kind}_{v}{suffix}",
@@ -78,21 +81,28 @@ def needs_surface(sections: tuple[Section, ...]) -> bool:
 def _instancer(world: World, kind: LayerKind, placed: list[Placed]) -> Instancer | None:
     """One Instancer of ``kind`` from its sections' placements, or None if empty.
 
-    Sections that mesh the same (asset, material, variants) share prototypes;
-    a second set of one asset kind is named ``<asset>_<v>_<material>_<variants>``.
+    Sections that mesh the same (asset, material, variants, params) share
+    prototypes; a second set of one asset kind is named
+    ``<asset>_<v>_<material>_<variants>``, and ``_<k>`` follows (k the set's
+    number among the kind's) where that name is taken (the same material and
+    variants, other colours).
     """
     if not placed:
         return None
     protos: list[MeshNode] = []
-    first: dict[tuple[str, str, int], int] = {}
+    first: dict[tuple[str, str, int, Any, str], int] = {}
+    suffixes: set[tuple[str, str]] = set()
     offsets = []
     for p in placed:
-        key = (p.asset, p.material, p.variants)
+        key = (p.asset, p.material, p.variants, p.params, p.tag)
         if key not in first:
-            same_asset = any(k[0] == p.asset for k in first)
-            suffix = f"_{p.material}_{p.variants}" if same_asset else ""
+            same_asset = sum(k[0] == p.asset for k in first)
+            suffix = f"_{p.tag}" if p.tag else f"_{p.material}_{p.variants}" if same_asset else ""
+            if (p.asset, suffix) in suffixes:
+                suffix += f"_{same_asset}"
+            suffixes.add((p.asset, suffix))
             first[key] = len(protos)
-            protos.extend(prototypes(world, p.asset, p.variants, p.material, suffix))
+            protos.extend(prototypes(world, p.asset, p.variants, p.material, suffix, p.params))
         offsets.append(first[key])
     return make_instancer(
         kind.key,
@@ -123,19 +133,30 @@ def decorate(
     empty when ``needs_surface`` is false); world.terrain_top: the highest
     altitude of that surface (clouds float above it); world.level: the
     icosphere level of that LOD (faces in icosphere order), which lets
-    placement locate faces by descent instead of searching.
+    placement locate faces by descent instead of searching. Ground sections are
+    placed in registry order (vegetation's list in order, then rocks), each handed
+    the positions of every ground instance before it (``World.taken``), which it
+    keeps its ``clearance`` from: a rock never stands through a tree.
     """
     out: list[Instancer] = []
+    taken: list[np.ndarray] = []  # ground instances so far, scene units
     for kind in LAYERS.values():
         placed = []
         for s in sections:
             if s.kind is not kind:
                 continue
-            p = s.kind.place(s.section, s.index, world)
-            if p.instances.count:
-                placed.append(p)
-            elif warn is not None:
-                warn(f"{label(s)} ({p.asset}) placed no instances; no prototypes written for it")
+            ground = s.kind.family == "ground"
+            here = replace(world, taken=np.concatenate(taken)) if ground and taken else world
+            got = s.kind.place(s.section, s.index, here)
+            sets = [p for p in (got if isinstance(got, tuple) else (got,)) if p.instances.count]
+            placed.extend(sets)
+            if ground:
+                taken.extend(np.asarray(p.instances.positions, np.float64) * p.scale for p in sets)
+            if not sets and warn is not None:
+                asset = (
+                    got[0].asset if isinstance(got, tuple) and got else getattr(got, "asset", "")
+                )
+                warn(f"{label(s)} ({asset}) placed no instances; no prototypes written for it")
         if (inst := _instancer(world, kind, placed)) is not None:
             out.append(inst)
     return tuple(out)

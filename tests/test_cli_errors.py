@@ -70,11 +70,35 @@ CASES = {
     ),
     "unknown-kind": (
         "terrain:\n  layers:\n    - kind: ridgd\n",
-        ["'fbm', 'hetero', 'ridged' or 'map'"],
+        ["'fbm', 'hetero', 'ridged', 'terraced' or 'map'"],
         3,
         "terrain.layers[0].kind",
     ),
     "not-a-mapping": ("- 1\n- 2\n", ["must be a mapping"], 1, None),
+    "clearance-out-of-range": (
+        "clouds: {enabled: false}\nrocks:\n  clearance: -0.1\n",
+        ["greater than or equal to 0"],
+        3,
+        "rocks.clearance",
+    ),
+    "clusters-too-fine": (
+        "vegetation:\n  - kind: bush\n    clusters: 100\n",
+        ["less than or equal to 64"],
+        3,
+        "vegetation[0].clusters",
+    ),
+    "bad-foliage-colour": (
+        "vegetation:\n  - kind: bush\n  - kind: palm\n    foliage: orange\n",
+        ["colour 'orange'"],
+        4,
+        "vegetation[1].foliage",
+    ),
+    "bad-rock-colour": (
+        "rocks:\n  color: [1, 2, 3]\n",
+        ["colour"],
+        2,
+        "rocks.color",
+    ),
     "climate-out-of-range": (
         GOOD + "climate:\n  equator: 500\n",
         ["less than or equal to 100"],
@@ -100,6 +124,24 @@ CASES = {
         ["unknown biome 'jungle'"],
         13,
         "vegetation[0].biomes[1]",
+    ),
+    "unknown-rock-biome": (
+        GOOD + "climate: {}\nrocks:\n  by_biome:\n    desert: {color: '#aa6633'}\n    jungle: {}\n",
+        ["unknown biome 'jungle'"],
+        14,
+        "rocks.by_biome.jungle",
+    ),
+    "rock-biomes-need-a-climate": (
+        GOOD + "rocks:\n  by_biome:\n    desert: {size: 0.01}\n",
+        ["by_biome needs a climate"],
+        12,
+        "rocks.by_biome",
+    ),
+    "rock-biome-size": (
+        GOOD + "climate: {}\nrocks:\n  by_biome:\n    desert: {size: 0}\n",
+        ["greater than 0"],
+        13,
+        "rocks.by_biome.desert.size",
     ),
     "erosion-steps-capped": (
         GOOD + "erosion:\n  steps: 1000\n",

@@ -344,7 +344,9 @@ class SiteRules:
     ``layers.ground.Scatter.rules()``). height: band of height above sea level
     (terrain height units); max_slope: degrees; latitude: band of |latitude|,
     degrees; moisture: band of the moisture field (-1..1: any); density: the
-    probability of keeping a site that passes; count: at most this many, or None."""
+    probability of keeping a site that passes; count: at most this many, or None;
+    clusters: the frequency (cells per planet radius) of a noise that gathers the
+    kept sites into patches (``cluster_weight``), or None for the even spread."""
 
     height: tuple[float, float] = (0.02, 1.0)
     max_slope: float = 30.0
@@ -352,6 +354,7 @@ class SiteRules:
     moisture: tuple[float, float] = (-1.0, 1.0)
     density: float = 1.0
     count: int | None = None
+    clusters: float | None = None
 
 
 @dataclass(frozen=True)
@@ -379,6 +382,7 @@ def select(
     sea_radius: float | None = None,
     moisture: np.ndarray | None = None,
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+    weight: np.ndarray | None = None,
 ) -> np.ndarray:
     """Indices (m,) int64, ascending, of the candidates that pass ``rules``.
 
@@ -399,6 +403,8 @@ def select(
     sea_radius: if given, the surface point must also lie farther than this
     from the centre (above the ocean sphere the bake exports).
     moisture: (n,) field in [-1, 1], needed when ``rules.moisture`` restricts.
+    weight: (n,) in [0, 1] multiplies ``density`` per candidate (a cluster noise,
+    ``cluster_weight``), or None.
     rng: draws one uniform per candidate (thinning) and, with ``count``, one
     permutation of the survivors, whatever the other rules decide.
     """
@@ -419,7 +425,8 @@ def select(
             raise ValueError("rules.moisture restricts the band but no moisture field was given")
         m = np.asarray(moisture, dtype=np.float64)
         keep &= (m >= rules.moisture[0]) & (m <= rules.moisture[1])
-    keep &= rng.uniform(size=n) < rules.density
+    keep_p = rules.density if weight is None else rules.density * np.asarray(weight, np.float64)
+    keep &= rng.uniform(size=n) < keep_p
     idx = np.flatnonzero(keep)
     if rules.count is not None:
         order = rng.permutation(idx.size)
@@ -464,9 +471,14 @@ def instance_transforms(
     rng: np.random.Generator,
     prototypes: int,
     axis: tuple[float, float, float] = (0.0, 1.0, 0.0),
+    size: np.ndarray | None = None,
+    group: np.ndarray | None = None,
 ) -> Instances:
     """Instances standing on ``points`` (n, 3) with surface ``normals`` (n, 3).
 
+    size: (n,) factors on ``rules.size`` per instance, or None; group: (n,) int,
+    each instance's prototype set: its prototype index is ``group * prototypes``
+    plus the one drawn (None: set 0).
     Draws, in this order: n scale factors, n yaws, n prototype indices.
     """
     pts = np.asarray(points, dtype=np.float64)
@@ -475,8 +487,12 @@ def instance_transforms(
     radial = normalize(pts)
     up = radial if rules.align == "radial" else nrm
     scale = rules.size * rng.uniform(rules.scale_jitter[0], rules.scale_jitter[1], size=n)
+    if size is not None:
+        scale = scale * np.asarray(size, np.float64)
     yaw = rng.uniform(0.0, 2.0 * math.pi, size=n)
     protos = pick_prototypes(n, prototypes, rng, rules.prototype_weights)
+    if group is not None:
+        protos = protos + np.asarray(group, protos.dtype) * prototypes
     cos = np.clip(dot(up, nrm), 1e-3, 1.0)
     tilt = np.sqrt(1.0 - cos * cos) / cos  # tan of the angle between the up and the face
     sink = scale * (rules.sink + rules.footprint * tilt)
@@ -500,6 +516,72 @@ def moisture_field(
     return fbm(np.asarray(dirs, dtype=np.float64), permutation(seed, name), p)
 
 
+def cluster_weight(dirs: np.ndarray, frequency: float, seed: int, name: str) -> np.ndarray:
+    """The keep weight (n,) float64 in [0, 1] of a clustered layer at unit ``dirs`` (n, 3).
+
+    A 3-octave fBm of ``frequency`` cells per planet radius (the permutation
+    ``rng.permutation(seed, name, "clusters")``) through a smoothstep from -0.05 to
+    0.3: about a third of the surface holds patches of full density, fading at
+    their rims, the rest stays bare (an fBm's values cluster around 0).
+    """
+    f = fbm(
+        np.asarray(dirs, np.float64),
+        permutation(seed, name, "clusters"),
+        FractalParams(octaves=3, frequency=frequency),
+    )
+    t = np.clip((f + 0.05) / 0.35, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def near_any(queries: np.ndarray, points: np.ndarray, distance: float) -> np.ndarray:
+    """Which ``queries`` (n, 3) lie closer than ``distance`` to any of ``points`` (m, 3).
+
+    Returns (n,) bool; NaN queries are never near. A uniform grid of cells at
+    least twice ``distance`` wide holds the points (sorted by cell key); a point
+    within ``distance`` of a query lies in the query's own cell or, along each
+    axis, the neighbour on the side the query is nearer to: 8 cells per query.
+    Every pair found is measured exactly (float64, straight-line distance):
+    array work of O((n + m) log m) plus the pairs, no loop over points.
+    """
+    q = np.asarray(queries, np.float64).reshape(-1, 3)
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    out = np.zeros(q.shape[0], bool)
+    finite = np.all(np.isfinite(q), axis=1)
+    if distance <= 0 or p.shape[0] == 0 or not finite.any():
+        return out
+    qi = np.flatnonzero(finite)
+    qf = q[qi]
+    lo = np.minimum(p.min(axis=0), qf.min(axis=0))
+    span = float((np.maximum(p.max(axis=0), qf.max(axis=0)) - lo).max())
+    # Wider cells stay exact; 2**20 per axis keeps the keys in int64.
+    cell = max(2.0 * float(distance), span / float(1 << 20), 1e-300)
+    dim = int(span / cell) + 3  # one empty cell of margin on each side
+
+    def key(c: np.ndarray) -> np.ndarray:
+        return (c[..., 0] * dim + c[..., 1]) * dim + c[..., 2]
+
+    pkey = key(np.floor((p - lo) / cell).astype(np.int64) + 1)
+    order = np.argsort(pkey, kind="stable")
+    skey = pkey[order]
+    t = (qf - lo) / cell
+    own = np.floor(t).astype(np.int64) + 1
+    side = np.where(t - (own - 1) < 0.5, -1, 1)  # the nearer neighbour on each axis
+    corners = np.array([(i, j, k) for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    qkey = key(own[:, None, :] + corners[None] * side[:, None, :]).reshape(-1)  # (n * 8,)
+    start = np.searchsorted(skey, qkey, side="left")
+    counts = np.searchsorted(skey, qkey, side="right") - start
+    total = int(counts.sum())
+    if total == 0:
+        return out
+    owner = np.repeat(np.repeat(np.arange(qf.shape[0]), corners.shape[0]), counts)
+    first = np.repeat(start - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    cand = order[first + np.arange(total)]
+    gap = qf[owner] - p[cand]
+    close = dot(gap, gap) < float(distance) * float(distance)
+    out[qi[owner[close]]] = True
+    return out
+
+
 def scatter(
     triangles: np.ndarray,
     height_fn: Callable[[np.ndarray], np.ndarray],
@@ -517,12 +599,21 @@ def scatter(
     level: int | None = None,
     face_ok: np.ndarray | None = None,
     avoid: np.ndarray | None = None,
+    taken: np.ndarray | None = None,
+    clearance: float = 0.0,
+    face_size: np.ndarray | None = None,
+    face_group: np.ndarray | None = None,
 ) -> Instances:
     """One layer of instances on the mesh ``triangles`` (F, 3, 3).
 
     face_ok: (F,) bool, the faces of ``triangles`` instances may stand on (a
     layer's biomes), or None: any. avoid: (W, 3, 3) triangles (rivers, lakes) no
-    instance may stand under or over, or None.
+    instance may stand under or over, or None. taken: (T, 3) positions of the
+    instances already placed by other layers, or None; no site closer than
+    ``clearance`` (the triangles' units) to one of them is kept (``near_any``).
+    With ``rules.clusters`` the density follows ``cluster_weight`` of the stream name.
+    face_size: (F,) factors on ``pose.size`` by the face an instance stands on, and
+    face_group: (F,) int its prototype set (``instance_transforms``), or None.
 
     level: the icosphere level of ``triangles`` when they are a planet LOD
     (see ``surface_point``): the same faces (a ray along an edge may take
@@ -542,6 +633,8 @@ def scatter(
     if avoid is not None and len(avoid):
         _, wet, _ = surface_point(avoid, dirs)
         ok &= wet < 0
+    if taken is not None and clearance > 0:
+        ok &= ~near_any(np.where(ok[:, None], points, np.nan), taken, clearance)
     if not ok.all():
         # NaN rows are dropped by select, which draws its numbers all the same: a
         # layer's biomes or the water never move another site's draws.
@@ -557,9 +650,18 @@ def scatter(
         sea_radius=sea_radius,
         moisture=moist,
         axis=axis,
+        weight=None if rules.clusters is None else cluster_weight(dirs, rules.clusters, seed, name),
     )
+    where = np.maximum(face[keep], 0)
     return instance_transforms(
-        points[keep], normals[keep], pose, generator(seed, name, "pose"), prototypes, axis
+        points[keep],
+        normals[keep],
+        pose,
+        generator(seed, name, "pose"),
+        prototypes,
+        axis,
+        size=None if face_size is None else face_size[where],
+        group=None if face_group is None else face_group[where],
     )
 
 

@@ -44,7 +44,9 @@ class World:
     highest altitude of that surface, scene units. face_biome: (F,) uint8 the
     biome of each face of that surface, with ``biome_names``, or None without a
     climate; water: (W, 3, 3) triangles of the rivers and lakes, where nothing
-    stands (None without).
+    stands (None without); taken: (T, 3) float64 positions, scene units, of the
+    instances the ground layers before this one placed (None: none), which a
+    ground layer keeps its ``clearance`` from.
     """
 
     seed: int
@@ -58,6 +60,7 @@ class World:
     face_biome: Any = None
     biome_names: tuple[str, ...] = ()
     water: Any = None
+    taken: Any = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +71,10 @@ class Placed:
     variants: prototypes of that kind; material: their material; instances:
     ``assets.transforms.Instances`` with prototype indices in 0..variants-1;
     scale: multiplies positions and scales (1 for scene units, the planet
-    radius for instances placed in planet radii).
+    radius for instances placed in planet radii); params: the asset generator's
+    frozen params for the prototypes (a layer's colours), or None for its defaults;
+    tag: names the prototypes ``<asset>_<v>_<tag>`` (one section's sets of one
+    asset, such as rocks by biome), or "" for the usual names.
     """
 
     asset: str
@@ -76,9 +82,11 @@ class Placed:
     material: str
     instances: Instances
     scale: float = 1.0
+    params: Any = None
+    tag: str = ""
 
 
-Place = Callable[[Any, int, World], Placed]
+Place = Callable[[Any, int, World], "Placed | tuple[Placed, ...]"]
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,11 +11,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
-    BeforeValidator,
     Field,
     PrivateAttr,
     ValidationInfo,
-    WithJsonSchema,
     create_model,
     field_validator,
     model_validator,
@@ -28,7 +26,7 @@ from ..formats import names as format_names
 from ..formats import summary as format_summary
 from ..layers import LAYERS
 from ..layers import builtin as _builtin_layers  # noqa: F401  (registers the layer kinds)
-from ..layers.schema import Bool, Choice, Float, Int, MaterialName
+from ..layers.schema import Bool, Choice, Color, Float, Int, MaterialName
 from ..layers.schema import Frozen as _Frozen
 from ..noise.fractal import FRACTALS
 
@@ -44,24 +42,6 @@ if TYPE_CHECKING:
     from ..terrain.palette import PaletteParams
     from ..terrain.water import RiverParams
 
-Color = Annotated[
-    tuple[float, float, float],
-    BeforeValidator(parse_color),
-    WithJsonSchema(
-        {
-            "anyOf": [
-                {"type": "string", "pattern": "^#([0-9a-fA-F]{3}|[0-9a-fA-F]{6})$"},
-                {
-                    "type": "array",
-                    "items": {"type": "number", "minimum": 0, "maximum": 1},
-                    "minItems": 3,
-                    "maxItems": 3,
-                },
-            ],
-            "description": "sRGB colour: '#rrggbb', '#rgb' or [r, g, b] in [0, 1]",
-        }
-    ),
-]
 Shading = Literal["flat", "smooth"]
 
 MAX_SUBDIVISION = 14  # = geometry.icosphere.MAX_LEVEL
@@ -78,7 +58,8 @@ class NoiseLayer(_Frozen):
         "ridged",
         description="A key of noise.fractal.FRACTALS, or map. fbm: plain fractal sum; hetero: "
         "Musgrave's heterogeneous multifractal (smooth lowlands, jagged highlands); "
-        "ridged: Musgrave's ridged multifractal; map: an equirect height map (path, range)",
+        "ridged: Musgrave's ridged multifractal; terraced: an fBm stepped into flat terraces "
+        "(mesas; steps); map: an equirect height map (path, range)",
     )
     path: str | None = Field(
         None,
@@ -102,6 +83,9 @@ class NoiseLayer(_Frozen):
         description="ridged: ridge offset; hetero: detail starts at height offset - 1",
     )
     gain: Float = Field(2.0, ge=0, le=8, description="ridged: feedback of one octave on the next")
+    steps: Int | None = Field(
+        None, ge=1, le=64, description="terraced: the number of terraces (default 6)"
+    )
 
     @field_validator("range")
     @classmethod
@@ -171,6 +155,7 @@ class Terrain(_Frozen):
                 persistence=n.persistence,
                 offset=n.offset,
                 gain=n.gain,
+                steps=6 if n.steps is None else n.steps,
             )
 
         layers = tuple(HeightLayer(n.kind, n.weight, source(n)) for n in self.layers)
@@ -856,7 +841,8 @@ class PresetCore(_Frozen):
         left out while it is off (absent), and a noise layer's map keys (``path``,
         ``range``): a preset written before the maps existed keeps its canonical
         form, and so its digests, catalogue keys and the bytes of its files. So are the
-        sections that are off unless set (OPTIONAL_KEYS) and a layer's ``biomes``."""
+        sections that are off unless set (OPTIONAL_KEYS) and a layer's unset keys
+        (UNSET_LAYER_KEYS: ``biomes``, ``clusters``, colours)."""
         data = self.model_dump(mode="json")
         output = data.get("output")
         for key in ("maps", "tiles"):
@@ -866,18 +852,23 @@ class PresetCore(_Frozen):
             if layer.get("path") is None:  # a noise layer: the map keys mean nothing
                 layer.pop("path", None)
                 layer.pop("range", None)
+            if layer.get("steps", 0) is None:  # not a terraced layer's: as before it existed
+                del layer["steps"]
         for key in OPTIONAL_KEYS:
             if data.get(key) is None:
                 data.pop(key, None)
         for kind in LAYERS.values():
             items = data.get(kind.key)
             for item in items if isinstance(items, list) else [items]:
-                if isinstance(item, dict) and item.get("biomes", 0) is None:
-                    del item["biomes"]
+                for key in UNSET_LAYER_KEYS:
+                    if isinstance(item, dict) and key in item and item[key] is None:
+                        del item[key]
         return data
 
 
 OPTIONAL_KEYS = ("climate", "erosion", "rivers")
+# A layer's keys that mean "not used" when None, left out of the canonical form then.
+UNSET_LAYER_KEYS = ("biomes", "clusters", "color", "foliage", "bark", "by_biome")
 
 
 def preset_model() -> type[PresetCore]:
@@ -991,7 +982,8 @@ def _chain_problems(materials: dict[str, MaterialDecl], unknown) -> list[tuple[t
 
 
 def _biome_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
-    """(key path, message) for a layer's ``biomes`` naming no biome of the climate."""
+    """(key path, message) for a layer's ``biomes`` or ``by_biome`` naming no biome of
+    the climate."""
     climate = preset.section("climate")
     names = set(climate.names) if climate is not None else set()
     problems: list[tuple[tuple, str]] = []
@@ -1006,6 +998,15 @@ def _biome_problems(preset: PresetCore) -> list[tuple[tuple, str]]:
                 if name not in names:
                     known = ", ".join(sorted(names))
                     problems.append(((*where, j), f"unknown biome {name!r}; known: {known}"))
+            looks = getattr(s, "by_biome", None) or {}
+            at = where[:-1] + ("by_biome",)
+            for name in looks:
+                if climate is None:
+                    problems.append((at, "by_biome needs a climate (`climate:` in the preset)"))
+                    break
+                if name not in names:
+                    known = ", ".join(sorted(names))
+                    problems.append(((*at, name), f"unknown biome {name!r}; known: {known}"))
     return problems
 
 
