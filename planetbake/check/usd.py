@@ -664,7 +664,11 @@ def check_water(stage, emit: Emit, scene: bool = True) -> None:
                 if role == Role.PLANET and planet is None and lod0:
                     planet = corners
                 elif role == Role.OCEAN and sea is None:
-                    sea = float(np.median(geo.radii(_world_points(prim, pts))))
+                    # the finite points' radius: a broken point is usd.geometry's finding,
+                    # not every river's
+                    radii = geo.radii(_world_points(prim, pts))
+                    radii = radii[np.isfinite(radii)]
+                    sea = float(np.median(radii)) if len(radii) else None
                 elif role == Role.RIVER and element not in rivers:
                     flow = _corner_values(mesh, "flow", len(idx))
                     rivers[element] = Soup(
