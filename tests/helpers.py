@@ -80,6 +80,9 @@ MATRIX_LOD = 3
 # --- synthetic scenes and round trips -------------------------------------------
 
 FORMATS = ("glb", "gltf", "usdc", "usda", "usdz")
+
+# The runs a USD layer's check lists, in order (planetbake.check.usd.check_usd).
+USD_RUNS = ["usd.open", "usd.validators", "usd.geometry", "usd.layout", "usd.water"]
 # USD stores orientations as half floats (quath): 11 bits of mantissa.
 HALF = 2e-3
 

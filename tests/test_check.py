@@ -119,12 +119,16 @@ def rehash(folder: Path, rel: str) -> None:
     path.write_text(json.dumps(manifest, indent=2) + "\n")
 
 
-def write_glb(doc: dict, binary: bytes) -> bytes:
-    """A GLB as planetbake writes it: JSON padded with spaces, BIN with zeros."""
-    binary = binary + b"\0" * ((-len(binary)) % 4)
-    doc = {**doc, "buffers": [{"byteLength": len(binary)}]}
+def write_glb(doc: dict, binary: bytes, *, align: int = 4, length: bool = True) -> bytes:
+    """A GLB as planetbake writes it: JSON padded with spaces, BIN with zeros, both
+    chunks' data at multiples of ``align`` bytes (4; tiles.glb's 8, as
+    EXT_structural_metadata asks); ``length``: the buffer's byteLength is the BIN
+    chunk's (False: as ``doc`` says, for a truncated buffer)."""
+    binary = binary + b"\0" * ((-len(binary)) % align)
+    if length:
+        doc = {**doc, "buffers": [{"byteLength": len(binary)}]}
     js = json.dumps(doc, separators=(",", ":")).encode()
-    js += b" " * ((-len(js)) % 4)
+    js += b" " * ((-(len(js) + 20)) % align)
     total = 28 + len(js) + len(binary)
     return (
         struct.pack("<4sII", b"glTF", 2, total)

@@ -230,24 +230,8 @@ def tampered_glb(doc: dict, binary: bytes, fn) -> bytes:
         data = write_glb(doc, bytes(b))
         head = json.loads(data[20 : 20 + int.from_bytes(data[12:16], "little")])
         head["buffers"][0]["byteLength"] = declared
-        return write_glb_raw(head, bytes(b))
+        return write_glb(head, bytes(b), length=False)
     return write_glb(doc, bytes(b))
-
-
-def write_glb_raw(doc: dict, binary: bytes) -> bytes:
-    """A GLB whose buffer byteLength is what ``doc`` says, not the BIN chunk's length."""
-    import struct
-
-    binary = binary + b"\0" * ((-len(binary)) % 4)
-    js = json.dumps(doc, separators=(",", ":")).encode()
-    js += b" " * ((-len(js)) % 4)
-    return (
-        struct.pack("<4sII", b"glTF", 2, 28 + len(js) + len(binary))
-        + struct.pack("<I4s", len(js), b"JSON")
-        + js
-        + struct.pack("<I4s", len(binary), b"BIN\0")
-        + binary
-    )
 
 
 def test_check_flags_every_file_the_validator_rejects(glb, base, tmp_path, validate_gltf) -> None:

@@ -20,7 +20,7 @@ from planetbake.geometry.icosphere import icosphere
 from planetbake.geometry.tiles import goldberg, tile_mesh, topology_bytes, topology_digest
 from planetbake.preset import load_preset
 from tests.helpers import ROOT, run_cli, run_node
-from tests.test_check import rehash
+from tests.test_check import rehash, write_glb
 from tests.test_gltf import read_glb
 
 LOADERS_GL = ROOT / "tests" / "js" / "load_tiles.mjs"
@@ -269,21 +269,6 @@ def test_the_usd_layer_holds_the_same_ids(thick: Path) -> None:
 # --- tampering -------------------------------------------------------------------------
 
 
-def write_glb8(doc: dict, binary: bytes) -> bytes:
-    """A GLB as tiles.glb is written: both chunks' data at multiples of 8 bytes."""
-    binary = binary + b"\0" * ((-len(binary)) % 8)
-    doc = {**doc, "buffers": [{"byteLength": len(binary)}]}
-    js = json.dumps(doc, separators=(",", ":")).encode()
-    js += b" " * ((-(len(js) + 20)) % 8)
-    return (
-        struct.pack("<4sII", b"glTF", 2, 28 + len(js) + len(binary))
-        + struct.pack("<I4s", len(js), b"JSON")
-        + js
-        + struct.pack("<I4s", len(binary), b"BIN\0")
-        + binary
-    )
-
-
 def tamper_json(folder: Path, fn) -> None:
     doc = json.loads((folder / "tiles.json").read_text())
     fn(doc)
@@ -295,7 +280,7 @@ def tamper_glb(folder: Path, fn) -> None:
     doc, binary = read_glb((folder / "tiles.glb").read_bytes())
     binary = bytearray(binary)
     fn(doc, binary)
-    (folder / "tiles.glb").write_bytes(write_glb8(doc, bytes(binary)))
+    (folder / "tiles.glb").write_bytes(write_glb(doc, bytes(binary), align=8))
     rehash(folder, "tiles.glb")
 
 
@@ -454,8 +439,6 @@ def test_the_asset_validator_finds_nothing_in_the_usd_layer(thick: Path) -> None
 
 @pytest.mark.bake
 def test_check_refuses_tiles_glb_chunks_padded_to_4_only(thick: Path, tmp_path: Path) -> None:
-    from tests.test_check import write_glb
-
     folder = tmp_path / "hex"
     shutil.copytree(thick, folder)
     doc, binary = read_glb((folder / "tiles.glb").read_bytes())

@@ -28,7 +28,7 @@ from planetbake.preset import Preset, builtin_names, builtin_path, load_preset
 from planetbake.preset.loader import with_overrides
 from planetbake.scene import MeshNode, Role, Scene
 from planetbake.writers import write
-from tests.helpers import cube_scene
+from tests.helpers import USD_RUNS, cube_scene
 from tests.test_gltf import accessor, read_glb
 
 # Bakes through the CLI or in fresh processes, seconds each: the bake stage (pytest -m bake).
@@ -621,13 +621,7 @@ def test_guard_refuses_large_files_folders_and_missing_ones(tmp_path: Path) -> N
 def test_usdz_layers_inside_the_package_open(tmp_path: Path) -> None:
     save(write("usdz", cube_scene(), "box"), tmp_path)
     runs = check_usd(tmp_path, "box.usdz")
-    assert [r.check for r in runs] == [
-        "usd.open",
-        "usd.validators",
-        "usd.geometry",
-        "usd.layout",
-        "usd.water",
-    ]
+    assert [r.check for r in runs] == USD_RUNS
     assert [f for r in runs for f in r.findings] == []
 
 
@@ -663,7 +657,7 @@ def test_a_texture_linked_from_outside_is_a_finding_and_the_stage_still_checks(
         "assets/textures/t.png (named by assets/box_materials.usdc): resolves outside the bake "
         "folder"
     ]
-    assert set(runs) == {"usd.open", "usd.validators", "usd.geometry", "usd.layout", "usd.water"}
+    assert list(runs) == USD_RUNS
 
 
 THREADED = """

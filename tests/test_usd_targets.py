@@ -24,7 +24,7 @@ from planetbake.targets import TARGETS
 from planetbake.targets.colliders import naming
 from planetbake.writers import write
 from planetbake.writers.usd import indexed, instance_names
-from tests.helpers import cube, planet_scene, run_cli, sphere
+from tests.helpers import USD_RUNS, cube, planet_scene, run_cli, sphere
 
 # Bakes through the CLI or in fresh processes, seconds each: the bake stage (pytest -m bake).
 pytestmark = pytest.mark.bake
@@ -515,13 +515,7 @@ def test_usdz_of_each_target_checks_clean(tmp_path, target) -> None:
     scene = _collider_scene(target).with_target(TARGETS[target])
     save(write("usdz", scene, "tiny"), tmp_path)
     runs = check_usd(tmp_path, "tiny.usdz")
-    assert [r.check for r in runs] == [
-        "usd.open",
-        "usd.validators",
-        "usd.geometry",
-        "usd.layout",
-        "usd.water",
-    ]
+    assert [r.check for r in runs] == USD_RUNS
     assert [f.message for r in runs for f in r.findings] == []
     stage = Usd.Stage.Open(str(tmp_path / "tiny.usdz"))
     pieces = [
