@@ -110,6 +110,22 @@ def test_a_clean_bake_with_climate_erosion_and_rivers_passes(wet: Path) -> None:
     assert manifest["rivers"]["count"] > 10 and manifest["lakes"]["count"] > 5
 
 
+def test_without_an_ocean_rivers_still_end_at_the_sea_level(tmp_path: Path) -> None:
+    # The ocean off: no ocean mesh tells USD's check the sea level, the recorded preset
+    # does (as glTF's); before, every river of planet.usdc "ended on dry land".
+    preset = tmp_path / "dry.yaml"
+    preset.write_text(json.dumps({**WET, "name": "dry", "ocean": {"enabled": False}}))
+    result = run_cli("build", str(preset), "-o", str(tmp_path), "-q", "--format", "glb",
+                     "--format", "usdc")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / "dry"
+    report = json.loads(run_cli("check", str(folder), "--json").output)
+    assert report["ok"], report["findings"]
+    runs = {(r["check"], r["file"]) for r in report["runs"]}
+    assert {("water", "planet.glb"), ("usd.water", "planet.usdc")} <= runs
+    assert json.loads((folder / "manifest.json").read_text())["rivers"]["count"] > 10
+
+
 def test_a_river_that_rises(wet: Path, tmp_path: Path) -> None:
     folder = copy(wet, tmp_path)
 

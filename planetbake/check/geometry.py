@@ -12,9 +12,11 @@ vertex order.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ..assets.placement import surface_point
 from ..geometry.mesh import weld
 
 
@@ -141,50 +143,36 @@ def radii(points: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.asarray(points, dtype=np.float64), axis=-1)
 
 
-def surface_radius(vertices: np.ndarray, faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """(k,) distance from the centre to the surface along each direction (k, 3), or
-    NaN where no face is hit. The surface is a welded mesh over a sphere.
+def planet_shape(preset: Any) -> tuple[float, float, float, bool] | None:
+    """(radius, max_deformation, sea radius, ocean enabled) of the preset a file
+    records (glTF asset.extras.preset, USD customLayerData metadata's preset), in
+    scene units; None when it records none or not these numbers."""
+    try:
+        radius = float(preset["planet"]["radius"])
+        deform = float(preset["terrain"]["max_deformation"])
+        sea = radius * (1.0 + float(preset["terrain"]["sea_level"]) * deform)
+        ocean = bool(preset.get("ocean", {}).get("enabled", True))
+    except (TypeError, KeyError, ValueError, AttributeError):
+        return None
+    if not all(np.isfinite((radius, deform, sea))) or radius <= 0:
+        return None
+    return radius, deform, sea, ocean
 
-    Candidates are the faces around the 3 vertices nearest in direction (the
-    hit face has one of them as a corner on any reasonable tessellation);
-    the ray through the centre is intersected with each candidate's plane.
-    """
-    v = vertices.astype(np.float64)
-    unit = v / np.maximum(radii(v), 1e-30)[:, None]
-    d = np.asarray(directions, dtype=np.float64)
-    d = d / np.maximum(radii(d), 1e-30)[:, None]
-    # Faces around each vertex, padded to the largest valence with -1.
-    corner_vertex = faces.reshape(-1)
-    order = np.argsort(corner_vertex, kind="stable")
-    valence = np.bincount(corner_vertex, minlength=len(v))
-    width = int(valence.max()) if len(valence) else 0
-    start = np.concatenate([[0], np.cumsum(valence)[:-1]])
-    ring = np.full((len(v), width), -1, np.int64)
-    slot = np.arange(len(order)) - np.repeat(start, valence)
-    ring[corner_vertex[order], slot] = order // 3
-    out = np.full(len(d), np.nan)
-    step = max(16, min(1024, 2**24 // max(len(v), 1)))  # bounded memory: 16 M dot products
-    for begin in range(0, len(d), step):
-        chunk = d[begin : begin + step]
-        dots = chunk @ unit.T
-        nearest = np.argpartition(-dots, min(2, len(v) - 1), axis=1)[:, :3]
-        cand = ring[nearest].reshape(len(chunk), -1)  # (c, 3 * width)
-        valid = cand >= 0
-        f = faces[np.where(valid, cand, 0)]  # (c, n, 3)
-        a, b, c = (v[f[..., k]] for k in range(3))
-        dd = chunk[:, None, :]
-        inside = (
-            (np.einsum("cnk,cnk->cn", np.cross(a, b), dd) >= -1e-12)
-            & (np.einsum("cnk,cnk->cn", np.cross(b, c), dd) >= -1e-12)
-            & (np.einsum("cnk,cnk->cn", np.cross(c, a), dd) >= -1e-12)
-            & valid
-        )
-        normal = np.cross(b - a, c - a)
-        denom = np.einsum("cnk,cnk->cn", normal, np.broadcast_to(dd, normal.shape))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.einsum("cnk,cnk->cn", normal, a) / denom
-        t = np.where(inside & (denom > 0) & np.isfinite(t), t, np.nan)
-        with np.errstate(all="ignore"):
-            hit = np.nanmax(np.where(np.isnan(t), -np.inf, t), axis=1)
-        out[begin : begin + len(chunk)] = np.where(np.isfinite(hit), hit, np.nan)
-    return out
+
+def ground_radius(triangles: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """(k,) distance from the centre to the surface of ``triangles`` (F, 3, 3) along
+    each direction (k, 3), or NaN where no face is hit; where several are (an
+    overhang) the farthest. The ray's hit (``assets.placement.surface_point``): by
+    descending the icosphere where the faces are one of its levels in its order
+    (O(k * level): a planet's LOD0), else by binning the faces (O(F + k))."""
+    if not len(directions):
+        return np.zeros(0)
+    count = len(triangles)
+    level = next((k for k in range(16) if 20 * 4**k == count), None)
+    points, _, _ = surface_point(triangles, directions, level=level)
+    return radii(points)
+
+
+def surface_radius(vertices: np.ndarray, faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """``ground_radius`` of a welded mesh: vertices (V, 3), faces (F, 3) in their order."""
+    return ground_radius(np.asarray(vertices, np.float64)[faces], directions)

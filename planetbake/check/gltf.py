@@ -397,18 +397,11 @@ def check_lod_nesting(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
 
 
 def preset_shape(gf: GltfFile) -> tuple[float, float, float, bool] | None:
-    """(radius, max_deformation, sea radius, ocean enabled) from asset.extras.preset."""
+    """``geometry.planet_shape`` of asset.extras.preset."""
     try:
-        preset = gf.doc["asset"]["extras"]["preset"]
-        radius = float(preset["planet"]["radius"])
-        deform = float(preset["terrain"]["max_deformation"])
-        sea = radius * (1.0 + float(preset["terrain"]["sea_level"]) * deform)
-        ocean = bool(preset.get("ocean", {}).get("enabled", True))
-    except (TypeError, KeyError, ValueError, AttributeError):
+        return geo.planet_shape(gf.doc["asset"]["extras"]["preset"])
+    except (TypeError, KeyError):
         return None
-    if not all(np.isfinite((radius, deform, sea))) or radius <= 0:
-        return None
-    return radius, deform, sea, ocean
 
 
 def quantization_error(gf: GltfFile, it: MeshItem) -> float:

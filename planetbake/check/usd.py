@@ -33,6 +33,7 @@ variant selection in braces where one was made, for example
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from typing import Any
@@ -624,6 +625,19 @@ def _corner_values(mesh, name: str, corners: int) -> np.ndarray | None:
     return values if len(values) == corners else None
 
 
+def recorded_shape(stage) -> tuple[float, float, float, bool] | None:
+    """``geometry.planet_shape`` of the preset the root layer records (its
+    customLayerData ``metadata``, JSON); None without one."""
+    text = stage.GetRootLayer().customLayerData.get("metadata")
+    if not isinstance(text, str):
+        return None
+    try:
+        meta = json.loads(text)
+    except (ValueError, RecursionError):  # damaged, or nested past the parser's depth
+        return None
+    return geo.planet_shape(meta.get("preset") if isinstance(meta, dict) else None)
+
+
 def check_water(stage, emit: Emit, scene: bool = True) -> None:
     """The rivers and lakes of the stage (by role) as check/water.py holds them in
     glTF: rivers descend (their ``flow`` primvar gives the direction) to the sea or a
@@ -692,7 +706,9 @@ def check_water(stage, emit: Emit, scene: bool = True) -> None:
         if scene:
             emit("/", "has rivers or lakes but no planet at LOD0 to hold them")
         return
-    ground = Ground(planet, sea, float(np.nanmax(geo.radii(planet.reshape(-1, 3)))))
+    shape = recorded_shape(stage)  # the sea level even where the ocean is off
+    radius = shape[0] if shape else float(np.nanmax(geo.radii(planet.reshape(-1, 3))))
+    ground = Ground(planet, shape[2] if shape else sea, radius)
     for soup in rivers.values():
         check_rivers(soup, list(lakes.values()), ground, emit)
     for soup in lakes.values():

@@ -67,14 +67,8 @@ class Ground:
 
     def under(self, directions: np.ndarray) -> np.ndarray:
         """(k,) the ground's radius along each direction (NaN where none): the ray's hit
-        on the planet, found by descending the icosphere where the faces are one in its
-        order (O(k * level)), else by binning them."""
-        if not len(directions):
-            return np.zeros(0)
-        faces = len(self.triangles)
-        level = next((k for k in range(16) if 20 * 4**k == faces), None)
-        points, _, _ = surface_point(self.triangles, directions, level=level)
-        return geo.radii(points)
+        on the planet (``check.geometry.ground_radius``)."""
+        return geo.ground_radius(self.triangles, directions)
 
 
 def corner_ids(corners: np.ndarray) -> np.ndarray:
