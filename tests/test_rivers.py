@@ -148,3 +148,18 @@ def test_mouth_distance_sums_each_river_down_to_its_mouth() -> None:
         while river[u]:
             want, u = want + step[u], recv[u]
         assert got[v] == pytest.approx(want, rel=1e-12, abs=0)
+
+
+def test_check_s_lake_components_join_faces_by_shared_corners_in_any_id_order() -> None:
+    # check/water.lake_labels: two strips of triangles, their corner ids shuffled as a
+    # file may order them, are two lakes (labels equal within a strip, apart across).
+    from planetbake.check.water import lake_labels
+
+    rng = np.random.default_rng(5)
+    ids = rng.permutation(2 * 5000)
+    strips = [ids[:5000], ids[5000:]]
+    faces = np.concatenate([np.stack([s[:-2], s[1:-1], s[2:]], axis=1) for s in strips])
+    label = lake_labels(faces)
+    assert len(np.unique(label[:4998])) == 1 and len(np.unique(label[4998:])) == 1
+    assert label[0] != label[-1]
+    assert lake_labels(np.zeros((0, 3), np.int64)).size == 0

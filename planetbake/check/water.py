@@ -205,18 +205,20 @@ def check_rivers(river: Soup, lakes: Sequence[Soup], ground: Ground, emit: Emit)
 
 
 def lake_labels(ids: np.ndarray) -> np.ndarray:
-    """(m,) the lake of each face: faces joined by shared corners, labelled by the
-    smallest corner id of their component."""
+    """(m,) the lake of each face: faces joined by shared corners, numbered in order
+    of each component's smallest corner id (``_native.hydro.components`` over the
+    faces' edges: O(m) whatever the ids' order, which a file chooses)."""
+    from .._native import hydro
+
     n = int(ids.max()) + 1 if ids.size else 0
-    label = np.arange(n)
-    for _ in range(n + 1):
-        face = label[ids].min(axis=1)
-        new = label.copy()
-        np.minimum.at(new, ids.reshape(-1), np.repeat(face, 3))
-        new = new[new]  # jump: labels point at labels
-        if np.array_equal(new, label):
-            break
-        label = new
+    if not n:
+        return np.zeros(0, np.int64)
+    a, b = ids.reshape(-1), ids[:, [1, 2, 0]].reshape(-1)
+    source, target = np.concatenate([a, b]), np.concatenate([b, a])
+    order = np.argsort(source, kind="stable")
+    offsets = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(source, minlength=n), out=offsets[1:])
+    label = hydro.components(offsets, target[order], np.ones(n, np.uint8))
     return label[ids[:, 0]]
 
 
