@@ -6,18 +6,19 @@ output formats carry linear RGB (glTF's COLOR_0 and baseColorFactor are
 linear); textures and preview images are sRGB again (IEC 61966-2-1, both
 directions here). numpy only, so the preset model, the palette, the asset
 generators, the albedo baker and the preview can all use it without importing
-one another.
+one another. numpy is imported by the transfer functions, not at import: the preset
+model parses colours on every start and must not load numpy for it.
 """
 
 from __future__ import annotations
 
 import re
-from typing import Literal, overload
+from typing import TYPE_CHECKING, Literal, overload
 
-import numpy as np
-
-from . import fmath
 from .guarded import clip
+
+if TYPE_CHECKING:
+    import numpy as np
 
 _HEX = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
 _HEX_ALPHA = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6}|[0-9a-fA-F]{8})")
@@ -65,16 +66,26 @@ def parse_color(value: object, *, alpha: bool = False) -> tuple[float, ...]:
 
 def srgb_to_linear(rgb: np.ndarray | tuple[float, ...]) -> np.ndarray:
     """sRGB components in [0, 1] (any shape) to linear, float64."""
+    import numpy as np
+
+    from . import fmath
+
     c = np.asarray(rgb, dtype=np.float64)
     return np.where(c <= 0.04045, c / 12.92, fmath.power((c + 0.055) / 1.055, 2.4))
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:
     """Linear components (any shape, clipped to [0, 1]) to sRGB in [0, 1], float64."""
+    import numpy as np
+
+    from . import fmath
+
     c = np.clip(linear, 0.0, 1.0).astype(np.float64)
     return np.where(c <= 0.0031308, 12.92 * c, 1.055 * fmath.power(c, 1 / 2.4) - 0.055)
 
 
 def linear_to_srgb8(linear: np.ndarray) -> np.ndarray:
     """Linear components (any shape, clipped to [0, 1]) to sRGB-encoded uint8, rounded."""
+    import numpy as np
+
     return np.round(linear_to_srgb(linear) * 255.0).astype(np.uint8)
