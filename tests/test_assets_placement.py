@@ -165,6 +165,21 @@ def test_surface_point_misses_and_overhangs():
     assert np.all(f >= inner.shape[0]) and np.all(np.linalg.norm(p, axis=1) > 1.05)
 
 
+def test_surface_point_in_ray_blocks_and_within_a_budget(planet, monkeypatch):
+    from planetbake.assets import placement
+
+    dirs = normalize(np.random.default_rng(9).normal(size=(3000, 3)))
+    whole = surface_point(planet.triangles, dirs)
+    monkeypatch.setattr(placement, "RAY_BLOCK", 7)  # the rays' answers do not depend on the block
+    for a, b in zip(whole, surface_point(planet.triangles, dirs, budget=10**9), strict=True):
+        assert np.array_equal(a, b)
+    # One face spanning the planet makes every face every ray's candidate: a budget
+    # stops that before the tests (a reader of damaged files passes one).
+    huge = np.concatenate([planet.triangles, np.array([[[2.0, 0, 0], [-1, 2, 0], [-1, -2, 0]]])])
+    with pytest.raises(placement.SearchBudgetError, match="ray-triangle tests for 7 rays"):
+        surface_point(huge, dirs, budget=10 * len(dirs))
+
+
 # --- rules -----------------------------------------------------------------------
 
 

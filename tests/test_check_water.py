@@ -194,6 +194,30 @@ def test_a_lake_that_is_not_flat(wet: Path, tmp_path: Path) -> None:
     assert any("expected one level within" in m for m in messages)
 
 
+def test_a_lake_face_spanning_the_planet_stops_the_search_not_the_check(
+    wet: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # One corner across the planet makes every lake face every ray's candidate; the
+    # search's budget (lowered here to what this small bake stays under untampered)
+    # turns the quadratic search into one finding instead of hours.
+    from planetbake.check import geometry
+
+    monkeypatch.setattr(geometry, "SEARCH_BUDGET", 20_000)
+    assert run_cli("check", str(wet)).exit_code == 0
+    folder = copy(wet, tmp_path)
+
+    def stretch(doc, binary):
+        def fn(p):
+            p[0] = -3.0 * p[0]
+            return p
+
+        edit(doc, binary, _node_attr(doc, "lake", "POSITION"), fn)
+
+    tamper_glb(folder, "planet.glb", stretch)
+    messages = _fails(folder, "water", "planet.glb", "could not be checked: SearchBudgetError")
+    assert any("ray-triangle tests for" in m and "over the 20000 allowed" in m for m in messages)
+
+
 def test_a_lake_that_spills_over_its_basin(wet: Path, tmp_path: Path) -> None:
     folder = copy(wet, tmp_path)
 

@@ -192,7 +192,12 @@ def _ray_hits(dr: np.ndarray, t3: np.ndarray, eps: float = 1e-9) -> tuple[np.nda
 
 
 def surface_point(
-    triangles: np.ndarray, dirs: np.ndarray, chunk: int = 1 << 18, *, level: int | None = None
+    triangles: np.ndarray,
+    dirs: np.ndarray,
+    chunk: int = 1 << 18,
+    *,
+    level: int | None = None,
+    budget: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where rays from the origin along ``dirs`` meet a triangle mesh.
 
@@ -215,20 +220,33 @@ def surface_point(
     (``geometry.icosphere.locate``): O(n * level), no binning of the faces.
     The exact test then confirms each hit; a ray it does not confirm (the
     mesh is not such a sphere) takes the general path.
+
+    budget: at most this many ray-triangle tests on the general path, else
+    SearchBudgetError before they are made (one huge face makes every face a
+    candidate of every ray: readers of files they did not make pass a budget).
     """
     tri = np.asarray(triangles)
     if tri.ndim != 3 or tri.shape[1:] != (3, 3):
         raise ValueError(f"triangles must be (F, 3, 3), got {tri.shape}")
     d = normalize(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
     if level is not None and len(d) and tri.shape[0] == 20 * 4**level:
-        return _sphere_point(tri, d, level, chunk)
-    return _search_point(tri, d, chunk)
+        return _sphere_point(tri, d, level, chunk, budget)
+    return _search_point(tri, d, chunk, budget)
+
+
+class SearchBudgetError(ValueError):
+    """``surface_point`` would make more ray-triangle tests than its ``budget``: faces
+    so large or so many in one place that the search is quadratic (a damaged file)."""
+
+
+RAY_BLOCK = 1 << 16  # rays searched at a time: bounds the per-ray cell temporaries
 
 
 def _search_point(
-    tri: np.ndarray, d: np.ndarray, chunk: int
+    tri: np.ndarray, d: np.ndarray, chunk: int, budget: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``surface_point`` by binning the faces, for unit directions ``d``."""
+    """``surface_point`` by binning the faces, for unit directions ``d``, the rays in
+    blocks of RAY_BLOCK (each ray's answer does not depend on the others)."""
     n, nf = d.shape[0], tri.shape[0]
     points = np.full((n, 3), np.nan)
     normals = np.full((n, 3), np.nan)
@@ -254,22 +272,60 @@ def _search_point(
             reach = max(reach, float(np.sqrt(far.max())))
     size = reach * 1.001 + 1e-6 if reach > 0 else 2.0
     g = max(1, min(int(2.0 / size), 4096))  # cells may be coarser, never finer, than a face
-    cell = 2.0 / g
+    grid = _Grid(g, 2.0 / g)
+    fc = grid.cells(center)
+    columns = fc[:, 0] * g + fc[:, 1]  # each face's (x, y) column and (x, y, z) cell
+    keys = columns * g + fc[:, 2]
+    left = budget
+    for s in range(0, n, RAY_BLOCK):
+        e = min(n, s + RAY_BLOCK)
+        tests = _search_block(
+            tri, d[s:e], grid, (columns, keys), chunk, left, (points, face, normals), s
+        )
+        left = None if left is None else left - tests
+    return points, face, normals
 
-    def cells(v: np.ndarray) -> np.ndarray:
-        c = np.floor((np.nan_to_num(v.astype(np.float64), nan=-1.0) + 1.0) / cell)
-        return np.clip(c, 0, g - 1).astype(np.int64)
 
-    near = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
-    rc = cells(d)[:, None] + near[None]  # (n, 27, 3)
+@dataclass(frozen=True)
+class _Grid:
+    """The search's g^3 grid over [-1, 1]^3, cells ``cell`` wide."""
+
+    g: int
+    cell: float
+
+    def cells(self, v: np.ndarray) -> np.ndarray:
+        """(n, 3) int64 cell of each point (n, 3) (NaN to the first cell)."""
+        c = np.floor((np.nan_to_num(v.astype(np.float64), nan=-1.0) + 1.0) / self.cell)
+        return np.clip(c, 0, self.g - 1).astype(np.int64)
+
+
+_NEAR = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+
+
+def _search_block(
+    tri: np.ndarray,
+    d: np.ndarray,
+    grid: _Grid,
+    faces: tuple[np.ndarray, np.ndarray],
+    chunk: int,
+    budget: int | None,
+    out: tuple[np.ndarray, np.ndarray, np.ndarray],
+    at: int,
+) -> int:
+    """``_search_point`` for the rays ``d`` (n, 3) against the faces binned by their
+    centroids' (x, y) column and (x, y, z) cell keys (F,) each (``faces``): writes each hit into ``out`` (points, face, normals)
+    at rows ``at`` + ray and returns the ray-triangle tests made; SearchBudgetError,
+    before any test, when they would be more than ``budget``."""
+    n, g = d.shape[0], grid.g
+    rc = grid.cells(d)[:, None] + _NEAR[None]  # (n, 27, 3)
     inside = np.all((rc >= 0) & (rc < g), axis=2)
     rkey = np.where(inside, (rc[..., 0] * g + rc[..., 1]) * g + rc[..., 2], -2)
     # A coarse (x, y) column mask first, so the exact key lookup runs on few faces.
     column = np.zeros(g * g, dtype=bool)
     column[(rc[..., 0] * g + rc[..., 1])[inside]] = True
-    fc = cells(center)
-    sel = np.flatnonzero(column[fc[:, 0] * g + fc[:, 1]])
-    fkey = (fc[sel, 0] * g + fc[sel, 1]) * g + fc[sel, 2]
+    columns, keys = faces
+    sel = np.flatnonzero(column[columns])
+    fkey = keys[sel]
     wanted = np.unique(rkey[inside])
     pos = np.clip(np.searchsorted(wanted, fkey), 0, wanted.size - 1)
     hit_cell = wanted[pos] == fkey
@@ -280,7 +336,12 @@ def _search_point(
     hi = np.searchsorted(skey, rkey, side="right").reshape(-1)
     counts = hi - lo
     total = int(counts.sum())
-    ray = np.repeat(np.repeat(np.arange(n), near.shape[0]), counts)
+    if budget is not None and total > budget:
+        raise SearchBudgetError(
+            f"{total} ray-triangle tests for {n} rays over {len(tri)} faces, over the "
+            f"{budget} allowed"
+        )
+    ray = np.repeat(np.repeat(np.arange(n), _NEAR.shape[0]), counts)
     starts = np.repeat(lo - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
     cand = sel[starts + np.arange(total)]
 
@@ -293,7 +354,7 @@ def _search_point(
         keep_face.append(cc[hit])
         keep_dist.append(dist[hit])
     if not keep_ray:
-        return points, face, normals
+        return total
     ray, cand, dist = np.concatenate(keep_ray), np.concatenate(keep_face), np.concatenate(keep_dist)
     if ray.size:
         order = np.lexsort((cand, -dist, ray))
@@ -301,15 +362,16 @@ def _search_point(
         first = np.ones(ray.size, bool)
         first[1:] = ray[1:] != ray[:-1]
         r, f, t = ray[first], cand[first], dist[first]
-        points[r] = d[r] * t[:, None]
-        face[r] = f
+        points, face, normals = out
+        points[at + r] = d[r] * t[:, None]
+        face[at + r] = f
         tf = tri[f].astype(np.float64)
-        normals[r] = normalize(np.cross(tf[:, 1] - tf[:, 0], tf[:, 2] - tf[:, 0]))
-    return points, face, normals
+        normals[at + r] = normalize(np.cross(tf[:, 1] - tf[:, 0], tf[:, 2] - tf[:, 0]))
+    return total
 
 
 def _sphere_point(
-    tri: np.ndarray, d: np.ndarray, level: int, chunk: int
+    tri: np.ndarray, d: np.ndarray, level: int, chunk: int, budget: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``surface_point`` on a displaced icosphere of ``level``: located, then confirmed."""
     face = locate(d, level)
@@ -321,7 +383,7 @@ def _sphere_point(
     normals = normalize(np.cross(t3[:, 1] - t3[:, 0], t3[:, 2] - t3[:, 0]))
     if not hit.all():  # not the sphere the caller said: search for those rays
         miss = np.flatnonzero(~hit)
-        points[miss], face[miss], normals[miss] = _search_point(tri, d[miss], chunk)
+        points[miss], face[miss], normals[miss] = _search_point(tri, d[miss], chunk, budget)
     return points, face, normals
 
 

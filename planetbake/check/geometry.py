@@ -143,6 +143,12 @@ def radii(points: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.asarray(points, dtype=np.float64), axis=-1)
 
 
+# The ray-triangle tests one search of a file's faces may make (about ten seconds):
+# a real bake needs a few dozen per ray; one face spanning the planet makes every face
+# every ray's candidate, and the check says so instead of running for hours.
+SEARCH_BUDGET = 1 << 27
+
+
 def planet_shape(preset: Any) -> tuple[float, float, float, bool] | None:
     """(radius, max_deformation, sea radius, ocean enabled) of the preset a file
     records (glTF asset.extras.preset, USD customLayerData metadata's preset), in
@@ -169,7 +175,7 @@ def ground_radius(triangles: np.ndarray, directions: np.ndarray) -> np.ndarray:
         return np.zeros(0)
     count = len(triangles)
     level = next((k for k in range(16) if 20 * 4**k == count), None)
-    points, _, _ = surface_point(triangles, directions, level=level)
+    points, _, _ = surface_point(triangles, directions, level=level, budget=SEARCH_BUDGET)
     return radii(points)
 
 

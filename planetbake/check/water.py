@@ -94,7 +94,7 @@ def _over_water(water: Sequence[Soup], directions: np.ndarray, inset: float = 0.
             reach = geo.radii((corners - mid).reshape(-1, 3)).reshape(-1, 3, 1)
             keep = np.clip(1.0 - inset / np.maximum(reach, 1e-30), 0.0, 1.0)
             corners = mid + (corners - mid) * keep
-        _, face, _ = surface_point(corners, directions)
+        _, face, _ = surface_point(corners, directions, budget=geo.SEARCH_BUDGET)
         hit |= face >= 0
     return hit
 
