@@ -251,7 +251,7 @@ def test_a_rock_standing_in_a_lake(wet: Path, tmp_path: Path) -> None:
         attrs = doc["nodes"][node]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]
 
         def fn(t):
-            t[0] = middle
+            t[len(t) // 2] = middle  # not the first: every instance is looked at
             return t
 
         edit(doc, binary, attrs["TRANSLATION"], fn)
@@ -268,11 +268,15 @@ def test_a_biome_value_with_no_name(wet: Path, tmp_path: Path) -> None:
         node = next(n for n in doc["nodes"] if n.get("name") == "planet")
         acc = doc["accessors"][doc["meshes"][node["mesh"]]["primitives"][0]["attributes"]["_BIOME"]]
         view = doc["bufferViews"][acc["bufferView"]]
-        binary[view["byteOffset"] + acc.get("byteOffset", 0)] = 200  # vertex 0's biome
+        names.extend(doc["meshes"][node["mesh"]]["extras"]["biomes"])
+        # vertex 0's biome one past the names: the first index without one
+        binary[view["byteOffset"] + acc.get("byteOffset", 0)] = len(names)
 
+    names: list[str] = []
     tamper_glb(folder, "planet.glb", rename)
     (message,) = _fails(folder, "biomes", "planet.glb", "1 biome values name no biome")
-    assert message.startswith("/meshes/0/extras/biomes") and "the first 200 at element 0" in message
+    assert message.startswith("/meshes/0/extras/biomes")
+    assert f"the first {len(names)} at element 0" in message
 
 
 def _tamper_usd(folder: Path, rel: str, fn) -> None:

@@ -299,6 +299,17 @@ def shrink_tile(doc: dict) -> None:
     doc["tiles"][30]["corners"][0] = doc["tiles"][30]["corners"][1]
 
 
+def pentagon_moved(doc: dict) -> None:
+    """Tiles 0 and 12 swapped everywhere (rows and neighbour ids): twelve pentagons, a
+    consistent tiling, but one pentagon not among ids 0..11 as the layout promises."""
+    rows = doc["tiles"]
+    swap = {0: 12, 12: 0}
+    for row in rows:
+        row["neighbours"] = [swap.get(n, n) for n in row["neighbours"]]
+    rows[0], rows[12] = rows[12], rows[0]
+    rows[0]["id"], rows[12]["id"] = 0, 12
+
+
 def more_features(doc: dict, binary: bytearray) -> None:
     doc["meshes"][0]["primitives"][0]["extensions"]["EXT_mesh_features"]["featureIds"][0]["featureCount"] += 1  # fmt: skip
 
@@ -349,6 +360,7 @@ def bad_label(doc: dict, binary: bytearray) -> None:
         ("json", swap_neighbours, "tiles.adjacency", "neighbour k must lie across edge k"),
         ("json", foreign_neighbour, "tiles.adjacency", "the adjacency is not symmetric"),
         ("json", shrink_tile, "tiles.adjacency", "reverse order in both tiles"),
+        ("json", pentagon_moved, "tiles.adjacency", "expected exactly ids 0..11"),
         (
             "json",
             lambda d: d["topology"].update(digest="0" * 64),
