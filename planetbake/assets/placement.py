@@ -210,9 +210,10 @@ def surface_point(
 
     Cost: the faces are binned once by the direction of their centroid in a
     3D grid whose cells are at least as large as any face's angular reach,
-    so a ray only meets faces of the 27 cells around its own: O(F) numpy
-    work to bin (F = 1.3 M at LOD 8 takes a fraction of a second) plus about
-    a few dozen exact ray-triangle tests per ray.
+    so a ray only meets faces of the 27 cells around its own: the faces
+    sorted by cell once (F = 1.3 M at LOD 8 takes a fraction of a second),
+    then a binary search of each ray's cells and about a few dozen exact
+    ray-triangle tests per ray.
 
     level: when the triangles are the faces of an icosphere of this level, in
     its order, with every vertex moved along its own radius (a planet LOD),
@@ -274,13 +275,14 @@ def _search_point(
     g = max(1, min(int(2.0 / size), 4096))  # cells may be coarser, never finer, than a face
     grid = _Grid(g, 2.0 / g)
     fc = grid.cells(center)
-    columns = fc[:, 0] * g + fc[:, 1]  # each face's (x, y) column and (x, y, z) cell
-    keys = columns * g + fc[:, 2]
+    keys = (fc[:, 0] * g + fc[:, 1]) * g + fc[:, 2]  # each face's cell
+    by_cell = np.argsort(keys, kind="stable")  # faces cell by cell, in index order in each
+    sorted_faces = (by_cell, keys[by_cell])
     left = budget
     for s in range(0, n, RAY_BLOCK):
         e = min(n, s + RAY_BLOCK)
         tests = _search_block(
-            tri, d[s:e], grid, (columns, keys), chunk, left, (points, face, normals), s
+            tri, d[s:e], grid, sorted_faces, chunk, left, (points, face, normals), s
         )
         left = None if left is None else left - tests
     return points, face, normals
@@ -312,26 +314,16 @@ def _search_block(
     out: tuple[np.ndarray, np.ndarray, np.ndarray],
     at: int,
 ) -> int:
-    """``_search_point`` for the rays ``d`` (n, 3) against the faces binned by their
-    centroids' (x, y) column and (x, y, z) cell keys (F,) each (``faces``): writes each hit into ``out`` (points, face, normals)
-    at rows ``at`` + ray and returns the ray-triangle tests made; SearchBudgetError,
-    before any test, when they would be more than ``budget``."""
+    """``_search_point`` for the rays ``d`` (n, 3) against the faces sorted by their
+    cells (``faces``: face ids (F,) and their cell keys (F,), ascending): writes each
+    hit into ``out`` (points, face, normals) at rows ``at`` + ray and returns the
+    ray-triangle tests made; SearchBudgetError, before any test, when they would be
+    more than ``budget``."""
     n, g = d.shape[0], grid.g
     rc = grid.cells(d)[:, None] + _NEAR[None]  # (n, 27, 3)
     inside = np.all((rc >= 0) & (rc < g), axis=2)
     rkey = np.where(inside, (rc[..., 0] * g + rc[..., 1]) * g + rc[..., 2], -2)
-    # A coarse (x, y) column mask first, so the exact key lookup runs on few faces.
-    column = np.zeros(g * g, dtype=bool)
-    column[(rc[..., 0] * g + rc[..., 1])[inside]] = True
-    columns, keys = faces
-    sel = np.flatnonzero(column[columns])
-    fkey = keys[sel]
-    wanted = np.unique(rkey[inside])
-    pos = np.clip(np.searchsorted(wanted, fkey), 0, wanted.size - 1)
-    hit_cell = wanted[pos] == fkey
-    sel, fkey = sel[hit_cell], fkey[hit_cell]
-    order = np.argsort(fkey, kind="stable")
-    sel, skey = sel[order], fkey[order]
+    sel, skey = faces
     lo = np.searchsorted(skey, rkey, side="left").reshape(-1)
     hi = np.searchsorted(skey, rkey, side="right").reshape(-1)
     counts = hi - lo
