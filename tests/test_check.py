@@ -610,8 +610,7 @@ def test_geometry_functions_on_an_octahedron() -> None:
     verts, faces = geo.weld(tri[1:])
     assert len(geo.edges(faces, len(verts)).boundary) == 3
     d = np.array([[0.3, 0.3, 0.3], [0, 1, 0], [-1, -1, -1]], dtype=np.float64)
-    verts, faces = geo.weld(tri * 2)
-    r = geo.surface_radius(verts, faces, d)
+    r = geo.ground_radius(tri * 2, d)
     assert r[1] == pytest.approx(2.0) and r[0] == pytest.approx(2 / np.sqrt(3))
     assert r[2] == pytest.approx(2 / np.sqrt(3))
     assert geo.missing_vertices(tri[:2].reshape(-1, 3), tri.reshape(-1, 3)).size == 0

@@ -528,8 +528,7 @@ def test_rivers_and_lakes_are_drawn_where_they_are(renderer, tmp_path: Path) -> 
     tri = np.concatenate([d.triangles().astype(np.float64) for d in water])
     points = np.concatenate([tri.reshape(-1, 3), tri.mean(axis=1)])
     planet = next(d for d in ds if d.role == Role.PLANET)
-    verts, faces = geo.weld(planet.triangles())
-    above = geo.radii(points) > geo.surface_radius(verts, faces, points)
+    above = geo.radii(points) > geo.ground_radius(planet.triangles(), points)
     to_eye = views[0].eye - points
     cosine = (points * to_eye).sum(axis=1) / (geo.radii(points) * geo.radii(to_eye))
     facing = cosine > 0.3

@@ -177,8 +177,3 @@ def ground_radius(triangles: np.ndarray, directions: np.ndarray) -> np.ndarray:
     level = next((k for k in range(16) if 20 * 4**k == count), None)
     points, _, _ = surface_point(triangles, directions, level=level, budget=SEARCH_BUDGET)
     return radii(points)
-
-
-def surface_radius(vertices: np.ndarray, faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """``ground_radius`` of a welded mesh: vertices (V, 3), faces (F, 3) in their order."""
-    return ground_radius(np.asarray(vertices, np.float64)[faces], directions)

@@ -461,7 +461,7 @@ def _instance_size(it: MeshItem) -> np.ndarray:
     return np.abs(it.instances.scales).max(axis=1).astype(np.float64) * reach * grow
 
 
-def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emit) -> None:
+def check_instances(gf: GltfFile, items: list[MeshItem], emit: Emit) -> None:
     """Ground instances (role ground, or none recorded) stand on the LOD0 surface and
     above the sea; airborne and ring ones (clouds, ring rocks) are above the ground."""
     placed = [it for it in items if it.instances is not None and it.instances.count]
@@ -469,16 +469,15 @@ def check_instances(gf: GltfFile, items: list[MeshItem], facts: Facts, emit: Emi
     if not placed or planet is None:
         return
     tri = transform_points(planet.world, planet.triangles().reshape(-1, 3)).reshape(-1, 3, 3)
-    verts, faces = facts.get("weld-world", planet, lambda: geo.weld(tri))
     shape = preset_shape(gf)
-    radius = shape[0] if shape else float(np.nanmax(geo.radii(verts)))
+    radius = shape[0] if shape else float(np.nanmax(geo.radii(tri.reshape(-1, 3))))
     ocean = any(it.role == Role.OCEAN for it in items) or bool(shape and shape[3])
     sea = shape[2] if shape else None
     for it in placed:
         assert it.instances is not None
         base = transform_points(it.world, it.instances.positions)
         r = geo.radii(base)
-        surface = geo.surface_radius(verts, faces, base)
+        surface = geo.ground_radius(tri, base)
         size = _instance_size(it)
         attrs = f"/nodes/{it.node}/extensions/EXT_mesh_gpu_instancing/attributes/TRANSLATION"
         if it.role in ABOVE_GROUND:  # by the role written, never the name
@@ -659,7 +658,7 @@ def check_gltf(folder: Path, rel: str, facts: Facts) -> tuple[list[CheckRun], Gl
         run_check("geometry.orientation", rel, lambda e: check_orientation(items, facts, e)),
         run_check("geometry.lod_nesting", rel, lambda e: check_lod_nesting(gf, items, e)),
         run_check("geometry.bounds", rel, lambda e: check_bounds(gf, items, e)),
-        run_check("geometry.instances", rel, lambda e: check_instances(gf, items, facts, e)),
+        run_check("geometry.instances", rel, lambda e: check_instances(gf, items, e)),
         run_check("water", rel, lambda e: check_water(gf, items, e)),
         run_check("biomes", rel, lambda e: check_biomes(gf, items, e)),
     ]

@@ -405,10 +405,9 @@ def check_geometry(stage, emit: Emit) -> None:
                     placed.setdefault(element, (str(role_of(prim)), world))
     if planet is None or not placed:
         return
-    verts, faces = geo.weld(planet.astype(np.float32))
-    scale = float(np.nanmax(geo.radii(verts)))
+    scale = float(np.nanmax(geo.radii(planet.reshape(-1, 3))))
     for element, (role, world) in placed.items():
-        surface = geo.surface_radius(verts, faces, world)
+        surface = geo.ground_radius(planet, world)
         r = geo.radii(world)
         if role != Role.GROUND:
             bad = np.flatnonzero(np.isfinite(surface) & (r <= surface))
