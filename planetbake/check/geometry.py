@@ -170,7 +170,8 @@ def ground_radius(triangles: np.ndarray, directions: np.ndarray) -> np.ndarray:
     each direction (k, 3), or NaN where no face is hit; where several are (an
     overhang) the farthest. The ray's hit (``assets.placement.surface_point``): by
     descending the icosphere where the faces are one of its levels in its order
-    (O(k * level): a planet's LOD0), else by binning the faces (O(F + k))."""
+    (O(k * level): a planet's LOD0), else by the faces sorted into cells, at most
+    SEARCH_BUDGET ray-triangle tests (``SearchBudgetError`` past them)."""
     if not len(directions):
         return np.zeros(0)
     count = len(triangles)
